@@ -1,0 +1,6 @@
+//! The symbolic side of wmr: vehicle files, a hash-consed expression graph,
+//! and the mechanics of MODEL sections 4 and 5 built on it.
+
+pub mod vehicle;
+
+pub use vehicle::{Vehicle, VehicleError};

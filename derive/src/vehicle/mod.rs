@@ -1,0 +1,162 @@
+//! Vehicle description files (TOML, SI units): parsing and validation.
+//!
+//! A file describes the platform, n >= 2 wheel units (steering axis, castor
+//! trail, radius, steering link, wheel, joint damping) and the three
+//! independent joints. Every error names the file, the field, the line where
+//! it is known, and what is wrong.
+
+mod check;
+mod raw;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+pub use wmr_model::{Joint, JointKind};
+
+/// The platform: mass, mass centre c_0 (in B) and inertia I_0 about it (B axes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Platform {
+    /// m_0, kg.
+    pub mass: f64,
+    /// c_0 = (x, y) in B, m.
+    pub mass_centre: [f64; 2],
+    /// I_0 about the mass centre, B axes, kg m^2.
+    pub inertia: [[f64; 3]; 3],
+}
+
+/// A steering link: mass, mass centre `A_i + s_u u_i + s_e e_i`, inertia in axes (u_i, e_i, k).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    /// m_s, kg.
+    pub mass: f64,
+    /// (s_u, s_e), m.
+    pub mass_centre: [f64; 2],
+    /// I_s about the mass centre, axes (u_i, e_i, k), kg m^2.
+    pub inertia: [[f64; 3]; 3],
+}
+
+/// An axisymmetric wheel: mass and inertias about its centre O_i.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Wheel {
+    /// m_w, kg.
+    pub mass: f64,
+    /// About the axle e_i, kg m^2.
+    pub axial_inertia: f64,
+    /// About any diameter, kg m^2.
+    pub diametral_inertia: f64,
+}
+
+/// One steered and driven wheel unit (MODEL section 2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WheelUnit {
+    /// The unit's name.
+    pub name: String,
+    /// a_i: where the steering axis meets the platform, in B, m.
+    pub axis: [f64; 2],
+    /// d_i: castor trail, O_i = A_i - d_i u_i, m; never 0.
+    pub trail: f64,
+    /// r_i: wheel radius, m.
+    pub radius: f64,
+    /// The steering link.
+    pub link: Link,
+    /// The wheel.
+    pub wheel: Wheel,
+    /// Viscous damping of the drive joint, N m s.
+    pub drive_damping: f64,
+    /// Viscous damping of the steering joint, N m s.
+    pub steer_damping: f64,
+}
+
+/// A validated vehicle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vehicle {
+    /// The vehicle's name: the file's stem unless the file sets `name`.
+    pub name: String,
+    /// One line on what the vehicle is.
+    pub description: String,
+    /// The platform.
+    pub platform: Platform,
+    /// The wheel units, n >= 2.
+    pub units: Vec<WheelUnit>,
+    /// theta_dot_a, in the file's order.
+    pub independent: [Joint; 3],
+}
+
+impl Vehicle {
+    /// Number of wheel units n.
+    pub fn n(&self) -> usize {
+        self.units.len()
+    }
+
+    /// The runtime joint layout of this vehicle.
+    pub fn layout(&self) -> wmr_model::Layout {
+        wmr_model::Layout::new(
+            self.units.iter().map(|u| u.name.clone()).collect(),
+            self.independent,
+        )
+    }
+
+    /// Reads and validates a vehicle file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Vehicle, VehicleError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| VehicleError {
+            file: path.to_path_buf(),
+            field: String::new(),
+            line: None,
+            message: format!("cannot read the file: {e}"),
+        })?;
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("vehicle")
+            .to_string();
+        Self::from_toml(&text, path, &stem)
+    }
+
+    /// Parses and validates vehicle text; `file` names it in errors, `stem` is the default name.
+    pub fn from_toml(text: &str, file: &Path, stem: &str) -> Result<Vehicle, VehicleError> {
+        let raw: raw::RawVehicle = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| line_of(text, s.start));
+            VehicleError {
+                file: file.to_path_buf(),
+                field: String::new(),
+                line,
+                message: e.message().to_string(),
+            }
+        })?;
+        check::validate(raw, text, file, stem)
+    }
+}
+
+/// 1-based line of a byte offset.
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+/// A vehicle file that cannot be used: which file, which field, which line, what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleError {
+    /// The file.
+    pub file: PathBuf,
+    /// The field's path, e.g. `unit[2].radius`; empty when the whole file is at fault.
+    pub field: String,
+    /// 1-based line, where the parser knows it.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for VehicleError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
+        }
+        if !self.field.is_empty() {
+            write!(f, ": field `{}`", self.field)?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for VehicleError {}

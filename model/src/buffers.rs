@@ -1,0 +1,76 @@
+//! Buffers a model writes into: sized once for a vehicle, reused without allocation.
+
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+/// Every matrix of the model at one state (eq. 10-31), as `wmr eval` reports them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    /// J_a (10), (2n-2) x 3.
+    pub j_a: DMatrix<f64>,
+    /// J_b (10), (2n-2) x (2n-2).
+    pub j_b: DMatrix<f64>,
+    /// G = J_b^-1 J_a (11), (2n-2) x 3.
+    pub g: DMatrix<f64>,
+    /// H (12), 2 x 3: v_C = H theta_dot_a.
+    pub h: DMatrix<f64>,
+    /// Tp (13): t_a = [w, v_Cx, v_Cy] = Tp theta_dot_a.
+    pub tp: Matrix3<f64>,
+    /// Tp_dot (14).
+    pub tp_dot: Matrix3<f64>,
+    /// T (30), 6p x 3: the twist map.
+    pub t: DMatrix<f64>,
+    /// T_dot (31), 6p x 3.
+    pub t_dot: DMatrix<f64>,
+    /// I = T^T M T (28).
+    pub i: Matrix3<f64>,
+    /// C = -T^T (M T_dot + W M T) (28).
+    pub c: Matrix3<f64>,
+    /// C theta_dot_a.
+    pub c_rates: Vector3<f64>,
+}
+
+impl Evaluation {
+    /// Zeroed buffers for a vehicle of n wheel units.
+    pub fn new(units: usize) -> Self {
+        let m = 2 * units - 2;
+        let p = 2 * units + 1;
+        Evaluation {
+            j_a: DMatrix::zeros(m, 3),
+            j_b: DMatrix::zeros(m, m),
+            g: DMatrix::zeros(m, 3),
+            h: DMatrix::zeros(2, 3),
+            tp: Matrix3::zeros(),
+            tp_dot: Matrix3::zeros(),
+            t: DMatrix::zeros(6 * p, 3),
+            t_dot: DMatrix::zeros(6 * p, 3),
+            i: Matrix3::zeros(),
+            c: Matrix3::zeros(),
+            c_rates: Vector3::zeros(),
+        }
+    }
+}
+
+/// What one forward-dynamics step needs (eq. 11, 13, 28).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DynamicsTerms {
+    /// G (11), (2n-2) x 3: theta_dot_b = G theta_dot_a; its last row gives w.
+    pub g: DMatrix<f64>,
+    /// Tp (13): [w, v_Cx, v_Cy] = Tp theta_dot_a.
+    pub tp: Matrix3<f64>,
+    /// I (28).
+    pub i: Matrix3<f64>,
+    /// C theta_dot_a (28).
+    pub c_rates: Vector3<f64>,
+}
+
+impl DynamicsTerms {
+    /// Zeroed buffers for a vehicle of n wheel units.
+    pub fn new(units: usize) -> Self {
+        DynamicsTerms {
+            g: DMatrix::zeros(2 * units - 2, 3),
+            tp: Matrix3::zeros(),
+            i: Matrix3::zeros(),
+            c_rates: Vector3::zeros(),
+        }
+    }
+}

@@ -1,0 +1,69 @@
+//! Runtime types shared by every wmr model: the [`Model`] trait that generated
+//! vehicles and the numeric reference both implement, the joint layout, the
+//! [`Singular`] error and the buffers a model fills.
+//!
+//! Conventions follow the project's model contract: canonical joint order
+//! `theta_1, psi_1, ..., theta_n, psi_n`; `theta_dot_a` the three independent
+//! rates in the order the vehicle file lists them; `theta_dot_b` the other
+//! joint rates in canonical order, then the platform's yaw rate `w`.
+
+mod buffers;
+mod error;
+mod layout;
+
+pub use buffers::{DynamicsTerms, Evaluation};
+pub use error::{ModelError, Singular};
+pub use layout::{Joint, JointKind, Layout};
+
+/// A kinematic and dynamic model of one vehicle (eq. 10-32), evaluated at a state.
+///
+/// `psi` holds the n steering angles in unit order, `rates` the independent
+/// joint rates `theta_dot_a`. Implementations check lengths and finiteness and
+/// return [`ModelError`] rather than NaN for singular or ill-conditioned states.
+pub trait Model {
+    /// The vehicle's name (the vehicle file's stem).
+    fn name(&self) -> &str;
+
+    /// Units, joint names and the independent and dependent sets (section 3).
+    fn layout(&self) -> &Layout;
+
+    /// Every matrix of the model at a state: J_a, J_b, G, H, Tp, Tp_dot, T, T_dot, I, C (10-31).
+    fn evaluate(
+        &self,
+        psi: &[f64],
+        rates: &[f64; 3],
+        out: &mut Evaluation,
+    ) -> Result<(), ModelError>;
+
+    /// What one forward-dynamics step needs: G (11), Tp (13), I and C theta_dot_a (28).
+    fn dynamics(
+        &self,
+        psi: &[f64],
+        rates: &[f64; 3],
+        out: &mut DynamicsTerms,
+    ) -> Result<(), ModelError>;
+}
+
+/// Checks a state's steering angles and rates: length n and every number finite.
+pub fn check_state(layout: &Layout, psi: &[f64], rates: &[f64; 3]) -> Result<(), ModelError> {
+    if psi.len() != layout.units() {
+        return Err(ModelError::Length {
+            what: "psi",
+            expected: layout.units(),
+            got: psi.len(),
+        });
+    }
+    if let Some(i) = psi.iter().position(|x| !x.is_finite()) {
+        return Err(ModelError::NonFinite {
+            what: "psi",
+            index: i,
+        });
+    }
+    if let Some(i) = rates.iter().position(|x| !x.is_finite()) {
+        return Err(ModelError::NonFinite {
+            what: "rates",
+            index: i,
+        });
+    }
+    Ok(())
+}

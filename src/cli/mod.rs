@@ -1,0 +1,5 @@
+//! The subcommands of the `wmr` program.
+
+pub mod derive;
+pub mod eval;
+pub mod simulate;

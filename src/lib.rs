@@ -1,0 +1,12 @@
+//! wmr: kinematics and dynamics of redundantly actuated wheeled mobile robots.
+//!
+//! The root crate holds what sits on top of the generated models: the numeric
+//! reference path (`reference`), the choice of backend (`backend`), the
+//! simulator (`sim`) and the command-line program's subcommands (`cli`).
+
+pub mod backend;
+pub mod cli;
+pub mod reference;
+pub mod sim;
+
+pub use wmr_model::{DynamicsTerms, Evaluation, Joint, JointKind, Layout, Model, ModelError};

@@ -1,0 +1,36 @@
+//! The `wmr` command-line program.
+
+use clap::{Parser, Subcommand};
+
+use wmr::cli;
+
+/// Kinematics and dynamics of redundantly actuated wheeled mobile robots.
+#[derive(Parser)]
+#[command(name = "wmr", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Evaluate a model on JSON lines from standard input (MODEL section 9).
+    Eval(cli::eval::Args),
+    /// Inverse kinematics and dynamics, load distribution and forward dynamics of a manoeuvre.
+    Simulate(cli::simulate::Args),
+    /// Derive and emit a vehicle's model: op counts, timings, generated Rust.
+    Derive(cli::derive::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Eval(a) => cli::eval::run(a),
+        Command::Simulate(a) => cli::simulate::run(a),
+        Command::Derive(a) => cli::derive::run(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
