@@ -1,6 +1,8 @@
 //! The symbolic side of wmr: vehicle files, a hash-consed expression graph,
 //! and the mechanics of MODEL sections 4 and 5 built on it.
 
+pub mod expr;
+pub mod mechanics;
 pub mod vehicle;
 
 pub use vehicle::{Vehicle, VehicleError};

@@ -1,0 +1,171 @@
+//! I and C (28) from the bodies' own frames, where every inertia is constant.
+//!
+//! Each body's twist in its own frame (the platform's B, or a unit's axes
+//! u_i, e_i, k) is a constant linear map L_b of z = (t_a, theta_dot_1,
+//! Omega_1, ..., theta_dot_n, Omega_n), and z = E theta_dot_a. With R_b the
+//! frame's rotation and phi_dot_b its yaw rate, `T_b = R_b L_b E` and
+//! `T_b_dot = R_b (X_b L_b E + L_b E_dot)`, `X_b = blockdiag([phi_dot_b k]x)`,
+//! so the definitions of (28) become
+//!
+//! - `I = E^T D E`, `D = sum_b L_b^T M_b L_b` (constant),
+//! - `C = -E^T (Gamma E + D E_dot)`, `Gamma = sum_b L_b^T (M_b X_b + W_b M_b) L_b`,
+//!
+//! with M_b and W_b in the body's frame. C theta_dot_a is built as a vector,
+//! `-E^T (Gamma z + D z_dot)`, never as a matrix product.
+
+use crate::expr::{Graph, Id, Mat, TimeDerivative};
+use crate::vehicle::Vehicle;
+
+use super::kinematics::Kinematics;
+
+pub struct Dynamics {
+    pub inertia: Mat,
+    pub c: Mat,
+    pub c_rates: Mat,
+}
+
+/// One body in its own frame: twist map L (6 x dim z), mass matrix, frame yaw rate.
+struct LocalBody {
+    l: Mat,
+    mass: Mat,
+    frame_rate: Id,
+}
+
+/// `[x]_cross` for a 3-vector of expressions.
+fn cross(g: &mut Graph, x: [Id; 3]) -> Mat {
+    let z = g.zero();
+    let n: Vec<Id> = x.iter().map(|&e| g.neg(e)).collect();
+    Mat::from_rows(&[
+        vec![z, n[2], x[1]],
+        vec![x[2], z, n[0]],
+        vec![n[1], x[0], z],
+    ])
+}
+
+fn block_diag6(g: &mut Graph, a: &Mat, b: &Mat) -> Mat {
+    let mut m = Mat::zeros(g, 6, 6);
+    for r in 0..3 {
+        for c in 0..3 {
+            m.set(r, c, a.get(r, c));
+            m.set(r + 3, c + 3, b.get(r, c));
+        }
+    }
+    m
+}
+
+fn bodies(g: &mut Graph, v: &Vehicle, k: &Kinematics) -> Vec<LocalBody> {
+    let dim = 3 + 2 * v.n();
+    let mut out = vec![];
+    let l_of = |g: &mut Graph, entries: &[(usize, usize, f64)]| {
+        let mut l = Mat::zeros(g, 6, dim);
+        for &(r, c, x) in entries {
+            let x = g.constant(x);
+            l.set(r, c, x);
+        }
+        l
+    };
+    let mass = |g: &mut Graph, inertia: &[[f64; 3]; 3], m: f64| {
+        let rows: Vec<&[f64]> = inertia.iter().map(|r| r.as_slice()).collect();
+        let i = Mat::constants(g, &rows);
+        let mm = Mat::constants(g, &[&[m, 0.0, 0.0], &[0.0, m, 0.0], &[0.0, 0.0, m]]);
+        block_diag6(g, &i, &mm)
+    };
+    let p = &v.platform;
+    let [c0x, c0y] = p.mass_centre;
+    out.push(LocalBody {
+        l: l_of(
+            g,
+            &[
+                (2, 0, 1.0),
+                (3, 1, 1.0),
+                (3, 0, -c0y),
+                (4, 2, 1.0),
+                (4, 0, c0x),
+            ],
+        ),
+        mass: mass(g, &p.inertia, p.mass),
+        frame_rate: k.t_a[0],
+    });
+    for (i, u) in v.units.iter().enumerate() {
+        let (th, om) = (3 + 2 * i, 4 + 2 * i);
+        let [su, se] = u.link.mass_centre;
+        let r = u.radius;
+        // link: omega = Omega k, v = (r theta_dot - s_e Omega, (d + s_u) Omega)
+        out.push(LocalBody {
+            l: l_of(
+                g,
+                &[
+                    (2, om, 1.0),
+                    (3, th, r),
+                    (3, om, -se),
+                    (4, om, u.trail + su),
+                ],
+            ),
+            mass: mass(g, &u.link.inertia, u.link.mass),
+            frame_rate: k.omega[i],
+        });
+        // wheel: omega = (0, theta_dot, Omega), v = (r theta_dot, 0, 0)
+        let (a, dm) = (u.wheel.axial_inertia, u.wheel.diametral_inertia);
+        out.push(LocalBody {
+            l: l_of(g, &[(1, th, 1.0), (2, om, 1.0), (3, th, r)]),
+            mass: mass(
+                g,
+                &[[dm, 0.0, 0.0], [0.0, a, 0.0], [0.0, 0.0, dm]],
+                u.wheel.mass,
+            ),
+            frame_rate: k.omega[i],
+        });
+    }
+    out
+}
+
+impl Dynamics {
+    pub fn new(g: &mut Graph, v: &Vehicle, k: &Kinematics, d: &mut TimeDerivative) -> Dynamics {
+        let dim = 3 + 2 * v.n();
+        let mut z = vec![k.t_a[0], k.t_a[1], k.t_a[2]];
+        for i in 0..v.n() {
+            z.push(k.roll[i]);
+            z.push(k.omega[i]);
+        }
+        let zv = Mat::column(&z);
+        let mut dmat = Mat::zeros(g, dim, dim);
+        let mut gamma = Mat::zeros(g, dim, dim);
+        for b in bodies(g, v, k) {
+            let mb = b.l.congruence(g, &b.mass);
+            dmat = dmat.add(g, &mb);
+            let zero = g.zero();
+            let kz = cross(g, [zero, zero, b.frame_rate]);
+            let x = block_diag6(g, &kz, &kz);
+            let local = b.l.mul(g, &zv);
+            let om = [local.get(0, 0), local.get(1, 0), local.get(2, 0)];
+            let wx = cross(g, om);
+            let z3 = Mat::zeros(g, 3, 3);
+            let w = block_diag6(g, &wx, &z3);
+            let mx = b.mass.mul(g, &x);
+            let wm = w.mul(g, &b.mass);
+            let inner = mx.add(g, &wm);
+            let il = inner.mul(g, &b.l);
+            let lt = b.l.transpose();
+            let gb = lt.mul(g, &il);
+            gamma = gamma.add(g, &gb);
+        }
+        let e = &k.e_map;
+        let inertia = e.congruence(g, &dmat);
+        let e_dot = e.derivative(g, d);
+        let ge = gamma.mul(g, e);
+        let de = dmat.mul(g, &e_dot);
+        let f = ge.add(g, &de);
+        let et = e.transpose();
+        let c = et.mul(g, &f).map(g, |g, x| g.neg(x));
+        let z_dot = zv.derivative(g, d);
+        let gz = gamma.mul(g, &zv);
+        let dz = dmat.mul(g, &z_dot);
+        let fz = gz.add(g, &dz);
+        let c_rates = et.mul(g, &fz).map(g, |g, x| g.neg(x));
+        Dynamics {
+            inertia,
+            c,
+            c_rates,
+        }
+    }
+}

@@ -1,0 +1,91 @@
+//! The mechanics of MODEL sections 4 and 5 as expression graphs.
+//!
+//! Structure known at build time keeps the graph small and every division
+//! checked: each wheel unit's joint rates follow from the platform twist
+//! `t_a = [w, v_Cx, v_Cy]` through its own rolling and castor geometry
+//! (invertible at every angle, since r_i and d_i are non-zero), so the only
+//! configuration-dependent inverse is the 3x3 map Tp^-1 = P_a from t_a to the
+//! independent rates, whose determinant vanishes exactly where J_b is singular.
+
+mod dynamics;
+mod kinematics;
+mod twists;
+
+use crate::expr::{Graph, Id, Mat, TimeDerivative};
+use crate::vehicle::Vehicle;
+
+pub use kinematics::Pivot;
+
+/// Every matrix of the model as expressions over `psi` and `theta_dot_a`.
+#[derive(Debug, Clone)]
+pub struct Derivation {
+    /// The expression graph holding everything below.
+    pub graph: Graph,
+    /// The steering-angle symbols psi_1..psi_n.
+    pub psi: Vec<Id>,
+    /// The independent-rate symbols theta_dot_a.
+    pub rates: [Id; 3],
+    /// The one run-time pivot: det P_a, with its scale.
+    pub pivot: Pivot,
+    /// J_a (10).
+    pub j_a: Mat,
+    /// J_b (10).
+    pub j_b: Mat,
+    /// G = J_b^-1 J_a (11).
+    pub g: Mat,
+    /// H (12).
+    pub h: Mat,
+    /// Tp (13).
+    pub tp: Mat,
+    /// Tp_dot (14).
+    pub tp_dot: Mat,
+    /// Sa (29).
+    pub sa: Mat,
+    /// Sb (29).
+    pub sb: Mat,
+    /// T = Sa + Sb G (30).
+    pub t: Mat,
+    /// T_dot (31).
+    pub t_dot: Mat,
+    /// M (20), 6p x 6p.
+    pub m: Mat,
+    /// W (20), 6p x 6p.
+    pub w: Mat,
+    /// I = T^T M T (28).
+    pub inertia: Mat,
+    /// C = -T^T (M T_dot + W M T) (28).
+    pub c: Mat,
+    /// C theta_dot_a (28), 3 x 1.
+    pub c_rates: Mat,
+}
+
+/// Derives every matrix of MODEL sections 4 and 5 for a vehicle.
+pub fn derive(vehicle: &Vehicle) -> Derivation {
+    let mut g = Graph::new();
+    let k = kinematics::Kinematics::new(&mut g, vehicle);
+    let mut d = TimeDerivative::new();
+    let k = k.with_rates(&mut g, &mut d);
+    let tw = twists::Twists::new(&mut g, vehicle, &k, &mut d);
+    let dy = dynamics::Dynamics::new(&mut g, vehicle, &k, &mut d);
+    Derivation {
+        psi: k.psi.clone(),
+        rates: k.rates,
+        pivot: k.pivot,
+        j_a: k.j_a.clone(),
+        j_b: k.j_b.clone(),
+        g: k.g.clone(),
+        h: k.tp.rows_of(1..3),
+        tp: k.tp.clone(),
+        tp_dot: k.tp_dot.clone(),
+        sa: tw.sa,
+        sb: tw.sb,
+        t: tw.t,
+        t_dot: tw.t_dot,
+        m: tw.m,
+        w: tw.w,
+        inertia: dy.inertia,
+        c: dy.c,
+        c_rates: dy.c_rates,
+        graph: g,
+    }
+}
