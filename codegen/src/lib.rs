@@ -1,1 +1,229 @@
+//! wmr-codegen: turns the expression graphs of `wmr-derive` into flat,
+//! allocation-free Rust, and offers the build-script API.
+//!
+//! ```no_run
+//! // build.rs
+//! wmr_codegen::Config::new()
+//!     .vehicle("vehicles/robot.toml")
+//!     .generate()
+//!     .unwrap_or_else(|e| panic!("{e}"));
+//! // lib.rs: include!(concat!(env!("OUT_DIR"), "/vehicles.rs"));
+//! ```
 
+mod emit;
+mod module;
+mod ops;
+mod plan;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use wmr_derive::{Vehicle, VehicleError};
+
+pub use emit::SINGULAR_RATIO;
+pub use module::FunctionStats;
+pub use ops::Ops;
+
+/// A vehicle's generated module: formatted source, op counts and timings.
+#[derive(Debug, Clone)]
+pub struct Module {
+    /// The vehicle's name (the module's name).
+    pub name: String,
+    /// The formatted Rust source of the module's items.
+    pub source: String,
+    /// Op counts per generated function.
+    pub functions: Vec<FunctionStats>,
+    /// Time to derive the expressions.
+    pub derive_time: Duration,
+    /// Time to plan, emit, parse back and format the code.
+    pub emit_time: Duration,
+}
+
+/// Why generation failed.
+#[derive(Debug)]
+pub enum Error {
+    /// A vehicle file is invalid.
+    Vehicle(VehicleError),
+    /// A file could not be read or written.
+    Io(PathBuf, std::io::Error),
+    /// The generator produced something malformed: a bug of the generator.
+    Emit(String, String),
+    /// No vehicle was configured.
+    NoVehicles,
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Vehicle(e) => e.fmt(f),
+            Error::Io(p, e) => write!(f, "{}: {e}", p.display()),
+            Error::Emit(v, e) => write!(f, "generator bug while emitting `{v}`: {e}"),
+            Error::NoVehicles => write!(f, "no vehicle files to generate"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+impl From<VehicleError> for Error {
+    fn from(e: VehicleError) -> Self {
+        Error::Vehicle(e)
+    }
+}
+
+/// Derives and emits one parsed vehicle; `toml` is the file's text, kept in the module.
+pub fn emit_vehicle(vehicle: &Vehicle, toml: &str) -> Result<Module, Error> {
+    let t0 = Instant::now();
+    let d = wmr_derive::mechanics::derive(vehicle);
+    let derive_time = t0.elapsed();
+    let t1 = Instant::now();
+    let (tokens, functions) =
+        module::module(vehicle, &d, toml).map_err(|e| Error::Emit(vehicle.name.clone(), e))?;
+    let file: syn::File =
+        syn::parse2(tokens).map_err(|e| Error::Emit(vehicle.name.clone(), e.to_string()))?;
+    let source = prettyplease::unparse(&file);
+    Ok(Module {
+        name: vehicle.name.clone(),
+        source,
+        functions,
+        derive_time,
+        emit_time: t1.elapsed(),
+    })
+}
+
+/// Reads, derives and emits one vehicle file.
+pub fn emit_file(path: impl AsRef<Path>) -> Result<Module, Error> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io(path.to_path_buf(), e))?;
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("vehicle");
+    let vehicle = Vehicle::from_toml(&text, path, stem)?;
+    emit_vehicle(&vehicle, &text)
+}
+
+/// The build-script API: which vehicles to generate and where.
+#[derive(Debug, Clone, Default)]
+pub struct Config {
+    vehicles: Vec<PathBuf>,
+    out_dir: Option<PathBuf>,
+    rerun: bool,
+}
+
+impl Config {
+    /// A configuration with no vehicles; prints `cargo:rerun-if-changed` lines by default.
+    pub fn new() -> Self {
+        Config {
+            vehicles: vec![],
+            out_dir: None,
+            rerun: true,
+        }
+    }
+
+    /// Adds a vehicle file.
+    pub fn vehicle(mut self, path: impl Into<PathBuf>) -> Self {
+        self.vehicles.push(path.into());
+        self
+    }
+
+    /// Adds every `*.toml` file of a folder (sorted by name); the folder is watched too.
+    pub fn vehicles_in(mut self, dir: impl AsRef<Path>) -> Result<Self, Error> {
+        let dir = dir.as_ref();
+        let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(|e| Error::Io(dir.to_path_buf(), e))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        found.sort();
+        if self.rerun {
+            println!("cargo:rerun-if-changed={}", dir.display());
+        }
+        self.vehicles.extend(found);
+        Ok(self)
+    }
+
+    /// Where to write; defaults to `OUT_DIR`.
+    pub fn out_dir(mut self, dir: impl Into<PathBuf>) -> Self {
+        self.out_dir = Some(dir.into());
+        self
+    }
+
+    /// Whether to print `cargo:rerun-if-changed` for every vehicle file.
+    pub fn rerun_if_changed(mut self, yes: bool) -> Self {
+        self.rerun = yes;
+        self
+    }
+
+    /// Generates `<name>.rs` per vehicle and `vehicles.rs`, which declares one module per
+    /// vehicle and the index functions `NAMES`, `source(name)`, `model(name)`.
+    pub fn generate(self) -> Result<Vec<Module>, Error> {
+        if self.vehicles.is_empty() {
+            return Err(Error::NoVehicles);
+        }
+        let out = match self
+            .out_dir
+            .clone()
+            .or_else(|| std::env::var_os("OUT_DIR").map(PathBuf::from))
+        {
+            Some(d) => d,
+            None => {
+                return Err(Error::Io(
+                    PathBuf::from("OUT_DIR"),
+                    std::io::Error::other("OUT_DIR is not set; call out_dir()"),
+                ))
+            }
+        };
+        let mut modules = vec![];
+        for path in &self.vehicles {
+            if self.rerun {
+                println!("cargo:rerun-if-changed={}", path.display());
+            }
+            modules.push(emit_file(path)?);
+        }
+        for m in &modules {
+            let p = out.join(format!("{}.rs", m.name));
+            write_if_changed(&p, &m.source)?;
+        }
+        write_if_changed(&out.join("vehicles.rs"), &index(&modules))?;
+        Ok(modules)
+    }
+}
+
+fn write_if_changed(path: &Path, text: &str) -> Result<(), Error> {
+    if std::fs::read_to_string(path).is_ok_and(|old| old == text) {
+        return Ok(());
+    }
+    std::fs::write(path, text).map_err(|e| Error::Io(path.to_path_buf(), e))
+}
+
+/// The index file: one `pub mod` per vehicle and lookups by name.
+fn index(modules: &[Module]) -> String {
+    let mut s =
+        String::from("// Generated by wmr-codegen from the vehicle files; do not edit.\n\n");
+    for m in modules {
+        s += &format!(
+            "#[doc = \"The `{0}` vehicle, generated from its vehicle file.\"]\npub mod {0} {{\n    include!(concat!(env!(\"OUT_DIR\"), \"/{0}.rs\"));\n}}\n\n",
+            m.name
+        );
+    }
+    let names: Vec<String> = modules.iter().map(|m| format!("\"{}\"", m.name)).collect();
+    s += &format!(
+        "/// Names of the generated vehicles.\npub const NAMES: &[&str] = &[{}];\n\n",
+        names.join(", ")
+    );
+    s += "/// The vehicle file a generated model came from.\npub fn source(name: &str) -> Option<&'static str> {\n    match name {\n";
+    for m in modules {
+        s += &format!("        \"{0}\" => Some({0}::SOURCE),\n", m.name);
+    }
+    s += "        _ => None,\n    }\n}\n\n/// A generated model by name.\npub fn model(name: &str) -> Option<Box<dyn wmr_model::Model>> {\n    match name {\n";
+    for m in modules {
+        s += &format!(
+            "        \"{0}\" => Some(Box::new({0}::Model::new())),\n",
+            m.name
+        );
+    }
+    s += "        _ => None,\n    }\n}\n";
+    s
+}

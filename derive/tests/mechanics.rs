@@ -43,7 +43,7 @@ fn states(n: usize, count: usize, seed: u64) -> Vec<State> {
     let mut rng = StdRng::seed_from_u64(seed);
     (0..count)
         .map(|_| State {
-            psi: (0..n).map(|_| rng.gen_range(-3.14159..3.14159)).collect(),
+            psi: (0..n).map(|_| rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI)).collect(),
             rates: [0; 3].map(|_| rng.gen_range(-5.0..5.0)),
         })
         .collect()

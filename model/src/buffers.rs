@@ -48,6 +48,23 @@ impl Evaluation {
             c_rates: Vector3::zeros(),
         }
     }
+
+    /// The number of wheel units these buffers are sized for.
+    pub fn units(&self) -> usize {
+        self.j_a.nrows() / 2 + 1
+    }
+
+    /// True when every buffer has the shape a vehicle of n units needs.
+    pub fn fits(&self, units: usize) -> bool {
+        let m = 2 * units - 2;
+        let p = 2 * units + 1;
+        self.j_a.shape() == (m, 3)
+            && self.j_b.shape() == (m, m)
+            && self.g.shape() == (m, 3)
+            && self.h.shape() == (2, 3)
+            && self.t.shape() == (6 * p, 3)
+            && self.t_dot.shape() == (6 * p, 3)
+    }
 }
 
 /// What one forward-dynamics step needs (eq. 11, 13, 28).
@@ -72,5 +89,15 @@ impl DynamicsTerms {
             i: Matrix3::zeros(),
             c_rates: Vector3::zeros(),
         }
+    }
+
+    /// The number of wheel units these buffers are sized for.
+    pub fn units(&self) -> usize {
+        self.g.nrows() / 2 + 1
+    }
+
+    /// True when the buffers have the shape a vehicle of n units needs.
+    pub fn fits(&self, units: usize) -> bool {
+        self.g.shape() == (2 * units - 2, 3)
     }
 }

@@ -50,7 +50,7 @@ impl Joint {
     pub const fn from_canonical(index: usize) -> Self {
         Joint {
             unit: index / 2,
-            kind: if index % 2 == 0 {
+            kind: if index.is_multiple_of(2) {
                 JointKind::Drive
             } else {
                 JointKind::Steer

@@ -81,6 +81,12 @@ impl Graph {
         &self.nodes[id.index()]
     }
 
+    /// The id of the node at a position (ids are dense, 0..len).
+    pub fn id_at(&self, index: usize) -> Id {
+        assert!(index < self.nodes.len(), "no node at {index}");
+        Id(index as u32)
+    }
+
     /// Number of distinct nodes.
     pub fn len(&self) -> usize {
         self.nodes.len()

@@ -12,6 +12,8 @@ pub struct Pivot {
     pub det: Id,
     /// The product of the squared row norms of P_a (Hadamard: det^2 <= scale_sq).
     pub scale_sq: Id,
+    /// 1 / det P_a: the one division, computed only after the check.
+    pub recip: Id,
 }
 
 /// One unit's angle: cos psi_i and sin psi_i.
@@ -144,8 +146,7 @@ impl Kinematics {
             })
             .collect();
         let scale_sq = g.product(&norms);
-        let inv = g.recip(det);
-        let inv_det = g.bind("inv_det", inv);
+        let inv_det = g.recip(det);
         let mut tp = Mat::zeros(g, 3, 3);
         for i in 0..3 {
             for j in 0..3 {
@@ -236,7 +237,11 @@ impl Kinematics {
             rates,
             trig,
             independent,
-            pivot: Pivot { det, scale_sq },
+            pivot: Pivot {
+                det,
+                scale_sq,
+                recip: inv_det,
+            },
             tp,
             tp_dot: zero3,
             t_a,

@@ -1,0 +1,107 @@
+//! Common-subexpression elimination: which nodes of a function become `let`s.
+//!
+//! Every node reachable from a function's outputs that is used more than once
+//! (or is a bound symbol, or a guarded pivot) becomes one `let` temporary;
+//! the rest are inlined where they are used. Lets are emitted in node-id
+//! order, which is topological and deterministic.
+
+use std::collections::BTreeSet;
+
+use wmr_derive::expr::{Graph, Id, Node};
+
+/// A division the generated code may perform only after checking its pivot.
+#[derive(Debug, Clone, Copy)]
+pub struct Guard {
+    /// The `Recip` node.
+    pub recip: Id,
+    /// The pivot it inverts.
+    pub pivot: Id,
+    /// The squared scale the pivot is measured against.
+    pub scale_sq: Id,
+}
+
+/// The let-plan of one function.
+pub struct Plan {
+    /// Use counts by node index (0 for unreachable nodes).
+    pub uses: Vec<u32>,
+    /// Nodes emitted as `let`s, in id order.
+    pub lets: BTreeSet<Id>,
+    /// Guards whose division is reachable.
+    pub guards: Vec<Guard>,
+}
+
+impl Plan {
+    /// Plans a function with these outputs.
+    pub fn new(g: &Graph, roots: &[Id], guards: &[Guard]) -> Result<Plan, String> {
+        let mut uses = vec![0u32; g.len()];
+        let mut seen = vec![false; g.len()];
+        let mut stack: Vec<Id> = Vec::new();
+        for &r in roots {
+            uses[r.index()] += 1;
+            stack.push(r);
+        }
+        let mut active: Vec<Guard> = Vec::new();
+        while let Some(x) = stack.pop() {
+            if seen[x.index()] {
+                continue;
+            }
+            seen[x.index()] = true;
+            let mut kids: Vec<Id> = g.children(x).to_vec();
+            if let Node::Symbol(s) = g.node(x) {
+                kids.extend(g.definition(*s));
+            }
+            if let Node::Recip(_) = g.node(x) {
+                match guards.iter().find(|gd| gd.recip == x) {
+                    Some(gd) => {
+                        active.push(*gd);
+                        // The check reads the pivot and the scale.
+                        kids.push(gd.pivot);
+                        kids.push(gd.scale_sq);
+                    }
+                    None => {
+                        return Err(format!(
+                            "division by node {} without a run-time check",
+                            x.index()
+                        ))
+                    }
+                }
+            }
+            for k in kids {
+                uses[k.index()] += 1;
+                stack.push(k);
+            }
+        }
+        let mut lets = BTreeSet::new();
+        for (i, &u) in uses.iter().enumerate() {
+            if u == 0 {
+                continue;
+            }
+            let id = node_id(g, i);
+            let compound = matches!(g.node(id), Node::Sum(_) | Node::Product(_) | Node::Recip(_));
+            let bound = matches!(g.node(id), Node::Symbol(s) if g.definition(*s).is_some());
+            if (compound && u >= 2) || bound {
+                lets.insert(id);
+            }
+        }
+        for gd in &active {
+            lets.insert(gd.recip);
+            for x in [gd.pivot, gd.scale_sq] {
+                if matches!(g.node(x), Node::Sum(_) | Node::Product(_) | Node::Recip(_)) {
+                    lets.insert(x);
+                }
+            }
+        }
+        active.sort_by_key(|gd| gd.recip);
+        active.dedup_by_key(|gd| gd.recip);
+        Ok(Plan {
+            uses,
+            lets,
+            guards: active,
+        })
+    }
+}
+
+/// The id of the node at an index (ids are dense).
+fn node_id(g: &Graph, index: usize) -> Id {
+    g.id_at(index)
+}
