@@ -1,0 +1,72 @@
+//! The generated source of every bundled vehicle, reviewed as snapshots, and
+//! generation is deterministic.
+
+use std::path::PathBuf;
+
+fn vehicle_files() -> Vec<PathBuf> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../vehicles");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 3, "the bundled vehicles are found");
+    files
+}
+
+#[test]
+fn generated_source_of_every_bundled_vehicle() {
+    for f in vehicle_files() {
+        let m = wmr_codegen::emit_file(&f).unwrap();
+        println!("{}: {} lines", m.name, m.source.lines().count());
+        insta::assert_snapshot!(m.name.clone(), m.source);
+    }
+}
+
+#[test]
+fn generation_is_deterministic() {
+    for f in vehicle_files() {
+        let a = wmr_codegen::emit_file(&f).unwrap();
+        let b = wmr_codegen::emit_file(&f).unwrap();
+        assert_eq!(a.source, b.source, "{}: two runs differ", f.display());
+        assert_eq!(a.functions, b.functions);
+    }
+}
+
+#[test]
+fn config_writes_modules_and_index() {
+    let out = std::env::temp_dir().join(format!("wmr-codegen-test-{}", std::process::id()));
+    std::fs::create_dir_all(&out).unwrap();
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/../vehicles/paper.toml");
+    let modules = wmr_codegen::Config::new()
+        .rerun_if_changed(false)
+        .vehicle(paper)
+        .out_dir(&out)
+        .generate()
+        .unwrap();
+    assert_eq!(modules.len(), 1);
+    let written = std::fs::read_to_string(out.join("paper.rs")).unwrap();
+    assert_eq!(written, modules[0].source);
+    let index = std::fs::read_to_string(out.join("vehicles.rs")).unwrap();
+    assert!(index.contains("pub mod paper"));
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn a_broken_vehicle_is_an_error_value_with_its_diagnostics() {
+    let dir = std::env::temp_dir().join(format!("wmr-codegen-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = include_str!("../../vehicles/paper.toml").replacen("radius = 0.1", "radius = 0.0", 1);
+    let f = dir.join("bad.toml");
+    std::fs::write(&f, text).unwrap();
+    let e = wmr_codegen::Config::new()
+        .rerun_if_changed(false)
+        .vehicle(&f)
+        .out_dir(&dir)
+        .generate()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bad.toml") && e.contains("unit[0].radius") && e.contains("> 0"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

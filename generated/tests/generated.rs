@@ -1,0 +1,146 @@
+//! The compiled generated code against the expression graph it came from
+//! (emission and CSE preserve values), and where it reports `Singular`.
+
+use nalgebra::{DMatrix, SMatrix};
+use rand::{rngs::StdRng, Rng, SeedableRng};
+use std::f64::consts::PI;
+use wmr_derive::expr::Mat;
+use wmr_derive::mechanics::derive;
+use wmr_derive::Vehicle;
+use wmr_generated::paper;
+
+fn vehicle(name: &str) -> Vehicle {
+    let path = format!("vehicles/{name}.toml");
+    Vehicle::from_toml(wmr_generated::source(name).unwrap(), path.as_ref(), name).unwrap()
+}
+
+fn rel<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &DMatrix<f64>) -> f64 {
+    let a = DMatrix::from_fn(R, C, |i, j| a[(i, j)]);
+    (&a - b).amax() / a.amax().max(b.amax()).max(1e-300)
+}
+
+#[test]
+fn emitted_code_evaluates_to_the_graph_values() {
+    let v = vehicle("paper");
+    let d = derive(&v);
+    let mut rng = StdRng::seed_from_u64(11);
+    let mut worst: f64 = 0.0;
+    let mut checked = 0;
+    for _ in 0..2000 {
+        let psi: [f64; 4] = [0; 4].map(|_| rng.gen_range(-PI..PI));
+        let rates: [f64; 3] = [0; 3].map(|_| rng.gen_range(-5.0..5.0));
+        let Ok(all) = paper::evaluate_all(&psi, &rates) else { continue };
+        let mut inputs = psi.to_vec();
+        inputs.extend_from_slice(&rates);
+        let vals = d.graph.evaluate(&inputs);
+        let num = |m: &Mat| DMatrix::from_fn(m.rows(), m.cols(), |i, j| vals.get(m.get(i, j)));
+        for e in [
+            rel(&all.j_a, &num(&d.j_a)),
+            rel(&all.j_b, &num(&d.j_b)),
+            rel(&all.g, &num(&d.g)),
+            rel(&all.h, &num(&d.h)),
+            rel(&all.tp, &num(&d.tp)),
+            rel(&all.tp_dot, &num(&d.tp_dot)),
+            rel(&all.t, &num(&d.t)),
+            rel(&all.t_dot, &num(&d.t_dot)),
+            rel(&all.inertia, &num(&d.inertia)),
+            rel(&all.c, &num(&d.c)),
+            rel(&all.c_rates, &num(&d.c_rates)),
+        ] {
+            worst = worst.max(e);
+        }
+        // The single-purpose functions agree with the fused one bit for bit or to round-off.
+        let (i, cr) = paper::inertia_and_c_rates(&psi, &rates).unwrap();
+        let dy = paper::dynamics(&psi, &rates).unwrap();
+        worst = worst.max(rel(&i, &num(&d.inertia))).max(rel(&cr, &num(&d.c_rates)));
+        worst = worst.max(rel(&dy.g, &num(&d.g))).max(rel(&dy.tp, &num(&d.tp)));
+        worst = worst.max(rel(&paper::g(&psi).unwrap(), &num(&d.g)));
+        worst = worst.max(rel(&paper::t_dot(&psi, &rates).unwrap(), &num(&d.t_dot)));
+        checked += 1;
+    }
+    println!("paper: {checked} states, worst generated-vs-graph difference {worst:.2e}");
+    assert!(checked > 1900);
+    // Both evaluate the same operations in a different association order: round-off only.
+    assert!(worst < 1e-12, "{worst}");
+}
+
+fn cond(m: &SMatrix<f64, 6, 6>) -> f64 {
+    let sv = DMatrix::from_fn(6, 6, |i, j| m[(i, j)]).singular_values();
+    sv.max() / sv.min()
+}
+
+#[test]
+fn singular_is_reported_only_where_j_b_is_singular() {
+    let mut rng = StdRng::seed_from_u64(12);
+    let (mut reported, mut worst_cond_ok): (usize, f64) = (0, 0.0);
+    for _ in 0..20000 {
+        let psi: [f64; 4] = [0; 4].map(|_| rng.gen_range(-PI..PI));
+        let k = cond(&paper::j_b(&psi));
+        match paper::g(&psi) {
+            Ok(g) => {
+                assert!(g.iter().all(|x| x.is_finite()));
+                worst_cond_ok = worst_cond_ok.max(k);
+            }
+            Err(s) => {
+                reported += 1;
+                assert!(k >= 1e8, "Singular at cond(J_b) = {k:e}: {s}");
+            }
+        }
+    }
+    println!("20000 random states: {reported} reported Singular; largest cond(J_b) accepted {worst_cond_ok:.2e}");
+}
+
+/// det J_b as a function of psi_3 with the others fixed (independent of the generated pivot).
+fn det_jb(psi: [f64; 4]) -> f64 {
+    let m = paper::j_b(&psi);
+    DMatrix::from_fn(6, 6, |i, j| m[(i, j)]).determinant()
+}
+
+#[test]
+fn singular_is_reported_at_singular_configurations() {
+    let mut rng = StdRng::seed_from_u64(13);
+    let mut found = 0;
+    while found < 50 {
+        let mut psi: [f64; 4] = [0; 4].map(|_| rng.gen_range(-PI..PI));
+        // Find a sign change of det J_b over psi_3, then bisect to the root.
+        let grid: Vec<f64> = (0..=64).map(|k| -PI + 2.0 * PI * k as f64 / 64.0).collect();
+        let Some(w) = grid.windows(2).find(|w| {
+            let (mut a, mut b) = (psi, psi);
+            a[2] = w[0];
+            b[2] = w[1];
+            det_jb(a) * det_jb(b) < 0.0
+        }) else {
+            continue;
+        };
+        let (mut lo, mut hi) = (w[0], w[1]);
+        let f = |x: f64, mut p: [f64; 4]| {
+            p[2] = x;
+            det_jb(p)
+        };
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if f(lo, psi) * f(mid, psi) <= 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        psi[2] = 0.5 * (lo + hi);
+        // Approaching the singularity: accepted while cond(J_b) < 1e8.
+        for e in 1..=14 {
+            let mut near = psi;
+            near[2] += 10f64.powi(-e);
+            if cond(&paper::j_b(&near)) < 1e8 {
+                assert!(paper::g(&near).is_ok(), "Singular at offset 1e-{e} with cond below 1e8");
+            }
+        }
+        let k = cond(&paper::j_b(&psi));
+        let e = paper::g(&psi).expect_err("a singular J_b is reported");
+        assert!(e.ratio() < 1e-12 && k > 1e12, "ratio {}, cond {k:e}", e.ratio());
+        assert!(paper::dynamics(&psi, &[1.0, 2.0, 3.0]).is_err());
+        assert!(paper::evaluate_all(&psi, &[1.0, 2.0, 3.0]).is_err());
+        found += 1;
+    }
+    // NaN input: an error, not NaN.
+    assert!(paper::g(&[f64::NAN, 0.0, 0.0, 0.0]).is_err());
+}
