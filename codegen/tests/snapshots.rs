@@ -57,7 +57,8 @@ fn config_writes_modules_and_index() {
 fn a_broken_vehicle_is_an_error_value_with_its_diagnostics() {
     let dir = std::env::temp_dir().join(format!("wmr-codegen-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let text = include_str!("../../vehicles/paper.toml").replacen("radius = 0.1", "radius = 0.0", 1);
+    let text =
+        include_str!("../../vehicles/paper.toml").replacen("radius = 0.1", "radius = 0.0", 1);
     let f = dir.join("bad.toml");
     std::fs::write(&f, text).unwrap();
     let e = wmr_codegen::Config::new()
@@ -67,6 +68,9 @@ fn a_broken_vehicle_is_an_error_value_with_its_diagnostics() {
         .generate()
         .unwrap_err()
         .to_string();
-    assert!(e.contains("bad.toml") && e.contains("unit[0].radius") && e.contains("> 0"), "{e}");
+    assert!(
+        e.contains("bad.toml") && e.contains("unit[0].radius") && e.contains("> 0"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

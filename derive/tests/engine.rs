@@ -31,7 +31,11 @@ fn canonical_forms_identify_equal_expressions() {
     let b = g.mul(three, x);
     assert_eq!(g.add(a, b), g.mul(five, x), "like terms are collected");
     assert_eq!(g.add(two, three), five, "constants fold");
-    assert_eq!(g.mul(two, three), g.constant(6.0), "constants fold in products");
+    assert_eq!(
+        g.mul(two, three),
+        g.constant(6.0),
+        "constants fold in products"
+    );
     let r = g.div(x, x);
     assert_eq!(r, one, "x / x = 1");
     let before = g.len();
@@ -92,9 +96,14 @@ fn derivatives_match_central_differences() {
         let exact = g.evaluate(&at).get(d);
         let err = (fd - exact).abs() / (1.0 + exact.abs());
         worst = worst.max(err);
-        assert!(err < 1e-6, "d/dq{which}: exact {exact}, finite difference {fd}");
+        assert!(
+            err < 1e-6,
+            "d/dq{which}: exact {exact}, finite difference {fd}"
+        );
     }
-    println!("200 random expressions: worst derivative error against central differences {worst:.2e}");
+    println!(
+        "200 random expressions: worst derivative error against central differences {worst:.2e}"
+    );
 }
 
 #[test]
@@ -118,7 +127,10 @@ fn total_derivative_follows_the_rates_and_the_bound_symbols() {
         let v = g.evaluate(&[psi, rate]);
         let expected = (psi.cos().powi(2) - psi.sin().powi(2)) * 2.0 * rate * rate;
         assert!((v.get(df) - expected).abs() < 1e-14 * (1.0 + expected.abs()));
-        assert!((v.get(u) - psi.sin() * psi.cos()).abs() < 1e-15, "bound symbols take their definitions");
+        assert!(
+            (v.get(u) - psi.sin() * psi.cos()).abs() < 1e-15,
+            "bound symbols take their definitions"
+        );
     }
     // A seeded derivative overrides the chain rule.
     let mut d2 = TimeDerivative::new();

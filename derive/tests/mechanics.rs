@@ -43,7 +43,9 @@ fn states(n: usize, count: usize, seed: u64) -> Vec<State> {
     let mut rng = StdRng::seed_from_u64(seed);
     (0..count)
         .map(|_| State {
-            psi: (0..n).map(|_| rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI)).collect(),
+            psi: (0..n)
+                .map(|_| rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI))
+                .collect(),
             rates: [0; 3].map(|_| rng.gen_range(-5.0..5.0)),
         })
         .collect()
@@ -140,5 +142,57 @@ fn inertia_and_c_match_their_definitions() {
             v.name
         );
         assert!(wi < TOL && wc < TOL && wr < TOL && wg < TOL, "{}", v.name);
+    }
+}
+
+#[test]
+fn wheels_roll_without_slip_and_inertia_is_positive_definite() {
+    for v in vehicles() {
+        let d = derive(&v);
+        let n = v.n();
+        let mut worst: f64 = 0.0;
+        let mut min_eig = f64::INFINITY;
+        for s in states(n, 300, 3) {
+            let Some(vals) = values(&d, &s) else { continue };
+            let t = num(&d.graph, &vals, &d.t);
+            let g = num(&d.graph, &vals, &d.g);
+            let rates = nalgebra::DVector::from_column_slice(&s.rates);
+            let tw = &t * &rates;
+            let gb = &g * &rates;
+            let mut dep = 0;
+            for i in 0..n {
+                // theta_dot_i: independent, or the next dependent row of G in canonical order.
+                let drive = wmr_model::Joint::drive(i);
+                let th = match v.independent.iter().position(|j| *j == drive) {
+                    Some(k) => s.rates[k],
+                    None => {
+                        dep += 1;
+                        gb[dep - 1]
+                    }
+                };
+                if !v.independent.contains(&wmr_model::Joint::steer(i)) {
+                    dep += 1;
+                }
+                // A T = 0: the wheel centre moves with r theta_dot u, nothing along the axle.
+                let (sn, cs) = s.psi[i].sin_cos();
+                let b = 6 * (2 * i + 2);
+                let vx = tw[b + 3];
+                let vy = tw[b + 4];
+                let scale = tw.amax().max(1.0);
+                worst = worst.max((vx - v.units[i].radius * th * cs).abs() / scale);
+                worst = worst.max((vy - v.units[i].radius * th * sn).abs() / scale);
+                worst = worst.max((-sn * vx + cs * vy).abs() / scale);
+            }
+            let i = num(&d.graph, &vals, &d.inertia);
+            assert_eq!(i, i.transpose(), "I is symmetric by construction");
+            let e = i.symmetric_eigenvalues();
+            min_eig = min_eig.min(e.min() / e.max());
+        }
+        println!(
+            "{}: worst slip {worst:.2e}, smallest eigenvalue ratio of I {min_eig:.2e}",
+            v.name
+        );
+        assert!(worst < 1e-12, "{}: {worst}", v.name);
+        assert!(min_eig > 0.0, "{}: I not positive definite", v.name);
     }
 }

@@ -30,19 +30,50 @@ fn the_paper_vehicle_is_valid() {
 #[test]
 fn each_rule_names_its_field_and_line() {
     let cases: Vec<(String, &str, &str, Option<&str>)> = vec![
-        (broken("radius = 0.1", "radius = -0.1"), "unit[0].radius", "must be > 0", Some("radius = -0.1")),
-        (broken("trail = 0.05", "trail = 0.0"), "unit[0].trail", "steering rate drops out", Some("trail = 0.0")),
-        (broken("mass = 5.0", "mass = 0.0"), "platform.mass", "must be > 0", Some("mass = 0.0")),
-        (broken("mass = 5.0", "mass = nan"), "platform.mass", "finite", Some("mass = nan")),
-        (broken("mass = 5.0", "mass = inf"), "platform.mass", "finite", Some("mass = inf")),
         (
-            broken("[[0.2667, 0.0, 0.0], [0.0, 0.2667, 0.0]", "[[0.2667, 0.1, 0.0], [0.0, 0.2667, 0.0]"),
+            broken("radius = 0.1", "radius = -0.1"),
+            "unit[0].radius",
+            "must be > 0",
+            Some("radius = -0.1"),
+        ),
+        (
+            broken("trail = 0.05", "trail = 0.0"),
+            "unit[0].trail",
+            "steering rate drops out",
+            Some("trail = 0.0"),
+        ),
+        (
+            broken("mass = 5.0", "mass = 0.0"),
+            "platform.mass",
+            "must be > 0",
+            Some("mass = 0.0"),
+        ),
+        (
+            broken("mass = 5.0", "mass = nan"),
+            "platform.mass",
+            "finite",
+            Some("mass = nan"),
+        ),
+        (
+            broken("mass = 5.0", "mass = inf"),
+            "platform.mass",
+            "finite",
+            Some("mass = inf"),
+        ),
+        (
+            broken(
+                "[[0.2667, 0.0, 0.0], [0.0, 0.2667, 0.0]",
+                "[[0.2667, 0.1, 0.0], [0.0, 0.2667, 0.0]",
+            ),
             "platform.inertia",
             "symmetric",
             Some("[[0.2667, 0.1"),
         ),
         (
-            broken("[[0.2667, 0.0, 0.0], [0.0, 0.2667, 0.0]", "[[-0.2667, 0.0, 0.0], [0.0, 0.2667, 0.0]"),
+            broken(
+                "[[0.2667, 0.0, 0.0], [0.0, 0.2667, 0.0]",
+                "[[-0.2667, 0.0, 0.0], [0.0, 0.2667, 0.0]",
+            ),
             "platform.inertia",
             "positive definite",
             Some("[[-0.2667"),
@@ -54,24 +85,38 @@ fn each_rule_names_its_field_and_line() {
             None,
         ),
         (
-            broken("\"theta_1\", \"theta_2\", \"psi_3\"", "\"theta_1\", \"theta_1\", \"psi_3\""),
+            broken(
+                "\"theta_1\", \"theta_2\", \"psi_3\"",
+                "\"theta_1\", \"theta_1\", \"psi_3\"",
+            ),
             "independent[1]",
             "listed twice",
             Some("independent ="),
         ),
         (
-            broken("\"theta_1\", \"theta_2\", \"psi_3\"", "\"theta_1\", \"theta_9\", \"psi_3\""),
+            broken(
+                "\"theta_1\", \"theta_2\", \"psi_3\"",
+                "\"theta_1\", \"theta_9\", \"psi_3\"",
+            ),
             "independent[1]",
             "no joint of this vehicle",
             Some("independent ="),
         ),
         (
-            broken("\"theta_1\", \"theta_2\", \"psi_3\"", "\"theta_1\", \"theta_2\""),
+            broken(
+                "\"theta_1\", \"theta_2\", \"psi_3\"",
+                "\"theta_1\", \"theta_2\"",
+            ),
             "independent",
             "exactly 3",
             Some("independent ="),
         ),
-        (broken("drive_damping = 0.0", "drive_damping = -1.0"), "unit[0].drive_damping", ">= 0", Some("drive_damping = -1.0")),
+        (
+            broken("drive_damping = 0.0", "drive_damping = -1.0"),
+            "unit[0].drive_damping",
+            ">= 0",
+            Some("drive_damping = -1.0"),
+        ),
     ];
     for (text, field, what, line_at) in cases {
         let e = parse(&text).expect_err(field);
@@ -80,7 +125,10 @@ fn each_rule_names_its_field_and_line() {
         assert!(e.contains(what), "{e}");
         if let Some(needle) = line_at {
             let line = line_of(&text, needle);
-            assert!(e.contains(&format!("broken.toml:{line}:")), "expected line {line}: {e}");
+            assert!(
+                e.contains(&format!("broken.toml:{line}:")),
+                "expected line {line}: {e}"
+            );
         }
     }
 }
@@ -90,7 +138,10 @@ fn unknown_and_missing_keys_are_reported_with_their_line() {
     let text = broken("trail = 0.05", "trail = 0.05\ntrial = 0.05");
     let e = parse(&text).unwrap_err();
     assert!(e.contains("unknown field `trial`"), "{e}");
-    assert!(e.contains(&format!(":{}:", line_of(&text, "trial ="))), "{e}");
+    assert!(
+        e.contains(&format!(":{}:", line_of(&text, "trial ="))),
+        "{e}"
+    );
     let e = parse(&broken("radius = 0.1\n", "")).unwrap_err();
     assert!(e.contains("missing field `radius`"), "{e}");
 }
@@ -99,10 +150,21 @@ fn unknown_and_missing_keys_are_reported_with_their_line() {
 fn an_independent_set_singular_everywhere_is_refused() {
     // Three drive joints of units whose steering axes meet the platform at C: each
     // drive rate is then u_i . v_C / r, blind to w, so no three of them fix t_a.
-    let mut text = PAPER.replacen("\"theta_1\", \"theta_2\", \"psi_3\"", "\"theta_1\", \"theta_2\", \"theta_3\"", 1);
-    for axis in ["axis = [-0.4, 0.4]", "axis = [-0.4, -0.4]", "axis = [0.4, 0.4]"] {
+    let mut text = PAPER.replacen(
+        "\"theta_1\", \"theta_2\", \"psi_3\"",
+        "\"theta_1\", \"theta_2\", \"theta_3\"",
+        1,
+    );
+    for axis in [
+        "axis = [-0.4, 0.4]",
+        "axis = [-0.4, -0.4]",
+        "axis = [0.4, 0.4]",
+    ] {
         text = text.replacen(axis, "axis = [0.0, 0.0]", 1);
     }
     let e = parse(&text).unwrap_err();
-    assert!(e.contains("field `independent`") && e.contains("singular at every"), "{e}");
+    assert!(
+        e.contains("field `independent`") && e.contains("singular at every"),
+        "{e}"
+    );
 }

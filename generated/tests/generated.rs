@@ -29,7 +29,9 @@ fn emitted_code_evaluates_to_the_graph_values() {
     for _ in 0..2000 {
         let psi: [f64; 4] = [0; 4].map(|_| rng.gen_range(-PI..PI));
         let rates: [f64; 3] = [0; 3].map(|_| rng.gen_range(-5.0..5.0));
-        let Ok(all) = paper::evaluate_all(&psi, &rates) else { continue };
+        let Ok(all) = paper::evaluate_all(&psi, &rates) else {
+            continue;
+        };
         let mut inputs = psi.to_vec();
         inputs.extend_from_slice(&rates);
         let vals = d.graph.evaluate(&inputs);
@@ -52,8 +54,12 @@ fn emitted_code_evaluates_to_the_graph_values() {
         // The single-purpose functions agree with the fused one bit for bit or to round-off.
         let (i, cr) = paper::inertia_and_c_rates(&psi, &rates).unwrap();
         let dy = paper::dynamics(&psi, &rates).unwrap();
-        worst = worst.max(rel(&i, &num(&d.inertia))).max(rel(&cr, &num(&d.c_rates)));
-        worst = worst.max(rel(&dy.g, &num(&d.g))).max(rel(&dy.tp, &num(&d.tp)));
+        worst = worst
+            .max(rel(&i, &num(&d.inertia)))
+            .max(rel(&cr, &num(&d.c_rates)));
+        worst = worst
+            .max(rel(&dy.g, &num(&d.g)))
+            .max(rel(&dy.tp, &num(&d.tp)));
         worst = worst.max(rel(&paper::g(&psi).unwrap(), &num(&d.g)));
         worst = worst.max(rel(&paper::t_dot(&psi, &rates).unwrap(), &num(&d.t_dot)));
         checked += 1;
@@ -131,12 +137,19 @@ fn singular_is_reported_at_singular_configurations() {
             let mut near = psi;
             near[2] += 10f64.powi(-e);
             if cond(&paper::j_b(&near)) < 1e8 {
-                assert!(paper::g(&near).is_ok(), "Singular at offset 1e-{e} with cond below 1e8");
+                assert!(
+                    paper::g(&near).is_ok(),
+                    "Singular at offset 1e-{e} with cond below 1e8"
+                );
             }
         }
         let k = cond(&paper::j_b(&psi));
         let e = paper::g(&psi).expect_err("a singular J_b is reported");
-        assert!(e.ratio() < 1e-12 && k > 1e12, "ratio {}, cond {k:e}", e.ratio());
+        assert!(
+            e.ratio() < 1e-12 && k > 1e12,
+            "ratio {}, cond {k:e}",
+            e.ratio()
+        );
         assert!(paper::dynamics(&psi, &[1.0, 2.0, 3.0]).is_err());
         assert!(paper::evaluate_all(&psi, &[1.0, 2.0, 3.0]).is_err());
         found += 1;
