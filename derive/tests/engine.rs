@@ -139,3 +139,28 @@ fn total_derivative_follows_the_rates_and_the_bound_symbols() {
     let df2 = d2.of(&mut g, f);
     assert_eq!(g.evaluate(&[0.1, 2.0]).get(df2), 14.0);
 }
+
+#[test]
+fn sine_squared_beside_cosine_squared_folds() {
+    let mut g = Graph::new();
+    let p = g.symbol("psi");
+    let x = g.symbol("x");
+    let s = g.sin(p);
+    let c = g.cos(p);
+    let three = g.constant(3.0);
+    let two = g.constant(2.0);
+    let ccx = g.product(&[three, c, c, x]);
+    let ssx = g.product(&[two, s, s, x]);
+    let folded = g.add(ccx, ssx);
+    // 3 c^2 x + 2 s^2 x = 2 x + c^2 x
+    let cc = g.product(&[c, c, x]);
+    let tx = g.mul(two, x);
+    assert_eq!(folded, g.add(tx, cc));
+    let ss = g.mul(s, s);
+    let cc1 = g.mul(c, c);
+    let one = g.one();
+    assert_eq!(g.add(ss, cc1), one, "sin^2 + cos^2 = 1");
+    let v = g.evaluate(&[0.7, 1.3]);
+    let expected = 3.0 * 0.7f64.cos().powi(2) * 1.3 + 2.0 * 0.7f64.sin().powi(2) * 1.3;
+    assert!((v.get(folded) - expected).abs() < 1e-15);
+}

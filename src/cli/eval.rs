@@ -1,10 +1,256 @@
-//! `wmr eval`.
+//! `wmr eval`: the model on JSON lines from standard input (MODEL section 9).
+//!
+//! Each input line `{"psi": [n numbers], "rates": [3 numbers]}` gives one output
+//! line with J_a, J_b, G, H, Tp, Tp_dot, T, T_dot, I, C (arrays of rows),
+//! `C_rates` and `cond_Jb`, or `{"error": "..."}` when the line cannot be
+//! evaluated; the stream goes on either way. Blank lines are skipped.
+
+use std::io::{self, BufRead, Write};
+
+use nalgebra::{DMatrix, Dim, Matrix, RawStorage};
+use serde::Serialize;
+use serde_json::Value;
+use wmr_model::{Evaluation, Model, ModelError};
+
+use crate::backend::{load, Backend};
+use crate::reference::kinematics::condition_number;
+use crate::reference::COND_LIMIT;
 
 /// Arguments of `wmr eval`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// A bundled vehicle's name (e.g. `paper`) or the path of a vehicle file.
+    pub vehicle: String,
+    /// Which implementation evaluates the model.
+    #[arg(long, value_enum, default_value_t = Backend::Generated)]
+    pub backend: Backend,
+}
 
-/// Runs `wmr eval`.
-pub fn run(_args: Args) -> Result<(), String> {
-    Err("`wmr eval` is not built yet".into())
+/// One output line (MODEL section 9), keys in the contract's order.
+#[derive(Serialize)]
+struct Output {
+    #[serde(rename = "Ja")]
+    j_a: Vec<Vec<f64>>,
+    #[serde(rename = "Jb")]
+    j_b: Vec<Vec<f64>>,
+    #[serde(rename = "G")]
+    g: Vec<Vec<f64>>,
+    #[serde(rename = "H")]
+    h: Vec<Vec<f64>>,
+    #[serde(rename = "Tp")]
+    tp: Vec<Vec<f64>>,
+    #[serde(rename = "Tp_dot")]
+    tp_dot: Vec<Vec<f64>>,
+    #[serde(rename = "T")]
+    t: Vec<Vec<f64>>,
+    #[serde(rename = "T_dot")]
+    t_dot: Vec<Vec<f64>>,
+    #[serde(rename = "I")]
+    i: Vec<Vec<f64>>,
+    #[serde(rename = "C")]
+    c: Vec<Vec<f64>>,
+    #[serde(rename = "C_rates")]
+    c_rates: Vec<f64>,
+    #[serde(rename = "cond_Jb")]
+    cond_jb: f64,
+}
+
+/// An error line.
+#[derive(Serialize)]
+struct ErrorLine {
+    error: String,
+}
+
+/// A matrix as an array of rows.
+fn rows<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
+        .collect()
+}
+
+/// An array of numbers under `key`, every entry finite, of length `expected`.
+fn numbers(
+    obj: &serde_json::Map<String, Value>,
+    key: &str,
+    expected: usize,
+    what: &str,
+) -> Result<Vec<f64>, String> {
+    let value = obj.get(key).ok_or_else(|| {
+        format!("missing key \"{key}\": expected {{\"psi\": [n numbers], \"rates\": [3 numbers]}}")
+    })?;
+    let list = value.as_array().ok_or_else(|| {
+        format!("\"{key}\" must be an array of {expected} numbers ({what}), got {value}")
+    })?;
+    let mut out = Vec::with_capacity(list.len());
+    for (k, x) in list.iter().enumerate() {
+        let v = x
+            .as_f64()
+            .ok_or_else(|| format!("\"{key}\"[{k}] must be a number, got {x}"))?;
+        if !v.is_finite() {
+            return Err(format!("\"{key}\"[{k}] is not a finite number"));
+        }
+        out.push(v);
+    }
+    if out.len() != expected {
+        return Err(format!(
+            "\"{key}\" has {} numbers, expected {expected} ({what})",
+            out.len()
+        ));
+    }
+    Ok(out)
+}
+
+/// Why a line is not JSON, with a hint for the non-finite numbers JSON cannot spell.
+fn parse_error(e: &serde_json::Error, line: &str) -> String {
+    let msg = e.to_string();
+    if msg.contains("number out of range") {
+        return format!(
+            "a number is not finite: it overflows a 64-bit float ({msg}); every number must be finite"
+        );
+    }
+    let lower = line.to_ascii_lowercase();
+    if lower.contains("nan") || lower.contains("inf") {
+        return format!(
+            "not valid JSON ({msg}); NaN and Infinity are not JSON numbers, and every number must be finite"
+        );
+    }
+    format!("not valid JSON: {msg}")
+}
+
+/// The output of one input line: the evaluation, or why there is none.
+fn evaluate_line(model: &dyn Model, line: &str, out: &mut Evaluation) -> Result<Output, String> {
+    let value: Value = serde_json::from_str(line).map_err(|e| parse_error(&e, line))?;
+    let obj = value.as_object().ok_or_else(|| {
+        format!(
+            "expected a JSON object {{\"psi\": [n numbers], \"rates\": [3 numbers]}}, got {value}"
+        )
+    })?;
+    let n = model.layout().units();
+    let psi = numbers(
+        obj,
+        "psi",
+        n,
+        "one steering angle per wheel unit, in unit order",
+    )?;
+    let independent: Vec<String> = model
+        .layout()
+        .independent
+        .iter()
+        .map(|j| j.to_string())
+        .collect();
+    let rates = numbers(
+        obj,
+        "rates",
+        3,
+        &format!("theta_dot_a = [{}]", independent.join(", ")),
+    )?;
+    let rates = [rates[0], rates[1], rates[2]];
+    model.evaluate(&psi, &rates, out).map_err(|e| match e {
+        ModelError::Singular(_) | ModelError::IllConditioned { .. } => {
+            format!("singular or ill-conditioned state: {e}")
+        }
+        ModelError::NonFinite { what, .. } if what != "psi" && what != "rates" => {
+            format!("the evaluation overflowed ({e}): the rates are too large")
+        }
+        other => other.to_string(),
+    })?;
+    let cond_jb = condition_number(&out.j_b);
+    if cond_jb.is_nan() || cond_jb > COND_LIMIT {
+        return Err(format!(
+            "singular or ill-conditioned state: {}",
+            ModelError::IllConditioned {
+                cond: cond_jb,
+                limit: COND_LIMIT
+            }
+        ));
+    }
+    let matrices: [&DMatrix<f64>; 5] = [&out.j_a, &out.j_b, &out.g, &out.t, &out.t_dot];
+    let finite = matrices.iter().all(|m| m.iter().all(|x| x.is_finite()))
+        && out
+            .h
+            .iter()
+            .chain(out.tp.iter())
+            .chain(out.tp_dot.iter())
+            .all(|x| x.is_finite())
+        && out
+            .i
+            .iter()
+            .chain(out.c.iter())
+            .chain(out.c_rates.iter())
+            .all(|x| x.is_finite());
+    if !finite {
+        return Err(
+            "the evaluation overflowed (non-finite results): the rates are too large".into(),
+        );
+    }
+    Ok(Output {
+        j_a: rows(&out.j_a),
+        j_b: rows(&out.j_b),
+        g: rows(&out.g),
+        h: rows(&out.h),
+        tp: rows(&out.tp),
+        tp_dot: rows(&out.tp_dot),
+        t: rows(&out.t),
+        t_dot: rows(&out.t_dot),
+        i: rows(&out.i),
+        c: rows(&out.c),
+        c_rates: out.c_rates.iter().copied().collect(),
+        cond_jb,
+    })
+}
+
+/// Runs `wmr eval`: JSON lines in on standard input, one JSON object per line out.
+pub fn run(args: Args) -> Result<(), String> {
+    let model = load(&args.vehicle, args.backend)?;
+    let mut out = Evaluation::new(model.layout().units());
+    let stdin = io::stdin();
+    let mut input = stdin.lock();
+    let stdout = io::stdout();
+    let mut output = io::BufWriter::new(stdout.lock());
+    let mut buf = Vec::new();
+    let mut number = 0usize;
+    loop {
+        buf.clear();
+        let read = input
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| format!("cannot read standard input: {e}"))?;
+        if read == 0 {
+            break;
+        }
+        number += 1;
+        let text = match std::str::from_utf8(&buf) {
+            Ok(t) => t.trim(),
+            Err(e) => {
+                write_line(
+                    &mut output,
+                    &error_line(number, &format!("not UTF-8 text: {e}")),
+                )?;
+                continue;
+            }
+        };
+        if text.is_empty() {
+            continue;
+        }
+        let line = match evaluate_line(model.as_ref(), text, &mut out) {
+            Ok(o) => serde_json::to_string(&o).map_err(|e| format!("cannot write JSON: {e}"))?,
+            Err(e) => error_line(number, &e),
+        };
+        write_line(&mut output, &line)?;
+    }
+    Ok(())
+}
+
+/// `{"error": "line <number>: <message>"}`.
+fn error_line(number: usize, message: &str) -> String {
+    serde_json::to_string(&ErrorLine {
+        error: format!("line {number}: {message}"),
+    })
+    .unwrap_or_else(|_| "{\"error\": \"cannot write the error\"}".into())
+}
+
+/// Writes one line and flushes it, so that a reader on a pipe sees every answer at once.
+fn write_line(output: &mut impl Write, line: &str) -> Result<(), String> {
+    writeln!(output, "{line}")
+        .and_then(|()| output.flush())
+        .map_err(|e| format!("cannot write standard output: {e}"))
 }

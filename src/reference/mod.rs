@@ -1,21 +1,109 @@
 //! The numeric reference path: MODEL sections 4 and 5 with nalgebra, LU and dual numbers.
+//!
+//! It shares nothing with the symbolic engine beyond the parsed [`Vehicle`]:
+//! J_a, J_b (10) and Sa, Sb (29) are assembled from their definitions, J_b is
+//! factored with LU, and the derivatives along the motion (14, 31) come from
+//! forward-mode automatic differentiation (`num_dual::Dual64`), with each
+//! psi_j carrying psi_dot_j and the heading carrying w, so that the derivatives
+//! of the N-component Sa and Sb include the rotation of the frame.
+//!
+//! Modules: `rates` (the full rate vector q and its split), `geometry` (u_i,
+//! e_i, a_i at a heading), `kinematics` ((V_i), J_a, J_b, cond_2), `twists`
+//! (Sa, Sb), `inertia` (M, W), `state` (the assembly of every matrix).
 
+pub mod geometry;
+pub mod inertia;
+pub mod kinematics;
+pub mod rates;
+pub mod state;
+pub mod twists;
+
+use nalgebra::DMatrix;
 use wmr_derive::Vehicle;
 use wmr_model::{check_state, DynamicsTerms, Evaluation, Layout, Model, ModelError};
+
+pub use rates::Split;
+pub use state::State;
+
+/// Largest 2-norm condition number of J_b (10) the reference accepts; beyond it a state is ill-conditioned.
+pub const COND_LIMIT: f64 = 1e12;
 
 /// The numeric reference model of one vehicle, built from its parsed description.
 pub struct Reference {
     name: String,
     layout: Layout,
+    vehicle: Vehicle,
+    split: Split,
 }
 
 impl Reference {
     /// A reference model of a parsed vehicle.
     pub fn new(vehicle: &Vehicle) -> Self {
+        let layout = vehicle.layout();
         Reference {
             name: vehicle.name.clone(),
-            layout: vehicle.layout(),
+            split: Split::new(&layout),
+            layout,
+            vehicle: vehicle.clone(),
         }
+    }
+
+    /// The vehicle this model was built from.
+    pub fn vehicle(&self) -> &Vehicle {
+        &self.vehicle
+    }
+
+    /// Where theta_dot_a and theta_dot_b sit in the full rate vector q (section 3).
+    pub fn split(&self) -> &Split {
+        &self.split
+    }
+
+    /// Every matrix at a state, twists in N components at beta = 0 (10-31).
+    pub fn state(&self, psi: &[f64], rates: &[f64; 3]) -> Result<State, ModelError> {
+        self.state_at_heading(0.0, psi, rates)
+    }
+
+    /// Every matrix at a state with T, T_dot, Sa, Sb, M and W in N components at heading beta (10-31).
+    pub fn state_at_heading(
+        &self,
+        beta: f64,
+        psi: &[f64],
+        rates: &[f64; 3],
+    ) -> Result<State, ModelError> {
+        check_state(&self.layout, psi, rates)?;
+        if !beta.is_finite() {
+            return Err(ModelError::NonFinite {
+                what: "beta",
+                index: 0,
+            });
+        }
+        state::assemble(&self.vehicle, &self.split, beta, psi, rates)
+    }
+
+    /// J_a and J_b (10) at psi, unchecked (they exist at every configuration, singular or not).
+    pub fn jacobians(&self, psi: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
+        kinematics::jacobians::<f64>(&self.vehicle, &self.split, psi)
+    }
+
+    /// The 2-norm condition number of J_b (10) at psi, from its SVD; infinite when singular.
+    pub fn cond_jb(&self, psi: &[f64]) -> f64 {
+        kinematics::condition_number(&self.jacobians(psi).1)
+    }
+
+    /// Sa and Sb (29) at heading beta and steering angles psi, N components.
+    pub fn sa_sb(&self, beta: f64, psi: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
+        let s = twists::twist_map(&self.vehicle, &self.split, beta, psi);
+        (self.split.columns_a(&s), self.split.columns_b(&s))
+    }
+
+    /// M (20) at heading beta and steering angles psi, N components.
+    pub fn mass_matrix(&self, beta: f64, psi: &[f64]) -> DMatrix<f64> {
+        inertia::mass_matrix(&self.vehicle, beta, psi)
+    }
+
+    /// W (22) of a stacked twist t.
+    pub fn angular_velocity_matrix(&self, twist: &nalgebra::DVector<f64>) -> DMatrix<f64> {
+        inertia::angular_velocity_matrix(twist)
     }
 }
 
@@ -32,19 +120,34 @@ impl Model for Reference {
         &self,
         psi: &[f64],
         rates: &[f64; 3],
-        _out: &mut Evaluation,
+        out: &mut Evaluation,
     ) -> Result<(), ModelError> {
-        check_state(&self.layout, psi, rates)?;
-        unimplemented!("reference evaluation")
+        let s = self.state(psi, rates)?;
+        out.j_a = s.j_a;
+        out.j_b = s.j_b;
+        out.g = s.g;
+        out.h = s.h;
+        out.tp = s.tp;
+        out.tp_dot = s.tp_dot;
+        out.t = s.t;
+        out.t_dot = s.t_dot;
+        out.i = s.i;
+        out.c = s.c;
+        out.c_rates = s.c_rates;
+        Ok(())
     }
 
     fn dynamics(
         &self,
         psi: &[f64],
         rates: &[f64; 3],
-        _out: &mut DynamicsTerms,
+        out: &mut DynamicsTerms,
     ) -> Result<(), ModelError> {
-        check_state(&self.layout, psi, rates)?;
-        unimplemented!("reference dynamics")
+        let s = self.state(psi, rates)?;
+        out.g = s.g;
+        out.tp = s.tp;
+        out.i = s.i;
+        out.c_rates = s.c_rates;
+        Ok(())
     }
 }

@@ -120,6 +120,7 @@ impl Graph {
                 },
             }
         }
+        self.pythagoras(&mut collected, &mut constant);
         let mut out = Vec::with_capacity(collected.len() + 1);
         if constant != 0.0 {
             out.push(self.constant(constant));
@@ -136,6 +137,73 @@ impl Graph {
             _ => {
                 out.sort_unstable();
                 self.intern(Node::Sum(out.into()))
+            }
+        }
+    }
+
+    /// `a cos^2 X + b sin^2 X = b X + (a - b) cos^2 X`: a sine squared never
+    /// stands beside the same term with a cosine squared.
+    fn pythagoras(&mut self, collected: &mut Vec<(Id, f64)>, constant: &mut f64) {
+        let mut k = 0;
+        while k < collected.len() {
+            let (base, a) = collected[k];
+            let factors: Vec<Id> = match self.node(base) {
+                Node::Product(fs) => fs.to_vec(),
+                _ => vec![base],
+            };
+            let mut changed = false;
+            for (i, &f) in factors.iter().enumerate() {
+                let Node::Cos(sym) = *self.node(f) else {
+                    continue;
+                };
+                let Some(j) = factors[i + 1..]
+                    .iter()
+                    .position(|&x| x == f)
+                    .map(|p| p + i + 1)
+                else {
+                    continue;
+                };
+                let Some(&sin) = self.index.get(&Node::Sin(sym)) else {
+                    continue;
+                };
+                let rest: Vec<Id> = factors
+                    .iter()
+                    .enumerate()
+                    .filter(|&(l, _)| l != i && l != j)
+                    .map(|(_, &x)| x)
+                    .collect();
+                let mut with_sin = rest.clone();
+                with_sin.extend([sin, sin]);
+                with_sin.sort_unstable();
+                let sin_base = if with_sin.len() == 1 {
+                    Some(with_sin[0])
+                } else {
+                    self.index.get(&Node::Product(with_sin.into())).copied()
+                };
+                let Some(sin_base) = sin_base else { continue };
+                let Some(m) = collected.iter().position(|(b, _)| *b == sin_base) else {
+                    continue;
+                };
+                let b = collected[m].1;
+                collected[k].1 = a - b;
+                collected.remove(m);
+                if rest.is_empty() {
+                    *constant += b;
+                } else {
+                    let r = self.product(&rest);
+                    match collected.iter_mut().find(|(x, _)| *x == r) {
+                        Some((_, c)) => *c += b,
+                        None => collected.push((r, b)),
+                    }
+                }
+                changed = true;
+                break;
+            }
+            if changed {
+                collected.retain(|(_, c)| *c != 0.0);
+                k = 0;
+            } else {
+                k += 1;
             }
         }
     }

@@ -110,6 +110,15 @@ impl Mat {
         }
     }
 
+    /// The `rows x cols` block whose top-left entry is (r0, c0).
+    pub fn block(&self, r0: usize, c0: usize, rows: usize, cols: usize) -> Mat {
+        let data = (r0..r0 + rows)
+            .flat_map(|i| (c0..c0 + cols).map(move |j| (i, j)))
+            .map(|(i, j)| self.get(i, j))
+            .collect();
+        Mat { rows, cols, data }
+    }
+
     /// Stacks matrices with equal column counts.
     pub fn stack(parts: &[Mat]) -> Mat {
         let cols = parts[0].cols;

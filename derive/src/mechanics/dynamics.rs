@@ -10,8 +10,17 @@
 //! - `I = E^T D E`, `D = sum_b L_b^T M_b L_b` (constant),
 //! - `C = -E^T (Gamma E + D E_dot)`, `Gamma = sum_b L_b^T (M_b X_b + W_b M_b) L_b`,
 //!
-//! with M_b and W_b in the body's frame. C theta_dot_a is built as a vector,
-//! `-E^T (Gamma z + D z_dot)`, never as a matrix product.
+//! with M_b and W_b in the body's frame. D and Gamma are block-diagonal (the
+//! platform's block in t_a, one 2x2 block per unit), and a unit's rows of
+//! `z = Z t_a` factor as `Z_i = S_i R_i^T A_i`: A_i maps t_a to v_A (constant),
+//! R_i = [u_i e_i] rotates it into the unit's axes, S_i = diag(1/r_i, 1/d_i).
+//! Hence the cheap forms used for I and C theta_dot_a:
+//!
+//! - `I = Tp^T K Tp`, `K = D_0 + sum_i A_i^T R_i (S_i D_i S_i) R_i^T A_i`,
+//! - `C theta_dot_a = -Tp^T Z^T (Gamma z + D z_dot)`, with
+//!   `Z^T f = f_0 + sum_i A_i^T R_i S_i f_i`,
+//!
+//! both built as written (C theta_dot_a as vectors, never as a matrix product).
 
 use crate::expr::{Graph, Id, Mat, TimeDerivative};
 use crate::vehicle::Vehicle;
@@ -149,8 +158,29 @@ impl Dynamics {
             let gb = lt.mul(g, &il);
             gamma = gamma.add(g, &gb);
         }
+        // Per unit: A_i (v_A = A_i t_a), R_i = [u e], S_i = diag(1/r, 1/d).
+        let units: Vec<(Mat, Mat, Mat)> = v
+            .units
+            .iter()
+            .zip(&k.trig)
+            .map(|(u, t)| {
+                let a = Mat::constants(g, &[&[-u.axis[1], 1.0, 0.0], &[u.axis[0], 0.0, 1.0]]);
+                let ns = g.neg(t.s);
+                let r = Mat::from_rows(&[vec![t.c, ns], vec![t.s, t.c]]);
+                let s = Mat::constants(g, &[&[1.0 / u.radius, 0.0], &[0.0, 1.0 / u.trail]]);
+                (a, r, s)
+            })
+            .collect();
+        let mut metric = dmat.block(0, 0, 3, 3);
+        for (i, (a, r, s)) in units.iter().enumerate() {
+            let di = dmat.block(3 + 2 * i, 3 + 2 * i, 2, 2);
+            let local = s.congruence(g, &di);
+            let rotated = r.transpose().congruence(g, &local);
+            let ki = a.congruence(g, &rotated);
+            metric = metric.add(g, &ki);
+        }
+        let inertia = k.tp.congruence(g, &metric);
         let e = &k.e_map;
-        let inertia = e.congruence(g, &dmat);
         let e_dot = e.derivative(g, d);
         let ge = gamma.mul(g, e);
         let de = dmat.mul(g, &e_dot);
@@ -161,7 +191,15 @@ impl Dynamics {
         let gz = gamma.mul(g, &zv);
         let dz = dmat.mul(g, &z_dot);
         let fz = gz.add(g, &dz);
-        let c_rates = et.mul(g, &fz).map(g, |g, x| g.neg(x));
+        let mut zf = fz.block(0, 0, 3, 1);
+        for (i, (a, r, s)) in units.iter().enumerate() {
+            let fi = fz.block(3 + 2 * i, 0, 2, 1);
+            let sf = s.mul(g, &fi);
+            let rsf = r.mul(g, &sf);
+            let back = a.transpose().mul(g, &rsf);
+            zf = zf.add(g, &back);
+        }
+        let c_rates = k.tp.transpose().mul(g, &zf).map(g, |g, x| g.neg(x));
         Dynamics {
             inertia,
             c,

@@ -1,0 +1,149 @@
+//! Helpers shared by the integration tests: vehicle files, seeded random states, matrix differences.
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use nalgebra::DMatrix;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use wmr_derive::Vehicle;
+
+/// Random states per vehicle in the property tests.
+pub const STATES: usize = 10_000;
+
+/// States whose cond_2(J_b) exceeds this are skipped (and counted): near a singularity
+/// every matrix grows like the condition number and so does its rounding error.
+pub const COND_SKIP: f64 = 1e6;
+
+/// The vehicle files bundled with the project, `vehicles/*.toml`, sorted by name.
+pub fn vehicle_files() -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("vehicles");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
+        .map(|e| e.expect("directory entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty(), "no vehicle files in {}", dir.display());
+    files
+}
+
+/// Every vehicle in `vehicles/`, parsed.
+pub fn vehicles() -> Vec<Vehicle> {
+    vehicle_files()
+        .iter()
+        .map(|p| Vehicle::from_file(p).unwrap_or_else(|e| panic!("{e}")))
+        .collect()
+}
+
+/// The paper's reference vehicle (MODEL section 7), from `vehicles/paper.toml`.
+pub fn paper() -> Vehicle {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml");
+    Vehicle::from_file(path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A seeded generator, different per vehicle and per test.
+pub fn rng(vehicle: &str, test: u64) -> StdRng {
+    let seed = vehicle
+        .bytes()
+        .fold(test.wrapping_mul(0x9e37_79b9_7f4a_7c15), |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        });
+    StdRng::seed_from_u64(seed)
+}
+
+/// A random state: psi uniform in [-pi, pi] per unit, theta_dot_a uniform in [-5, 5].
+pub fn random_state(rng: &mut StdRng, units: usize) -> (Vec<f64>, [f64; 3]) {
+    use std::f64::consts::PI;
+    let psi = (0..units).map(|_| rng.gen_range(-PI..=PI)).collect();
+    let rates = [
+        rng.gen_range(-5.0..=5.0),
+        rng.gen_range(-5.0..=5.0),
+        rng.gen_range(-5.0..=5.0),
+    ];
+    (psi, rates)
+}
+
+/// Largest magnitude of a slice of numbers.
+pub fn max_abs(a: &[f64]) -> f64 {
+    a.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// max |a - b| relative to the largest-magnitude entry of b (or of a, whichever is larger); 0 for two zero matrices.
+pub fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "shapes differ");
+    let scale = max_abs(a).max(max_abs(b));
+    let diff = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    if scale > 0.0 {
+        diff / scale
+    } else {
+        diff
+    }
+}
+
+/// `rel_diff` of two dynamic matrices, which must have the same shape.
+pub fn rel_diff_m(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+    assert_eq!(a.shape(), b.shape(), "shapes differ");
+    rel_diff(a.as_slice(), b.as_slice())
+}
+
+/// The worst value seen and where, for the report of a test.
+#[derive(Debug, Clone, Default)]
+pub struct Worst {
+    /// The largest value.
+    pub value: f64,
+    /// A description of the state it was seen at.
+    pub at: String,
+}
+
+impl Worst {
+    /// Records a value, keeping the largest; a NaN is kept as the worst possible.
+    pub fn see(&mut self, value: f64, at: impl FnOnce() -> String) {
+        if self.value.is_nan() {
+            return;
+        }
+        if value.is_nan() || value > self.value || self.at.is_empty() {
+            self.value = value;
+            self.at = at();
+        }
+    }
+}
+
+/// The worst value seen per decade of cond_2(J_b), from [1, 10) up to [1e5, 1e6].
+#[derive(Debug, Clone, Default)]
+pub struct ByDecade {
+    worst: [f64; 6],
+    count: [usize; 6],
+}
+
+impl ByDecade {
+    /// Records a value seen at a state of condition number `cond`.
+    pub fn see(&mut self, cond: f64, value: f64) {
+        let d = (cond.max(1.0).log10().floor() as usize).min(5);
+        self.count[d] += 1;
+        if !self.worst[d].is_nan() && (value.is_nan() || value > self.worst[d]) {
+            self.worst[d] = value;
+        }
+    }
+}
+
+impl std::fmt::Display for ByDecade {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let parts: Vec<String> = (0..6)
+            .filter(|&d| self.count[d] > 0)
+            .map(|d| {
+                format!(
+                    "cond 1e{d}..1e{}: {:.1e} ({})",
+                    d + 1,
+                    self.worst[d],
+                    self.count[d]
+                )
+            })
+            .collect();
+        write!(f, "{}", parts.join(", "))
+    }
+}

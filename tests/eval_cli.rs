@@ -1,0 +1,276 @@
+//! `wmr eval` as a user runs it: the built program on JSON lines, good and bad,
+//! every output line checked (MODEL section 9).
+
+mod common;
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use common::*;
+use nalgebra::{Dim, Matrix, RawStorage};
+use serde_json::Value;
+use wmr::reference::{Reference, COND_LIMIT};
+use wmr_model::{Evaluation, Model};
+
+/// Output numbers against the library's own values, relative to each matrix's
+/// largest entry: the program prints shortest round-trip decimals, and reading
+/// them back (and reading the input angles) may be off by an ulp; at the
+/// cond(J_b) < 1e3 of the chosen states that moves no entry by more than ~1e-13.
+const TOL: f64 = 1e-12;
+
+/// Runs `wmr <args>` with `input` on standard input: (success, stdout lines, stderr).
+fn wmr(args: &[&str], input: &str) -> (bool, Vec<String>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run wmr");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .expect("write stdin");
+    let out = child.wait_with_output().expect("wait for wmr");
+    let stdout = String::from_utf8(out.stdout).expect("stdout is UTF-8");
+    (
+        out.status.success(),
+        stdout.lines().map(str::to_string).collect(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn paper_file() -> String {
+    format!("{}/vehicles/paper.toml", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A JSON array of rows from an output line, checked to be `rows` x `cols`.
+fn matrix(v: &Value, key: &str, rows: usize, cols: usize) -> Vec<f64> {
+    let list = v[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("{key} is not an array: {v}"));
+    assert_eq!(list.len(), rows, "{key}: rows");
+    let mut out = Vec::new();
+    for r in list {
+        let r = r
+            .as_array()
+            .unwrap_or_else(|| panic!("{key}: a row is not an array"));
+        assert_eq!(r.len(), cols, "{key}: columns");
+        out.extend(r.iter().map(|x| x.as_f64().expect("a number")));
+    }
+    out
+}
+
+/// The row-major entries of a matrix.
+fn row_major<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -> Vec<f64> {
+    (0..m.nrows())
+        .flat_map(|r| (0..m.ncols()).map(move |c| m[(r, c)]))
+        .collect()
+}
+
+/// Checks one good output line against an evaluation and cond(J_b); returns the worst difference.
+fn check_good(line: &Value, e: &Evaluation, cond: f64) -> f64 {
+    let mut worst = 0.0f64;
+    let mut cmp = |key: &str, want: Vec<f64>, rows: usize, cols: usize| {
+        let got = matrix(line, key, rows, cols);
+        let d = rel_diff(&got, &want);
+        assert!(d <= TOL, "{key} differs by {d:e}: {line}");
+        worst = worst.max(d);
+    };
+    cmp("Ja", row_major(&e.j_a), e.j_a.nrows(), 3);
+    cmp("Jb", row_major(&e.j_b), e.j_b.nrows(), e.j_b.ncols());
+    cmp("G", row_major(&e.g), e.g.nrows(), 3);
+    cmp("H", row_major(&e.h), 2, 3);
+    cmp("Tp", row_major(&e.tp), 3, 3);
+    cmp("Tp_dot", row_major(&e.tp_dot), 3, 3);
+    cmp("T", row_major(&e.t), e.t.nrows(), 3);
+    cmp("T_dot", row_major(&e.t_dot), e.t_dot.nrows(), 3);
+    cmp("I", row_major(&e.i), 3, 3);
+    cmp("C", row_major(&e.c), 3, 3);
+    let rates: Vec<f64> = line["C_rates"]
+        .as_array()
+        .expect("C_rates")
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let d = rel_diff(&rates, e.c_rates.as_slice());
+    assert!(d <= TOL, "C_rates differs by {d:e}");
+    let got_cond = line["cond_Jb"].as_f64().expect("cond_Jb");
+    assert!(
+        ((got_cond - cond) / cond).abs() <= 1e-9,
+        "cond_Jb {got_cond} vs {cond}"
+    );
+    assert_eq!(
+        line.as_object().unwrap().len(),
+        12,
+        "exactly the 12 keys of MODEL section 9"
+    );
+    worst.max(d)
+}
+
+/// What an input line should produce.
+enum Want {
+    /// A good state: its psi and rates.
+    Good(Vec<f64>, [f64; 3]),
+    /// An error whose message contains every one of these words.
+    Error(&'static [&'static str]),
+    /// Nothing (a blank line).
+    Nothing,
+}
+
+/// The test input for a vehicle of 4 units: good lines, every kind of bad line, a good line last.
+fn paper_input(refm: &Reference) -> Vec<(String, Want)> {
+    let mut rng = rng("eval", 30);
+    let mut good = Vec::new();
+    while good.len() < 4 {
+        let (psi, rates) = random_state(&mut rng, 4);
+        if refm.cond_jb(&psi) < 1e3 {
+            good.push((psi, rates));
+        }
+    }
+    let line =
+        |psi: &[f64], rates: &[f64]| serde_json::json!({"psi": psi, "rates": rates}).to_string();
+    // J_b is singular at psi = (0, 0, pi/2, 0) (argument in tests/reference_identities.rs).
+    let singular = [0.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0];
+    assert!(refm.cond_jb(&singular) > COND_LIMIT);
+    let mut v = Vec::new();
+    for (psi, rates) in &good[..3] {
+        v.push((line(psi, rates), Want::Good(psi.clone(), *rates)));
+    }
+    v.push((
+        line(&[0.1, 0.2, 0.3], &[1.0, 2.0, 3.0]),
+        Want::Error(&["\"psi\"", "3 numbers", "expected 4"]),
+    ));
+    v.push((
+        line(&[0.1, 0.2, 0.3, 0.4], &[1.0, 2.0]),
+        Want::Error(&["\"rates\"", "2 numbers", "expected 3"]),
+    ));
+    v.push((String::new(), Want::Nothing));
+    v.push((
+        r#"{"psi": [0.1, 1e999, 0.3, 0.4], "rates": [1, 2, 3]}"#.into(),
+        Want::Error(&["not finite"]),
+    ));
+    v.push((
+        r#"{"psi": [0.1, NaN, 0.3, 0.4], "rates": [1, 2, 3]}"#.into(),
+        Want::Error(&["not valid JSON", "NaN", "finite"]),
+    ));
+    v.push((
+        r#"{"psi": [0.1, 0.2, 0.3, 0.4], "rates": [1, -1e999, 3]}"#.into(),
+        Want::Error(&["not finite"]),
+    ));
+    v.push((
+        line(&singular, &[1.0, -0.5, 0.3]),
+        Want::Error(&["singular or ill-conditioned"]),
+    ));
+    v.push((
+        r#"{"psi": [0.1, 0.2"#.into(),
+        Want::Error(&["not valid JSON"]),
+    ));
+    v.push((
+        r#"{"rates": [1, 2, 3]}"#.into(),
+        Want::Error(&["missing key \"psi\""]),
+    ));
+    v.push((
+        r#"{"psi": [0.1, 0.2, 0.3, "x"], "rates": [1, 2, 3]}"#.into(),
+        Want::Error(&["\"psi\"[3]", "number"]),
+    ));
+    v.push(("   ".into(), Want::Nothing));
+    let (psi, rates) = &good[3];
+    v.push((line(psi, rates), Want::Good(psi.clone(), *rates)));
+    v
+}
+
+/// Runs `wmr eval <vehicle> <backend args>` on the paper input; checks every line against `model`.
+fn check_stream(vehicle: &str, backend: &[&str], model: &dyn Model, refm: &Reference) {
+    let input = paper_input(refm);
+    let text: String = input.iter().map(|(l, _)| format!("{l}\n")).collect();
+    let mut args = vec!["eval", vehicle];
+    args.extend_from_slice(backend);
+    let (ok, lines, stderr) = wmr(&args, &text);
+    assert!(ok, "wmr {args:?} failed: {stderr}");
+    let expected: Vec<(usize, &Want)> = input
+        .iter()
+        .enumerate()
+        .filter(|(_, (_, w))| !matches!(w, Want::Nothing))
+        .map(|(k, (_, w))| (k + 1, w))
+        .collect();
+    assert_eq!(
+        lines.len(),
+        expected.len(),
+        "one output line per non-blank input line:\n{}",
+        lines.join("\n")
+    );
+    let (mut good, mut bad, mut worst) = (0, 0, 0.0f64);
+    for (out, (number, want)) in lines.iter().zip(&expected) {
+        let v: Value =
+            serde_json::from_str(out).unwrap_or_else(|e| panic!("output is not JSON ({e}): {out}"));
+        match want {
+            Want::Good(psi, rates) => {
+                assert!(
+                    v.get("error").is_none(),
+                    "line {number}: unexpected error {v}"
+                );
+                let mut e = Evaluation::new(4);
+                model.evaluate(psi, rates, &mut e).unwrap();
+                worst = worst.max(check_good(&v, &e, refm.cond_jb(psi)));
+                good += 1;
+            }
+            Want::Error(words) => {
+                let msg = v["error"]
+                    .as_str()
+                    .unwrap_or_else(|| panic!("line {number}: no error: {out}"));
+                assert_eq!(
+                    v.as_object().unwrap().len(),
+                    1,
+                    "an error line holds only the error"
+                );
+                assert!(
+                    msg.starts_with(&format!("line {number}: ")),
+                    "line number in {msg:?}"
+                );
+                for w in *words {
+                    assert!(
+                        msg.contains(w),
+                        "line {number}: {msg:?} does not mention {w:?}"
+                    );
+                }
+                println!("  {msg}");
+                bad += 1;
+            }
+            Want::Nothing => unreachable!(),
+        }
+    }
+    println!(
+        "wmr {}: {good} good lines match the library's {} evaluation to {worst:.1e} (rel), {bad} bad lines \
+         answered with an error, stream continued",
+        args.join(" "),
+        model.name()
+    );
+}
+
+#[test]
+fn eval_reference_backend_on_a_vehicle_file() {
+    let refm = Reference::new(&paper());
+    check_stream(&paper_file(), &["--backend", "reference"], &refm, &refm);
+}
+
+#[test]
+fn eval_bundled_paper_on_both_backends() {
+    let refm = Reference::new(&paper());
+    check_stream("paper", &["--backend", "reference"], &refm, &refm);
+    let gen =
+        wmr_generated::model("paper").expect("the bundled paper vehicle has a generated model");
+    check_stream("paper", &["--backend", "generated"], gen.as_ref(), &refm);
+    // The default backend is the generated one.
+    check_stream("paper", &[], gen.as_ref(), &refm);
+}
+
+#[test]
+fn eval_of_an_unknown_vehicle_fails_with_a_message() {
+    let (ok, lines, stderr) = wmr(&["eval", "no_such_vehicle", "--backend", "reference"], "");
+    println!("wmr eval no_such_vehicle: {}", stderr.trim());
+    assert!(!ok && lines.is_empty());
+    assert!(stderr.contains("no_such_vehicle"), "{stderr}");
+}
