@@ -1,10 +1,133 @@
-//! `wmr derive`.
+//! `wmr derive`: derives and emits a vehicle's model at run time.
+//!
+//! `--stats` prints the operation counts of every generated function and the
+//! derivation and emission times (`--json`: one JSON object keyed by function
+//! name, plus `derive_seconds` and `emit_seconds`); `--emit rust` prints the
+//! generated module's source. A bad vehicle file is reported with its file,
+//! field and line.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde_json::{json, Map, Value};
+use wmr_codegen::Module;
+use wmr_derive::Vehicle;
+
+/// What `--emit` prints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Emit {
+    /// The generated Rust module.
+    Rust,
+}
 
 /// Arguments of `wmr derive`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The path of a vehicle file, or a bundled vehicle's name (e.g. `paper`).
+    pub vehicle: String,
+    /// Print each generated function's operation counts and the derivation and emission times (the default).
+    #[arg(long, conflicts_with = "emit")]
+    pub stats: bool,
+    /// With `--stats`: print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Print the generated code instead of the statistics.
+    #[arg(long, value_enum)]
+    pub emit: Option<Emit>,
+}
 
 /// Runs `wmr derive`.
-pub fn run(_args: Args) -> Result<(), String> {
-    Err("`wmr derive` is not built yet".into())
+pub fn run(args: Args) -> Result<(), String> {
+    if args.json && args.emit.is_some() {
+        return Err("--json goes with --stats, not with --emit".into());
+    }
+    let module = derive(&args.vehicle)?;
+    match args.emit {
+        Some(Emit::Rust) => print!("{}", module.source),
+        None if args.json => println!("{}", stats_json(&module)),
+        None => print!("{}", stats_table(&module)),
+    }
+    Ok(())
+}
+
+/// Derives and emits a vehicle file, or a bundled vehicle by name when no such file exists.
+pub fn derive(spec: &str) -> Result<Module, String> {
+    let path = Path::new(spec);
+    if path.exists() {
+        return wmr_codegen::emit_file(path).map_err(|e| e.to_string());
+    }
+    if let Some(source) = wmr_generated::source(spec) {
+        let file = format!("vehicles/{spec}.toml");
+        let vehicle =
+            Vehicle::from_toml(source, Path::new(&file), spec).map_err(|e| e.to_string())?;
+        return wmr_codegen::emit_vehicle(&vehicle, source).map_err(|e| e.to_string());
+    }
+    Err(format!(
+        "{spec}: no such vehicle file, and no bundled vehicle of that name ({})",
+        wmr_generated::NAMES.join(", ")
+    ))
+}
+
+/// The statistics as an aligned table: one row per generated function, then the timings.
+pub fn stats_table(module: &Module) -> String {
+    let width = module
+        .functions
+        .iter()
+        .map(|f| f.name.len())
+        .chain(["function".len()])
+        .max()
+        .unwrap_or(0);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<width$}  {:>7}  {:>7}  {:>5}  {:>5}  {:>7}  {:>7}",
+        "function", "add/sub", "mul", "div", "sqrt", "sin_cos", "total"
+    );
+    for f in &module.functions {
+        let o = &f.ops;
+        let _ = writeln!(
+            s,
+            "{:<width$}  {:>7}  {:>7}  {:>5}  {:>5}  {:>7}  {:>7}",
+            f.name,
+            o.add,
+            o.mul,
+            o.div,
+            o.sqrt,
+            o.sin_cos,
+            o.total()
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n{}: derivation {:.6} s, emission {:.6} s",
+        module.name,
+        module.derive_time.as_secs_f64(),
+        module.emit_time.as_secs_f64()
+    );
+    s
+}
+
+/// The statistics as one JSON object: each function's op counts by name, then the timings.
+pub fn stats_json(module: &Module) -> Value {
+    let mut map = Map::new();
+    for f in &module.functions {
+        let o = &f.ops;
+        map.insert(
+            f.name.clone(),
+            json!({
+                "add": o.add,
+                "mul": o.mul,
+                "div": o.div,
+                "sqrt": o.sqrt,
+                "sin_cos": o.sin_cos,
+                "total": o.total(),
+            }),
+        );
+    }
+    map.insert(
+        "derive_seconds".into(),
+        json!(module.derive_time.as_secs_f64()),
+    );
+    map.insert("emit_seconds".into(), json!(module.emit_time.as_secs_f64()));
+    Value::Object(map)
 }

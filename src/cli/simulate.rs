@@ -1,10 +1,200 @@
-//! `wmr simulate`.
+//! `wmr simulate`: inverse kinematics (15-18) and dynamics (32), load distribution (38),
+//! forward dynamics (33) closed and open loop, and the paper's Figures 4 and 5.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::time::Instant;
+
+
+use crate::backend::{self, Backend};
+use crate::reference::Reference;
+use crate::sim::run::Integrator;
+use crate::sim::{output, plot, simulate, Manoeuvre, Options};
 
 /// Arguments of `wmr simulate`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// A bundled vehicle's name (e.g. `paper`) or a vehicle file.
+    pub vehicle: String,
+    /// A manoeuvre file (TOML, see manoeuvres/); default: the paper's (MODEL section 8).
+    #[arg(long, value_name = "FILE")]
+    pub manoeuvre: Option<PathBuf>,
+    /// Which implementation of the model to use.
+    #[arg(long, value_enum, default_value = "generated")]
+    pub backend: Backend,
+    /// Sample interval: samples at t = k dt.
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.1)]
+    pub dt: f64,
+    /// Output folder; default out/<vehicle> (out/<vehicle>-<manoeuvre> for a manoeuvre file).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Proportional gain of the computed-torque loop, 1/s^2.
+    #[arg(long, default_value_t = 25.0)]
+    pub kp: f64,
+    /// Derivative gain of the computed-torque loop, 1/s.
+    #[arg(long, default_value_t = 10.0)]
+    pub kd: f64,
+    /// Relative tolerance of the forward dynamics (Dormand-Prince).
+    #[arg(long, default_value_t = 1e-10)]
+    pub rtol: f64,
+    /// Absolute tolerance of the forward dynamics (Dormand-Prince).
+    #[arg(long, default_value_t = 1e-11)]
+    pub atol: f64,
+    /// Integrator of the forward dynamics.
+    #[arg(long, value_enum, default_value = "dopri5")]
+    pub integrator: Integrator,
+    /// Step of the fixed-step integrator (rk4).
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.005)]
+    pub step: f64,
+    /// Write the CSV and JSON only, no plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// A progress line on a terminal's standard error, for runs longer than a second.
+struct Progress {
+    start: Instant,
+    last: Option<Instant>,
+    tty: bool,
+}
+
+impl Progress {
+    fn new() -> Self {
+        Progress {
+            start: Instant::now(),
+            last: None,
+            tty: std::io::stderr().is_terminal(),
+        }
+    }
+
+    fn update(&mut self, phase: &str, fraction: f64) {
+        if !self.tty || self.start.elapsed().as_secs_f64() < 1.0 {
+            return;
+        }
+        let now = Instant::now();
+        if self.last.is_some_and(|l| (now - l).as_secs_f64() < 0.1) {
+            return;
+        }
+        self.last = Some(now);
+        let mut err = std::io::stderr().lock();
+        let _ = write!(
+            err,
+            "\r\x1b[2K{phase}: {:5.1} %",
+            100.0 * fraction.clamp(0.0, 1.0)
+        );
+        let _ = err.flush();
+    }
+
+    fn finish(&self) {
+        if self.last.is_some() {
+            let mut err = std::io::stderr().lock();
+            let _ = write!(err, "\r\x1b[2K");
+            let _ = err.flush();
+        }
+    }
+}
 
 /// Runs `wmr simulate`.
-pub fn run(_args: Args) -> Result<(), String> {
-    Err("`wmr simulate` is not built yet".into())
+pub fn run(args: Args) -> Result<(), String> {
+    let start = Instant::now();
+    let vehicle = backend::vehicle(&args.vehicle)?;
+    let model: Box<dyn wmr_model::Model> = match args.backend {
+        Backend::Reference => Box::new(Reference::new(&vehicle)),
+        Backend::Generated => backend::load(&args.vehicle, Backend::Generated).map_err(|e| {
+            if wmr_generated::NAMES.is_empty() {
+                format!(
+                    "the generated backend has no vehicles in this build ({e}); use --backend reference"
+                )
+            } else {
+                e
+            }
+        })?,
+    };
+    let manoeuvre = match &args.manoeuvre {
+        None => Manoeuvre::paper(),
+        Some(p) if p.as_os_str() == "paper" && !p.exists() => Manoeuvre::paper(),
+        Some(p) => Manoeuvre::from_file(p).map_err(|e| e.to_string())?,
+    };
+    let options = Options {
+        dt: args.dt,
+        rtol: args.rtol,
+        atol: args.atol,
+        kp: args.kp,
+        kd: args.kd,
+        integrator: args.integrator,
+        step: args.step,
+        ..Options::default()
+    };
+    for (name, v) in [
+        ("--rtol", args.rtol),
+        ("--atol", args.atol),
+        ("--step", args.step),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("{name} must be a positive number, got {v}"));
+        }
+    }
+    let out = args.out.clone().unwrap_or_else(|| {
+        if manoeuvre.name == "paper" {
+            PathBuf::from("out").join(&vehicle.name)
+        } else {
+            PathBuf::from("out").join(format!("{}-{}", vehicle.name, manoeuvre.name))
+        }
+    });
+    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+
+    let mut progress = Progress::new();
+    let sim = simulate(
+        model.as_ref(),
+        &vehicle,
+        &manoeuvre,
+        &options,
+        &mut |phase, f| progress.update(phase, f),
+    );
+    progress.finish();
+    let sim = sim?;
+    let backend_name = match args.backend {
+        Backend::Generated => "generated",
+        Backend::Reference => "reference",
+    };
+    let mut written = vec![output::write_csv(&sim, &out)?];
+    let plots_start = Instant::now();
+    let mut plot_error = None;
+    if !args.no_plots {
+        match plot::write_plots(&sim, &out) {
+            Ok(paths) => written.extend(paths),
+            Err(e) => plot_error = Some(e),
+        }
+    }
+    let plots_seconds = plots_start.elapsed().as_secs_f64();
+    let mut summary = output::summary(&sim, backend_name);
+    summary.run_time_s.insert("plots".into(), plots_seconds);
+    summary
+        .run_time_s
+        .insert("total".into(), start.elapsed().as_secs_f64());
+    written.push(output::write_summary(&summary, &out)?);
+    for p in &written {
+        println!("{}", p.display());
+    }
+    let c = &summary.closed_loop;
+    let o = &summary.open_loop;
+    eprintln!(
+        "closed loop: max |forward - inverse| = {:.3e} rad; open loop: {:.3e} rad over the first {} s, above {:.0e} rad {}; growth rate up to {:.3} 1/s; {:.3} s",
+        c.max_abs_difference_all,
+        o.max_abs_difference_first_5s,
+        output::OPEN_LOOP_HORIZON,
+        output::OPEN_LOOP_THRESHOLD,
+        o.first_above
+            .map(|t| format!("from t = {t:.2} s"))
+            .unwrap_or_else(|| "never".into()),
+        summary.growth_rate.max_real_part,
+        start.elapsed().as_secs_f64()
+    );
+    if let Some(e) = plot_error {
+        return Err(format!("plots not written: {e}"));
+    }
+    if let Some(e) = sim.failure() {
+        return Err(format!("{e}; the samples computed so far are written"));
+    }
+    Ok(())
 }

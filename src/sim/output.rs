@@ -1,0 +1,323 @@
+//! The simulation's files: `timeseries.csv` (one row per sample) and `summary.json`.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::integrate::Stats;
+use super::run::{ForwardRun, Simulation};
+
+/// The open-loop threshold of section 8: report when |forward - inverse| first exceeds it, rad.
+pub const OPEN_LOOP_THRESHOLD: f64 = 1e-6;
+
+/// The horizon over which the open-loop difference is also reported, s.
+pub const OPEN_LOOP_HORIZON: f64 = 5.0;
+
+/// Names of the 2n angles: theta_1..theta_n, psi_1..psi_n.
+pub fn angle_names(n: usize) -> Vec<String> {
+    (1..=n)
+        .map(|i| format!("theta_{i}"))
+        .chain((1..=n).map(|i| format!("psi_{i}")))
+        .collect()
+}
+
+/// The CSV header (section 8 outputs): pose, angles, rates, w, theta_ddot_a, tau, the split,
+/// the closed-loop forward angles and differences, the open-loop differences.
+pub fn csv_header(n: usize) -> Vec<String> {
+    let names = angle_names(n);
+    let mut h: Vec<String> = ["t", "X", "Y", "beta"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    h.extend(names.iter().cloned());
+    h.extend((1..=n).map(|i| format!("theta_dot_{i}")));
+    h.extend((1..=n).map(|i| format!("psi_dot_{i}")));
+    h.push("w".into());
+    h.extend((1..=3).map(|k| format!("theta_ddot_a{k}")));
+    h.extend((1..=3).map(|k| format!("tau_{k}")));
+    h.extend((1..=n).map(|i| format!("tau_drive_{i}")));
+    h.extend((1..=n).map(|i| format!("tau_steer_{i}")));
+    h.extend(names.iter().map(|s| format!("fd_{s}")));
+    h.extend(names.iter().map(|s| format!("err_{s}")));
+    h.extend(names.iter().map(|s| format!("ol_err_{s}")));
+    h
+}
+
+/// The time series as CSV text: one row per inverse-kinematics sample; forward-dynamics
+/// columns are empty after a run stopped.
+pub fn csv(sim: &Simulation) -> String {
+    let n = sim.units;
+    let mut out = csv_header(n).join(",");
+    out.push('\n');
+    let closed = sim.closed.differences(&sim.samples);
+    let open = sim.open.differences(&sim.samples);
+    for (k, s) in sim.samples.iter().enumerate() {
+        let mut row: Vec<String> = Vec::with_capacity(8 * n + 14);
+        row.push(format!("{}", s.t));
+        row.extend(s.pose.iter().map(|v| v.to_string()));
+        row.extend(s.angles.iter().map(|v| v.to_string()));
+        row.extend(s.rates.iter().map(|v| v.to_string()));
+        row.push(s.w.to_string());
+        row.extend(s.point.accelerations.iter().map(|v| v.to_string()));
+        row.extend(s.point.tau.iter().map(|v| v.to_string()));
+        row.extend((0..n).map(|i| s.split[2 * i].to_string()));
+        row.extend((0..n).map(|i| s.split[2 * i + 1].to_string()));
+        let cell = |v: Option<&Vec<f64>>| -> Vec<String> {
+            match v {
+                Some(v) => v.iter().map(|x| x.to_string()).collect(),
+                None => vec![String::new(); 2 * n],
+            }
+        };
+        row.extend(cell(sim.closed.angles.get(k)));
+        row.extend(cell(closed.get(k)));
+        row.extend(cell(open.get(k)));
+        let _ = writeln!(out, "{}", row.join(","));
+    }
+    out
+}
+
+/// A forward-dynamics run in the summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    /// max |forward - inverse| per angle over the samples reached, rad.
+    pub max_abs_difference: BTreeMap<String, f64>,
+    /// The largest of them, rad.
+    pub max_abs_difference_all: f64,
+    /// The largest over t <= 5 s, rad.
+    pub max_abs_difference_first_5s: f64,
+    /// The first sample time at which any difference exceeds 1e-6 rad, s.
+    #[serde(rename = "first_sample_above_1e-6_s")]
+    pub first_sample_above: Option<f64>,
+    /// That time refined by log-linear interpolation between the bracketing samples, s.
+    #[serde(rename = "first_above_1e-6_s")]
+    pub first_above: Option<f64>,
+    /// The last sample time reached, s.
+    pub reached_s: f64,
+    /// Why the run stopped before the end, if it did.
+    pub stopped: Option<String>,
+    /// Integrator statistics.
+    pub integrator: Stats,
+    /// Wall time, s.
+    pub run_time_s: f64,
+}
+
+fn run_summary(sim: &Simulation, run: &ForwardRun) -> RunSummary {
+    let n = sim.units;
+    let names = angle_names(n);
+    let diffs = run.differences(&sim.samples);
+    let mut max = vec![0.0f64; 2 * n];
+    let mut first5 = 0.0f64;
+    let mut worst = Vec::with_capacity(diffs.len());
+    for (k, d) in diffs.iter().enumerate() {
+        let mut w = 0.0f64;
+        for (m, v) in max.iter_mut().zip(d) {
+            *m = m.max(v.abs());
+            w = w.max(v.abs());
+        }
+        if sim.samples[k].t <= OPEN_LOOP_HORIZON + 1e-9 {
+            first5 = first5.max(w);
+        }
+        worst.push(w);
+    }
+    let above = worst.iter().position(|w| *w > OPEN_LOOP_THRESHOLD);
+    let refined = above.map(|k| {
+        if k == 0 || worst[k - 1] <= 0.0 {
+            sim.samples[k].t
+        } else {
+            let (t0, t1) = (sim.samples[k - 1].t, sim.samples[k].t);
+            let (e0, e1) = (worst[k - 1].ln(), worst[k].ln());
+            t0 + (t1 - t0) * (OPEN_LOOP_THRESHOLD.ln() - e0) / (e1 - e0)
+        }
+    });
+    RunSummary {
+        max_abs_difference: names.into_iter().zip(max.iter().copied()).collect(),
+        max_abs_difference_all: max.iter().copied().fold(0.0, f64::max),
+        max_abs_difference_first_5s: first5,
+        first_sample_above: above.map(|k| sim.samples[k].t),
+        first_above: refined,
+        reached_s: run
+            .angles
+            .len()
+            .checked_sub(1)
+            .map(|k| sim.samples[k].t)
+            .unwrap_or(0.0),
+        stopped: run.halt.clone(),
+        integrator: run.stats,
+        run_time_s: run.seconds,
+    }
+}
+
+/// The linearised growth rate along the path.
+#[derive(Debug, Clone, Serialize)]
+pub struct GrowthSummary {
+    /// The largest real part of the eigenvalues over the path, 1/s.
+    pub max_real_part: f64,
+    /// Where it occurs, s.
+    pub at_s: f64,
+    /// The smallest of the per-time largest real parts, 1/s.
+    pub min_over_path: f64,
+    /// (t, largest real part) at each linearisation.
+    pub samples: Vec<[f64; 2]>,
+    /// Why a linearisation failed, if one did.
+    pub stopped: Option<String>,
+    /// Wall time, s.
+    pub run_time_s: f64,
+}
+
+/// Peak torques before and after distribution.
+#[derive(Debug, Clone, Serialize)]
+pub struct PeakTorques {
+    /// max |tau_k| of the generalized torques (32), N m.
+    pub independent: BTreeMap<String, f64>,
+    /// max |x_j| of the minimum-norm split (38), N m.
+    pub actuators: BTreeMap<String, f64>,
+    /// The largest of `independent`, N m.
+    pub max_independent: f64,
+    /// The largest of `actuators`, N m.
+    pub max_actuator: f64,
+}
+
+/// The inverse-kinematics pass in the summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct IkSummary {
+    /// Samples computed.
+    pub samples: usize,
+    /// Why it stopped early, if it did.
+    pub stopped: Option<String>,
+    /// Integrator statistics.
+    pub integrator: Stats,
+    /// Wall time of IK, ID and the split, s.
+    pub run_time_s: f64,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// The vehicle's name.
+    pub vehicle: String,
+    /// The manoeuvre's name.
+    pub manoeuvre: String,
+    /// The backend.
+    pub backend: String,
+    /// The last sample time, s.
+    pub duration_s: f64,
+    /// The sample interval, s.
+    pub dt_s: f64,
+    /// The forward-dynamics integrator.
+    pub integrator: super::run::Integrator,
+    /// Its tolerances (Dormand-Prince) or step (RK4).
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// RK4 step, s.
+    pub step_s: f64,
+    /// Computed-torque gains.
+    pub kp: f64,
+    /// Computed-torque gains.
+    pub kd: f64,
+    /// The inverse-kinematics pass.
+    pub inverse_kinematics: IkSummary,
+    /// Closed-loop forward dynamics.
+    pub closed_loop: RunSummary,
+    /// Open-loop forward dynamics.
+    pub open_loop: RunSummary,
+    /// The growth rate of the linearised open loop.
+    pub growth_rate: GrowthSummary,
+    /// Peak torques.
+    pub peak_torque: PeakTorques,
+    /// Wall times of the phases and of the whole command, s.
+    pub run_time_s: BTreeMap<String, f64>,
+}
+
+/// The summary of a simulation.
+pub fn summary(sim: &Simulation, backend: &str) -> Summary {
+    let n = sim.units;
+    let mut independent = [0.0f64; 3];
+    let mut actuators = vec![0.0f64; 2 * n];
+    for s in &sim.samples {
+        for (m, v) in independent.iter_mut().zip(&s.point.tau) {
+            *m = m.max(v.abs());
+        }
+        for (m, v) in actuators.iter_mut().zip(&s.split) {
+            *m = m.max(v.abs());
+        }
+    }
+    let actuator_names = (0..2 * n).map(|c| {
+        if c % 2 == 0 {
+            format!("tau_drive_{}", c / 2 + 1)
+        } else {
+            format!("tau_steer_{}", c / 2 + 1)
+        }
+    });
+    let growth: Vec<[f64; 2]> = sim.stability.iter().map(|l| [l.t, l.growth_rate]).collect();
+    let (at, max_re) = growth.iter().fold((0.0, f64::NEG_INFINITY), |acc, g| {
+        if g[1] > acc.1 {
+            (g[0], g[1])
+        } else {
+            acc
+        }
+    });
+    let mut times = BTreeMap::new();
+    times.insert("inverse".to_string(), sim.ik_seconds);
+    times.insert("closed_loop".to_string(), sim.closed.seconds);
+    times.insert("open_loop".to_string(), sim.open.seconds);
+    times.insert("stability".to_string(), sim.stability_seconds);
+    let o = &sim.options;
+    Summary {
+        vehicle: sim.vehicle.clone(),
+        manoeuvre: sim.manoeuvre.name.clone(),
+        backend: backend.to_string(),
+        duration_s: sim.samples.last().map(|s| s.t).unwrap_or(0.0),
+        dt_s: o.dt,
+        integrator: o.integrator,
+        rtol: o.rtol,
+        atol: o.atol,
+        step_s: o.step,
+        kp: o.kp,
+        kd: o.kd,
+        inverse_kinematics: IkSummary {
+            samples: sim.samples.len(),
+            stopped: sim.ik_halt.clone(),
+            integrator: sim.ik_stats,
+            run_time_s: sim.ik_seconds,
+        },
+        closed_loop: run_summary(sim, &sim.closed),
+        open_loop: run_summary(sim, &sim.open),
+        growth_rate: GrowthSummary {
+            max_real_part: max_re,
+            at_s: at,
+            min_over_path: growth.iter().map(|g| g[1]).fold(f64::INFINITY, f64::min),
+            samples: growth,
+            stopped: sim.stability_halt.clone(),
+            run_time_s: sim.stability_seconds,
+        },
+        peak_torque: PeakTorques {
+            independent: (1..=3)
+                .map(|k| format!("tau_{k}"))
+                .zip(independent)
+                .collect(),
+            max_independent: independent.iter().copied().fold(0.0, f64::max),
+            max_actuator: actuators.iter().copied().fold(0.0, f64::max),
+            actuators: actuator_names.zip(actuators).collect(),
+        },
+        run_time_s: times,
+    }
+}
+
+/// Writes `timeseries.csv` into a folder.
+pub fn write_csv(sim: &Simulation, dir: &Path) -> Result<std::path::PathBuf, String> {
+    let path = dir.join("timeseries.csv");
+    std::fs::write(&path, csv(sim)).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(path)
+}
+
+/// Writes `summary.json` into a folder.
+pub fn write_summary(summary: &Summary, dir: &Path) -> Result<std::path::PathBuf, String> {
+    let path = dir.join("summary.json");
+    let text = serde_json::to_string_pretty(summary).map_err(|e| e.to_string())?;
+    std::fs::write(&path, text + "\n")
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(path)
+}

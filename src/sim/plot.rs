@@ -1,0 +1,473 @@
+//! The paper's Figure 4 (the inverse-kinematics and -dynamics path and the load
+//! distribution) and Figure 5 (forward - inverse angle difference) as PNG and SVG.
+//!
+//! Text is set in DejaVu Sans (carried by the `dejavu` crate), or in the
+//! TrueType font that `WMR_FONT` names.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::output::{angle_names, OPEN_LOOP_THRESHOLD};
+use super::run::Simulation;
+
+/// One curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Its legend entry.
+    pub label: String,
+    /// (t, value) points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One panel: a title, axis labels with units, curves, linear or log scale.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// The title.
+    pub title: String,
+    /// The y-axis label with its unit.
+    pub y_label: String,
+    /// The curves.
+    pub series: Vec<Series>,
+    /// Log scale (values <= 0 are left out).
+    pub log: bool,
+    /// A horizontal reference line (value, label).
+    pub reference: Option<(f64, String)>,
+    /// The time axis, s.
+    pub t_range: (f64, f64),
+}
+
+const COLOURS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// Registers the plots' font once: the TrueType file `WMR_FONT` names, else the
+/// DejaVu Sans face the `dejavu` crate carries.
+pub fn ensure_font() -> Result<(), String> {
+    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        let bytes: &'static [u8] = match std::env::var_os("WMR_FONT") {
+            Some(path) => {
+                let data = std::fs::read(&path)
+                    .map_err(|e| format!("WMR_FONT={}: {e}", Path::new(&path).display()))?;
+                Box::leak(data.into_boxed_slice())
+            }
+            None => dejavu::sans::regular(),
+        };
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| "the plots' font is not a usable TrueType font".to_string())
+    })
+    .clone()
+}
+
+fn range(panel: &Panel) -> (f64, f64, f64, f64) {
+    let mut x = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut y = (f64::INFINITY, f64::NEG_INFINITY);
+    let values = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .chain(panel.reference.iter().map(|r| (f64::NAN, r.0)));
+    for (px, py) in values {
+        if px.is_finite() {
+            x = (x.0.min(px), x.1.max(px));
+        }
+        if py.is_finite() && (!panel.log || py > 0.0) {
+            y = (y.0.min(py), y.1.max(py));
+        }
+    }
+    if panel.t_range.1 > panel.t_range.0 {
+        x = panel.t_range;
+    }
+    if !x.0.is_finite() {
+        x = (0.0, 1.0);
+    }
+    if x.1 <= x.0 {
+        x.1 = x.0 + 1.0;
+    }
+    if panel.log {
+        if !y.0.is_finite() {
+            y = (1e-16, 1.0);
+        }
+        let lo = 10f64.powf(y.0.log10().floor());
+        let hi = 10f64.powf(y.1.log10().ceil()).max(lo * 10.0);
+        (x.0, x.1, lo, hi)
+    } else {
+        if !y.0.is_finite() {
+            y = (-1.0, 1.0);
+        }
+        let span = y.1 - y.0;
+        let pad = if span > 1e-12 * y.1.abs().max(y.0.abs()) && span > 0.0 {
+            0.06 * span
+        } else {
+            0.5 * y.0.abs().max(1e-3)
+        };
+        (x.0, x.1, y.0 - pad, y.1 + pad)
+    }
+}
+
+/// A tick label: up to six decimals, trailing zeros dropped, no "-0".
+fn tick(v: f64) -> String {
+    if v == 0.0 || v.abs() < 1e-12 {
+        return "0".into();
+    }
+    if v.abs() < 1e-3 || v.abs() >= 1e6 {
+        return format!("{v:.1e}");
+    }
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
+}
+
+/// The corner whose legend box would cover the fewest data points.
+fn legend_corner(panel: &Panel, x: (f64, f64), y: (f64, f64)) -> SeriesLabelPosition {
+    let rows = panel.series.len() + usize::from(panel.reference.is_some());
+    let height = (0.06 * rows as f64 + 0.04).min(0.9);
+    let width = 0.28;
+    let corners = [
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::LowerLeft, false, false),
+        (SeriesLabelPosition::LowerRight, true, false),
+    ];
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperLeft);
+    for (pos, right, upper) in corners {
+        let mut count = 0;
+        for s in &panel.series {
+            for &(px, py) in &s.points {
+                let py = if panel.log {
+                    if py <= 0.0 {
+                        continue;
+                    }
+                    py.log10()
+                } else {
+                    py
+                };
+                let u = (px - x.0) / (x.1 - x.0);
+                let v = (py - y.0) / (y.1 - y.0);
+                let in_x = if right { u > 1.0 - width } else { u < width };
+                let in_y = if upper { v > 1.0 - height } else { v < height };
+                count += usize::from(in_x && in_y);
+            }
+        }
+        if count < best.0 {
+            best = (count, pos);
+        }
+    }
+    best.1
+}
+
+macro_rules! draw_chart {
+    ($area:expr, $panel:expr, $x:expr, $y:expr, $x_range:expr, $y_range:expr) => {{
+        let panel: &Panel = $panel;
+        let mut chart = ChartBuilder::on($area)
+            .caption(&panel.title, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(96)
+            .build_cartesian_2d($x, $y)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc(panel.y_label.as_str())
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| {
+                if panel.log {
+                    format!("{:.0e}", v)
+                } else {
+                    tick(*v)
+                }
+            })
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, s) in panel.series.iter().enumerate() {
+            let colour = COLOURS[i % COLOURS.len()];
+            let points: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.1.is_finite() && (!panel.log || p.1 > 0.0))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(points, colour.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
+                });
+        }
+        if let Some((value, label)) = &panel.reference {
+            let (x0, x1) = panel.t_range;
+            if x0.is_finite() && x1.is_finite() {
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        vec![(x0, *value), (x1, *value)],
+                        8,
+                        6,
+                        BLACK.stroke_width(1),
+                    ))
+                    .map_err(|e| e.to_string())?
+                    .label(label.as_str())
+                    .legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(1))
+                    });
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(legend_corner(panel, $x_range, $y_range))
+            .label_font(("sans-serif", 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }};
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let (x0, x1, y0, y1) = range(panel);
+    if panel.log {
+        draw_chart!(
+            area,
+            panel,
+            x0..x1,
+            (y0..y1).log_scale(),
+            (x0, x1),
+            (y0.log10(), y1.log10())
+        );
+    } else {
+        draw_chart!(area, panel, x0..x1, y0..y1, (x0, x1), (y0, y1));
+    }
+    Ok(())
+}
+
+fn draw_figure<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    panels: &[Panel],
+    cols: usize,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root
+        .titled(title, ("sans-serif", 28))
+        .map_err(|e| e.to_string())?;
+    let rows = panels.len().div_ceil(cols);
+    let areas = root.split_evenly((rows, cols));
+    for (area, panel) in areas.iter().zip(panels) {
+        draw_panel(area, panel)?;
+    }
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn series(sim: &Simulation, label: String, value: impl Fn(usize) -> f64) -> Series {
+    Series {
+        label,
+        points: sim
+            .samples
+            .iter()
+            .enumerate()
+            .map(|(k, s)| (s.t, value(k)))
+            .collect(),
+    }
+}
+
+/// The eight panels of the paper's Figure 4: angles, steering, rates, w, accelerations (16),
+/// torques (32), the split (38) on drives and on steers.
+pub fn figure4(sim: &Simulation) -> Vec<Panel> {
+    let n = sim.units;
+    let s = &sim.samples;
+    let names = angle_names(n);
+    let panel = |title: &str, y_label: &str, series: Vec<Series>| Panel {
+        title: title.into(),
+        y_label: y_label.into(),
+        series,
+        log: false,
+        reference: None,
+        t_range: (0.0, sim.manoeuvre.duration),
+    };
+    vec![
+        panel(
+            "Wheel joint angles",
+            "angle (rad)",
+            (0..n)
+                .map(|i| series(sim, names[i].clone(), |k| s[k].angles[i]))
+                .collect(),
+        ),
+        panel(
+            "Steering angles",
+            "angle (rad)",
+            (0..n)
+                .map(|i| series(sim, names[n + i].clone(), |k| s[k].angles[n + i]))
+                .collect(),
+        ),
+        panel(
+            "Joint rates",
+            "rate (rad/s)",
+            (0..2 * n)
+                .map(|j| series(sim, format!("d{}/dt", names[j]), |k| s[k].rates[j]))
+                .collect(),
+        ),
+        panel(
+            "Body angular velocity",
+            "w (rad/s)",
+            vec![series(sim, "w".into(), |k| s[k].w)],
+        ),
+        panel(
+            "Accelerations of the independent joints (16)",
+            "acceleration (rad/s^2)",
+            (0..3)
+                .map(|j| {
+                    series(sim, format!("d2{}/dt2", sim.independent[j]), |k| {
+                        s[k].point.accelerations[j]
+                    })
+                })
+                .collect(),
+        ),
+        panel(
+            "Independent torques tau (32)",
+            "torque (N m)",
+            (0..3)
+                .map(|j| {
+                    series(
+                        sim,
+                        format!("tau_{} ({})", j + 1, sim.independent[j]),
+                        |k| s[k].point.tau[j],
+                    )
+                })
+                .collect(),
+        ),
+        panel(
+            "Distributed drive torques (38)",
+            "torque (N m)",
+            (0..n)
+                .map(|i| series(sim, format!("drive {}", i + 1), |k| s[k].split[2 * i]))
+                .collect(),
+        ),
+        panel(
+            "Distributed steering torques (38)",
+            "torque (N m)",
+            (0..n)
+                .map(|i| series(sim, format!("steer {}", i + 1), |k| s[k].split[2 * i + 1]))
+                .collect(),
+        ),
+    ]
+}
+
+/// The paper's Figure 5: |forward - inverse| per angle, closed loop and open loop, log scale.
+pub fn figure5(sim: &Simulation) -> Vec<Panel> {
+    let n = sim.units;
+    let names = angle_names(n);
+    let (kp, kd) = (sim.options.kp, sim.options.kd);
+    let diff_panel =
+        |title: String, diffs: Vec<Vec<f64>>, reference: Option<(f64, String)>| Panel {
+            title,
+            y_label: "|forward - inverse| (rad)".into(),
+            series: (0..2 * n)
+                .map(|j| Series {
+                    label: names[j].clone(),
+                    points: diffs
+                        .iter()
+                        .zip(&sim.samples)
+                        .map(|(d, s)| (s.t, d[j].abs()))
+                        .collect(),
+                })
+                .collect(),
+            log: true,
+            reference,
+            t_range: (0.0, sim.manoeuvre.duration),
+        };
+    vec![
+        diff_panel(
+            format!("Closed loop (computed torque, Kp = {kp} 1/s^2, Kd = {kd} 1/s)"),
+            sim.closed.differences(&sim.samples),
+            None,
+        ),
+        diff_panel(
+            {
+                let reached = sim
+                    .open
+                    .angles
+                    .len()
+                    .checked_sub(1)
+                    .and_then(|k| sim.samples.get(k))
+                    .map_or(0.0, |s| s.t);
+                match &sim.open.halt {
+                    Some(h) if h.contains("divergence limit") => format!(
+                        "Open loop (tau = tau_ID(t)): off the path by {} rad at t = {reached:.1} s",
+                        sim.options.divergence
+                    ),
+                    Some(_) => {
+                        format!("Open loop (tau = tau_ID(t)): stopped at t = {reached:.1} s")
+                    }
+                    None => "Open loop (tau = tau_ID(t))".into(),
+                }
+            },
+            sim.open.differences(&sim.samples),
+            Some((OPEN_LOOP_THRESHOLD, "1e-6 rad".into())),
+        ),
+    ]
+}
+
+/// Writes figure4 and figure5 as PNG and SVG into a folder; returns the paths written.
+pub fn write_plots(sim: &Simulation, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    ensure_font()?;
+    let title4 = format!(
+        "Figure 4. Manoeuvre `{}`, vehicle `{}`: inverse kinematics, inverse dynamics, load distribution",
+        sim.manoeuvre.name, sim.vehicle
+    );
+    let title5 = format!(
+        "Figure 5. Manoeuvre `{}`, vehicle `{}`: forward dynamics driven by the inverse-dynamics torques",
+        sim.manoeuvre.name, sim.vehicle
+    );
+    let figures = [
+        ("figure4", title4, figure4(sim), 2usize, (1600u32, 2000u32)),
+        ("figure5", title5, figure5(sim), 2, (1600, 650)),
+    ];
+    let mut written = Vec::new();
+    for (name, title, panels, cols, size) in figures {
+        let png = dir.join(format!("{name}.png"));
+        draw_figure(
+            BitMapBackend::new(&png, size).into_drawing_area(),
+            &title,
+            &panels,
+            cols,
+        )
+        .map_err(|e| format!("cannot draw {}: {e}", png.display()))?;
+        written.push(png);
+        let svg = dir.join(format!("{name}.svg"));
+        draw_figure(
+            SVGBackend::new(&svg, size).into_drawing_area(),
+            &title,
+            &panels,
+            cols,
+        )
+        .map_err(|e| format!("cannot draw {}: {e}", svg.display()))?;
+        written.push(svg);
+    }
+    Ok(written)
+}

@@ -1,0 +1,82 @@
+//! Linearised stability of the open-loop replay (33) along the inverse-kinematics path.
+//!
+//! With tau = tau_ID(t) held as a function of time, the forward dynamics in the
+//! reduced state `z = (psi_1..psi_n, theta_dot_a)` (pose and wheel angles are cyclic:
+//! they do not enter (33)) is linearised by central differences of z_dot at a path
+//! point; the largest real part of the Jacobian's eigenvalues is the local growth rate.
+
+use nalgebra::{Complex, DMatrix, Vector3};
+use wmr_model::{JointKind, Model};
+
+use super::dynamics::{ForwardStep, InverseDynamics};
+use super::manoeuvre::Manoeuvre;
+use super::SimError;
+
+/// The linearisation at one time: eigenvalues of d z_dot / d z (33) and their largest real part.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Linearisation {
+    /// Time, s.
+    pub t: f64,
+    /// The eigenvalues, 1/s.
+    pub eigenvalues: Vec<Complex<f64>>,
+    /// Their largest real part, 1/s: the growth rate of small deviations.
+    pub growth_rate: f64,
+}
+
+/// Linearises the open-loop forward dynamics (33) about the path point at time t with steering psi.
+///
+/// Central differences with steps `1e-6 max(1, |z_j|)`: truncation error O(h^2) ~ 1e-12
+/// relative, round-off ~ 1e-16 / 1e-6 = 1e-10 relative, far below the growth rates sought.
+pub fn linearise(
+    model: &dyn Model,
+    damping: &[f64],
+    manoeuvre: &Manoeuvre,
+    t: f64,
+    psi: &[f64],
+) -> Result<Linearisation, SimError> {
+    let n = psi.len();
+    let mut inverse = InverseDynamics::new(model, damping);
+    let point = inverse.solve(&manoeuvre.twist(t), &manoeuvre.twist_dot(t), psi)?;
+    let tau = Vector3::from(point.tau);
+    let mut forward = ForwardStep::new(model, damping);
+    let steer: Vec<usize> = (0..2 * n)
+        .filter(|c| wmr_model::Joint::from_canonical(*c).kind == JointKind::Steer)
+        .collect();
+    let dim = n + 3;
+    let mut z0 = psi.to_vec();
+    z0.extend_from_slice(&point.rates);
+    let mut f = |z: &[f64], out: &mut [f64]| -> Result<(), SimError> {
+        let rates = [z[n], z[n + 1], z[n + 2]];
+        forward.evaluate(&z[..n], &rates)?;
+        for (i, c) in steer.iter().enumerate() {
+            out[i] = forward.joint_rates()[*c];
+        }
+        let a = forward.accelerations(&tau)?;
+        out[n..].copy_from_slice(a.as_slice());
+        Ok(())
+    };
+    let mut jac = DMatrix::zeros(dim, dim);
+    let (mut plus, mut minus) = (vec![0.0; dim], vec![0.0; dim]);
+    let mut z = z0.clone();
+    for j in 0..dim {
+        let h = 1e-6 * z0[j].abs().max(1.0);
+        z[j] = z0[j] + h;
+        f(&z, &mut plus)?;
+        z[j] = z0[j] - h;
+        f(&z, &mut minus)?;
+        z[j] = z0[j];
+        for i in 0..dim {
+            jac[(i, j)] = (plus[i] - minus[i]) / (2.0 * h);
+        }
+    }
+    let eigenvalues: Vec<Complex<f64>> = jac.complex_eigenvalues().iter().copied().collect();
+    let growth_rate = eigenvalues
+        .iter()
+        .map(|e| e.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    Ok(Linearisation {
+        t,
+        eigenvalues,
+        growth_rate,
+    })
+}
