@@ -58,7 +58,7 @@ impl<'a> Emitter<'a> {
             let k = s + 1;
             let (sn, cs) = (format_ident!("s{}", k), format_ident!("c{}", k));
             let idx = Literal::usize_unsuffixed(s);
-            out.extend(quote! { let (#sn, #cs) = psi[#idx].sin_cos(); });
+            out.extend(quote! { let (#sn, #cs) = sin_cos(psi[#idx]); });
             self.ops.sin_cos += 1;
         }
         let lets: Vec<Id> = self.plan.lets.iter().copied().collect();
@@ -105,6 +105,11 @@ impl<'a> Emitter<'a> {
 
     fn inline(&mut self, id: Id) -> TokenStream {
         let g = self.g;
+        if let Some(&twin) = self.plan.twins.get(&id) {
+            let t = self.factor(twin);
+            self.ops.add += 1;
+            return quote! { -#t };
+        }
         match g.node(id).clone() {
             Node::Const(bits) => {
                 let x = f64::from_bits(bits);
@@ -141,7 +146,14 @@ impl<'a> Emitter<'a> {
                 self.ops.div += 1;
                 quote! { 1.0 / #d }
             }
-            Node::Product(fs) => match self.signed_product(&fs) {
+            Node::Product(fs) if self.folds_into_sum(&fs) => {
+                let k = g.as_const(fs[0]).unwrap_or(1.0);
+                let Node::Sum(ts) = g.node(fs[1]).clone() else {
+                    unreachable!()
+                };
+                self.sum(&ts, k)
+            }
+            Node::Product(fs) => match self.signed_product(&fs, 1.0) {
                 Term::Plus(t) => t,
                 Term::Minus(t) => {
                     self.ops.add += 1;
@@ -153,34 +165,58 @@ impl<'a> Emitter<'a> {
                     }
                 }
             },
-            Node::Sum(ts) => {
-                let mut plus = vec![];
-                let mut minus = vec![];
-                for t in ts.iter() {
-                    match self.term(*t) {
-                        Term::Plus(x) => plus.push(x),
-                        Term::Minus(x) => minus.push(x),
-                    }
-                }
-                self.ops.add += ts.len() - 1;
-                let mut it = plus.into_iter();
-                let mut acc = match it.next() {
-                    Some(first) => first,
-                    None => {
-                        self.ops.add += 1;
-                        let first = minus.remove(0);
-                        quote! { -#first }
-                    }
-                };
-                for x in it {
-                    acc = quote! { #acc + #x };
-                }
-                for x in minus {
-                    acc = quote! { #acc - #x };
-                }
-                acc
+            Node::Sum(ts) => self.sum(&ts, 1.0),
+        }
+    }
+
+    /// `k * (t_1 + ... + t_m)` with k folded into the terms' coefficients.
+    fn sum(&mut self, ts: &[Id], k: f64) -> TokenStream {
+        let mut plus = vec![];
+        let mut minus = vec![];
+        for t in ts.iter() {
+            match self.term(*t, k) {
+                Term::Plus(x) => plus.push(x),
+                Term::Minus(x) => minus.push(x),
             }
         }
+        self.ops.add += ts.len() - 1;
+        let mut it = plus.into_iter();
+        let mut acc = match it.next() {
+            Some(first) => first,
+            None => {
+                self.ops.add += 1;
+                let first = minus.remove(0);
+                quote! { -#first }
+            }
+        };
+        for x in it {
+            acc = quote! { #acc + #x };
+        }
+        for x in minus {
+            acc = quote! { #acc - #x };
+        }
+        acc
+    }
+
+    /// True when every term of a sum carries a constant, so a factor folds in for free.
+    fn weighted(&self, ts: &[Id]) -> bool {
+        ts.iter().all(|&t| {
+            self.names[t.index()].is_none()
+                && !self.plan.twins.contains_key(&t)
+                && match self.g.node(t) {
+                    Node::Const(_) => true,
+                    Node::Product(fs) => self.g.as_const(fs[0]).is_some(),
+                    _ => false,
+                }
+        })
+    }
+
+    /// `k * (sum)` where the sum is inlined here and every term has a coefficient.
+    fn folds_into_sum(&self, fs: &[Id]) -> bool {
+        fs.len() == 2
+            && self.g.as_const(fs[0]).is_some()
+            && self.names[fs[1].index()].is_none()
+            && matches!(self.g.node(fs[1]), Node::Sum(ts) if self.weighted(ts))
     }
 
     /// A node as an operand of `*` or `/`: parenthesised unless atomic.
@@ -195,31 +231,65 @@ impl<'a> Emitter<'a> {
         }
     }
 
-    fn term(&mut self, id: Id) -> Term {
+    /// A term of a sum, times k, with its sign.
+    fn term(&mut self, id: Id, k: f64) -> Term {
+        let scaled = |t: TokenStream, this: &mut Self, negative: bool| {
+            let t = if k.abs() != 1.0 {
+                this.ops.mul += 1;
+                let lit = Literal::f64_unsuffixed(k.abs());
+                quote! { #lit * #t }
+            } else {
+                t
+            };
+            if negative ^ (k < 0.0) {
+                Term::Minus(t)
+            } else {
+                Term::Plus(t)
+            }
+        };
         if self.names[id.index()].is_some() {
-            return Term::Plus(self.expr(id));
+            let t = self.expr(id);
+            return scaled(t, self, false);
+        }
+        if let Some(&twin) = self.plan.twins.get(&id) {
+            let t = self.factor(twin);
+            return scaled(t, self, true);
         }
         match self.g.node(id).clone() {
-            Node::Product(fs) => self.signed_product(&fs),
-            Node::Const(bits) if f64::from_bits(bits) < 0.0 => {
-                let lit = Literal::f64_unsuffixed(-f64::from_bits(bits));
-                Term::Minus(quote! { #lit })
+            Node::Product(fs) => self.signed_product(&fs, k),
+            Node::Const(bits) => {
+                let c = f64::from_bits(bits) * k;
+                let lit = Literal::f64_unsuffixed(c.abs());
+                if c < 0.0 {
+                    Term::Minus(quote! { #lit })
+                } else {
+                    Term::Plus(quote! { #lit })
+                }
             }
-            _ => Term::Plus(self.expr(id)),
+            _ => {
+                let t = self.expr(id);
+                scaled(t, self, false)
+            }
         }
     }
 
     /// A product's magnitude and sign; a single-use reciprocal factor becomes a division.
-    fn signed_product(&mut self, fs: &[Id]) -> Term {
+    fn signed_product(&mut self, fs: &[Id], k: f64) -> Term {
         let g = self.g;
-        let mut negative = false;
+        let mut negative = k < 0.0;
         let mut num: Vec<TokenStream> = vec![];
         let mut den: Vec<TokenStream> = vec![];
+        // The scale joins the product's own constant, or stands as one.
+        let has_const = g.as_const(fs[0]).is_some() && self.names[fs[0].index()].is_none();
+        if !has_const && k.abs() != 1.0 {
+            let lit = Literal::f64_unsuffixed(k.abs());
+            num.push(quote! { #lit });
+        }
         for &f in fs {
             if self.names[f.index()].is_none() {
                 match g.node(f).clone() {
                     Node::Const(bits) => {
-                        let c = f64::from_bits(bits);
+                        let c = f64::from_bits(bits) * k.abs();
                         negative ^= c < 0.0;
                         if c.abs() != 1.0 {
                             let lit = Literal::f64_unsuffixed(c.abs());

@@ -240,7 +240,7 @@ pub fn module(
     .map_err(|e| format!("ratio literal: {e}"))?;
     let header = quote! {
         use nalgebra::{ArrayStorage, SMatrix};
-        use wmr_model::{check_state, DynamicsTerms, Evaluation, Joint, Layout, ModelError, Singular};
+        use wmr_model::{check_state, sin_cos, DynamicsTerms, Evaluation, Joint, Layout, ModelError, Singular};
 
         /// The vehicle's name.
         pub const NAME: &str = #name;

@@ -5,7 +5,7 @@
 //! the rest are inlined where they are used. Lets are emitted in node-id
 //! order, which is topological and deterministic.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeSet, HashMap};
 
 use wmr_derive::expr::{Graph, Id, Node};
 
@@ -28,6 +28,8 @@ pub struct Plan {
     pub lets: BTreeSet<Id>,
     /// Guards whose division is reachable.
     pub guards: Vec<Guard>,
+    /// `-k x` products emitted as the negation of a reachable `k x`.
+    pub twins: HashMap<Id, Id>,
 }
 
 impl Plan {
@@ -71,6 +73,32 @@ impl Plan {
                 stack.push(k);
             }
         }
+        // A product -k x beside a reachable k x is that product negated: one value, one let.
+        let mut twins = HashMap::new();
+        for i in 0..uses.len() {
+            if uses[i] == 0 {
+                continue;
+            }
+            let id = node_id(g, i);
+            let Node::Product(fs) = g.node(id) else {
+                continue;
+            };
+            let Some(c) = g.as_const(fs[0]) else { continue };
+            if c >= 0.0 || c == -1.0 {
+                continue;
+            }
+            let mut pos = fs.to_vec();
+            let Some(k) = g.find(&Node::Const((-c).to_bits())) else {
+                continue;
+            };
+            pos[0] = k;
+            if let Some(twin) = g.find(&Node::Product(pos.into())) {
+                if uses[twin.index()] > 0 {
+                    uses[twin.index()] += uses[i];
+                    twins.insert(id, twin);
+                }
+            }
+        }
         let mut lets = BTreeSet::new();
         for (i, &u) in uses.iter().enumerate() {
             if u == 0 {
@@ -79,7 +107,7 @@ impl Plan {
             let id = node_id(g, i);
             let compound = matches!(g.node(id), Node::Sum(_) | Node::Product(_) | Node::Recip(_));
             let bound = matches!(g.node(id), Node::Symbol(s) if g.definition(*s).is_some());
-            if (compound && u >= 2) || bound {
+            if ((compound && u >= 2) || bound) && !twins.contains_key(&id) {
                 lets.insert(id);
             }
         }
@@ -97,6 +125,7 @@ impl Plan {
             uses,
             lets,
             guards: active,
+            twins,
         })
     }
 }

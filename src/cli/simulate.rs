@@ -5,7 +5,6 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::time::Instant;
 
-
 use crate::backend::{self, Backend};
 use crate::reference::Reference;
 use crate::sim::run::Integrator;

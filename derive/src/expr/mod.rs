@@ -87,6 +87,11 @@ impl Graph {
         Id(index as u32)
     }
 
+    /// The id of a node already in the graph, without adding it.
+    pub fn find(&self, node: &Node) -> Option<Id> {
+        self.index.get(node).copied()
+    }
+
     /// Number of distinct nodes.
     pub fn len(&self) -> usize {
         self.nodes.len()
@@ -122,6 +127,11 @@ impl Graph {
     /// The expression a bound symbol stands for; `None` for an input.
     pub fn definition(&self, s: Symbol) -> Option<Id> {
         self.symbols[s.index()].definition
+    }
+
+    /// The definition behind a node, if it is a bound symbol.
+    pub fn definition_of(&self, id: Id) -> Option<Id> {
+        self.as_symbol(id).and_then(|s| self.definition(s))
     }
 
     /// The input symbols (those without a definition), in creation order.

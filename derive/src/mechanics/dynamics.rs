@@ -194,7 +194,11 @@ impl Dynamics {
         let mut zf = fz.block(0, 0, 3, 1);
         for (i, (a, r, s)) in units.iter().enumerate() {
             let fi = fz.block(3 + 2 * i, 0, 2, 1);
-            let sf = s.mul(g, &fi);
+            let scaled = s.mul(g, &fi);
+            let sf = Mat::column(&[
+                g.bind(&format!("force_roll_{}", i + 1), scaled.get(0, 0)),
+                g.bind(&format!("force_yaw_{}", i + 1), scaled.get(1, 0)),
+            ]);
             let rsf = r.mul(g, &sf);
             let back = a.transpose().mul(g, &rsf);
             zf = zf.add(g, &back);

@@ -256,11 +256,17 @@ impl Kinematics {
         }
     }
 
-    /// Sets the steering rates and the derivative of Tp and t_a in `d`; fills Tp_dot (14).
+    /// Sets the steering rates and the derivatives of Tp, t_a and the unit rates in `d`;
+    /// fills Tp_dot (14).
     ///
     /// `Tp_dot = -Tp P_a_dot Tp` (the derivative of a matrix inverse), with
-    /// `P_a_dot` from the chain rule; `t_a_dot = Tp_dot theta_dot_a = -Tp (P_a_dot t_a)`.
-    pub fn with_rates(mut self, g: &mut Graph, d: &mut TimeDerivative) -> Kinematics {
+    /// `P_a_dot` from the chain rule. Along the motion with theta_dot_a fixed,
+    /// `t_a_dot = -Tp (P_a_dot t_a)`, and since `u_i' = psi_dot_i e_i`,
+    /// `e_i' = -psi_dot_i u_i`, the rotating part of each unit's rates is
+    /// `P_theta_i' t_a = psi_dot_i d_i Omega_i / r_i` and
+    /// `P_Omega_i' t_a = -psi_dot_i r_i theta_dot_i / d_i`: no trigonometry is
+    /// differentiated twice.
+    pub fn with_rates(mut self, g: &mut Graph, d: &mut TimeDerivative, v: &Vehicle) -> Kinematics {
         for (i, &p) in self.psi.iter().enumerate() {
             d.rate(g, p, self.psi_dot[i]);
         }
@@ -275,8 +281,31 @@ impl Kinematics {
             .collect();
         let pa = Mat::from_rows(&pa_rows);
         let pa_dot = pa.derivative(g, d);
-        let ta = Mat::column(&self.t_a);
-        let y = pa_dot.mul(g, &ta);
+        // The rotating part of a unit's (theta_dot, Omega) rows applied to t_a.
+        let turning: Vec<(Id, Id)> = v
+            .units
+            .iter()
+            .enumerate()
+            .map(|(i, u)| {
+                let a = g.constant(u.trail / u.radius);
+                let b = g.constant(-u.radius / u.trail);
+                let roll = g.product(&[a, self.psi_dot[i], self.omega[i]]);
+                let yaw = g.product(&[b, self.psi_dot[i], self.roll[i]]);
+                (
+                    g.bind(&format!("roll_turn_{}", i + 1), roll),
+                    g.bind(&format!("yaw_turn_{}", i + 1), yaw),
+                )
+            })
+            .collect();
+        let y_rows: Vec<Id> = self
+            .independent
+            .iter()
+            .map(|j| match j.kind {
+                JointKind::Drive => turning[j.unit].0,
+                JointKind::Steer => turning[j.unit].1,
+            })
+            .collect();
+        let y = Mat::column(&y_rows);
         let tpy = self.tp.mul(g, &y);
         let t_a_dot: Vec<Id> = tpy.entries().iter().map(|&x| g.neg(x)).collect();
         let inner = pa_dot.mul(g, &self.tp);
@@ -294,6 +323,40 @@ impl Kinematics {
                 d.rate(g, self.tp.get(i, j), tp_dot.get(i, j));
             }
             d.rate(g, self.t_a[i], t_a_dot[i]);
+        }
+        // theta_dot_i = u . v_A / r and Omega_i = e . v_A / d, differentiated as above.
+        for (i, u) in v.units.iter().enumerate() {
+            let tr = self.trig[i];
+            let kx = g.constant(-u.axis[1]);
+            let ky = g.constant(u.axis[0]);
+            let wx = g.mul(kx, self.t_a[0]);
+            let wy = g.mul(ky, self.t_a[0]);
+            let vax = g.add(self.t_a[1], wx);
+            let vay = g.add(self.t_a[2], wy);
+            let (dx, dy) = (d.of(g, vax), d.of(g, vay));
+            let along = {
+                let a = g.mul(tr.c, dx);
+                let b = g.mul(tr.s, dy);
+                g.add(a, b)
+            };
+            let across = {
+                let a = g.mul(tr.c, dy);
+                let b = g.mul(tr.s, dx);
+                g.sub(a, b)
+            };
+            let (roll_turn, yaw_turn) = turning[i];
+            if g.definition_of(self.roll[i]).is_some() {
+                let ir = g.constant(1.0 / u.radius);
+                let x = g.mul(ir, along);
+                let rate = g.add(roll_turn, x);
+                d.rate(g, self.roll[i], rate);
+            }
+            if g.definition_of(self.omega[i]).is_some() {
+                let id = g.constant(1.0 / u.trail);
+                let x = g.mul(id, across);
+                let rate = g.add(yaw_turn, x);
+                d.rate(g, self.omega[i], rate);
+            }
         }
         self.tp_dot = tp_dot;
         self

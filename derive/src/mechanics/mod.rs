@@ -64,7 +64,7 @@ pub fn derive(vehicle: &Vehicle) -> Derivation {
     let mut g = Graph::new();
     let k = kinematics::Kinematics::new(&mut g, vehicle);
     let mut d = TimeDerivative::new();
-    let k = k.with_rates(&mut g, &mut d);
+    let k = k.with_rates(&mut g, &mut d, vehicle);
     let tw = twists::Twists::new(&mut g, vehicle, &k, &mut d);
     let dy = dynamics::Dynamics::new(&mut g, vehicle, &k, &mut d);
     Derivation {

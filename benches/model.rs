@@ -1,0 +1,280 @@
+//! Per-function benchmarks of the generated code against the numeric reference.
+//!
+//! Ids are `<vehicle>/<function>/<backend>`; every id of one vehicle runs on the
+//! same pre-drawn states (see `benches/README.md`).
+
+use std::f64::consts::PI;
+use std::path::Path;
+use std::time::Duration;
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use nalgebra::{Matrix3, Vector3};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use wmr::reference::Reference;
+use wmr_derive::Vehicle;
+use wmr_model::{DynamicsTerms, Evaluation, Model};
+
+/// States drawn per vehicle; each benchmark cycles through them.
+const STATES: usize = 256;
+
+/// One pre-drawn state: steering angles, independent rates and a generalized force.
+struct State<const N: usize> {
+    psi: [f64; N],
+    rates: [f64; 3],
+    tau: Vector3<f64>,
+}
+
+/// Draws states with psi in [-pi, pi], rates in [-5, 5], tau in [-10, 10], keeping those
+/// where both the generated code and the reference accept the state.
+fn states<const N: usize>(
+    seed: u64,
+    generated_ok: impl Fn(&[f64; N], &[f64; 3]) -> bool,
+    reference: &Reference,
+) -> Vec<State<N>> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut out = Vec::with_capacity(STATES);
+    let mut terms = DynamicsTerms::new(N);
+    while out.len() < STATES {
+        let psi: [f64; N] = std::array::from_fn(|_| rng.gen_range(-PI..=PI));
+        let rates: [f64; 3] = std::array::from_fn(|_| rng.gen_range(-5.0..=5.0));
+        let tau = Vector3::from_fn(|_, _| rng.gen_range(-10.0..=10.0));
+        if generated_ok(&psi, &rates) && reference.dynamics(&psi, &rates, &mut terms).is_ok() {
+            out.push(State { psi, rates, tau });
+        }
+    }
+    out
+}
+
+/// The reference model of a bundled vehicle.
+fn reference(name: &str) -> Reference {
+    let source = wmr_generated::source(name).expect("a bundled vehicle");
+    let file = format!("vehicles/{name}.toml");
+    let vehicle = Vehicle::from_toml(source, Path::new(&file), name).expect("a valid vehicle");
+    Reference::new(&vehicle)
+}
+
+/// theta_ddot_a = I^-1 (C theta_dot_a + tau) by a fixed-size Cholesky factorization.
+#[inline]
+fn solve3(inertia: Matrix3<f64>, rhs: Vector3<f64>) -> Vector3<f64> {
+    inertia
+        .cholesky()
+        .map(|c| c.solve(&rhs))
+        .unwrap_or_else(Vector3::zeros)
+}
+
+/// The same solve by a fixed-size LU factorization with partial pivoting.
+#[inline]
+fn solve3_lu(inertia: Matrix3<f64>, rhs: Vector3<f64>) -> Vector3<f64> {
+    inertia.lu().solve(&rhs).unwrap_or_else(Vector3::zeros)
+}
+
+/// The same solve by nalgebra's closed-form 3x3 inverse (cofactors over the determinant).
+#[inline]
+fn solve3_inverse(inertia: Matrix3<f64>, rhs: Vector3<f64>) -> Vector3<f64> {
+    inertia
+        .try_inverse()
+        .map(|inv| inv * rhs)
+        .unwrap_or_else(Vector3::zeros)
+}
+
+/// One way of solving I x = C theta_dot_a + tau, alone, on pre-computed systems.
+fn bench_solve(
+    c: &mut Criterion,
+    (vehicle, id): (&str, &str),
+    systems: &[(Matrix3<f64>, Vector3<f64>)],
+    solve: impl Fn(Matrix3<f64>, Vector3<f64>) -> Vector3<f64>,
+) {
+    let mut group = c.benchmark_group(format!("{vehicle}/{id}"));
+    group.bench_function("generated", |b| {
+        let mut cycle = Cycle::new(systems);
+        b.iter(|| {
+            let (i, rhs) = cycle.next();
+            solve(black_box(*i), black_box(*rhs))
+        })
+    });
+    group.finish();
+}
+
+/// Cycles through a slice: each call returns the next element.
+struct Cycle<'a, T> {
+    items: &'a [T],
+    next: usize,
+}
+
+impl<'a, T> Cycle<'a, T> {
+    fn new(items: &'a [T]) -> Self {
+        Cycle { items, next: 0 }
+    }
+
+    #[inline]
+    fn next(&mut self) -> &'a T {
+        let item = &self.items[self.next];
+        self.next += 1;
+        if self.next == self.items.len() {
+            self.next = 0;
+        }
+        item
+    }
+}
+
+/// A generated per-matrix function against the reference's `evaluate`, which forms every matrix.
+fn pair<const N: usize, R>(
+    c: &mut Criterion,
+    (vehicle, id): (&str, &str),
+    states: &[State<N>],
+    reference: &Reference,
+    eval: &mut Evaluation,
+    generated: impl Fn(&State<N>) -> R,
+) {
+    let mut group = c.benchmark_group(format!("{vehicle}/{id}"));
+    group.bench_function("generated", |b| {
+        let mut cycle = Cycle::new(states);
+        b.iter(|| generated(cycle.next()))
+    });
+    group.bench_function("reference", |b| {
+        let mut cycle = Cycle::new(states);
+        b.iter(|| {
+            let s = cycle.next();
+            reference.evaluate(black_box(&s.psi), black_box(&s.rates), eval)
+        })
+    });
+    group.finish();
+}
+
+/// Benchmarks one bundled vehicle: `$m` is its generated module, `$n` its number of units.
+macro_rules! vehicle_benches {
+    ($c:expr, $m:ident, $n:literal, $seed:expr) => {{
+        use wmr_generated::$m as gen;
+        let name = stringify!($m);
+        let reference = reference(name);
+        let states: Vec<State<$n>> = states(
+            $seed,
+            |psi, rates| gen::evaluate_all(psi, rates).is_ok(),
+            &reference,
+        );
+        let mut eval = Evaluation::new($n);
+        let mut terms = DynamicsTerms::new($n);
+
+        let (r, e) = (&reference, &mut eval);
+        pair($c, (name, "g"), &states, r, e, |s| {
+            gen::g(black_box(&s.psi))
+        });
+        pair($c, (name, "t"), &states, r, e, |s| {
+            gen::t(black_box(&s.psi))
+        });
+        pair($c, (name, "t_dot"), &states, r, e, |s| {
+            gen::t_dot(black_box(&s.psi), black_box(&s.rates))
+        });
+        pair($c, (name, "generalized_inertia"), &states, r, e, |s| {
+            gen::generalized_inertia(black_box(&s.psi))
+        });
+        pair($c, (name, "c_matrix"), &states, r, e, |s| {
+            gen::c_matrix(black_box(&s.psi), black_box(&s.rates))
+        });
+
+        let mut group = $c.benchmark_group(format!("{name}/inertia_and_c_rates"));
+        group.bench_function("generated", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                gen::inertia_and_c_rates(black_box(&s.psi), black_box(&s.rates))
+            })
+        });
+        group.bench_function("reference", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                reference
+                    .dynamics(black_box(&s.psi), black_box(&s.rates), &mut terms)
+                    .map(|()| (terms.i, terms.c_rates))
+            })
+        });
+        group.finish();
+
+        let mut group = $c.benchmark_group(format!("{name}/dynamics_step"));
+        group.bench_function("generated", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                gen::dynamics(black_box(&s.psi), black_box(&s.rates))
+                    .map(|d| solve3(d.inertia, d.c_rates + black_box(s.tau)))
+            })
+        });
+        group.bench_function("reference", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                reference
+                    .dynamics(black_box(&s.psi), black_box(&s.rates), &mut terms)
+                    .map(|()| solve3(terms.i, terms.c_rates + black_box(s.tau)))
+            })
+        });
+        group.finish();
+
+        // Where the time of the generated dynamics step goes.
+        let mut group = $c.benchmark_group(format!("{name}/dynamics"));
+        group.bench_function("generated", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                gen::dynamics(black_box(&s.psi), black_box(&s.rates))
+            })
+        });
+        group.finish();
+
+        // The generated code's inlined sin_cos against the library's, one call per unit.
+        let mut group = $c.benchmark_group(format!("{name}/sin_cos"));
+        group.bench_function("generated", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                let psi = black_box(&s.psi);
+                let sc: [(f64, f64); $n] = std::array::from_fn(|k| wmr_model::sin_cos(psi[k]));
+                sc
+            })
+        });
+        group.bench_function("std", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                let psi = black_box(&s.psi);
+                let sc: [(f64, f64); $n] = std::array::from_fn(|k| psi[k].sin_cos());
+                sc
+            })
+        });
+        group.finish();
+
+        let systems: Vec<(Matrix3<f64>, Vector3<f64>)> = states
+            .iter()
+            .map(|s| {
+                let d = gen::dynamics(&s.psi, &s.rates).expect("a drawn state is regular");
+                (d.inertia, d.c_rates + s.tau)
+            })
+            .collect();
+        bench_solve($c, (name, "solve3"), &systems, solve3);
+        bench_solve($c, (name, "solve3_lu"), &systems, solve3_lu);
+        bench_solve($c, (name, "solve3_inverse"), &systems, solve3_inverse);
+    }};
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .warm_up_time(Duration::from_millis(800))
+        .measurement_time(Duration::from_millis(2500))
+}
+
+fn paper(c: &mut Criterion) {
+    vehicle_benches!(c, paper, 4, 0x5eed_0004);
+}
+
+fn carrier6(c: &mut Criterion) {
+    vehicle_benches!(c, carrier6, 6, 0x5eed_0006);
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = paper, carrier6
+}
+criterion_main!(benches);

@@ -1,0 +1,161 @@
+//! Operation counts of the generated code: how they grow with the number of wheel units,
+//! and the budget of the reference vehicle's `inertia_and_c_rates`.
+
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use wmr_codegen::{FunctionStats, Module};
+use wmr_derive::Vehicle;
+
+/// The sizes the growth is measured at.
+const SIZES: [usize; 5] = [2, 3, 4, 6, 8];
+
+/// A vehicle file of n wheel units on a circle of radius 0.5 m.
+///
+/// The angular offset and the small per-unit variations of trail, radius and masses keep
+/// every coordinate generic, so no size gains from zeros or coincidences the others lack.
+/// The independent set theta_1, theta_2, psi_2 is regular for every n (the validator checks).
+fn circle_vehicle(n: usize) -> String {
+    let mut s = String::new();
+    writeln!(s, "description = \"{n} wheel units on a circle\"").unwrap();
+    writeln!(s, "independent = [\"theta_1\", \"theta_2\", \"psi_2\"]").unwrap();
+    writeln!(s, "\n[platform]\nmass = 8.0\nmass_centre = [0.03, -0.01]").unwrap();
+    writeln!(
+        s,
+        "inertia = [[0.5, 0.0, 0.01], [0.0, 0.6, 0.0], [0.01, 0.0, 1.0]]"
+    )
+    .unwrap();
+    for i in 0..n {
+        let phi = 2.0 * PI * i as f64 / n as f64 + 0.3;
+        let k = i as f64;
+        writeln!(s, "\n[[unit]]\nname = \"unit_{}\"", i + 1).unwrap();
+        writeln!(s, "axis = [{:.6}, {:.6}]", 0.5 * phi.cos(), 0.5 * phi.sin()).unwrap();
+        writeln!(s, "trail = {:.4}", 0.05 + 0.001 * k).unwrap();
+        writeln!(s, "radius = {:.4}", 0.1 + 0.002 * k).unwrap();
+        writeln!(s, "drive_damping = 0.01\nsteer_damping = 0.02").unwrap();
+        writeln!(
+            s,
+            "link = {{ mass = {:.3}, mass_centre = [-0.02, 0.003], inertia = [[0.001, 0.0, 0.0], [0.0, 0.0012, 0.0], [0.0, 0.0, 0.0011]] }}",
+            0.5 + 0.01 * k
+        )
+        .unwrap();
+        writeln!(
+            s,
+            "wheel = {{ mass = {:.3}, axial_inertia = 0.005, diametral_inertia = 0.0025 }}",
+            1.0 + 0.02 * k
+        )
+        .unwrap();
+    }
+    s
+}
+
+/// Derives and emits the circle vehicle of n units.
+fn module(n: usize) -> Module {
+    let text = circle_vehicle(n);
+    let name = format!("circle{n}");
+    let file = PathBuf::from(format!("{name}.toml"));
+    let vehicle = Vehicle::from_toml(&text, &file, &name).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(vehicle.n(), n);
+    wmr_codegen::emit_vehicle(&vehicle, &text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The total op count of a named function.
+fn total(functions: &[FunctionStats], name: &str) -> usize {
+    functions
+        .iter()
+        .find(|f| f.name == name)
+        .unwrap_or_else(|| panic!("no generated function `{name}`"))
+        .ops
+        .total()
+}
+
+#[test]
+fn fused_dynamics_grows_at_most_linearly() {
+    let modules: Vec<Module> = SIZES.iter().map(|&n| module(n)).collect();
+
+    // The table: one row per function, one column per size.
+    let names: Vec<&str> = modules[0]
+        .functions
+        .iter()
+        .map(|f| f.name.as_str())
+        .collect();
+    let mut table = format!("{:<22}", "ops (total) / units");
+    for n in SIZES {
+        write!(table, "{n:>8}").unwrap();
+    }
+    for name in &names {
+        write!(table, "\n{name:<22}").unwrap();
+        for m in &modules {
+            write!(table, "{:>8}", total(&m.functions, name)).unwrap();
+        }
+    }
+    println!("{table}");
+    for (n, m) in SIZES.iter().zip(&modules) {
+        let f = m.functions.iter().find(|f| f.name == "dynamics").unwrap();
+        println!("dynamics, {n} units: {}", f.ops);
+    }
+
+    let ops: Vec<f64> = modules
+        .iter()
+        .map(|m| total(&m.functions, "dynamics") as f64)
+        .collect();
+    let per_unit = |k: usize| ops[k] / SIZES[k] as f64;
+    // Cost per unit at 8 units within 25 % of that at 4 (ops(8)/8 <= 1.25 ops(4)/4).
+    assert!(
+        per_unit(4) <= 1.25 * per_unit(2),
+        "dynamics: {} ops at 8 units is more than 1.25 x twice the {} at 4",
+        ops[4],
+        ops[2]
+    );
+    // Least-squares fit ops(n) = a + b n + c n^2 over the five sizes: linear growth means the
+    // quadratic part c n^2 is small against the whole at 8 units. The per-unit increments
+    // themselves wobble (150, 123, 148, 128 at the time of writing) because some geometries
+    // fold constants that others do not (units on a circle put some at 0 or 1), so they are
+    // printed but not compared pairwise; the fit sees through that wobble. A quadratic
+    // derivation (a dense J_b^-1, say) would put most of ops(8) into c n^2.
+    let increments: Vec<f64> = (1..SIZES.len())
+        .map(|k| (ops[k] - ops[k - 1]) / (SIZES[k] - SIZES[k - 1]) as f64)
+        .collect();
+    println!("dynamics: ops added per unit between consecutive sizes: {increments:?}");
+    let mut normal = nalgebra::Matrix3::<f64>::zeros();
+    let mut rhs = nalgebra::Vector3::<f64>::zeros();
+    for (k, &n) in SIZES.iter().enumerate() {
+        let n = n as f64;
+        let basis = nalgebra::Vector3::new(1.0, n, n * n);
+        normal += basis * basis.transpose();
+        rhs += basis * ops[k];
+    }
+    let fit = normal
+        .lu()
+        .solve(&rhs)
+        .expect("five distinct sizes determine a quadratic");
+    let n_max = *SIZES.last().unwrap() as f64;
+    // A negative c (growth slowing down) is fine; only a positive one would be super-linear.
+    let quadratic_share = fit[2] * n_max * n_max / ops[ops.len() - 1];
+    println!(
+        "dynamics: fit {:.1} + {:.1} n + {:.2} n^2; quadratic part at {n_max} units {:.1} %",
+        fit[0],
+        fit[1],
+        fit[2],
+        100.0 * quadratic_share
+    );
+    assert!(
+        quadratic_share <= 0.05,
+        "dynamics: the quadratic part is {:.1} % of the ops at {n_max} units",
+        100.0 * quadratic_share
+    );
+    // Adding a unit always adds work (its own trigonometry and bodies).
+    assert!(increments.iter().all(|d| *d > 0.0), "{increments:?}");
+}
+
+#[test]
+fn paper_inertia_and_c_rates_fits_its_budget() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml");
+    let m = wmr_codegen::emit_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    let ops = total(&m.functions, "inertia_and_c_rates");
+    assert!(
+        ops <= 600,
+        "paper's inertia_and_c_rates takes {ops} operations, more than 600"
+    );
+}

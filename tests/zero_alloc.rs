@@ -1,0 +1,151 @@
+//! The generated code allocates nothing: every free function of every bundled vehicle, and the
+//! `Model` trait methods on pre-allocated buffers, run under a counting global allocator.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::f64::consts::PI;
+use std::hint::black_box;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use wmr_model::{DynamicsTerms, Evaluation, Model};
+
+/// The system allocator, counting the allocations the current thread makes while counting is on.
+struct Counting;
+
+/// Allocations (alloc, alloc_zeroed, realloc) made by counting threads.
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    /// Whether this thread's allocations are counted; other threads (the test harness) are not.
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+impl Counting {
+    fn note(&self) {
+        if COUNTING.try_with(Cell::get).unwrap_or(false) {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
+    }
+}
+
+// SAFETY: every call is forwarded unchanged to `System`; counting touches no memory it returns.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        self.note();
+        System.alloc(layout)
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        self.note();
+        System.alloc_zeroed(layout)
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        self.note();
+        System.realloc(ptr, layout, new_size)
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Runs `f` with this thread's allocations counted; returns how many it made.
+fn count(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    ALLOCATIONS.load(Ordering::SeqCst) - before
+}
+
+/// States per vehicle; each is evaluated by every function.
+const STATES: usize = 500;
+
+/// Calls every generated function of one vehicle module on pre-drawn states, counting
+/// allocations; returns (allocations, calls that succeeded, calls made).
+macro_rules! exercise {
+    ($m:ident) => {{
+        use wmr_generated::$m as gen;
+        const N: usize = gen::UNITS;
+        // Everything the measured calls use is made before counting starts.
+        let mut rng = StdRng::seed_from_u64(0x0a11_0c00 + N as u64);
+        let states: Vec<([f64; N], [f64; 3])> = (0..STATES)
+            .map(|_| {
+                (
+                    std::array::from_fn(|_| rng.gen_range(-PI..=PI)),
+                    std::array::from_fn(|_| rng.gen_range(-5.0..=5.0)),
+                )
+            })
+            .collect();
+        let model = gen::Model::new();
+        let dyn_model: &dyn Model = &model;
+        let mut eval = Evaluation::new(N);
+        let mut terms = DynamicsTerms::new(N);
+        let mut ok = 0usize;
+        let mut calls = 0usize;
+        let allocations = count(|| {
+            for _ in 0..3 {
+                for (psi, rates) in &states {
+                    let (psi, rates) = (black_box(psi), black_box(rates));
+                    black_box(gen::j_a(psi));
+                    black_box(gen::j_b(psi));
+                    let results = [
+                        black_box(gen::g(psi)).is_ok(),
+                        black_box(gen::h(psi)).is_ok(),
+                        black_box(gen::tp(psi)).is_ok(),
+                        black_box(gen::tp_dot(psi, rates)).is_ok(),
+                        black_box(gen::t(psi)).is_ok(),
+                        black_box(gen::t_dot(psi, rates)).is_ok(),
+                        black_box(gen::generalized_inertia(psi)).is_ok(),
+                        black_box(gen::c_matrix(psi, rates)).is_ok(),
+                        black_box(gen::c_rates(psi, rates)).is_ok(),
+                        black_box(gen::inertia_and_c_rates(psi, rates)).is_ok(),
+                        black_box(gen::dynamics(psi, rates)).is_ok(),
+                        black_box(gen::evaluate_all(psi, rates)).is_ok(),
+                        model.evaluate(psi, rates, &mut eval).is_ok(),
+                        model.dynamics(psi, rates, &mut terms).is_ok(),
+                        dyn_model.evaluate(psi, rates, &mut eval).is_ok(),
+                        dyn_model.dynamics(psi, rates, &mut terms).is_ok(),
+                    ];
+                    calls += results.len() + 2;
+                    ok += results.iter().filter(|r| **r).count() + 2;
+                    black_box((&eval, &terms));
+                }
+            }
+        });
+        (allocations, ok, calls)
+    }};
+}
+
+#[test]
+fn generated_code_allocates_nothing() {
+    assert!(!wmr_generated::NAMES.is_empty(), "no bundled vehicles");
+    for name in wmr_generated::NAMES {
+        let (allocations, ok, calls) = match *name {
+            "paper" => exercise!(paper),
+            "tricycle" => exercise!(tricycle),
+            "carrier6" => exercise!(carrier6),
+            other => panic!("bundled vehicle `{other}` is not covered by this test: add it"),
+        };
+        println!("{name}: {calls} calls, {ok} succeeded, {allocations} allocations");
+        assert!(
+            ok * 10 > calls * 9,
+            "{name}: only {ok} of {calls} calls succeeded; the states barely exercise the code"
+        );
+        assert_eq!(
+            allocations, 0,
+            "{name}: {allocations} allocations in {calls} calls"
+        );
+    }
+    // The counter works: a heap allocation on this thread is seen.
+    let seen = count(|| {
+        black_box(vec![1.0f64; 16]);
+    });
+    assert_eq!(seen, 1, "the counting allocator missed an allocation");
+}
