@@ -276,6 +276,28 @@ impl<'a> Emitter<'a> {
     /// A product's magnitude and sign; a single-use reciprocal factor becomes a division.
     fn signed_product(&mut self, fs: &[Id], k: f64) -> Term {
         let g = self.g;
+        // k x y with x y a shared let: one multiplication.
+        if let Some(base) = g
+            .find(&Node::Product(fs.into()))
+            .and_then(|id| self.plan.scaled.get(&id))
+        {
+            if self.names[base.index()].is_some() {
+                let c = g.as_const(fs[0]).unwrap_or(1.0) * k;
+                let b = self.expr(*base);
+                let t = if c.abs() != 1.0 {
+                    self.ops.mul += 1;
+                    let lit = Literal::f64_unsuffixed(c.abs());
+                    quote! { #lit * #b }
+                } else {
+                    b
+                };
+                return if c < 0.0 {
+                    Term::Minus(t)
+                } else {
+                    Term::Plus(t)
+                };
+            }
+        }
         let mut negative = k < 0.0;
         let mut num: Vec<TokenStream> = vec![];
         let mut den: Vec<TokenStream> = vec![];

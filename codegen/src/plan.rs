@@ -30,6 +30,8 @@ pub struct Plan {
     pub guards: Vec<Guard>,
     /// `-k x` products emitted as the negation of a reachable `k x`.
     pub twins: HashMap<Id, Id>,
+    /// `k x y ...` products whose non-constant part `x y ...` is shared with other products.
+    pub scaled: HashMap<Id, Id>,
 }
 
 impl Plan {
@@ -99,6 +101,32 @@ impl Plan {
                 }
             }
         }
+        // k x y and k' x y share x y: count the shared part as a node of its own.
+        let mut scaled = HashMap::new();
+        let mut base_uses: HashMap<Id, u32> = HashMap::new();
+        for (i, &u) in uses.iter().enumerate() {
+            if u == 0 {
+                continue;
+            }
+            let id = node_id(g, i);
+            if twins.contains_key(&id) {
+                continue;
+            }
+            let Node::Product(fs) = g.node(id) else {
+                continue;
+            };
+            if fs.len() < 3 || g.as_const(fs[0]).is_none() {
+                continue;
+            }
+            if let Some(base) = g.find(&Node::Product(fs[1..].into())) {
+                scaled.insert(id, base);
+                *base_uses.entry(base).or_insert(0) += 1;
+            }
+        }
+        scaled.retain(|_, base| base_uses[base] + uses[base.index()] >= 2);
+        for base in scaled.values() {
+            uses[base.index()] += 1;
+        }
         let mut lets = BTreeSet::new();
         for (i, &u) in uses.iter().enumerate() {
             if u == 0 {
@@ -126,6 +154,7 @@ impl Plan {
             lets,
             guards: active,
             twins,
+            scaled,
         })
     }
 }

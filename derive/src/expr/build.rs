@@ -244,6 +244,23 @@ impl Graph {
             i += 1;
         }
         flat.sort_unstable();
+        // k (c_1 x_1 + ... + c_m x_m + c_0) = (k c_1) x_1 + ... + k c_0: a constant factor
+        // folds into a sum whose terms all carry constants, at no cost, and lets
+        // like terms of different sums meet.
+        if flat.len() == 1 && constant != 1.0 {
+            if let Node::Sum(ts) = self.node(flat[0]).clone() {
+                let weighted = ts.iter().all(|&t| match self.node(t) {
+                    Node::Const(_) => true,
+                    Node::Product(fs) => self.as_const(fs[0]).is_some(),
+                    _ => false,
+                });
+                if weighted {
+                    let k = self.constant(constant);
+                    let scaled: Vec<Id> = ts.iter().map(|&t| self.mul(k, t)).collect();
+                    return self.sum(&scaled);
+                }
+            }
+        }
         if flat.is_empty() {
             return self.constant(constant);
         }
