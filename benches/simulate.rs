@@ -6,7 +6,7 @@ use std::time::Duration;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use wmr::reference::Reference;
 use wmr::sim::dynamics::{Drive, ForwardDynamics};
-use wmr::sim::integrate::{dopri5, Flow, Tolerances};
+use wmr::sim::integrate::{dopri5, Flow};
 use wmr::sim::run::sample_times;
 use wmr::sim::{Manoeuvre, Options};
 use wmr_derive::Vehicle;
@@ -34,13 +34,7 @@ fn forward(model: &dyn Model, vehicle: &Vehicle, manoeuvre: &Manoeuvre) -> usize
         0.0,
         &y0,
         &times,
-        Tolerances {
-            rtol: opts.rtol,
-            atol: opts.atol,
-            h_max: opts.max_step,
-            h_min: opts.min_step,
-            max_steps: opts.max_steps,
-        },
+        opts.tolerances(),
         &mut |_, _, y| {
             black_box(y);
             Flow::Continue

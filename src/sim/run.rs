@@ -58,6 +58,19 @@ pub struct Options {
     pub stability_interval: f64,
 }
 
+impl Options {
+    /// The forward-dynamics tolerances and step limits of Dormand-Prince.
+    pub fn tolerances(&self) -> Tolerances {
+        Tolerances {
+            rtol: self.rtol,
+            atol: self.atol,
+            h_max: self.max_step,
+            h_min: self.min_step,
+            max_steps: self.max_steps,
+        }
+    }
+}
+
 impl Default for Options {
     /// dt 0.1 s; rtol 1e-10, atol 1e-11: the paper's manoeuvre then stays within 3e-11 rad of
     /// the path closed loop over 60 s and 3e-10 rad open loop over 5 s, some 30 times inside
@@ -219,20 +232,7 @@ fn integrate<S: System + ?Sized>(
     observe: &mut dyn FnMut(usize, f64, &[f64]) -> Flow,
 ) -> Outcome<S::Error> {
     match opts.integrator {
-        Integrator::Dopri5 => dopri5(
-            sys,
-            0.0,
-            y0,
-            times,
-            Tolerances {
-                rtol: opts.rtol,
-                atol: opts.atol,
-                h_max: opts.max_step,
-                h_min: opts.min_step,
-                max_steps: opts.max_steps,
-            },
-            observe,
-        ),
+        Integrator::Dopri5 => dopri5(sys, 0.0, y0, times, opts.tolerances(), observe),
         Integrator::Rk4 => rk4(sys, 0.0, y0, times, opts.step, observe),
     }
 }
