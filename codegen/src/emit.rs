@@ -122,15 +122,25 @@ impl<'a> Emitter<'a> {
             }
             Node::Symbol(s) => {
                 let name = g.symbol_name(s);
-                if let Some(k) = name.strip_prefix("psi_") {
-                    let k = Literal::usize_unsuffixed(k.parse::<usize>().expect("psi index") - 1);
-                    quote! { psi[#k] }
-                } else if let Some(k) = name.strip_prefix("rate_") {
-                    let k = Literal::usize_unsuffixed(k.parse::<usize>().expect("rate index"));
-                    quote! { rates[#k] }
-                } else {
-                    let n = format_ident!("{}", name);
-                    quote! { #n }
+                // Inputs are array elements: psi_k (1-based) and rate_k (0-based).
+                let input = g.definition(s).is_none();
+                let index = |prefix: &str| {
+                    name.strip_prefix(prefix)
+                        .and_then(|k| k.parse::<usize>().ok())
+                };
+                match (input, index("psi_"), index("rate_")) {
+                    (true, Some(k), _) if k >= 1 => {
+                        let k = Literal::usize_unsuffixed(k - 1);
+                        quote! { psi[#k] }
+                    }
+                    (true, _, Some(k)) => {
+                        let k = Literal::usize_unsuffixed(k);
+                        quote! { rates[#k] }
+                    }
+                    _ => {
+                        let n = format_ident!("{}", name);
+                        quote! { #n }
+                    }
                 }
             }
             Node::Sin(s) => {
