@@ -1,13 +1,15 @@
 //! Regenerates one module per `vehicles/*.toml` whenever a vehicle file changes.
 
+use std::path::Path;
+
 fn main() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../vehicles");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.parent().unwrap_or(root).join("vehicles");
     let result = wmr_codegen::Config::new()
-        .vehicles_in(dir)
+        .vehicles_in(&dir)
         .and_then(|c| c.generate());
     if let Err(e) = result {
         // A broken vehicle file fails the build with its diagnostics.
-        eprintln!("error: {e}");
         panic!("vehicle generation failed: {e}");
     }
 }
