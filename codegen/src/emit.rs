@@ -15,6 +15,8 @@ pub struct Emitter<'a> {
     g: &'a Graph,
     plan: &'a Plan,
     names: Vec<Option<proc_macro2::Ident>>,
+    /// Lets that hold the magnitude of a negative product.
+    negated: Vec<bool>,
     /// Operations counted so far.
     pub ops: Ops,
     next: usize,
@@ -33,6 +35,7 @@ impl<'a> Emitter<'a> {
             g,
             plan,
             names: vec![None; g.len()],
+            negated: vec![false; g.len()],
             ops: Ops::default(),
             next: 0,
         }
@@ -75,10 +78,24 @@ impl<'a> Emitter<'a> {
                     }
                 });
             }
-            let value = match g.node(id) {
+            let value = match g.node(id).clone() {
                 Node::Symbol(s) => {
-                    let def = g.definition(*s).expect("only bound symbols are lets");
+                    let def = g.definition(s).expect("only bound symbols are lets");
                     self.expr(def)
+                }
+                // A negative product is stored by its magnitude; users subtract it.
+                Node::Product(fs)
+                    if !self.plan.twins.contains_key(&id)
+                        && !self.plan.roots.contains(&id)
+                        && !self.folds_into_sum(&fs) =>
+                {
+                    match self.signed_product(&fs, 1.0) {
+                        Term::Plus(t) => t,
+                        Term::Minus(t) => {
+                            self.negated[id.index()] = true;
+                            t
+                        }
+                    }
                 }
                 _ => self.inline(id),
             };
@@ -98,6 +115,10 @@ impl<'a> Emitter<'a> {
     /// Tokens for a node where it is used: its let's name, or the node inlined.
     pub fn expr(&mut self, id: Id) -> TokenStream {
         if let Some(name) = &self.names[id.index()] {
+            if self.negated[id.index()] {
+                self.ops.add += 1;
+                return quote! { (-#name) };
+            }
             return quote! { #name };
         }
         self.inline(id)
@@ -257,9 +278,9 @@ impl<'a> Emitter<'a> {
                 Term::Plus(t)
             }
         };
-        if self.names[id.index()].is_some() {
-            let t = self.expr(id);
-            return scaled(t, self, false);
+        if let Some(name) = self.names[id.index()].clone() {
+            let negative = self.negated[id.index()];
+            return scaled(quote! { #name }, self, negative);
         }
         if let Some(&twin) = self.plan.twins.get(&id) {
             let t = self.factor(twin);

@@ -32,6 +32,8 @@ pub struct Plan {
     pub twins: HashMap<Id, Id>,
     /// `k x y ...` products whose non-constant part `x y ...` is shared with other products.
     pub scaled: HashMap<Id, Id>,
+    /// The function's outputs.
+    pub roots: BTreeSet<Id>,
 }
 
 impl Plan {
@@ -155,6 +157,7 @@ impl Plan {
             guards: active,
             twins,
             scaled,
+            roots: roots.iter().copied().collect(),
         })
     }
 }
