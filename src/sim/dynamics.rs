@@ -19,6 +19,16 @@ pub struct PathPoint {
     pub tau: [f64; 3],
 }
 
+/// The damping coefficients of every joint (canonical order, section 5), one per joint.
+fn per_joint(layout: &wmr_model::Layout, damping: &[f64]) -> Vec<f64> {
+    assert_eq!(
+        damping.len(),
+        layout.joints(),
+        "one damping coefficient per joint"
+    );
+    damping.to_vec()
+}
+
 /// Inverse kinematics of rates and accelerations (15, 16) and inverse dynamics (32)
 /// at a state, with buffers sized once.
 pub struct InverseDynamics<'a> {
@@ -34,15 +44,10 @@ impl<'a> InverseDynamics<'a> {
     /// Inverse dynamics on a model with per-joint viscous damping (canonical order, section 5).
     pub fn new(model: &'a dyn Model, damping: &[f64]) -> Self {
         let layout = model.layout();
-        assert_eq!(
-            damping.len(),
-            layout.joints(),
-            "one damping coefficient per joint"
-        );
         InverseDynamics {
             model,
             map: RateMap::new(layout),
-            damping: damping.to_vec(),
+            damping: per_joint(layout, damping),
             terms: DynamicsTerms::new(layout.units()),
             eval: Evaluation::new(layout.units()),
             joint_rates: vec![0.0; layout.joints()],
@@ -107,15 +112,10 @@ impl<'a> ForwardStep<'a> {
     /// Forward dynamics on a model with per-joint viscous damping (canonical order).
     pub fn new(model: &'a dyn Model, damping: &[f64]) -> Self {
         let layout = model.layout();
-        assert_eq!(
-            damping.len(),
-            layout.joints(),
-            "one damping coefficient per joint"
-        );
         ForwardStep {
             model,
             map: RateMap::new(layout),
-            damping: damping.to_vec(),
+            damping: per_joint(layout, damping),
             terms: DynamicsTerms::new(layout.units()),
             joint_rates: vec![0.0; layout.joints()],
         }
