@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use wmr_derive::Vehicle;
+use wmr_derive::{Vehicle, VehicleError};
 use wmr_model::Model;
 
 use crate::reference::Reference;
@@ -16,24 +16,68 @@ pub enum Backend {
     Reference,
 }
 
+/// Why a vehicle or its model cannot be had.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BackendError {
+    /// The vehicle file is invalid.
+    Vehicle(VehicleError),
+    /// The name is neither a bundled vehicle nor an existing file.
+    Unknown {
+        /// What was asked for.
+        spec: String,
+    },
+    /// The vehicle is not compiled into this program (or its file differs from the bundled one).
+    NotCompiled {
+        /// The vehicle's name.
+        name: String,
+        /// What was asked for.
+        spec: String,
+    },
+}
+
+impl From<VehicleError> for BackendError {
+    fn from(e: VehicleError) -> Self {
+        BackendError::Vehicle(e)
+    }
+}
+
+impl std::fmt::Display for BackendError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BackendError::Vehicle(e) => e.fmt(f),
+            BackendError::Unknown { spec } => write!(
+                f,
+                "`{spec}` is neither a bundled vehicle ({}) nor a vehicle file",
+                wmr_generated::NAMES.join(", ")
+            ),
+            BackendError::NotCompiled { name, spec } => write!(
+                f,
+                "vehicle `{name}` is not compiled into this program: copy {spec} into vehicles/ \
+                 and run `cargo build` to generate it, or use `--backend reference`"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for BackendError {}
+
 /// Reads a vehicle: a bundled vehicle's name, or a path to a vehicle file.
-pub fn vehicle(spec: &str) -> Result<Vehicle, String> {
+pub fn vehicle(spec: &str) -> Result<Vehicle, BackendError> {
     if let Some(source) = wmr_generated::source(spec) {
         let file = format!("vehicles/{spec}.toml");
-        return Vehicle::from_toml(source, Path::new(&file), spec).map_err(|e| e.to_string());
+        return Ok(Vehicle::from_toml(source, Path::new(&file), spec)?);
     }
     let path = Path::new(spec);
     if path.exists() {
-        return Vehicle::from_file(path).map_err(|e| e.to_string());
+        return Ok(Vehicle::from_file(path)?);
     }
-    Err(format!(
-        "`{spec}` is neither a bundled vehicle ({}) nor a vehicle file",
-        wmr_generated::NAMES.join(", ")
-    ))
+    Err(BackendError::Unknown {
+        spec: spec.to_string(),
+    })
 }
 
 /// A model of a vehicle (bundled name or file path) on the chosen backend.
-pub fn load(spec: &str, backend: Backend) -> Result<Box<dyn Model>, String> {
+pub fn load(spec: &str, backend: Backend) -> Result<Box<dyn Model>, BackendError> {
     match backend {
         Backend::Reference => Ok(Box::new(Reference::new(&vehicle(spec)?))),
         Backend::Generated => {
@@ -50,11 +94,10 @@ pub fn load(spec: &str, backend: Backend) -> Result<Box<dyn Model>, String> {
                 {
                     Ok(model)
                 }
-                _ => Err(format!(
-                    "vehicle `{}` is not compiled into this program: copy {spec} into vehicles/ \
-                     and run `cargo build` to generate it, or use `--backend reference`",
-                    v.name
-                )),
+                _ => Err(BackendError::NotCompiled {
+                    name: v.name,
+                    spec: spec.to_string(),
+                }),
             }
         }
     }

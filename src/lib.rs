@@ -5,7 +5,6 @@
 //! simulator (`sim`) and the command-line program's subcommands (`cli`).
 
 pub mod backend;
-pub mod cli;
 pub mod reference;
 pub mod sim;
 

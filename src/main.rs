@@ -2,7 +2,7 @@
 
 use clap::{Parser, Subcommand};
 
-use wmr::cli;
+mod cli;
 
 /// Kinematics and dynamics of redundantly actuated wheeled mobile robots.
 #[derive(Parser)]

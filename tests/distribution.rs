@@ -6,7 +6,6 @@ use rand::{Rng, SeedableRng};
 use wmr::reference::Reference;
 use wmr::sim::distribute::{b_matrix, internal_part, minimum_norm, null_space, weighted};
 use wmr::sim::dynamics::ForwardStep;
-use wmr::sim::kinematics::RateMap;
 use wmr_derive::Vehicle;
 use wmr_model::{Evaluation, Model};
 
@@ -47,10 +46,10 @@ const VEHICLES: [&str; 3] = ["paper", "tricycle", "carrier6"];
 fn the_split_reproduces_tau_and_matches_the_pseudo_inverse() {
     for name in VEHICLES {
         for model in models(name) {
-            let map = RateMap::new(model.layout());
+            let map = model.layout();
             let mut rng = rand::rngs::StdRng::seed_from_u64(7);
             for (_, _, eval) in states(model.as_ref(), 20, 1) {
-                let b = b_matrix(&map, &eval.g);
+                let b = b_matrix(map, &eval.g);
                 assert_eq!(b.shape(), (3, model.layout().joints()));
                 let tau = Vector3::new(
                     rng.gen_range(-1.0..1.0),
@@ -72,7 +71,7 @@ fn the_split_reproduces_tau_and_matches_the_pseudo_inverse() {
                     "{name}: B^+ differs from SVD"
                 );
                 // B = E^T: the actuators' power equals tau . theta_dot_a for any rates.
-                let e = map.matrix(&eval.g);
+                let e = map.e_matrix(&eval.g);
                 assert!((&b - e.transpose()).norm() == 0.0);
             }
         }
@@ -83,14 +82,14 @@ fn the_split_reproduces_tau_and_matches_the_pseudo_inverse() {
 fn internal_forces_change_no_acceleration() {
     for name in VEHICLES {
         for model in models(name) {
-            let map = RateMap::new(model.layout());
+            let map = model.layout();
             let joints = model.layout().joints();
             let damping = wmr::sim::damping(&vehicle(name));
             let mut forward = ForwardStep::new(model.as_ref(), &damping);
             let mut rng = rand::rngs::StdRng::seed_from_u64(11);
             for (psi, rates, eval) in states(model.as_ref(), 20, 2) {
-                let b = b_matrix(&map, &eval.g);
-                let basis = null_space(&map, &eval.g);
+                let b = b_matrix(map, &eval.g);
+                let basis = null_space(map, &eval.g);
                 assert_eq!(basis.shape(), (joints, joints - 3));
                 // Orthonormal, and in the null space of B.
                 let gram = basis.transpose() * &basis;
@@ -107,10 +106,10 @@ fn internal_forces_change_no_acceleration() {
                 // Accelerations (33) from the generalized torque E^T x of each split.
                 forward.evaluate(&psi, &rates).unwrap();
                 let a1 = forward
-                    .accelerations(&map.transpose_apply(&eval.g, x.as_slice()))
+                    .accelerations(&map.e_transpose(&eval.g, x.as_slice()))
                     .unwrap();
                 let a2 = forward
-                    .accelerations(&map.transpose_apply(&eval.g, x2.as_slice()))
+                    .accelerations(&map.e_transpose(&eval.g, x2.as_slice()))
                     .unwrap();
                 // The internal part is 10^1 larger than tau: 1e-11 absolute covers its round-off.
                 assert!(
@@ -130,10 +129,10 @@ fn internal_forces_change_no_acceleration() {
 fn the_weighted_split_reproduces_tau_and_follows_the_weights() {
     for name in VEHICLES {
         for model in models(name) {
-            let map = RateMap::new(model.layout());
+            let map = model.layout();
             let joints = model.layout().joints();
             for (_, _, eval) in states(model.as_ref(), 10, 3) {
-                let b = b_matrix(&map, &eval.g);
+                let b = b_matrix(map, &eval.g);
                 let tau = Vector3::new(0.3, -0.2, 0.1);
                 let tau_d = DVector::from_column_slice(tau.as_slice());
                 // Equal weights: the minimum-norm split.
@@ -157,7 +156,7 @@ fn the_weighted_split_reproduces_tau_and_follows_the_weights() {
                 let xh = weighted(&b, &w, &tau).unwrap();
                 assert!((&b * &xh - &tau_d).norm() < 1e-10 * (1.0 + xh.norm()));
                 let cost = |v: &DVector<f64>| v.iter().zip(&w).map(|(x, w)| x * x / w).sum::<f64>();
-                let other = &x + null_space(&map, &eval.g).column(0) * 0.01;
+                let other = &x + null_space(map, &eval.g).column(0) * 0.01;
                 assert!(cost(&xh) <= cost(&x) * (1.0 + 1e-12));
                 assert!(cost(&xh) <= cost(&other) * (1.0 + 1e-12));
                 assert!(weighted(&b, &vec![-1.0; joints], &tau).is_err());

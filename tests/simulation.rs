@@ -14,7 +14,8 @@ use wmr::sim::integrate::{dopri5, Flow, System, Tolerances};
 use wmr::sim::kinematics::InverseKinematics;
 use wmr::sim::manoeuvre::{steady_steering, Manoeuvre};
 use wmr::sim::output::{self, csv_header};
-use wmr::sim::{simulate, Options, SimError, Simulation};
+use wmr::sim::run::Phase;
+use wmr::sim::{simulate, Options, SimError, Simulation, SteeringError, Stop};
 use wmr_derive::Vehicle;
 use wmr_model::Model;
 
@@ -257,9 +258,7 @@ fn distribution_lowers_the_peak_motor_torque() {
             let p = id
                 .solve(&m.twist(smp.t), &m.twist_dot(smp.t), &smp.angles[4..])
                 .unwrap();
-            let tau = id
-                .rate_map()
-                .transpose_apply(&id.evaluation().g, &smp.split);
+            let tau = id.layout().e_transpose(&id.evaluation().g, &smp.split);
             for k in 0..3 {
                 assert!((tau[k] - p.tau[k]).abs() < 1e-12 * (1.0 + p.tau[k].abs()));
             }
@@ -290,7 +289,7 @@ impl System for Work<'_> {
             &self.manoeuvre.twist_dot(t),
             &y[3 + n..3 + 2 * n],
         )?;
-        let b = b_matrix(self.id.rate_map(), &self.id.evaluation().g);
+        let b = b_matrix(self.id.layout(), &self.id.evaluation().g);
         let x = minimum_norm(&b, &Vector3::from(p.tau))?;
         let jr = self.id.joint_rates();
         dy[m] = x.iter().zip(jr).map(|(x, r)| x * r).sum();
@@ -391,10 +390,17 @@ fn a_singular_stretch_stops_the_run_and_keeps_the_samples() {
     let model = Reference::new(&v);
     let sim = simulate(&model, &v, &man, &opts, &mut |_, _| {}).unwrap();
     let failure = sim.failure().expect("the closed loop stops");
-    assert!(
-        failure.contains("t = 7.") && failure.contains("cond_2(J_b)"),
-        "{failure}"
-    );
+    assert_eq!(failure.phase, Phase::ClosedLoop, "{failure}");
+    // The step collapses close to the singular choice: J_b's condition there is far beyond
+    // anything met on the rest of the path (below 1e3).
+    match failure.stop {
+        Stop::StepFailure {
+            t,
+            cond_jb: Some(cond),
+            ..
+        } => assert!((7.0..8.0).contains(&t) && cond > 1e6, "{failure}"),
+        _ => panic!("expected a step failure with cond_2(J_b), got {failure}"),
+    }
     // The samples before the stop are kept and on the path.
     assert!(sim.closed.angles.len() >= 70 && sim.closed.angles.len() < sim.samples.len());
     let worst = sim
@@ -460,10 +466,14 @@ fn bad_manoeuvre_files_name_the_file_and_the_field() {
         "duration = 1.0\n[twist]\nv_x = [0.1]\n[initial]\nsteering = [0.0, 0.1]\n",
     );
     let m = Manoeuvre::from_file(&path).unwrap();
-    assert!(m
-        .initial_steering(&vehicle("paper"))
-        .unwrap_err()
-        .contains("2 initial steering angles"));
+    assert_eq!(
+        m.initial_steering(&vehicle("paper")).unwrap_err(),
+        SteeringError::Count {
+            manoeuvre: "angles".into(),
+            got: 2,
+            units: 4
+        }
+    );
 }
 
 #[test]

@@ -100,3 +100,7 @@ impl fmt::Display for ModelError {
 }
 
 impl std::error::Error for ModelError {}
+
+/// A pivot whose magnitude is at most this fraction of its scale (the product of the
+/// row norms, Hadamard's bound) is reported as [`Singular`]: about cond > 1e12.
+pub const SINGULAR_RATIO: f64 = 1e-12;

@@ -13,8 +13,8 @@ mod layout;
 mod trig;
 
 pub use buffers::{DynamicsTerms, Evaluation};
-pub use error::{ModelError, Singular};
-pub use layout::{Joint, JointKind, Layout};
+pub use error::{ModelError, Singular, SINGULAR_RATIO};
+pub use layout::{Joint, JointKind, Layout, RateSource};
 pub use trig::sin_cos;
 
 /// A kinematic and dynamic model of one vehicle (eq. 10-32), evaluated at a state.

@@ -12,9 +12,9 @@ use serde::Serialize;
 use serde_json::Value;
 use wmr_model::{Evaluation, Model, ModelError};
 
-use crate::backend::{load, Backend};
-use crate::reference::kinematics::condition_number;
-use crate::reference::COND_LIMIT;
+use wmr::backend::{load, Backend};
+use wmr::reference::kinematics::condition_number;
+use wmr::reference::COND_LIMIT;
 
 /// Arguments of `wmr eval`.
 #[derive(Debug, clap::Args)]
@@ -134,7 +134,7 @@ fn evaluate_line(model: &dyn Model, line: &str, out: &mut Evaluation) -> Result<
     )?;
     let independent: Vec<String> = model
         .layout()
-        .independent
+        .independent()
         .iter()
         .map(|j| j.to_string())
         .collect();
@@ -201,7 +201,7 @@ fn evaluate_line(model: &dyn Model, line: &str, out: &mut Evaluation) -> Result<
 
 /// Runs `wmr eval`: JSON lines in on standard input, one JSON object per line out.
 pub fn run(args: Args) -> Result<(), String> {
-    let model = load(&args.vehicle, args.backend)?;
+    let model = load(&args.vehicle, args.backend).map_err(|e| e.to_string())?;
     let mut out = Evaluation::new(model.layout().units());
     let stdin = io::stdin();
     let mut input = stdin.lock();

@@ -5,10 +5,10 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::time::Instant;
 
-use crate::backend::{self, Backend};
-use crate::reference::Reference;
-use crate::sim::run::Integrator;
-use crate::sim::{output, plot, simulate, Manoeuvre, Options};
+use wmr::backend::{self, Backend};
+use wmr::reference::Reference;
+use wmr::sim::integrate::Integrator;
+use wmr::sim::{output, plot, simulate, Manoeuvre, Options};
 
 /// Arguments of `wmr simulate`.
 #[derive(Debug, clap::Args)]
@@ -22,28 +22,28 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "generated")]
     pub backend: Backend,
     /// Sample interval: samples at t = k dt.
-    #[arg(long, value_name = "SECONDS", default_value_t = 0.1)]
+    #[arg(long, value_name = "SECONDS", default_value_t = Options::default().dt)]
     pub dt: f64,
     /// Output folder; default out/<vehicle> (out/<vehicle>-<manoeuvre> for a manoeuvre file).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Proportional gain of the computed-torque loop, 1/s^2.
-    #[arg(long, default_value_t = 25.0)]
+    #[arg(long, default_value_t = Options::default().kp)]
     pub kp: f64,
     /// Derivative gain of the computed-torque loop, 1/s.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = Options::default().kd)]
     pub kd: f64,
     /// Relative tolerance of the forward dynamics (Dormand-Prince).
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = Options::default().rtol)]
     pub rtol: f64,
     /// Absolute tolerance of the forward dynamics (Dormand-Prince).
-    #[arg(long, default_value_t = 1e-11)]
+    #[arg(long, default_value_t = Options::default().atol)]
     pub atol: f64,
     /// Integrator of the forward dynamics.
-    #[arg(long, value_enum, default_value = "dopri5")]
+    #[arg(long, value_enum, default_value_t = Options::default().integrator)]
     pub integrator: Integrator,
     /// Step of the fixed-step integrator (rk4).
-    #[arg(long, value_name = "SECONDS", default_value_t = 0.005)]
+    #[arg(long, value_name = "SECONDS", default_value_t = Options::default().step)]
     pub step: f64,
     /// Write the CSV and JSON only, no plots.
     #[arg(long)]
@@ -96,7 +96,7 @@ impl Progress {
 /// Runs `wmr simulate`.
 pub fn run(args: Args) -> Result<(), String> {
     let start = Instant::now();
-    let vehicle = backend::vehicle(&args.vehicle)?;
+    let vehicle = backend::vehicle(&args.vehicle).map_err(|e| e.to_string())?;
     let model: Box<dyn wmr_model::Model> = match args.backend {
         Backend::Reference => Box::new(Reference::new(&vehicle)),
         Backend::Generated => backend::load(&args.vehicle, Backend::Generated).map_err(|e| {
@@ -105,7 +105,7 @@ pub fn run(args: Args) -> Result<(), String> {
                     "the generated backend has no vehicles in this build ({e}); use --backend reference"
                 )
             } else {
-                e
+                e.to_string()
             }
         })?,
     };
@@ -124,15 +124,6 @@ pub fn run(args: Args) -> Result<(), String> {
         step: args.step,
         ..Options::default()
     };
-    for (name, v) in [
-        ("--rtol", args.rtol),
-        ("--atol", args.atol),
-        ("--step", args.step),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(format!("{name} must be a positive number, got {v}"));
-        }
-    }
     let out = args.out.clone().unwrap_or_else(|| {
         if manoeuvre.name == "paper" {
             PathBuf::from("out").join(&vehicle.name)
@@ -151,12 +142,12 @@ pub fn run(args: Args) -> Result<(), String> {
         &mut |phase, f| progress.update(phase, f),
     );
     progress.finish();
-    let sim = sim?;
+    let sim = sim.map_err(|e| e.to_string())?;
     let backend_name = match args.backend {
         Backend::Generated => "generated",
         Backend::Reference => "reference",
     };
-    let mut written = vec![output::write_csv(&sim, &out)?];
+    let mut written = vec![output::write_csv(&sim, &out).map_err(|e| e.to_string())?];
     let plots_start = Instant::now();
     let mut plot_error = None;
     if !args.no_plots {
@@ -171,7 +162,7 @@ pub fn run(args: Args) -> Result<(), String> {
     summary
         .run_time_s
         .insert("total".into(), start.elapsed().as_secs_f64());
-    written.push(output::write_summary(&summary, &out)?);
+    written.push(output::write_summary(&summary, &out).map_err(|e| e.to_string())?);
     for p in &written {
         println!("{}", p.display());
     }

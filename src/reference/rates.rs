@@ -23,7 +23,7 @@ impl Split {
         dependent.push(2 * units);
         Split {
             units,
-            independent: layout.independent.map(|j| j.canonical()),
+            independent: layout.independent().map(|j| j.canonical()),
             dependent,
         }
     }

@@ -2,20 +2,46 @@
 //! `B = [1_3 | G_j^T]` with columns in canonical joint order, x the 2n joint torques.
 
 use nalgebra::{DMatrix, DVector, Vector3};
+use wmr_model::{Layout, RateSource};
 
-use super::kinematics::{RateMap, Source};
-use super::SimError;
+use super::error::DistributionError;
+
+/// How the generalized forces are split over the 2n motors (section 6).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Distribution {
+    /// x = B^+ tau (38), as the paper.
+    MinimumNorm,
+    /// x = W B^T (B W B^T)^-1 tau with one weight per motor, canonical order (see [`weighted`]).
+    Weighted(Vec<f64>),
+}
+
+impl Distribution {
+    /// The joint torques x (canonical order) that produce tau: `B x = tau`.
+    pub fn split(
+        &self,
+        b: &DMatrix<f64>,
+        tau: &Vector3<f64>,
+    ) -> Result<DVector<f64>, DistributionError> {
+        match self {
+            Distribution::MinimumNorm => minimum_norm(b, tau),
+            Distribution::Weighted(w) => weighted(b, w, tau),
+        }
+    }
+}
 
 /// B (37), 3 x 2n: column c is e_k for the k-th independent joint and row r of G for a dependent one.
 ///
 /// B = E^T, so the actuators' power `x . (E theta_dot_a)` equals `tau . theta_dot_a`.
 /// G's last row (w) is not an actuator and does not appear.
-pub fn b_matrix(map: &RateMap, g: &DMatrix<f64>) -> DMatrix<f64> {
-    map.matrix(g).transpose()
+pub fn b_matrix(layout: &Layout, g: &DMatrix<f64>) -> DMatrix<f64> {
+    layout.e_matrix(g).transpose()
 }
 
 /// The minimum-norm split x = B^+ tau = B^T (B B^T)^-1 tau (38), canonical order.
-pub fn minimum_norm(b: &DMatrix<f64>, tau: &Vector3<f64>) -> Result<DVector<f64>, SimError> {
+pub fn minimum_norm(
+    b: &DMatrix<f64>,
+    tau: &Vector3<f64>,
+) -> Result<DVector<f64>, DistributionError> {
     weighted(b, &vec![1.0; b.ncols()], tau)
 }
 
@@ -26,23 +52,26 @@ pub fn weighted(
     b: &DMatrix<f64>,
     weights: &[f64],
     tau: &Vector3<f64>,
-) -> Result<DVector<f64>, SimError> {
-    assert_eq!(weights.len(), b.ncols(), "one weight per actuator");
-    if weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
-        return Err(SimError::Distribution(
-            "actuator weights must be finite and not negative".into(),
-        ));
+) -> Result<DVector<f64>, DistributionError> {
+    if weights.len() != b.ncols() {
+        return Err(DistributionError::WeightCount {
+            got: weights.len(),
+            expected: b.ncols(),
+        });
+    }
+    if let Some((actuator, &weight)) = weights
+        .iter()
+        .enumerate()
+        .find(|(_, w)| !(w.is_finite() && **w >= 0.0))
+    {
+        return Err(DistributionError::BadWeight { actuator, weight });
     }
     let mut bw = b.clone();
     for (c, w) in weights.iter().enumerate() {
         bw.column_mut(c).scale_mut(*w);
     }
     let m = &bw * b.transpose();
-    let chol = m.cholesky().ok_or_else(|| {
-        SimError::Distribution(
-            "B W B^T is singular: the weighted actuators cannot produce every tau".into(),
-        )
-    })?;
+    let chol = m.cholesky().ok_or(DistributionError::Unreachable)?;
     let tau = DVector::from_column_slice(tau.as_slice());
     Ok(bw.transpose() * chol.solve(&tau))
 }
@@ -51,22 +80,21 @@ pub fn weighted(
 ///
 /// Built from one vector per dependent joint (its own torque 1, the independent joints
 /// `-G_r`), orthonormalised by QR; `B N = 0`, and `x + N eps` produces the same tau.
-pub fn null_space(map: &RateMap, g: &DMatrix<f64>) -> DMatrix<f64> {
-    let dependent: Vec<(usize, usize)> = map
-        .sources()
+pub fn null_space(layout: &Layout, g: &DMatrix<f64>) -> DMatrix<f64> {
+    let sources = layout.sources();
+    let dependent: Vec<(usize, usize)> = sources
         .iter()
         .enumerate()
         .filter_map(|(c, s)| match *s {
-            Source::Dependent(r) => Some((c, r)),
-            Source::Independent(_) => None,
+            RateSource::Dependent(r) => Some((c, r)),
+            RateSource::Independent(_) => None,
         })
         .collect();
-    let joints = map.sources().len();
-    let mut v = DMatrix::zeros(joints, dependent.len());
+    let mut v = DMatrix::zeros(layout.joints(), dependent.len());
     for (col, &(c, r)) in dependent.iter().enumerate() {
         v[(c, col)] = 1.0;
-        for (ci, s) in map.sources().iter().enumerate() {
-            if let Source::Independent(k) = *s {
+        for (ci, s) in sources.iter().enumerate() {
+            if let RateSource::Independent(k) = *s {
                 v[(ci, col)] = -g[(r, k)];
             }
         }
@@ -75,7 +103,10 @@ pub fn null_space(map: &RateMap, g: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 /// The projection `(1 - B^+ B) eps` of any joint torques onto the internal forces (38).
-pub fn internal_part(b: &DMatrix<f64>, eps: &DVector<f64>) -> Result<DVector<f64>, SimError> {
+pub fn internal_part(
+    b: &DMatrix<f64>,
+    eps: &DVector<f64>,
+) -> Result<DVector<f64>, DistributionError> {
     let tau = b * eps;
     let x = minimum_norm(b, &Vector3::new(tau[0], tau[1], tau[2]))?;
     Ok(eps - x)

@@ -1,11 +1,12 @@
 //! Inverse dynamics (16, 32) and forward dynamics (33), open and closed loop.
 
 use nalgebra::{Matrix3, Vector3};
-use wmr_model::{DynamicsTerms, Evaluation, Model};
+use wmr_model::{DynamicsTerms, Evaluation, Layout, Model};
 
 use super::integrate::System;
-use super::kinematics::{pose_rates, solve_tp, RateMap, Source};
+use super::kinematics::{pose_rates, solve_tp};
 use super::manoeuvre::Manoeuvre;
+use super::state::StateLayout;
 use super::SimError;
 
 /// One point of the inverse-kinematics path: rates (15), accelerations (16), torques (32).
@@ -20,7 +21,7 @@ pub struct PathPoint {
 }
 
 /// The damping coefficients of every joint (canonical order, section 5), one per joint.
-fn per_joint(layout: &wmr_model::Layout, damping: &[f64]) -> Vec<f64> {
+fn per_joint(layout: &Layout, damping: &[f64]) -> Vec<f64> {
     assert_eq!(
         damping.len(),
         layout.joints(),
@@ -33,7 +34,6 @@ fn per_joint(layout: &wmr_model::Layout, damping: &[f64]) -> Vec<f64> {
 /// at a state, with buffers sized once.
 pub struct InverseDynamics<'a> {
     model: &'a dyn Model,
-    map: RateMap,
     damping: Vec<f64>,
     terms: DynamicsTerms,
     eval: Evaluation,
@@ -46,7 +46,6 @@ impl<'a> InverseDynamics<'a> {
         let layout = model.layout();
         InverseDynamics {
             model,
-            map: RateMap::new(layout),
             damping: per_joint(layout, damping),
             terms: DynamicsTerms::new(layout.units()),
             eval: Evaluation::new(layout.units()),
@@ -70,11 +69,9 @@ impl<'a> InverseDynamics<'a> {
             &self.eval.tp,
             &(Vector3::from(*twist_dot) - self.eval.tp_dot * r),
         )?;
-        self.map
-            .joint_rates(&self.eval.g, &rates, &mut self.joint_rates);
-        let delta = self
-            .map
-            .dissipation(&self.eval.g, &self.damping, &self.joint_rates);
+        let layout = self.model.layout();
+        layout.joint_rates(&self.eval.g, &rates, &mut self.joint_rates);
+        let delta = layout.dissipation(&self.eval.g, &self.damping, &self.joint_rates);
         let tau = self.eval.i * a - self.eval.c_rates - delta;
         Ok(PathPoint {
             rates,
@@ -93,16 +90,15 @@ impl<'a> InverseDynamics<'a> {
         &self.eval
     }
 
-    /// The rate map E.
-    pub fn rate_map(&self) -> &RateMap {
-        &self.map
+    /// The joint layout, which maps theta_dot_a and G to all joint rates (E).
+    pub fn layout(&self) -> &Layout {
+        self.model.layout()
     }
 }
 
 /// Forward dynamics at a state (33): theta_ddot_a = I^-1 (C theta_dot_a + tau + delta).
 pub struct ForwardStep<'a> {
     model: &'a dyn Model,
-    map: RateMap,
     damping: Vec<f64>,
     terms: DynamicsTerms,
     joint_rates: Vec<f64>,
@@ -114,7 +110,6 @@ impl<'a> ForwardStep<'a> {
         let layout = model.layout();
         ForwardStep {
             model,
-            map: RateMap::new(layout),
             damping: per_joint(layout, damping),
             terms: DynamicsTerms::new(layout.units()),
             joint_rates: vec![0.0; layout.joints()],
@@ -124,21 +119,23 @@ impl<'a> ForwardStep<'a> {
     /// Evaluates the model at (psi, theta_dot_a): G, Tp, I, C theta_dot_a (11, 13, 28) and E theta_dot_a.
     pub fn evaluate(&mut self, psi: &[f64], rates: &[f64; 3]) -> Result<(), SimError> {
         self.model.dynamics(psi, rates, &mut self.terms)?;
-        self.map
+        self.model
+            .layout()
             .joint_rates(&self.terms.g, rates, &mut self.joint_rates);
         Ok(())
     }
 
     /// I^-1 (C theta_dot_a + tau + delta) (33) at the last evaluated state.
     pub fn accelerations(&self, tau: &Vector3<f64>) -> Result<Vector3<f64>, SimError> {
-        let delta = self
-            .map
-            .dissipation(&self.terms.g, &self.damping, &self.joint_rates);
+        let delta =
+            self.model
+                .layout()
+                .dissipation(&self.terms.g, &self.damping, &self.joint_rates);
         let chol = self
             .terms
             .i
             .cholesky()
-            .ok_or(SimError::NotPositiveDefinite)?;
+            .ok_or(SimError::NotPositiveDefinite { what: "I (28)" })?;
         Ok(chol.solve(&(self.terms.c_rates + tau + delta)))
     }
 
@@ -157,9 +154,9 @@ impl<'a> ForwardStep<'a> {
         &self.joint_rates
     }
 
-    /// The rate map E.
-    pub fn rate_map(&self) -> &RateMap {
-        &self.map
+    /// The joint layout.
+    pub fn layout(&self) -> &Layout {
+        self.model.layout()
     }
 }
 
@@ -180,14 +177,15 @@ pub enum Drive {
 /// Forward dynamics (33) driven by inverse-dynamics torques (32), integrated together with
 /// the inverse-kinematics path (15, 17, 18) so that the reference is exact at every stage time.
 ///
-/// State: `[X, Y, beta, theta_1..n, psi_1..n, theta_dot_a (3)]` of the forward run, then
-/// `[X, Y, beta, theta_1..n, psi_1..n]` of the reference path.
+/// State: a forward state `[X, Y, beta, theta_1..n, psi_1..n, theta_dot_a (3)]`, then a path
+/// state `[X, Y, beta, theta_1..n, psi_1..n]` of the reference ([`StateLayout`]).
 pub struct ForwardDynamics<'a> {
     manoeuvre: &'a Manoeuvre,
     drive: Drive,
     inverse: InverseDynamics<'a>,
     forward: ForwardStep<'a>,
-    independent_angles: [usize; 3],
+    run: StateLayout,
+    path: StateLayout,
 }
 
 impl<'a> ForwardDynamics<'a> {
@@ -198,43 +196,36 @@ impl<'a> ForwardDynamics<'a> {
         manoeuvre: &'a Manoeuvre,
         drive: Drive,
     ) -> Self {
-        let map = RateMap::new(model.layout());
-        let mut independent_angles = [0; 3];
-        for (c, s) in map.sources().iter().enumerate() {
-            if let Source::Independent(k) = *s {
-                independent_angles[k] = map.angle_index(c);
-            }
-        }
+        let n = model.layout().units();
         ForwardDynamics {
             manoeuvre,
             drive,
             inverse: InverseDynamics::new(model, damping),
             forward: ForwardStep::new(model, damping),
-            independent_angles,
+            run: StateLayout::forward(n),
+            path: StateLayout::path(n),
         }
     }
 
-    /// Length of the forward part of the state: pose, 2n angles, 3 rates.
-    pub fn forward_dim(&self) -> usize {
-        6 + 2 * self.forward.rate_map().units()
+    /// The layout of the forward part of the state: pose, 2n angles, 3 rates.
+    pub fn forward_state(&self) -> StateLayout {
+        self.run
     }
 
     /// The initial state: both parts at the path's start, theta_dot_a from (15).
     pub fn initial_state(&mut self, pose: [f64; 3], psi0: &[f64]) -> Result<Vec<f64>, SimError> {
-        let n = psi0.len();
         let p = self.inverse.solve(
             &self.manoeuvre.twist(0.0),
             &self.manoeuvre.twist_dot(0.0),
             psi0,
         )?;
         let mut y = vec![0.0; self.dim()];
-        let mut angles = vec![0.0; 2 * n];
-        angles[n..].copy_from_slice(psi0);
-        for part in [0, self.forward_dim()] {
-            y[part..part + 3].copy_from_slice(&pose);
-            y[part + 3..part + 3 + 2 * n].copy_from_slice(&angles);
+        let (run, path) = y.split_at_mut(self.run.len());
+        for (layout, part) in [(self.run, run), (self.path, path)] {
+            layout.pose_mut(part).copy_from_slice(&pose);
+            layout.psi_mut(part).copy_from_slice(psi0);
         }
-        y[3 + 2 * n..6 + 2 * n].copy_from_slice(&p.rates);
+        self.run.speeds_mut(&mut y).copy_from_slice(&p.rates);
         Ok(y)
     }
 }
@@ -243,43 +234,38 @@ impl System for ForwardDynamics<'_> {
     type Error = SimError;
 
     fn dim(&self) -> usize {
-        self.forward_dim() + 3 + 2 * self.forward.rate_map().units()
+        self.run.len() + self.path.len()
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
-        let n = self.forward.rate_map().units();
-        let f = self.forward_dim();
-        let (fd, ik) = y.split_at(f);
-        let (dfd, dik) = dy.split_at_mut(f);
+        let (fd, ik) = y.split_at(self.run.len());
+        let (dfd, dik) = dy.split_at_mut(self.run.len());
         // The reference path.
         let twist = self.manoeuvre.twist(t);
-        let point =
-            self.inverse
-                .solve(&twist, &self.manoeuvre.twist_dot(t), &ik[3 + n..3 + 2 * n])?;
-        dik[..3].copy_from_slice(&pose_rates(&twist, ik[2]));
-        let map = self.inverse.rate_map();
-        for c in 0..2 * n {
-            dik[3 + map.angle_index(c)] = self.inverse.joint_rates()[c];
-        }
+        let point = self
+            .inverse
+            .solve(&twist, &self.manoeuvre.twist_dot(t), self.path.psi(ik))?;
+        self.path
+            .pose_mut(dik)
+            .copy_from_slice(&pose_rates(&twist, self.path.pose(ik)[2]));
+        self.path.set_joint_rates(dik, self.inverse.joint_rates());
         // The forward run.
-        let rates = [fd[3 + 2 * n], fd[4 + 2 * n], fd[5 + 2 * n]];
-        self.forward.evaluate(&fd[3 + n..3 + 2 * n], &rates)?;
+        let rates = self.run.speeds(fd);
+        self.forward.evaluate(self.run.psi(fd), &rates)?;
         let mut acc = self.forward.accelerations(&Vector3::from(point.tau))?;
         if let Drive::ComputedTorque { kp, kd } = self.drive {
             // I^-1 (tau_ID + I u + ...) = I^-1 (tau_ID + ...) + u.
-            for k in 0..3 {
-                let a = self.independent_angles[k];
-                acc[k] += kp * (ik[3 + a] - fd[3 + a]) + kd * (point.rates[k] - rates[k]);
+            for (k, j) in self.forward.layout().independent().iter().enumerate() {
+                let error = self.path.angle(ik, *j) - self.run.angle(fd, *j);
+                acc[k] += kp * error + kd * (point.rates[k] - rates[k]);
             }
         }
-        let tp = self.forward.tp();
-        let ta = tp * Vector3::from(rates);
-        dfd[..3].copy_from_slice(&pose_rates(&[ta[0], ta[1], ta[2]], fd[2]));
-        let map = self.forward.rate_map();
-        for c in 0..2 * n {
-            dfd[3 + map.angle_index(c)] = self.forward.joint_rates()[c];
-        }
-        dfd[3 + 2 * n..6 + 2 * n].copy_from_slice(acc.as_slice());
+        let ta = self.forward.tp() * Vector3::from(rates);
+        self.run
+            .pose_mut(dfd)
+            .copy_from_slice(&pose_rates(&[ta[0], ta[1], ta[2]], self.run.pose(fd)[2]));
+        self.run.set_joint_rates(dfd, self.forward.joint_rates());
+        self.run.speeds_mut(dfd).copy_from_slice(acc.as_slice());
         Ok(())
     }
 }

@@ -125,15 +125,6 @@ pub struct Outcome<E> {
     pub halt: Option<Halt<E>>,
 }
 
-/// The last accepted state when an adaptive run gives up on its step size.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Stuck {
-    /// Its time, s.
-    pub t: f64,
-    /// The state.
-    pub y: Vec<f64>,
-}
-
 // Dormand-Prince 5(4) coefficients (Hairer, Norsett, Wanner, "Solving ODEs I", DOPRI5).
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
@@ -464,4 +455,31 @@ pub fn rk4<S: System + ?Sized>(
         }
     }
     Outcome { stats, halt: None }
+}
+
+/// The integrator of the forward dynamics (33).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Integrator {
+    /// Adaptive Dormand-Prince 5(4) with dense output.
+    Dopri5,
+    /// Classical Runge-Kutta 4 with a fixed step.
+    Rk4,
+}
+
+/// Integrates `sys` from t = 0 through the sample times with the chosen integrator:
+/// Dormand-Prince with `tolerances`, or RK4 with a fixed `step`.
+pub fn integrate<S: System + ?Sized>(
+    integrator: Integrator,
+    sys: &mut S,
+    y0: &[f64],
+    times: &[f64],
+    tolerances: Tolerances,
+    step: f64,
+    observe: &mut dyn FnMut(usize, f64, &[f64]) -> Flow,
+) -> Outcome<S::Error> {
+    match integrator {
+        Integrator::Dopri5 => dopri5(sys, 0.0, y0, times, tolerances, observe),
+        Integrator::Rk4 => rk4(sys, 0.0, y0, times, step, observe),
+    }
 }

@@ -23,6 +23,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use wmr_derive::Vehicle;
 
+use super::error::SteeringError;
+
 /// A polynomial `sum_k c_k t^k`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Polynomial {
@@ -141,31 +143,23 @@ impl Manoeuvre {
     }
 
     /// The initial steering angles psi_i(0) for a vehicle (section 8 when steady).
-    pub fn initial_steering(&self, vehicle: &Vehicle) -> Result<Vec<f64>, String> {
+    pub fn initial_steering(&self, vehicle: &Vehicle) -> Result<Vec<f64>, SteeringError> {
         match &self.steering {
-            InitialSteering::Given(psi) => {
-                if psi.len() != vehicle.n() {
-                    return Err(format!(
-                        "manoeuvre `{}` gives {} initial steering angles; vehicle `{}` has {} wheel units",
-                        self.name,
-                        psi.len(),
-                        vehicle.name,
-                        vehicle.n()
-                    ));
-                }
-                Ok(psi.clone())
-            }
+            InitialSteering::Given(psi) if psi.len() != vehicle.n() => Err(SteeringError::Count {
+                manoeuvre: self.name.clone(),
+                got: psi.len(),
+                units: vehicle.n(),
+            }),
+            InitialSteering::Given(psi) => Ok(psi.clone()),
             InitialSteering::Steady => {
-                let twist = self.initial_twist_direction().ok_or_else(|| {
-                    format!(
-                        "manoeuvre `{}`: steady initial steering needs a twist that is not zero",
-                        self.name
-                    )
-                })?;
+                let twist = self
+                    .initial_twist_direction()
+                    .ok_or_else(|| SteeringError::ZeroTwist {
+                        manoeuvre: self.name.clone(),
+                    })?;
                 let axes: Vec<[f64; 2]> = vehicle.units.iter().map(|u| u.axis).collect();
                 let trails: Vec<f64> = vehicle.units.iter().map(|u| u.trail).collect();
-                steady_steering(&axes, &trails, twist)
-                    .map_err(|e| format!("manoeuvre `{}`: {e}", self.name))
+                steady_steering(&axes, &trails, twist).map_err(|e| e.in_manoeuvre(&self.name))
             }
         }
     }
@@ -283,13 +277,15 @@ pub fn steady_steering(
     axes: &[[f64; 2]],
     trails: &[f64],
     twist: [f64; 3],
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, SteeringError> {
     let [w, vx, vy] = twist;
     let speed = vx.hypot(vy);
     let scale = axes.iter().map(|a| a[0].hypot(a[1])).fold(1.0, f64::max);
     if w == 0.0 || speed > 1e12 * w.abs() * scale {
         if speed == 0.0 {
-            return Err("the twist is zero: no direction to steer along".into());
+            return Err(SteeringError::ZeroTwist {
+                manoeuvre: String::new(),
+            });
         }
         return Ok(vec![vy.atan2(vx); axes.len()]);
     }
@@ -302,12 +298,11 @@ pub fn steady_steering(
             let q = [a[0] - p[0], a[1] - p[1]];
             let rho = q[0].hypot(q[1]);
             if rho <= d.abs() {
-                return Err(format!(
-                    "the turning centre ({:.4}, {:.4}) m lies within the castor trail of unit {}: no steady steering angle",
-                    p[0],
-                    p[1],
-                    i + 1
-                ));
+                return Err(SteeringError::CentreInsideTrail {
+                    manoeuvre: String::new(),
+                    centre: p,
+                    unit: i + 1,
+                });
             }
             let angle = q[1].atan2(q[0]);
             let off = PI / 2.0 - (d / rho).asin();

@@ -2,7 +2,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
@@ -143,7 +143,7 @@ fn run_summary(sim: &Simulation, run: &ForwardRun) -> RunSummary {
             .checked_sub(1)
             .map(|k| sim.samples[k].t)
             .unwrap_or(0.0),
-        stopped: run.halt.clone(),
+        stopped: run.halt.as_ref().map(|h| h.to_string()),
         integrator: run.stats,
         run_time_s: run.seconds,
     }
@@ -206,7 +206,7 @@ pub struct Summary {
     /// The sample interval, s.
     pub dt_s: f64,
     /// The forward-dynamics integrator.
-    pub integrator: super::run::Integrator,
+    pub integrator: super::integrate::Integrator,
     /// Its tolerances (Dormand-Prince) or step (RK4).
     pub rtol: f64,
     /// Absolute tolerance.
@@ -279,7 +279,7 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
         kd: o.kd,
         inverse_kinematics: IkSummary {
             samples: sim.samples.len(),
-            stopped: sim.ik_halt.clone(),
+            stopped: sim.ik_halt.as_ref().map(|h| h.to_string()),
             integrator: sim.ik_stats,
             run_time_s: sim.ik_seconds,
         },
@@ -290,7 +290,7 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
             at_s: at,
             min_over_path: growth.iter().map(|g| g[1]).fold(f64::INFINITY, f64::min),
             samples: growth,
-            stopped: sim.stability_halt.clone(),
+            stopped: sim.stability_halt.as_ref().map(|h| h.to_string()),
             run_time_s: sim.stability_seconds,
         },
         peak_torque: PeakTorques {
@@ -306,18 +306,40 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
     }
 }
 
+/// A file of the outputs that could not be written.
+#[derive(Debug)]
+pub struct WriteError {
+    /// The file.
+    pub file: PathBuf,
+    /// The operating system's error.
+    pub error: std::io::Error,
+}
+
+impl std::fmt::Display for WriteError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cannot write {}: {}", self.file.display(), self.error)
+    }
+}
+
+impl std::error::Error for WriteError {}
+
+fn write_file(file: PathBuf, text: &str) -> Result<PathBuf, WriteError> {
+    match std::fs::write(&file, text) {
+        Ok(()) => Ok(file),
+        Err(error) => Err(WriteError { file, error }),
+    }
+}
+
 /// Writes `timeseries.csv` into a folder.
-pub fn write_csv(sim: &Simulation, dir: &Path) -> Result<std::path::PathBuf, String> {
-    let path = dir.join("timeseries.csv");
-    std::fs::write(&path, csv(sim)).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    Ok(path)
+pub fn write_csv(sim: &Simulation, dir: &Path) -> Result<PathBuf, WriteError> {
+    write_file(dir.join("timeseries.csv"), &csv(sim))
 }
 
 /// Writes `summary.json` into a folder.
-pub fn write_summary(summary: &Summary, dir: &Path) -> Result<std::path::PathBuf, String> {
-    let path = dir.join("summary.json");
-    let text = serde_json::to_string_pretty(summary).map_err(|e| e.to_string())?;
-    std::fs::write(&path, text + "\n")
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    Ok(path)
+pub fn write_summary(summary: &Summary, dir: &Path) -> Result<PathBuf, WriteError> {
+    let text = serde_json::to_string_pretty(summary).map_err(|e| WriteError {
+        file: dir.join("summary.json"),
+        error: e.into(),
+    })?;
+    write_file(dir.join("summary.json"), &(text + "\n"))
 }

@@ -10,6 +10,7 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::error::Stop;
 use super::output::{angle_names, OPEN_LOOP_THRESHOLD};
 use super::run::Simulation;
 
@@ -54,21 +55,69 @@ const COLOURS: [RGBColor; 10] = [
 
 /// Registers the plots' font once: the TrueType file `WMR_FONT` names, else the
 /// DejaVu Sans face the `dejavu` crate carries.
-pub fn ensure_font() -> Result<(), String> {
-    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+pub fn ensure_font() -> Result<(), PlotError> {
+    static FONT: OnceLock<Result<(), PlotError>> = OnceLock::new();
     FONT.get_or_init(|| {
         let bytes: &'static [u8] = match std::env::var_os("WMR_FONT") {
             Some(path) => {
-                let data = std::fs::read(&path)
-                    .map_err(|e| format!("WMR_FONT={}: {e}", Path::new(&path).display()))?;
+                let data = std::fs::read(&path).map_err(|e| PlotError::FontFile {
+                    file: PathBuf::from(&path),
+                    reason: e.to_string(),
+                })?;
                 Box::leak(data.into_boxed_slice())
             }
             None => dejavu::sans::regular(),
         };
         plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-            .map_err(|_| "the plots' font is not a usable TrueType font".to_string())
+            .map_err(|_| PlotError::BadFont)
     })
     .clone()
+}
+
+/// Why a figure could not be written.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlotError {
+    /// The font file `WMR_FONT` names cannot be read.
+    FontFile {
+        /// The file.
+        file: PathBuf,
+        /// The reading error.
+        reason: String,
+    },
+    /// The font is not a usable TrueType font.
+    BadFont,
+    /// The drawing backend failed on a file.
+    Draw {
+        /// The figure's file.
+        file: PathBuf,
+        /// The backend's report.
+        reason: String,
+    },
+}
+
+impl std::fmt::Display for PlotError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlotError::FontFile { file, reason } => {
+                write!(f, "WMR_FONT={}: {reason}", file.display())
+            }
+            PlotError::BadFont => write!(f, "the plots' font is not a usable TrueType font"),
+            PlotError::Draw { file, reason } => {
+                write!(f, "cannot draw {}: {reason}", file.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for PlotError {}
+
+/// A drawing backend's failure, before it is tied to a file.
+struct BackendFailure(String);
+
+impl<E: std::fmt::Display> From<E> for BackendFailure {
+    fn from(e: E) -> Self {
+        BackendFailure(e.to_string())
+    }
 }
 
 fn range(panel: &Panel) -> (f64, f64, f64, f64) {
@@ -177,7 +226,7 @@ macro_rules! draw_chart {
             .x_label_area_size(44)
             .y_label_area_size(96)
             .build_cartesian_2d($x, $y)
-            .map_err(|e| e.to_string())?;
+            ?;
         chart
             .configure_mesh()
             .x_desc("t (s)")
@@ -194,7 +243,7 @@ macro_rules! draw_chart {
             .axis_desc_style(("sans-serif", 17))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
-            .map_err(|e| e.to_string())?;
+            ?;
         for (i, s) in panel.series.iter().enumerate() {
             let colour = COLOURS[i % COLOURS.len()];
             let points: Vec<(f64, f64)> = s
@@ -205,7 +254,7 @@ macro_rules! draw_chart {
                 .collect();
             chart
                 .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-                .map_err(|e| e.to_string())?
+                ?
                 .label(s.label.as_str())
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
@@ -221,7 +270,7 @@ macro_rules! draw_chart {
                         6,
                         BLACK.stroke_width(1),
                     ))
-                    .map_err(|e| e.to_string())?
+                    ?
                     .label(label.as_str())
                     .legend(|(x, y)| {
                         PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(1))
@@ -235,14 +284,14 @@ macro_rules! draw_chart {
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(160, 160, 160))
             .draw()
-            .map_err(|e| e.to_string())?;
+            ?;
     }};
 }
 
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
-) -> Result<(), String>
+) -> Result<(), BackendFailure>
 where
     DB::ErrorType: 'static,
 {
@@ -267,20 +316,20 @@ fn draw_figure<DB: DrawingBackend>(
     title: &str,
     panels: &[Panel],
     cols: usize,
-) -> Result<(), String>
+) -> Result<(), BackendFailure>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let root = root
         .titled(title, ("sans-serif", 28))
-        .map_err(|e| e.to_string())?;
+        ?;
     let rows = panels.len().div_ceil(cols);
     let areas = root.split_evenly((rows, cols));
     for (area, panel) in areas.iter().zip(panels) {
         draw_panel(area, panel)?;
     }
-    root.present().map_err(|e| e.to_string())?;
+    root.present()?;
     Ok(())
 }
 
@@ -417,7 +466,7 @@ pub fn figure5(sim: &Simulation) -> Vec<Panel> {
                     .and_then(|k| sim.samples.get(k))
                     .map_or(0.0, |s| s.t);
                 match &sim.open.halt {
-                    Some(h) if h.contains("divergence limit") => format!(
+                    Some(Stop::Diverged { .. }) => format!(
                         "Open loop (tau = tau_ID(t)): off the path by {} rad at t = {reached:.1} s",
                         sim.options.divergence
                     ),
@@ -434,7 +483,7 @@ pub fn figure5(sim: &Simulation) -> Vec<Panel> {
 }
 
 /// Writes figure4 and figure5 as PNG and SVG into a folder; returns the paths written.
-pub fn write_plots(sim: &Simulation, dir: &Path) -> Result<Vec<PathBuf>, String> {
+pub fn write_plots(sim: &Simulation, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     ensure_font()?;
     let title4 = format!(
         "Figure 4. Manoeuvre `{}`, vehicle `{}`: inverse kinematics, inverse dynamics, load distribution",
@@ -457,7 +506,10 @@ pub fn write_plots(sim: &Simulation, dir: &Path) -> Result<Vec<PathBuf>, String>
             &panels,
             cols,
         )
-        .map_err(|e| format!("cannot draw {}: {e}", png.display()))?;
+        .map_err(|e| PlotError::Draw {
+            file: png.clone(),
+            reason: e.0,
+        })?;
         written.push(png);
         let svg = dir.join(format!("{name}.svg"));
         draw_figure(
@@ -466,7 +518,10 @@ pub fn write_plots(sim: &Simulation, dir: &Path) -> Result<Vec<PathBuf>, String>
             &panels,
             cols,
         )
-        .map_err(|e| format!("cannot draw {}: {e}", svg.display()))?;
+        .map_err(|e| PlotError::Draw {
+            file: svg.clone(),
+            reason: e.0,
+        })?;
         written.push(svg);
     }
     Ok(written)

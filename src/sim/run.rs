@@ -8,22 +8,14 @@ use nalgebra::Vector3;
 use wmr_derive::Vehicle;
 use wmr_model::Model;
 
-use super::distribute;
+use super::distribute::{self, Distribution};
 use super::dynamics::{Drive, ForwardDynamics, InverseDynamics, PathPoint};
-use super::integrate::{dopri5, rk4, Flow, Halt, Outcome, Stats, System, Tolerances};
+use super::error::{SetupError, SimError, Stop};
+use super::integrate::{dopri5, integrate, Flow, Halt, Integrator, Stats, Tolerances};
 use super::kinematics::InverseKinematics;
 use super::manoeuvre::Manoeuvre;
+use super::state::StateLayout;
 use super::stability::{linearise, Linearisation};
-
-/// The integrator of the forward dynamics (33).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Integrator {
-    /// Adaptive Dormand-Prince 5(4) with dense output.
-    Dopri5,
-    /// Classical Runge-Kutta 4 with a fixed step.
-    Rk4,
-}
 
 /// Settings of a simulation.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,6 +48,8 @@ pub struct Options {
     pub divergence: f64,
     /// Interval of the stability linearisations, s.
     pub stability_interval: f64,
+    /// How the generalized forces are split over the 2n motors (section 6).
+    pub distribution: Distribution,
 }
 
 impl Options {
@@ -92,6 +86,7 @@ impl Default for Options {
             max_steps: 100_000,
             divergence: 1.0,
             stability_interval: 1.0,
+            distribution: Distribution::MinimumNorm,
         }
     }
 }
@@ -111,7 +106,7 @@ pub struct Sample {
     pub w: f64,
     /// theta_dot_a, theta_ddot_a and tau.
     pub point: PathPoint,
-    /// The minimum-norm split of tau (38), canonical order (drive_1, steer_1, drive_2, ...), N m.
+    /// The split of tau over the motors (38), canonical order (drive_1, steer_1, drive_2, ...), N m.
     pub split: Vec<f64>,
 }
 
@@ -125,7 +120,7 @@ pub struct ForwardRun {
     /// Integrator statistics.
     pub stats: Stats,
     /// Why it stopped before the end, if it did.
-    pub halt: Option<String>,
+    pub halt: Option<Stop>,
     /// Wall time, s.
     pub seconds: f64,
 }
@@ -159,7 +154,7 @@ pub struct Simulation {
     /// Integrator statistics of the inverse kinematics.
     pub ik_stats: Stats,
     /// Why the inverse kinematics stopped early, if it did.
-    pub ik_halt: Option<String>,
+    pub ik_halt: Option<Stop>,
     /// Wall time of inverse kinematics, dynamics and distribution, s.
     pub ik_seconds: f64,
     /// Closed-loop forward dynamics.
@@ -169,7 +164,7 @@ pub struct Simulation {
     /// Linearisations along the path.
     pub stability: Vec<Linearisation>,
     /// Why a linearisation failed, if one did.
-    pub stability_halt: Option<String>,
+    pub stability_halt: Option<Stop>,
     /// Wall time of the linearisations, s.
     pub stability_seconds: f64,
 }
@@ -178,69 +173,260 @@ impl Simulation {
     /// The first error that stopped a run early (inverse kinematics or closed loop), if any.
     ///
     /// The open loop's divergence is expected and not reported here.
-    pub fn failure(&self) -> Option<String> {
-        if let Some(h) = &self.ik_halt {
-            return Some(format!("inverse kinematics stopped {h}"));
+    pub fn failure(&self) -> Option<Failure> {
+        if let Some(stop) = &self.ik_halt {
+            return Some(Failure {
+                phase: Phase::InverseKinematics,
+                stop: stop.clone(),
+            });
         }
-        self.closed
-            .halt
-            .as_ref()
-            .map(|h| format!("closed-loop forward dynamics stopped {h}"))
+        self.closed.halt.as_ref().map(|stop| Failure {
+            phase: Phase::ClosedLoop,
+            stop: stop.clone(),
+        })
     }
 }
 
-/// The 2-norm condition number of J_b (10) at steering angles psi, for error messages.
-pub fn condition_of_jb(model: &dyn Model, psi: &[f64]) -> String {
+/// A phase of a simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Inverse kinematics, dynamics and the split (15-18, 32, 38).
+    InverseKinematics,
+    /// Closed-loop forward dynamics (33).
+    ClosedLoop,
+}
+
+/// A phase that stopped before the end of the manoeuvre.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    /// Which phase.
+    pub phase: Phase,
+    /// Why and when.
+    pub stop: Stop,
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let phase = match self.phase {
+            Phase::InverseKinematics => "inverse kinematics",
+            Phase::ClosedLoop => "closed-loop forward dynamics",
+        };
+        write!(f, "{phase} stopped {}", self.stop)
+    }
+}
+
+/// The 2-norm condition number of J_b (10) at steering angles psi; infinite where J_b is
+/// singular, `None` where the model refuses the state.
+pub fn condition_of_jb(model: &dyn Model, psi: &[f64]) -> Option<f64> {
     let mut eval = wmr_model::Evaluation::new(model.layout().units());
-    match model.evaluate(psi, &[0.0; 3], &mut eval) {
-        Ok(()) => {
-            let sv = eval.j_b.clone().singular_values();
-            let (max, min) = (sv.max(), sv.min());
-            if min > 0.0 {
-                format!("cond_2(J_b) = {:.3e}", max / min)
-            } else {
-                "J_b is singular".into()
-            }
-        }
-        Err(e) => e.to_string(),
-    }
-}
-
-/// A halt as text; for a collapsed step, with the condition of J_b at the steering angles
-/// `psi_at(state)`.
-fn halt_text<E: std::fmt::Display>(
-    halt: &Halt<E>,
-    times: &[f64],
-    model: &dyn Model,
-    psi_at: impl Fn(&[f64]) -> Vec<f64>,
-) -> String {
-    match halt {
-        Halt::Observer(k) => format!("at t = {:.6} s", times[*k]),
-        Halt::TooManySteps { y, .. } | Halt::StepTooSmall { y, .. } => format!(
-            "{halt}; {} there: the independent joints are close to a singular choice",
-            condition_of_jb(model, &psi_at(y))
-        ),
-        other => other.to_string(),
-    }
-}
-
-fn integrate<S: System + ?Sized>(
-    sys: &mut S,
-    y0: &[f64],
-    times: &[f64],
-    opts: &Options,
-    observe: &mut dyn FnMut(usize, f64, &[f64]) -> Flow,
-) -> Outcome<S::Error> {
-    match opts.integrator {
-        Integrator::Dopri5 => dopri5(sys, 0.0, y0, times, opts.tolerances(), observe),
-        Integrator::Rk4 => rk4(sys, 0.0, y0, times, opts.step, observe),
-    }
+    model.evaluate(psi, &[0.0; 3], &mut eval).ok()?;
+    let sv = eval.j_b.clone().singular_values();
+    let (max, min) = (sv.max(), sv.min());
+    Some(if min > 0.0 { max / min } else { f64::INFINITY })
 }
 
 /// The sample times t = k dt, k = 0..=floor(duration / dt).
 pub fn sample_times(duration: f64, dt: f64) -> Vec<f64> {
     let count = (duration / dt * (1.0 + 1e-12)).floor() as usize;
     (0..=count).map(|k| k as f64 * dt).collect()
+}
+
+/// What every phase of one simulation shares.
+struct Setup<'a> {
+    model: &'a dyn Model,
+    manoeuvre: &'a Manoeuvre,
+    opts: &'a Options,
+    damping: Vec<f64>,
+    psi0: Vec<f64>,
+    times: Vec<f64>,
+}
+
+impl Setup<'_> {
+    fn duration(&self) -> f64 {
+        self.times.last().copied().unwrap_or(0.0).max(f64::MIN_POSITIVE)
+    }
+
+    fn stop(&self, halt: Halt<SimError>, state: StateLayout) -> Stop {
+        Stop::from_halt(halt, |y| condition_of_jb(self.model, state.psi(y)))
+    }
+}
+
+/// Checks the options a simulation depends on before any work is done.
+fn check_options(opts: &Options) -> Result<(), SetupError> {
+    let positive = "a positive number";
+    for (name, value) in [
+        ("dt", opts.dt),
+        ("rtol", opts.rtol),
+        ("atol", opts.atol),
+        ("step", opts.step),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(SetupError::Option {
+                name,
+                value,
+                requirement: positive,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The inverse-kinematics path (15, 17, 18) at the sample times: the states reached,
+/// the integrator's statistics, and why it stopped early if it did.
+fn inverse_path(
+    setup: &Setup,
+    progress: &mut dyn FnMut(&str, f64),
+) -> (Vec<Vec<f64>>, Stats, Option<Stop>) {
+    let state = StateLayout::path(setup.psi0.len());
+    let mut ik = InverseKinematics::new(setup.model, setup.manoeuvre);
+    let mut y0 = vec![0.0; state.len()];
+    state.pose_mut(&mut y0).copy_from_slice(&setup.manoeuvre.pose);
+    state.psi_mut(&mut y0).copy_from_slice(&setup.psi0);
+    let mut states: Vec<Vec<f64>> = Vec::with_capacity(setup.times.len());
+    let opts = setup.opts;
+    let tolerances = Tolerances {
+        rtol: opts.ik_rtol,
+        atol: opts.ik_atol,
+        ..opts.tolerances()
+    };
+    let outcome = dopri5(&mut ik, 0.0, &y0, &setup.times, tolerances, &mut |_, t, y| {
+        states.push(y.to_vec());
+        progress("inverse kinematics", t / setup.duration());
+        Flow::Continue
+    });
+    let stop = outcome.halt.map(|h| setup.stop(h, state));
+    (states, outcome.stats, stop)
+}
+
+/// Inverse dynamics (16, 32) and the split (38) at each path state; stops at the first
+/// state that fails.
+fn path_samples(setup: &Setup, states: &[Vec<f64>]) -> (Vec<Sample>, Option<Stop>) {
+    let state = StateLayout::path(setup.psi0.len());
+    let mut inverse = InverseDynamics::new(setup.model, &setup.damping);
+    let mut samples = Vec::with_capacity(states.len());
+    for (y, &t) in states.iter().zip(&setup.times) {
+        let (twist, twist_dot) = (setup.manoeuvre.twist(t), setup.manoeuvre.twist_dot(t));
+        let result = inverse
+            .solve(&twist, &twist_dot, state.psi(y))
+            .and_then(|point| {
+                let b = distribute::b_matrix(inverse.layout(), &inverse.evaluation().g);
+                let split = setup.opts.distribution.split(&b, &Vector3::from(point.tau))?;
+                Ok((point, split))
+            });
+        let (point, split) = match result {
+            Ok(p) => p,
+            Err(error) => return (samples, Some(Stop::Failed { t, error })),
+        };
+        let mut rates = vec![0.0; state.len()];
+        state.set_joint_rates(&mut rates, inverse.joint_rates());
+        samples.push(Sample {
+            t,
+            pose: state.pose(y),
+            angles: state.angles(y).to_vec(),
+            rates: state.angles(&rates).to_vec(),
+            w: twist[0],
+            point,
+            split: split.iter().copied().collect(),
+        });
+    }
+    (samples, None)
+}
+
+/// One forward-dynamics run (33) over the samples reached, driven as `drive` says.
+fn forward_run(
+    setup: &Setup,
+    samples: &[Sample],
+    drive: Drive,
+    phase: &str,
+    progress: &mut dyn FnMut(&str, f64),
+) -> ForwardRun {
+    let start = Instant::now();
+    let reached = &setup.times[..samples.len()];
+    let mut sys = ForwardDynamics::new(setup.model, &setup.damping, setup.manoeuvre, drive);
+    let state = sys.forward_state();
+    let mut angles: Vec<Vec<f64>> = Vec::with_capacity(reached.len());
+    let y0 = match sys.initial_state(setup.manoeuvre.pose, &setup.psi0) {
+        Ok(y) => y,
+        Err(error) => {
+            return ForwardRun {
+                drive,
+                angles,
+                stats: Stats::default(),
+                halt: Some(Stop::Failed { t: 0.0, error }),
+                seconds: start.elapsed().as_secs_f64(),
+            }
+        }
+    };
+    let opts = setup.opts;
+    let mut diverged = None;
+    let outcome = integrate(
+        opts.integrator,
+        &mut sys,
+        &y0,
+        reached,
+        opts.tolerances(),
+        opts.step,
+        &mut |k, t, y| {
+            let a = state.angles(y).to_vec();
+            let worst = a
+                .iter()
+                .zip(&samples[k].angles)
+                .map(|(f, i)| (f - i).abs())
+                .fold(0.0, f64::max);
+            angles.push(a);
+            progress(phase, t / setup.duration());
+            if drive == Drive::OpenLoop && (worst.is_nan() || worst > opts.divergence) {
+                diverged = Some(Stop::Diverged {
+                    t,
+                    difference: worst,
+                    limit: opts.divergence,
+                });
+                return Flow::Stop;
+            }
+            Flow::Continue
+        },
+    );
+    let halt = match outcome.halt {
+        Some(Halt::Observer(_)) => diverged,
+        Some(h) => Some(setup.stop(h, state)),
+        None => None,
+    };
+    ForwardRun {
+        drive,
+        angles,
+        stats: outcome.stats,
+        halt,
+        seconds: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// The linearised growth rate at path samples `stability_interval` apart, and the last one.
+fn linearisations(
+    setup: &Setup,
+    samples: &[Sample],
+    progress: &mut dyn FnMut(&str, f64),
+) -> (Vec<Linearisation>, Option<Stop>) {
+    let opts = setup.opts;
+    let mut out = Vec::new();
+    if !(opts.stability_interval > 0.0) || samples.is_empty() {
+        return (out, None);
+    }
+    let n = setup.psi0.len();
+    let last = samples.len() - 1;
+    let every = ((opts.stability_interval / opts.dt).round() as usize).max(1);
+    let mut picks: Vec<usize> = (0..=last).step_by(every).collect();
+    if picks.last() != Some(&last) {
+        picks.push(last);
+    }
+    for k in picks {
+        let s = &samples[k];
+        match linearise(setup.model, &setup.damping, setup.manoeuvre, s.t, &s.angles[n..]) {
+            Ok(l) => out.push(l),
+            Err(error) => return (out, Some(Stop::Failed { t: s.t, error })),
+        }
+        progress("linearisation", s.t / setup.duration());
+    }
+    (out, None)
 }
 
 /// Runs a manoeuvre on a model: IK, ID and split at every sample, then forward dynamics
@@ -252,193 +438,50 @@ pub fn simulate(
     manoeuvre: &Manoeuvre,
     opts: &Options,
     progress: &mut dyn FnMut(&str, f64),
-) -> Result<Simulation, String> {
-    if !(opts.dt.is_finite() && opts.dt > 0.0) {
-        return Err(format!(
-            "the sample interval must be positive, got {}",
-            opts.dt
-        ));
-    }
+) -> Result<Simulation, SetupError> {
+    check_options(opts)?;
     if model.layout().units() != vehicle.n() {
-        return Err(format!(
-            "model `{}` has {} wheel units, vehicle `{}` has {}",
-            model.name(),
-            model.layout().units(),
-            vehicle.name,
-            vehicle.n()
-        ));
-    }
-    let n = vehicle.n();
-    let damping = super::damping(vehicle);
-    let psi0 = manoeuvre.initial_steering(vehicle)?;
-    let times = sample_times(manoeuvre.duration, opts.dt);
-    let duration = *times.last().expect("at least t = 0");
-
-    // Inverse kinematics (15, 17, 18).
-    let start = Instant::now();
-    let mut ik = InverseKinematics::new(model, manoeuvre);
-    let mut y0 = vec![0.0; 3 + 2 * n];
-    y0[..3].copy_from_slice(&manoeuvre.pose);
-    y0[3 + n..].copy_from_slice(&psi0);
-    let mut states: Vec<Vec<f64>> = Vec::with_capacity(times.len());
-    let outcome = dopri5(
-        &mut ik,
-        0.0,
-        &y0,
-        &times,
-        Tolerances {
-            rtol: opts.ik_rtol,
-            atol: opts.ik_atol,
-            h_max: opts.max_step,
-            h_min: opts.min_step,
-            max_steps: opts.max_steps,
-        },
-        &mut |_, t, y| {
-            states.push(y.to_vec());
-            progress("inverse kinematics", t / duration.max(f64::MIN_POSITIVE));
-            Flow::Continue
-        },
-    );
-    let ik_stats = outcome.stats;
-    let mut ik_halt = outcome
-        .halt
-        .map(|h| halt_text(&h, &times, model, |y| y[3 + n..3 + 2 * n].to_vec()));
-
-    // Inverse dynamics (16, 32) and the minimum-norm split (38) at each sample.
-    let mut inverse = InverseDynamics::new(model, &damping);
-    let mut samples = Vec::with_capacity(states.len());
-    for (k, y) in states.iter().enumerate() {
-        let t = times[k];
-        let result = inverse
-            .solve(&manoeuvre.twist(t), &manoeuvre.twist_dot(t), &y[3 + n..])
-            .and_then(|point| {
-                let b = distribute::b_matrix(inverse.rate_map(), &inverse.evaluation().g);
-                let split = distribute::minimum_norm(&b, &Vector3::from(point.tau))?;
-                Ok((point, split))
-            });
-        let (point, split) = match result {
-            Ok(p) => p,
-            Err(e) => {
-                ik_halt = Some(format!("at t = {t:.6} s: {e}"));
-                break;
-            }
-        };
-        let jr = inverse.joint_rates();
-        let map = inverse.rate_map();
-        let mut rates = vec![0.0; 2 * n];
-        for (c, r) in jr.iter().enumerate() {
-            rates[map.angle_index(c)] = *r;
-        }
-        samples.push(Sample {
-            t,
-            pose: [y[0], y[1], y[2]],
-            angles: y[3..].to_vec(),
-            rates,
-            w: manoeuvre.twist(t)[0],
-            point,
-            split: split.iter().copied().collect(),
+        return Err(SetupError::UnitMismatch {
+            model: model.name().to_string(),
+            model_units: model.layout().units(),
+            vehicle: vehicle.name.clone(),
+            vehicle_units: vehicle.n(),
         });
     }
-    let ik_seconds = start.elapsed().as_secs_f64();
-    let reached = &times[..samples.len()];
-
-    // Forward dynamics (33).
-    let mut forward_run = |drive: Drive, phase: &str| -> ForwardRun {
-        let start = Instant::now();
-        let mut sys = ForwardDynamics::new(model, &damping, manoeuvre, drive);
-        let mut angles: Vec<Vec<f64>> = Vec::with_capacity(reached.len());
-        let y0 = match sys.initial_state(manoeuvre.pose, &psi0) {
-            Ok(y) => y,
-            Err(e) => {
-                return ForwardRun {
-                    drive,
-                    angles,
-                    stats: Stats::default(),
-                    halt: Some(format!("at t = 0 s: {e}")),
-                    seconds: start.elapsed().as_secs_f64(),
-                }
-            }
-        };
-        let mut diverged = None;
-        let outcome = integrate(&mut sys, &y0, reached, opts, &mut |k, t, y| {
-            let a = y[3..3 + 2 * n].to_vec();
-            let worst = a
-                .iter()
-                .zip(&samples[k].angles)
-                .map(|(f, i)| (f - i).abs())
-                .fold(0.0, f64::max);
-            angles.push(a);
-            progress(phase, t / duration.max(f64::MIN_POSITIVE));
-            if drive == Drive::OpenLoop && (worst.is_nan() || worst > opts.divergence) {
-                diverged = Some(format!(
-                    "at t = {t:.6} s: |forward - inverse| = {worst:.3e} rad exceeds the divergence limit {:.3e} rad",
-                    opts.divergence
-                ));
-                return Flow::Stop;
-            }
-            Flow::Continue
-        });
-        let halt = match outcome.halt {
-            Some(Halt::Observer(_)) => diverged,
-            Some(h) => Some(halt_text(&h, reached, model, |y| {
-                y[3 + n..3 + 2 * n].to_vec()
-            })),
-            None => None,
-        };
-        ForwardRun {
-            drive,
-            angles,
-            stats: outcome.stats,
-            halt,
-            seconds: start.elapsed().as_secs_f64(),
-        }
+    let setup = Setup {
+        model,
+        manoeuvre,
+        opts,
+        damping: super::damping(vehicle),
+        psi0: manoeuvre.initial_steering(vehicle)?,
+        times: sample_times(manoeuvre.duration, opts.dt),
     };
-    let closed = forward_run(
-        Drive::ComputedTorque {
-            kp: opts.kp,
-            kd: opts.kd,
-        },
-        "closed loop",
-    );
-    let open = forward_run(Drive::OpenLoop, "open loop");
-
-    // Linearised growth rate along the path.
     let start = Instant::now();
-    let mut stability = Vec::new();
-    let mut stability_halt = None;
-    if opts.stability_interval > 0.0 && !samples.is_empty() {
-        let last = samples.len() - 1;
-        let every = ((opts.stability_interval / opts.dt).round() as usize).max(1);
-        let mut picks: Vec<usize> = (0..=last).step_by(every).collect();
-        if picks.last() != Some(&last) {
-            picks.push(last);
-        }
-        for k in picks {
-            let s = &samples[k];
-            match linearise(model, &damping, manoeuvre, s.t, &s.angles[n..]) {
-                Ok(l) => stability.push(l),
-                Err(e) => {
-                    stability_halt = Some(format!("at t = {:.6} s: {e}", s.t));
-                    break;
-                }
-            }
-            progress("linearisation", s.t / duration.max(f64::MIN_POSITIVE));
-        }
-    }
+    let (states, ik_stats, ik_stop) = inverse_path(&setup, progress);
+    let (samples, sample_stop) = path_samples(&setup, &states);
+    let ik_seconds = start.elapsed().as_secs_f64();
+    let closed_loop = Drive::ComputedTorque {
+        kp: opts.kp,
+        kd: opts.kd,
+    };
+    let closed = forward_run(&setup, &samples, closed_loop, "closed loop", progress);
+    let open = forward_run(&setup, &samples, Drive::OpenLoop, "open loop", progress);
+    let start = Instant::now();
+    let (stability, stability_halt) = linearisations(&setup, &samples, progress);
     Ok(Simulation {
         vehicle: vehicle.name.clone(),
         manoeuvre: manoeuvre.clone(),
         options: opts.clone(),
-        units: n,
+        units: vehicle.n(),
         independent: model
             .layout()
-            .independent
+            .independent()
             .iter()
             .map(|j| j.to_string())
             .collect(),
         samples,
         ik_stats,
-        ik_halt,
+        ik_halt: sample_stop.or(ik_stop),
         ik_seconds,
         closed,
         open,

@@ -1,0 +1,349 @@
+//! The simulator's errors, as values with fields; text only in their `Display`.
+
+use std::fmt;
+
+use wmr_model::{ModelError, Singular};
+
+use super::integrate::Halt;
+
+/// Why a state of the simulation cannot be evaluated.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// The model refused the state (J_b singular or ill-conditioned, or bad input).
+    Model(ModelError),
+    /// A 3x3 solve of (15, 16) has a pivot too small for its scale.
+    Singular(Singular),
+    /// A matrix that must be symmetric positive definite is not, e.g. I (28).
+    NotPositiveDefinite {
+        /// Which matrix.
+        what: &'static str,
+    },
+    /// The load distribution (38) cannot be formed.
+    Distribution(DistributionError),
+}
+
+impl From<ModelError> for SimError {
+    fn from(e: ModelError) -> Self {
+        SimError::Model(e)
+    }
+}
+
+impl From<Singular> for SimError {
+    fn from(e: Singular) -> Self {
+        SimError::Singular(e)
+    }
+}
+
+impl From<DistributionError> for SimError {
+    fn from(e: DistributionError) -> Self {
+        SimError::Distribution(e)
+    }
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Model(e) => e.fmt(f),
+            SimError::Singular(s) => s.fmt(f),
+            SimError::NotPositiveDefinite { what } => write!(f, "{what} is not positive definite"),
+            SimError::Distribution(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+/// Why a load distribution (38) cannot be formed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DistributionError {
+    /// An actuator weight is negative or not finite.
+    BadWeight {
+        /// The actuator, canonical joint order.
+        actuator: usize,
+        /// Its weight.
+        weight: f64,
+    },
+    /// The weights and actuators do not match.
+    WeightCount {
+        /// Weights given.
+        got: usize,
+        /// Actuators of the vehicle (2n).
+        expected: usize,
+    },
+    /// B W B^T is singular: the weighted actuators cannot produce every tau.
+    Unreachable,
+}
+
+impl fmt::Display for DistributionError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DistributionError::BadWeight { actuator, weight } => write!(
+                f,
+                "the weight of actuator {actuator} must be finite and not negative, got {weight}"
+            ),
+            DistributionError::WeightCount { got, expected } => write!(
+                f,
+                "{got} actuator weights given, the vehicle has {expected} actuators"
+            ),
+            DistributionError::Unreachable => write!(
+                f,
+                "B W B^T is singular: the weighted actuators cannot produce every tau"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for DistributionError {}
+
+/// Why a simulation could not start.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SetupError {
+    /// An option is out of its range.
+    Option {
+        /// The option, e.g. `dt`.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        requirement: &'static str,
+    },
+    /// The model and the vehicle description differ in their number of units.
+    UnitMismatch {
+        /// The model's name.
+        model: String,
+        /// Its units.
+        model_units: usize,
+        /// The vehicle's name.
+        vehicle: String,
+        /// Its units.
+        vehicle_units: usize,
+    },
+    /// The manoeuvre's initial steering does not fit the vehicle.
+    Steering(SteeringError),
+}
+
+impl From<SteeringError> for SetupError {
+    fn from(e: SteeringError) -> Self {
+        SetupError::Steering(e)
+    }
+}
+
+impl fmt::Display for SetupError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SetupError::Option {
+                name,
+                value,
+                requirement,
+            } => write!(f, "option `{name}` must be {requirement}, got {value}"),
+            SetupError::UnitMismatch {
+                model,
+                model_units,
+                vehicle,
+                vehicle_units,
+            } => write!(
+                f,
+                "model `{model}` has {model_units} wheel units, vehicle `{vehicle}` has {vehicle_units}"
+            ),
+            SetupError::Steering(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for SetupError {}
+
+/// Why the initial steering angles of a manoeuvre cannot be found (section 8).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SteeringError {
+    /// Given angles whose number differs from the vehicle's units.
+    Count {
+        /// The manoeuvre.
+        manoeuvre: String,
+        /// Angles given.
+        got: usize,
+        /// Units of the vehicle.
+        units: usize,
+    },
+    /// Steady steering asked for a twist that is zero.
+    ZeroTwist {
+        /// The manoeuvre, empty when unnamed.
+        manoeuvre: String,
+    },
+    /// The turning centre lies within a unit's castor trail.
+    CentreInsideTrail {
+        /// The manoeuvre, empty when unnamed.
+        manoeuvre: String,
+        /// The turning centre in B, m.
+        centre: [f64; 2],
+        /// The unit, 1-based.
+        unit: usize,
+    },
+}
+
+impl SteeringError {
+    /// The same error, naming a manoeuvre.
+    pub fn in_manoeuvre(self, name: &str) -> Self {
+        let name = name.to_string();
+        match self {
+            SteeringError::Count { got, units, .. } => SteeringError::Count {
+                manoeuvre: name,
+                got,
+                units,
+            },
+            SteeringError::ZeroTwist { .. } => SteeringError::ZeroTwist { manoeuvre: name },
+            SteeringError::CentreInsideTrail { centre, unit, .. } => {
+                SteeringError::CentreInsideTrail {
+                    manoeuvre: name,
+                    centre,
+                    unit,
+                }
+            }
+        }
+    }
+}
+
+impl fmt::Display for SteeringError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let prefix = |f: &mut fmt::Formatter<'_>, m: &str| {
+            if m.is_empty() {
+                Ok(())
+            } else {
+                write!(f, "manoeuvre `{m}`: ")
+            }
+        };
+        match self {
+            SteeringError::Count {
+                manoeuvre,
+                got,
+                units,
+            } => {
+                prefix(f, manoeuvre)?;
+                write!(
+                    f,
+                    "{got} initial steering angles given; the vehicle has {units} wheel units"
+                )
+            }
+            SteeringError::ZeroTwist { manoeuvre } => {
+                prefix(f, manoeuvre)?;
+                write!(
+                    f,
+                    "steady initial steering needs a twist that is not zero"
+                )
+            }
+            SteeringError::CentreInsideTrail {
+                manoeuvre,
+                centre,
+                unit,
+            } => {
+                prefix(f, manoeuvre)?;
+                write!(
+                    f,
+                    "the turning centre ({:.4}, {:.4}) m lies within the castor trail of unit {unit}: no steady steering angle",
+                    centre[0], centre[1]
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for SteeringError {}
+
+/// Why a run (inverse kinematics, a forward run or the linearisations) ended before its end.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stop {
+    /// A state could not be evaluated at time t.
+    Failed {
+        /// Time, s.
+        t: f64,
+        /// What failed.
+        error: SimError,
+    },
+    /// The adaptive integrator gave up: too many steps or a collapsed step.
+    StepFailure {
+        /// Time reached, s.
+        t: f64,
+        /// The step last tried, s.
+        h: f64,
+        /// True for the step limit, false for a step below the minimum.
+        too_many_steps: bool,
+        /// cond_2(J_b) at the state reached, where it could be computed.
+        cond_jb: Option<f64>,
+    },
+    /// The open-loop replay left the path by more than the divergence limit.
+    Diverged {
+        /// Time, s.
+        t: f64,
+        /// max |forward - inverse| there, rad.
+        difference: f64,
+        /// The limit, rad.
+        limit: f64,
+    },
+}
+
+impl Stop {
+    /// The time at which the run stopped, s.
+    pub fn time(&self) -> f64 {
+        match self {
+            Stop::Failed { t, .. } | Stop::StepFailure { t, .. } | Stop::Diverged { t, .. } => *t,
+        }
+    }
+
+    /// An integrator halt, with the condition of J_b at its state from `cond_at(y)`.
+    pub fn from_halt(halt: Halt<SimError>, cond_at: impl Fn(&[f64]) -> Option<f64>) -> Self {
+        match halt {
+            Halt::System { t, error } => Stop::Failed { t, error },
+            Halt::TooManySteps { t, h, y } => Stop::StepFailure {
+                t,
+                h,
+                too_many_steps: true,
+                cond_jb: cond_at(&y),
+            },
+            Halt::StepTooSmall { t, h, y } => Stop::StepFailure {
+                t,
+                h,
+                too_many_steps: false,
+                cond_jb: cond_at(&y),
+            },
+            Halt::Observer(_) => unreachable!("observer stops are turned into Diverged"),
+        }
+    }
+}
+
+impl fmt::Display for Stop {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Stop::Failed { t, error } => write!(f, "at t = {t:.6} s: {error}"),
+            Stop::StepFailure {
+                t,
+                h,
+                too_many_steps,
+                cond_jb,
+            } => {
+                if *too_many_steps {
+                    write!(
+                        f,
+                        "at t = {t:.6} s: too many steps (step size {h:.3e} s): the system is stiff here"
+                    )?;
+                } else {
+                    write!(f, "at t = {t:.6} s: the step size collapsed to {h:.3e} s")?;
+                }
+                match cond_jb {
+                    Some(c) if c.is_finite() => write!(
+                        f,
+                        "; cond_2(J_b) = {c:.3e} there: the independent joints are close to a singular choice"
+                    ),
+                    Some(_) => write!(f, "; J_b is singular there"),
+                    None => Ok(()),
+                }
+            }
+            Stop::Diverged {
+                t,
+                difference,
+                limit,
+            } => write!(
+                f,
+                "at t = {t:.6} s: |forward - inverse| = {difference:.3e} rad exceeds the divergence limit {limit:.3e} rad"
+            ),
+        }
+    }
+}
