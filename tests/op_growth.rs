@@ -154,8 +154,9 @@ fn paper_inertia_and_c_rates_fits_its_budget() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml");
     let m = wmr_codegen::emit_file(&path).unwrap_or_else(|e| panic!("{e}"));
     let ops = total(&m.functions, "inertia_and_c_rates");
+    // Measured 447; a margin of about 2 % lets harmless reordering pass and shows a regression.
     assert!(
-        ops <= 600,
-        "paper's inertia_and_c_rates takes {ops} operations, more than 600"
+        ops <= 455,
+        "paper's inertia_and_c_rates takes {ops} operations, more than 455 (measured 447)"
     );
 }

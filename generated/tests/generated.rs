@@ -75,63 +75,92 @@ fn cond(m: &SMatrix<f64, 6, 6>) -> f64 {
     sv.max() / sv.min()
 }
 
-#[test]
-fn singular_is_reported_only_where_j_b_is_singular() {
-    let mut rng = StdRng::seed_from_u64(12);
-    let (mut reported, mut worst_cond_ok): (usize, f64) = (0, 0.0);
-    for _ in 0..20000 {
-        let psi: [f64; 4] = [0; 4].map(|_| rng.gen_range(-PI..PI));
-        let k = cond(&paper::j_b(&psi));
-        match paper::g(&psi) {
-            Ok(g) => {
-                assert!(g.iter().all(|x| x.is_finite()));
-                worst_cond_ok = worst_cond_ok.max(k);
-            }
-            Err(s) => {
-                reported += 1;
-                assert!(k >= 1e8, "Singular at cond(J_b) = {k:e}: {s}");
-            }
-        }
-    }
-    println!("20000 random states: {reported} reported Singular; largest cond(J_b) accepted {worst_cond_ok:.2e}");
-}
-
 /// det J_b as a function of psi_3 with the others fixed (independent of the generated pivot).
 fn det_jb(psi: [f64; 4]) -> f64 {
     let m = paper::j_b(&psi);
     DMatrix::from_fn(6, 6, |i, j| m[(i, j)]).determinant()
 }
 
+/// A configuration where J_b is singular: psi_1, psi_2, psi_4 random, psi_3 a root of
+/// det J_b found by a sign change on a 64-point grid and 200 bisections; `None` when
+/// det J_b keeps its sign over psi_3 for these angles.
+fn singular_configuration(rng: &mut StdRng) -> Option<[f64; 4]> {
+    let mut psi: [f64; 4] = [0; 4].map(|_| rng.gen_range(-PI..PI));
+    let f = |x: f64| {
+        let mut p = psi;
+        p[2] = x;
+        det_jb(p)
+    };
+    let grid: Vec<f64> = (0..=64).map(|k| -PI + 2.0 * PI * k as f64 / 64.0).collect();
+    let w = grid.windows(2).find(|w| f(w[0]) * f(w[1]) < 0.0)?;
+    let (mut lo, mut hi) = (w[0], w[1]);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(lo) * f(mid) <= 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    psi[2] = 0.5 * (lo + hi);
+    Some(psi)
+}
+
+#[test]
+fn singular_is_reported_only_where_j_b_is_singular() {
+    // Random states (all well away from a singularity) and states approaching singular
+    // configurations at offsets 1e-1 .. 1e-14 in psi_3, so that both verdicts occur.
+    let mut rng = StdRng::seed_from_u64(12);
+    let mut states: Vec<[f64; 4]> = (0..10000)
+        .map(|_| [0; 4].map(|_| rng.gen_range(-PI..PI)))
+        .collect();
+    for _ in 0..200 {
+        if let Some(psi) = singular_configuration(&mut rng) {
+            for e in 1..=14 {
+                let mut near = psi;
+                near[2] += 10f64.powi(-e);
+                states.push(near);
+            }
+        }
+    }
+    let (mut reported, mut accepted, mut worst_cond_ok) = (0usize, 0usize, 0.0f64);
+    for psi in &states {
+        let k = cond(&paper::j_b(psi));
+        match paper::g(psi) {
+            Ok(g) => {
+                assert!(g.iter().all(|x| x.is_finite()));
+                accepted += 1;
+                worst_cond_ok = worst_cond_ok.max(k);
+            }
+            Err(s) => {
+                reported += 1;
+                // The pivot ratio 1e-12 is about 1 / cond; a Singular report below
+                // cond 1e8 would be a false alarm four orders from the threshold.
+                assert!(k >= 1e8, "Singular at cond(J_b) = {k:e}: {s}");
+            }
+        }
+    }
+    println!(
+        "{} states: {reported} reported Singular; largest cond(J_b) accepted {worst_cond_ok:.2e}",
+        states.len()
+    );
+    assert!(
+        reported >= 100 && accepted >= 10000,
+        "{reported} reported, {accepted} accepted"
+    );
+}
+
 #[test]
 fn singular_is_reported_at_singular_configurations() {
     let mut rng = StdRng::seed_from_u64(13);
     let mut found = 0;
-    while found < 50 {
-        let mut psi: [f64; 4] = [0; 4].map(|_| rng.gen_range(-PI..PI));
-        // Find a sign change of det J_b over psi_3, then bisect to the root.
-        let grid: Vec<f64> = (0..=64).map(|k| -PI + 2.0 * PI * k as f64 / 64.0).collect();
-        let Some(w) = grid.windows(2).find(|w| {
-            let (mut a, mut b) = (psi, psi);
-            a[2] = w[0];
-            b[2] = w[1];
-            det_jb(a) * det_jb(b) < 0.0
-        }) else {
+    for _ in 0..1000 {
+        if found == 50 {
+            break;
+        }
+        let Some(psi) = singular_configuration(&mut rng) else {
             continue;
         };
-        let (mut lo, mut hi) = (w[0], w[1]);
-        let f = |x: f64, mut p: [f64; 4]| {
-            p[2] = x;
-            det_jb(p)
-        };
-        for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            if f(lo, psi) * f(mid, psi) <= 0.0 {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
-        }
-        psi[2] = 0.5 * (lo + hi);
         // Approaching the singularity: accepted while cond(J_b) < 1e8.
         for e in 1..=14 {
             let mut near = psi;
@@ -154,6 +183,7 @@ fn singular_is_reported_at_singular_configurations() {
         assert!(paper::evaluate_all(&psi, &[1.0, 2.0, 3.0]).is_err());
         found += 1;
     }
+    assert_eq!(found, 50, "singular configurations found in 1000 attempts");
     // NaN input: an error, not NaN.
     assert!(paper::g(&[f64::NAN, 0.0, 0.0, 0.0]).is_err());
 }
