@@ -4,6 +4,8 @@
 //! reference path (`reference`), the choice of backend (`backend`), the
 //! simulator (`sim`) and the command-line program's subcommands (`cli`).
 
+#![warn(missing_docs)]
+
 pub mod backend;
 pub mod reference;
 pub mod sim;

@@ -7,6 +7,8 @@
 //! rates in the order the vehicle file lists them; `theta_dot_b` the other
 //! joint rates in canonical order, then the platform's yaw rate `w`.
 
+#![warn(missing_docs)]
+
 mod buffers;
 mod error;
 mod layout;

@@ -225,10 +225,7 @@ impl fmt::Display for SteeringError {
             }
             SteeringError::ZeroTwist { manoeuvre } => {
                 prefix(f, manoeuvre)?;
-                write!(
-                    f,
-                    "steady initial steering needs a twist that is not zero"
-                )
+                write!(f, "steady initial steering needs a twist that is not zero")
             }
             SteeringError::CentreInsideTrail {
                 manoeuvre,

@@ -152,11 +152,11 @@ impl Manoeuvre {
             }),
             InitialSteering::Given(psi) => Ok(psi.clone()),
             InitialSteering::Steady => {
-                let twist = self
-                    .initial_twist_direction()
-                    .ok_or_else(|| SteeringError::ZeroTwist {
-                        manoeuvre: self.name.clone(),
-                    })?;
+                let twist =
+                    self.initial_twist_direction()
+                        .ok_or_else(|| SteeringError::ZeroTwist {
+                            manoeuvre: self.name.clone(),
+                        })?;
                 let axes: Vec<[f64; 2]> = vehicle.units.iter().map(|u| u.axis).collect();
                 let trails: Vec<f64> = vehicle.units.iter().map(|u| u.trail).collect();
                 steady_steering(&axes, &trails, twist).map_err(|e| e.in_manoeuvre(&self.name))

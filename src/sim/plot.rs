@@ -225,8 +225,7 @@ macro_rules! draw_chart {
             .margin(12)
             .x_label_area_size(44)
             .y_label_area_size(96)
-            .build_cartesian_2d($x, $y)
-            ?;
+            .build_cartesian_2d($x, $y)?;
         chart
             .configure_mesh()
             .x_desc("t (s)")
@@ -242,8 +241,7 @@ macro_rules! draw_chart {
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            ?;
+            .draw()?;
         for (i, s) in panel.series.iter().enumerate() {
             let colour = COLOURS[i % COLOURS.len()];
             let points: Vec<(f64, f64)> = s
@@ -253,8 +251,7 @@ macro_rules! draw_chart {
                 .filter(|p| p.1.is_finite() && (!panel.log || p.1 > 0.0))
                 .collect();
             chart
-                .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-                ?
+                .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
                 .label(s.label.as_str())
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
@@ -269,8 +266,7 @@ macro_rules! draw_chart {
                         8,
                         6,
                         BLACK.stroke_width(1),
-                    ))
-                    ?
+                    ))?
                     .label(label.as_str())
                     .legend(|(x, y)| {
                         PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(1))
@@ -283,8 +279,7 @@ macro_rules! draw_chart {
             .label_font(("sans-serif", 14))
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(160, 160, 160))
-            .draw()
-            ?;
+            .draw()?;
     }};
 }
 
@@ -321,9 +316,7 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
-    let root = root
-        .titled(title, ("sans-serif", 28))
-        ?;
+    let root = root.titled(title, ("sans-serif", 28))?;
     let rows = panels.len().div_ceil(cols);
     let areas = root.split_evenly((rows, cols));
     for (area, panel) in areas.iter().zip(panels) {

@@ -14,8 +14,8 @@ use super::error::{SetupError, SimError, Stop};
 use super::integrate::{dopri5, integrate, Flow, Halt, Integrator, Stats, Tolerances};
 use super::kinematics::InverseKinematics;
 use super::manoeuvre::Manoeuvre;
-use super::state::StateLayout;
 use super::stability::{linearise, Linearisation};
+use super::state::StateLayout;
 
 /// Settings of a simulation.
 #[derive(Debug, Clone, PartialEq)]
@@ -243,7 +243,11 @@ struct Setup<'a> {
 
 impl Setup<'_> {
     fn duration(&self) -> f64 {
-        self.times.last().copied().unwrap_or(0.0).max(f64::MIN_POSITIVE)
+        self.times
+            .last()
+            .copied()
+            .unwrap_or(0.0)
+            .max(f64::MIN_POSITIVE)
     }
 
     fn stop(&self, halt: Halt<SimError>, state: StateLayout) -> Stop {
@@ -280,7 +284,9 @@ fn inverse_path(
     let state = StateLayout::path(setup.psi0.len());
     let mut ik = InverseKinematics::new(setup.model, setup.manoeuvre);
     let mut y0 = vec![0.0; state.len()];
-    state.pose_mut(&mut y0).copy_from_slice(&setup.manoeuvre.pose);
+    state
+        .pose_mut(&mut y0)
+        .copy_from_slice(&setup.manoeuvre.pose);
     state.psi_mut(&mut y0).copy_from_slice(&setup.psi0);
     let mut states: Vec<Vec<f64>> = Vec::with_capacity(setup.times.len());
     let opts = setup.opts;
@@ -289,11 +295,18 @@ fn inverse_path(
         atol: opts.ik_atol,
         ..opts.tolerances()
     };
-    let outcome = dopri5(&mut ik, 0.0, &y0, &setup.times, tolerances, &mut |_, t, y| {
-        states.push(y.to_vec());
-        progress("inverse kinematics", t / setup.duration());
-        Flow::Continue
-    });
+    let outcome = dopri5(
+        &mut ik,
+        0.0,
+        &y0,
+        &setup.times,
+        tolerances,
+        &mut |_, t, y| {
+            states.push(y.to_vec());
+            progress("inverse kinematics", t / setup.duration());
+            Flow::Continue
+        },
+    );
     let stop = outcome.halt.map(|h| setup.stop(h, state));
     (states, outcome.stats, stop)
 }
@@ -310,7 +323,10 @@ fn path_samples(setup: &Setup, states: &[Vec<f64>]) -> (Vec<Sample>, Option<Stop
             .solve(&twist, &twist_dot, state.psi(y))
             .and_then(|point| {
                 let b = distribute::b_matrix(inverse.layout(), &inverse.evaluation().g);
-                let split = setup.opts.distribution.split(&b, &Vector3::from(point.tau))?;
+                let split = setup
+                    .opts
+                    .distribution
+                    .split(&b, &Vector3::from(point.tau))?;
                 Ok((point, split))
             });
         let (point, split) = match result {
@@ -408,7 +424,7 @@ fn linearisations(
 ) -> (Vec<Linearisation>, Option<Stop>) {
     let opts = setup.opts;
     let mut out = Vec::new();
-    if !(opts.stability_interval > 0.0) || samples.is_empty() {
+    if opts.stability_interval.is_nan() || opts.stability_interval <= 0.0 || samples.is_empty() {
         return (out, None);
     }
     let n = setup.psi0.len();
@@ -420,7 +436,13 @@ fn linearisations(
     }
     for k in picks {
         let s = &samples[k];
-        match linearise(setup.model, &setup.damping, setup.manoeuvre, s.t, &s.angles[n..]) {
+        match linearise(
+            setup.model,
+            &setup.damping,
+            setup.manoeuvre,
+            s.t,
+            &s.angles[n..],
+        ) {
             Ok(l) => out.push(l),
             Err(error) => return (out, Some(Stop::Failed { t: s.t, error })),
         }
