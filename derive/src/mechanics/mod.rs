@@ -7,8 +7,9 @@
 //! configuration-dependent inverse is the 3x3 map Tp^-1 = P_a from t_a to the
 //! independent rates, whose determinant vanishes exactly where J_b is singular.
 
-mod dynamics;
+mod inertia;
 mod kinematics;
+pub(crate) mod rows;
 mod twists;
 
 use crate::expr::{Graph, Id, Mat, TimeDerivative};
@@ -62,11 +63,10 @@ pub struct Derivation {
 /// Derives every matrix of MODEL sections 4 and 5 for a vehicle.
 pub fn derive(vehicle: &Vehicle) -> Derivation {
     let mut g = Graph::new();
-    let k = kinematics::Kinematics::new(&mut g, vehicle);
     let mut d = TimeDerivative::new();
-    let k = k.with_rates(&mut g, &mut d, vehicle);
+    let k = kinematics::Kinematics::new(&mut g, &mut d, vehicle);
     let tw = twists::Twists::new(&mut g, vehicle, &k, &mut d);
-    let dy = dynamics::Dynamics::new(&mut g, vehicle, &k, &mut d);
+    let gi = inertia::GeneralizedInertia::new(&mut g, vehicle, &k, &mut d);
     Derivation {
         psi: k.psi.clone(),
         rates: k.rates,
@@ -83,9 +83,9 @@ pub fn derive(vehicle: &Vehicle) -> Derivation {
         t_dot: tw.t_dot,
         m: tw.m,
         w: tw.w,
-        inertia: dy.inertia,
-        c: dy.c,
-        c_rates: dy.c_rates,
+        inertia: gi.inertia,
+        c: gi.c,
+        c_rates: gi.c_rates,
         graph: g,
     }
 }

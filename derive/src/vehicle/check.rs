@@ -4,6 +4,8 @@ use std::path::Path;
 
 use toml::Spanned;
 
+use crate::mechanics::rows::{joint_row, Numeric};
+
 use super::raw::{Num, RawLink, RawUnit, RawVehicle};
 use super::{line_of, Joint, Link, Platform, Vehicle, VehicleError, Wheel, WheelUnit};
 
@@ -307,20 +309,6 @@ fn is_identifier(s: &str) -> bool {
         && chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
 }
 
-/// Row of the joint-rate map P (joint rate = row . [w, v_Cx, v_Cy]) from (V_i).
-pub(crate) fn joint_row(u: &WheelUnit, kind: super::JointKind, psi: f64) -> [f64; 3] {
-    let (s, c) = psi.sin_cos();
-    let [ax, ay] = u.axis;
-    match kind {
-        super::JointKind::Drive => [(ax * s - ay * c) / u.radius, c / u.radius, s / u.radius],
-        super::JointKind::Steer => [
-            (ax * c + ay * s - u.trail) / u.trail,
-            -s / u.trail,
-            c / u.trail,
-        ],
-    }
-}
-
 /// Largest Hadamard ratio |det P_a| / prod |rows| over deterministic sample configurations.
 fn best_ratio(v: &Vehicle) -> f64 {
     // A fixed low-discrepancy sequence keeps validation deterministic.
@@ -335,9 +323,10 @@ fn best_ratio(v: &Vehicle) -> f64 {
                 (2.0 * x - 1.0) * std::f64::consts::PI
             })
             .collect();
-        let rows = v
-            .independent
-            .map(|j| joint_row(&v.units[j.unit], j.kind, psi[j.unit]));
+        let rows = v.independent.map(|j| {
+            let (s, c) = psi[j.unit].sin_cos();
+            joint_row(&mut Numeric, &v.units[j.unit], c, s, j.kind)
+        });
         let det = rows[0][0] * (rows[1][1] * rows[2][2] - rows[1][2] * rows[2][1])
             - rows[0][1] * (rows[1][0] * rows[2][2] - rows[1][2] * rows[2][0])
             + rows[0][2] * (rows[1][0] * rows[2][1] - rows[1][1] * rows[2][0]);

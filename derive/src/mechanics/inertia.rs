@@ -27,7 +27,7 @@ use crate::vehicle::Vehicle;
 
 use super::kinematics::Kinematics;
 
-pub struct Dynamics {
+pub struct GeneralizedInertia {
     pub inertia: Mat,
     pub c: Mat,
     pub c_rates: Mat,
@@ -128,8 +128,13 @@ fn bodies(g: &mut Graph, v: &Vehicle, k: &Kinematics) -> Vec<LocalBody> {
     out
 }
 
-impl Dynamics {
-    pub fn new(g: &mut Graph, v: &Vehicle, k: &Kinematics, d: &mut TimeDerivative) -> Dynamics {
+impl GeneralizedInertia {
+    pub fn new(
+        g: &mut Graph,
+        v: &Vehicle,
+        k: &Kinematics,
+        d: &mut TimeDerivative,
+    ) -> GeneralizedInertia {
         let dim = 3 + 2 * v.n();
         let mut z = vec![k.t_a[0], k.t_a[1], k.t_a[2]];
         for i in 0..v.n() {
@@ -204,7 +209,7 @@ impl Dynamics {
             zf = zf.add(g, &back);
         }
         let c_rates = k.tp.transpose().mul(g, &zf).map(g, |g, x| g.neg(x));
-        Dynamics {
+        GeneralizedInertia {
             inertia,
             c,
             c_rates,
