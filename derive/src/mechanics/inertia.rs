@@ -27,9 +27,13 @@ use crate::vehicle::Vehicle;
 
 use super::kinematics::Kinematics;
 
+/// I and C of (28): the generalized inertia in theta_dot_a and its velocity term.
 pub struct GeneralizedInertia {
+    /// I = T^T M T (28).
     pub inertia: Mat,
+    /// C = -T^T (M T_dot + W M T) (28).
     pub c: Mat,
+    /// C theta_dot_a (28), 3 x 1, built as vectors.
     pub c_rates: Mat,
 }
 
@@ -129,6 +133,7 @@ fn bodies(g: &mut Graph, v: &Vehicle, k: &Kinematics) -> Vec<LocalBody> {
 }
 
 impl GeneralizedInertia {
+    /// I, C and C theta_dot_a from the bodies' own frames, on the kinematics `k` and the rates in `d`.
     pub fn new(
         g: &mut Graph,
         v: &Vehicle,

@@ -5,12 +5,19 @@ use crate::vehicle::Vehicle;
 
 use super::kinematics::Kinematics;
 
+/// The bodies' twist maps and mass matrices, N components.
 pub struct Twists {
+    /// Sa (29).
     pub sa: Mat,
+    /// Sb (29).
     pub sb: Mat,
+    /// T = Sa + Sb G (30).
     pub t: Mat,
+    /// T_dot (31).
     pub t_dot: Mat,
+    /// M (20).
     pub m: Mat,
+    /// W (20).
     pub w: Mat,
 }
 
@@ -86,6 +93,7 @@ fn rotated(g: &mut Graph, inertia: &[[f64; 3]; 3], c: Id, s: Id) -> Mat {
 }
 
 impl Twists {
+    /// Sa, Sb, T, T_dot, M and W of the vehicle, on the kinematics `k` and the rates in `d`.
     pub fn new(g: &mut Graph, v: &Vehicle, k: &Kinematics, d: &mut TimeDerivative) -> Twists {
         let n = v.n();
         let p = 2 * n + 1;

@@ -129,6 +129,7 @@ impl Ctx<'_> {
     }
 }
 
+/// Checks every field of a parsed file and the independent set; `stem` is the default name.
 pub fn validate(
     raw: RawVehicle,
     text: &str,
