@@ -108,6 +108,7 @@ struct Symbols {
     trig: Vec<Trig>,
 }
 
+/// The symbols psi_1..psi_n and rate_0..rate_2 (theta_dot_a), then cos psi_i and sin psi_i.
 fn symbols(g: &mut Graph, v: &Vehicle) -> Symbols {
     let psi: Vec<Id> = (1..=v.n()).map(|i| g.symbol(&format!("psi_{i}"))).collect();
     let rates = [0, 1, 2].map(|k| g.symbol(&format!("rate_{k}")));
@@ -163,6 +164,7 @@ fn platform_map(g: &mut Graph, v: &Vehicle, trig: &[Trig]) -> PlatformMap {
     }
 }
 
+/// det m and adj m, by cofactors.
 fn det3(g: &mut Graph, m: &[[Id; 3]; 3]) -> (Id, [[Id; 3]; 3]) {
     // Cofactors C_ij; adj = C^T.
     let mut cof = [[g.zero(); 3]; 3];
