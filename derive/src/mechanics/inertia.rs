@@ -27,9 +27,13 @@ use crate::vehicle::Vehicle;
 
 use super::kinematics::Kinematics;
 
-pub struct Dynamics {
+/// I and C of (28): the generalized inertia in theta_dot_a and its velocity term.
+pub struct GeneralizedInertia {
+    /// I = T^T M T (28).
     pub inertia: Mat,
+    /// C = -T^T (M T_dot + W M T) (28).
     pub c: Mat,
+    /// C theta_dot_a (28), 3 x 1, built as vectors.
     pub c_rates: Mat,
 }
 
@@ -128,8 +132,14 @@ fn bodies(g: &mut Graph, v: &Vehicle, k: &Kinematics) -> Vec<LocalBody> {
     out
 }
 
-impl Dynamics {
-    pub fn new(g: &mut Graph, v: &Vehicle, k: &Kinematics, d: &mut TimeDerivative) -> Dynamics {
+impl GeneralizedInertia {
+    /// I, C and C theta_dot_a from the bodies' own frames, on the kinematics `k` and the rates in `d`.
+    pub fn new(
+        g: &mut Graph,
+        v: &Vehicle,
+        k: &Kinematics,
+        d: &mut TimeDerivative,
+    ) -> GeneralizedInertia {
         let dim = 3 + 2 * v.n();
         let mut z = vec![k.t_a[0], k.t_a[1], k.t_a[2]];
         for i in 0..v.n() {
@@ -204,7 +214,7 @@ impl Dynamics {
             zf = zf.add(g, &back);
         }
         let c_rates = k.tp.transpose().mul(g, &zf).map(g, |g, x| g.neg(x));
-        Dynamics {
+        GeneralizedInertia {
             inertia,
             c,
             c_rates,
