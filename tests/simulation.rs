@@ -447,7 +447,7 @@ fn bad_manoeuvre_files_name_the_file_and_the_field() {
             "text.toml",
             "duration = 1.0\n[twist]\nw = [\"fast\"]\n",
             "",
-            "line",
+            ":3: ",
         ),
     ];
     for (file, text, field, needle) in cases {
@@ -457,6 +457,9 @@ fn bad_manoeuvre_files_name_the_file_and_the_field() {
         assert_eq!(err.field, field, "{file}: {msg}");
         assert!(msg.starts_with(&path.display().to_string()), "{msg}");
         assert!(msg.contains(needle), "{file}: {msg}");
+        if file == "text.toml" {
+            assert_eq!(err.line, Some(3), "{msg}");
+        }
     }
     let err = Manoeuvre::from_file(Path::new("/nonexistent/m.toml")).unwrap_err();
     assert!(err.to_string().contains("cannot read"));

@@ -15,4 +15,4 @@ pub mod expr;
 pub mod mechanics;
 pub mod vehicle;
 
-pub use vehicle::{Vehicle, VehicleError};
+pub use vehicle::{FileError, Vehicle, VehicleError};

@@ -131,7 +131,7 @@ impl Model for Reference {
         out.tp_dot = s.tp_dot;
         out.t = s.t;
         out.t_dot = s.t_dot;
-        out.i = s.i;
+        out.i = s.inertia;
         out.c = s.c;
         out.c_rates = s.c_rates;
         Ok(())
@@ -146,7 +146,7 @@ impl Model for Reference {
         let s = self.state(psi, rates)?;
         out.g = s.g;
         out.tp = s.tp;
-        out.i = s.i;
+        out.i = s.inertia;
         out.c_rates = s.c_rates;
         Ok(())
     }

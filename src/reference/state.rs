@@ -57,7 +57,7 @@ pub struct State {
     /// W (22), 6p x 6p.
     pub w: DMatrix<f64>,
     /// I = T^T M T (28).
-    pub i: Matrix3<f64>,
+    pub inertia: Matrix3<f64>,
     /// C = -T^T (M T_dot + W M T) (28).
     pub c: Matrix3<f64>,
     /// C theta_dot_a (28).
@@ -199,7 +199,7 @@ pub fn assemble(
         twist,
         m,
         w,
-        i,
+        inertia: i,
         c,
         c_rates,
     };

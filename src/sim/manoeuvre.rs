@@ -17,11 +17,10 @@
 //! ```
 
 use std::f64::consts::PI;
-use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::Deserialize;
-use wmr_derive::Vehicle;
+use wmr_derive::{FileError, Vehicle};
 
 use super::error::SteeringError;
 
@@ -170,6 +169,7 @@ impl Manoeuvre {
         let text = std::fs::read_to_string(path).map_err(|e| ManoeuvreError {
             file: path.to_path_buf(),
             field: String::new(),
+            line: None,
             message: format!("cannot read the file: {e}"),
         })?;
         let stem = path
@@ -184,19 +184,14 @@ impl Manoeuvre {
         let fail = |field: &str, message: String| ManoeuvreError {
             file: file.to_path_buf(),
             field: field.to_string(),
+            line: None,
             message,
         };
-        let raw: RawManoeuvre = toml::from_str(text).map_err(|e| {
-            let at = e
+        let raw: RawManoeuvre = toml::from_str(text).map_err(|e| ManoeuvreError {
+            line: e
                 .span()
-                .map(|s| {
-                    format!(
-                        " (line {})",
-                        text[..s.start.min(text.len())].matches('\n').count() + 1
-                    )
-                })
-                .unwrap_or_default();
-            fail("", format!("{}{at}", e.message().trim_end()))
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
+            ..fail("", e.message().trim_end().to_string())
         })?;
         if !(raw.duration.is_finite() && raw.duration > 0.0) {
             return Err(fail(
@@ -311,28 +306,8 @@ pub fn steady_steering(
         .collect()
 }
 
-/// A manoeuvre file that cannot be used: which file, which field, what is wrong.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ManoeuvreError {
-    /// The file.
-    pub file: PathBuf,
-    /// The field, e.g. `twist.w`; empty when the whole file is at fault.
-    pub field: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl fmt::Display for ManoeuvreError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file.display())?;
-        if !self.field.is_empty() {
-            write!(f, ": field `{}`", self.field)?;
-        }
-        write!(f, ": {}", self.message)
-    }
-}
-
-impl std::error::Error for ManoeuvreError {}
+/// A manoeuvre file that cannot be used: which file, which field, which line, what is wrong.
+pub type ManoeuvreError = FileError;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -133,9 +133,10 @@ fn line_of(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
 
-/// A vehicle file that cannot be used: which file, which field, which line, what is wrong.
+/// An input file that cannot be used (a vehicle file, a manoeuvre file): which file,
+/// which field, which line, what is wrong.
 #[derive(Debug, Clone, PartialEq)]
-pub struct VehicleError {
+pub struct FileError {
     /// The file.
     pub file: PathBuf,
     /// The field's path, e.g. `unit[2].radius`; empty when the whole file is at fault.
@@ -146,7 +147,7 @@ pub struct VehicleError {
     pub message: String,
 }
 
-impl fmt::Display for VehicleError {
+impl fmt::Display for FileError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.file.display())?;
         if let Some(line) = self.line {
@@ -159,4 +160,7 @@ impl fmt::Display for VehicleError {
     }
 }
 
-impl std::error::Error for VehicleError {}
+impl std::error::Error for FileError {}
+
+/// A vehicle file's error.
+pub type VehicleError = FileError;
