@@ -5,10 +5,7 @@ use std::path::Path;
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = root.parent().unwrap_or(root).join("vehicles");
-    let result = wmr_codegen::Config::new()
-        .vehicles_in(&dir)
-        .and_then(|c| c.generate());
-    if let Err(e) = result {
+    if let Err(e) = wmr_codegen::Config::new().vehicles_in(dir).generate() {
         // A broken vehicle file fails the build with its diagnostics.
         panic!("vehicle generation failed: {e}");
     }

@@ -7,9 +7,6 @@ use wmr_derive::expr::{Graph, Id, Node};
 use crate::ops::Ops;
 use crate::plan::Plan;
 
-/// Ratio |det| / prod |rows| below which the generated code reports `Singular`.
-pub const SINGULAR_RATIO: f64 = 1e-12;
-
 /// Emits expressions of one function under its plan.
 pub struct Emitter<'a> {
     g: &'a Graph,

@@ -1,6 +1,10 @@
 //! wmr-codegen: turns the expression graphs of `wmr-derive` into flat,
 //! allocation-free Rust, and offers the build-script API.
 //!
+//! A crate that generates its vehicles at build time needs `wmr-model` as a
+//! dependency (the generated code names only `::wmr_model::...` paths) and
+//! `wmr-codegen` as a build-dependency:
+//!
 //! ```no_run
 //! // build.rs
 //! wmr_codegen::Config::new()
@@ -9,6 +13,9 @@
 //!     .unwrap_or_else(|e| panic!("{e}"));
 //! // lib.rs: include!(concat!(env!("OUT_DIR"), "/vehicles.rs"));
 //! ```
+
+// Every public item carries a doc comment; the lint flags any that does not.
+#![warn(missing_docs)]
 
 mod emit;
 mod module;
@@ -21,8 +28,7 @@ use std::time::{Duration, Instant};
 
 use wmr_derive::{Vehicle, VehicleError};
 
-pub use emit::SINGULAR_RATIO;
-pub use module::FunctionStats;
+pub use module::{FunctionError, FunctionStats};
 pub use ops::Ops;
 
 /// A vehicle's generated module: formatted source, op counts and timings.
@@ -48,9 +54,18 @@ pub enum Error {
     /// A file could not be read or written.
     Io(PathBuf, std::io::Error),
     /// The generator produced something malformed: a bug of the generator.
-    Emit(String, String),
+    Emit {
+        /// The vehicle being emitted.
+        vehicle: String,
+        /// The function being emitted; `None` when the module as a whole does not parse.
+        function: Option<&'static str>,
+        /// What is wrong.
+        reason: String,
+    },
     /// No vehicle was configured.
     NoVehicles,
+    /// Neither `Config::out_dir` was called nor is `OUT_DIR` set (outside a build script).
+    NoOutDir,
 }
 
 impl fmt::Display for Error {
@@ -58,8 +73,21 @@ impl fmt::Display for Error {
         match self {
             Error::Vehicle(e) => e.fmt(f),
             Error::Io(p, e) => write!(f, "{}: {e}", p.display()),
-            Error::Emit(v, e) => write!(f, "generator bug while emitting `{v}`: {e}"),
+            Error::Emit {
+                vehicle,
+                function: Some(function),
+                reason,
+            } => write!(
+                f,
+                "generator bug while emitting `{vehicle}::{function}`: {reason}"
+            ),
+            Error::Emit {
+                vehicle,
+                function: None,
+                reason,
+            } => write!(f, "generator bug while emitting `{vehicle}`: {reason}"),
             Error::NoVehicles => write!(f, "no vehicle files to generate"),
+            Error::NoOutDir => write!(f, "OUT_DIR is not set; call Config::out_dir()"),
         }
     }
 }
@@ -78,10 +106,16 @@ pub fn emit_vehicle(vehicle: &Vehicle, toml: &str) -> Result<Module, Error> {
     let d = wmr_derive::mechanics::derive(vehicle);
     let derive_time = t0.elapsed();
     let t1 = Instant::now();
-    let (tokens, functions) =
-        module::module(vehicle, &d, toml).map_err(|e| Error::Emit(vehicle.name.clone(), e))?;
-    let file: syn::File =
-        syn::parse2(tokens).map_err(|e| Error::Emit(vehicle.name.clone(), e.to_string()))?;
+    let (tokens, functions) = module::module(vehicle, &d, toml).map_err(|e| Error::Emit {
+        vehicle: vehicle.name.clone(),
+        function: Some(e.function),
+        reason: e.reason,
+    })?;
+    let file: syn::File = syn::parse2(tokens).map_err(|e| Error::Emit {
+        vehicle: vehicle.name.clone(),
+        function: None,
+        reason: e.to_string(),
+    })?;
     let source = prettyplease::unparse(&file);
     Ok(Module {
         name: vehicle.name.clone(),
@@ -105,18 +139,45 @@ pub fn emit_file(path: impl AsRef<Path>) -> Result<Module, Error> {
 }
 
 /// The build-script API: which vehicles to generate and where.
+///
+/// The builder only records; `generate()` reads folders, prints
+/// `cargo:rerun-if-changed` lines and writes the files.
+///
+/// ```
+/// let out = std::env::temp_dir().join(format!("wmr-codegen-doc-{}", std::process::id()));
+/// std::fs::create_dir_all(&out).unwrap();
+/// let vehicles = concat!(env!("CARGO_MANIFEST_DIR"), "/../vehicles");
+/// let modules = wmr_codegen::Config::new()
+///     .vehicle(format!("{vehicles}/tricycle.toml"))
+///     .out_dir(&out)
+///     .rerun_if_changed(false)
+///     .generate()
+///     .unwrap();
+/// assert_eq!(modules[0].name, "tricycle");
+/// assert!(out.join("tricycle.rs").exists() && out.join("vehicles.rs").exists());
+/// std::fs::remove_dir_all(&out).unwrap();
+/// ```
 #[derive(Debug, Clone, Default)]
 pub struct Config {
-    vehicles: Vec<PathBuf>,
+    sources: Vec<Source>,
     out_dir: Option<PathBuf>,
     rerun: bool,
+}
+
+/// Where vehicle files come from, in the order they were added.
+#[derive(Debug, Clone)]
+enum Source {
+    /// One vehicle file.
+    File(PathBuf),
+    /// Every `*.toml` file of a folder.
+    Folder(PathBuf),
 }
 
 impl Config {
     /// A configuration with no vehicles; prints `cargo:rerun-if-changed` lines by default.
     pub fn new() -> Self {
         Config {
-            vehicles: vec![],
+            sources: vec![],
             out_dir: None,
             rerun: true,
         }
@@ -124,24 +185,14 @@ impl Config {
 
     /// Adds a vehicle file.
     pub fn vehicle(mut self, path: impl Into<PathBuf>) -> Self {
-        self.vehicles.push(path.into());
+        self.sources.push(Source::File(path.into()));
         self
     }
 
-    /// Adds every `*.toml` file of a folder (sorted by name); the folder is watched too.
-    pub fn vehicles_in(mut self, dir: impl AsRef<Path>) -> Result<Self, Error> {
-        let dir = dir.as_ref();
-        let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(|e| Error::Io(dir.to_path_buf(), e))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-            .collect();
-        found.sort();
-        if self.rerun {
-            println!("cargo:rerun-if-changed={}", dir.display());
-        }
-        self.vehicles.extend(found);
-        Ok(self)
+    /// Adds every `*.toml` file of a folder (sorted by name), listed by `generate()`; the folder is watched too.
+    pub fn vehicles_in(mut self, dir: impl Into<PathBuf>) -> Self {
+        self.sources.push(Source::Folder(dir.into()));
+        self
     }
 
     /// Where to write; defaults to `OUT_DIR`.
@@ -150,7 +201,7 @@ impl Config {
         self
     }
 
-    /// Whether to print `cargo:rerun-if-changed` for every vehicle file.
+    /// Whether to print `cargo:rerun-if-changed` for every vehicle file and folder.
     pub fn rerun_if_changed(mut self, yes: bool) -> Self {
         self.rerun = yes;
         self
@@ -159,27 +210,18 @@ impl Config {
     /// Generates `<name>.rs` per vehicle and `vehicles.rs`, which declares one module per
     /// vehicle and the index functions `NAMES`, `source(name)`, `model(name)`.
     pub fn generate(self) -> Result<Vec<Module>, Error> {
-        if self.vehicles.is_empty() {
-            return Err(Error::NoVehicles);
-        }
-        let out = match self
+        let out = self
             .out_dir
             .clone()
             .or_else(|| std::env::var_os("OUT_DIR").map(PathBuf::from))
-        {
-            Some(d) => d,
-            None => {
-                return Err(Error::Io(
-                    PathBuf::from("OUT_DIR"),
-                    std::io::Error::other("OUT_DIR is not set; call out_dir()"),
-                ))
-            }
-        };
+            .ok_or(Error::NoOutDir)?;
+        let files = self.files()?;
+        if files.is_empty() {
+            return Err(Error::NoVehicles);
+        }
         let mut modules = vec![];
-        for path in &self.vehicles {
-            if self.rerun {
-                println!("cargo:rerun-if-changed={}", path.display());
-            }
+        for path in &files {
+            self.watch(path);
             modules.push(emit_file(path)?);
         }
         for m in &modules {
@@ -189,6 +231,39 @@ impl Config {
         write_if_changed(&out.join("vehicles.rs"), &index(&modules))?;
         Ok(modules)
     }
+
+    /// The vehicle files in the order they were added, each folder's sorted by name.
+    fn files(&self) -> Result<Vec<PathBuf>, Error> {
+        let mut files = vec![];
+        for source in &self.sources {
+            match source {
+                Source::File(path) => files.push(path.clone()),
+                Source::Folder(dir) => {
+                    self.watch(dir);
+                    files.extend(toml_files(dir)?);
+                }
+            }
+        }
+        Ok(files)
+    }
+
+    /// Prints `cargo:rerun-if-changed` for a path when enabled.
+    fn watch(&self, path: &Path) {
+        if self.rerun {
+            println!("cargo:rerun-if-changed={}", path.display());
+        }
+    }
+}
+
+/// The `*.toml` files of a folder, sorted by name.
+fn toml_files(dir: &Path) -> Result<Vec<PathBuf>, Error> {
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| Error::Io(dir.to_path_buf(), e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    found.sort();
+    Ok(found)
 }
 
 fn write_if_changed(path: &Path, text: &str) -> Result<(), Error> {
@@ -217,10 +292,10 @@ fn index(modules: &[Module]) -> String {
     for m in modules {
         s += &format!("        \"{0}\" => Some({0}::SOURCE),\n", m.name);
     }
-    s += "        _ => None,\n    }\n}\n\n/// A generated model by name.\npub fn model(name: &str) -> Option<Box<dyn wmr_model::Model>> {\n    match name {\n";
+    s += "        _ => None,\n    }\n}\n\n/// A generated model by name.\npub fn model(name: &str) -> Option<Box<dyn ::wmr_model::Model>> {\n    match name {\n";
     for m in modules {
         s += &format!(
-            "        \"{0}\" => Some(Box::new({0}::Model::new())),\n",
+            "        \"{0}\" => Some(Box::new({0}::ClosedForm::new())),\n",
             m.name
         );
     }

@@ -1,6 +1,6 @@
 //! One vehicle's generated module: constants, the model functions, the `Model` impl.
 
-use proc_macro2::{Literal, TokenStream};
+use proc_macro2::{Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 use wmr_derive::expr::Mat;
 use wmr_derive::mechanics::Derivation;
@@ -72,7 +72,20 @@ fn specs(d: &Derivation) -> Vec<Spec> {
                 ("inertia", "I (28).", d.inertia.clone()),
                 ("c_rates", "C theta_dot_a (28).", d.c_rates.clone()),
             ],
-            ret: Ret::Struct("Dynamics", "G, Tp, I and C theta_dot_a at one state (11, 13, 28)."),
+            ret: Ret::Struct("DynamicsTerms", "G, Tp, I and C theta_dot_a at one state (11, 13, 28)."),
+        },
+        Spec {
+            name: "path_terms",
+            doc: "What inverse dynamics (16, 32) needs at a path point: G (11), Tp (13), Tp_dot (14), I and C theta_dot_a (28), sharing every temporary.",
+            rates: true,
+            outputs: vec![
+                ("g", "G (11).", d.g.clone()),
+                ("tp", "Tp (13).", d.tp.clone()),
+                ("tp_dot", "Tp_dot (14).", d.tp_dot.clone()),
+                ("inertia", "I (28).", d.inertia.clone()),
+                ("c_rates", "C theta_dot_a (28).", d.c_rates.clone()),
+            ],
+            ret: Ret::Struct("PathTerms", "G, Tp, Tp_dot, I and C theta_dot_a at one path point (11, 13, 14, 28)."),
         },
         Spec {
             name: "evaluate_all",
@@ -91,7 +104,7 @@ fn specs(d: &Derivation) -> Vec<Spec> {
                 ("c", "C (28).", d.c.clone()),
                 ("c_rates", "C theta_dot_a (28).", d.c_rates.clone()),
             ],
-            ret: Ret::Struct("All", "Every matrix of the model at one state (10-31)."),
+            ret: Ret::Struct("Evaluation", "Every matrix of the model at one state (10-31)."),
         },
     ]
 }
@@ -102,124 +115,158 @@ fn mat_type(m: &Mat) -> TokenStream {
     quote! { SMatrix<f64, #r, #c> }
 }
 
-/// The tokens of one vehicle's module and the op counts of its functions.
-pub fn module(
-    v: &Vehicle,
-    d: &Derivation,
-    source: &str,
-) -> Result<(TokenStream, Vec<FunctionStats>), String> {
-    let n = v.n();
-    let guard = Guard {
-        recip: d.pivot.recip,
-        pivot: d.pivot.det,
-        scale_sq: d.pivot.scale_sq,
+/// Why one function of a module could not be emitted: a bug of the generator.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FunctionError {
+    /// The function's name.
+    pub function: &'static str,
+    /// What is wrong.
+    pub reason: String,
+}
+
+/// The emitted body of one function: statements, output values and what they need.
+struct Body {
+    statements: TokenStream,
+    values: Vec<TokenStream>,
+    types: Vec<TokenStream>,
+    ops: Ops,
+    fallible: bool,
+    uses_rates: bool,
+}
+
+/// Plans and emits one spec's statements and output matrices.
+fn body(spec: &Spec, d: &Derivation, guard: Guard) -> Result<Body, FunctionError> {
+    let error = |reason: String| FunctionError {
+        function: spec.name,
+        reason,
     };
-    let mut items = TokenStream::new();
-    let mut stats = vec![];
-    let nn = Literal::usize_unsuffixed(n);
-    for spec in specs(d) {
-        let roots: Vec<_> = spec
-            .outputs
-            .iter()
-            .flat_map(|(_, _, m)| m.entries().to_vec())
-            .collect();
-        let plan =
-            Plan::new(&d.graph, &roots, &[guard]).map_err(|e| format!("{}: {e}", spec.name))?;
-        let uses_rates = d.rates.iter().any(|r| plan.uses[r.index()] > 0);
-        if uses_rates != spec.rates && uses_rates {
-            return Err(format!(
-                "{} reads the rates but is declared without them",
-                spec.name
-            ));
-        }
-        let mut em = Emitter::new(&d.graph, &plan);
-        let body = em.statements("J_b (det P_a, Tp = P_a^-1)");
-        let mut values = vec![];
-        let mut types = vec![];
-        for (_, _, m) in &spec.outputs {
-            // Column-major storage of nalgebra.
-            let cols: Vec<TokenStream> = (0..m.cols())
-                .map(|j| {
-                    let col: Vec<TokenStream> =
-                        (0..m.rows()).map(|i| em.expr(m.get(i, j))).collect();
-                    quote! { [#(#col),*] }
-                })
-                .collect();
-            let ty = mat_type(m);
-            values.push(quote! { SMatrix::from_array_storage(ArrayStorage([#(#cols),*])) });
-            types.push(ty);
-        }
-        let ops = em.ops;
-        stats.push(FunctionStats {
-            name: spec.name.to_string(),
-            ops,
-        });
-        let fallible = !plan.guards.is_empty();
-        let (ret_ty, ret_val) = match &spec.ret {
-            Ret::One => (types[0].clone(), values[0].clone()),
-            Ret::Tuple => (quote! { (#(#types),*) }, quote! { (#(#values),*) }),
-            Ret::Struct(sname, sdoc) => {
-                let sname = format_ident!("{}", sname);
-                let fields: Vec<_> = spec
-                    .outputs
-                    .iter()
-                    .map(|(f, _, _)| format_ident!("{}", f))
-                    .collect();
-                let docs: Vec<String> = spec
-                    .outputs
-                    .iter()
-                    .map(|(_, doc, _)| format!(" {doc}"))
-                    .collect();
-                let sdoc = format!(" {sdoc}");
-                items.extend(quote! {
-                    #[doc = #sdoc]
-                    #[derive(Debug, Clone, Copy, PartialEq)]
-                    pub struct #sname { #( #[doc = #docs] pub #fields: #types, )* }
-                });
-                (
-                    quote! { #sname },
-                    quote! { #sname { #( #fields: #values, )* } },
-                )
-            }
-        };
-        let (ret_ty, ret_val) = if fallible {
-            (
-                quote! { Result<#ret_ty, Singular> },
-                quote! { Ok(#ret_val) },
-            )
-        } else {
-            (ret_ty, ret_val)
-        };
-        let name = format_ident!("{}", spec.name);
-        let doc1 = format!(" {}", spec.doc);
-        let doc2 = format!(" Operations: {ops}.");
-        let err_doc = if fallible {
-            " Returns `Singular` where J_b is singular or ill-conditioned: |det P_a| below 1e-12 of the product of its row norms."
-        } else {
-            " Never fails; the inputs must be finite."
-        };
-        let rates_arg = if spec.rates {
-            if uses_rates {
-                quote! { , rates: &[f64; 3] }
-            } else {
-                quote! { , _rates: &[f64; 3] }
-            }
-        } else {
-            quote! {}
-        };
-        items.extend(quote! {
-            #[doc = #doc1]
-            #[doc = ""]
-            #[doc = #doc2]
-            #[doc = #err_doc]
-            #[inline]
-            pub fn #name(psi: &[f64; #nn] #rates_arg) -> #ret_ty {
-                #body
-                #ret_val
-            }
-        });
+    let roots: Vec<_> = spec
+        .outputs
+        .iter()
+        .flat_map(|(_, _, m)| m.entries().to_vec())
+        .collect();
+    let plan = Plan::new(&d.graph, &roots, &[guard]).map_err(|e| error(e.to_string()))?;
+    let uses_rates = d.rates.iter().any(|r| plan.uses[r.index()] > 0);
+    if uses_rates && !spec.rates {
+        return Err(error("reads the rates but is declared without them".into()));
     }
+    let mut em = Emitter::new(&d.graph, &plan);
+    let statements = em.statements("J_b (det P_a, Tp = P_a^-1)");
+    let mut values = vec![];
+    let mut types = vec![];
+    for (_, _, m) in &spec.outputs {
+        // Column-major storage of nalgebra.
+        let cols: Vec<TokenStream> = (0..m.cols())
+            .map(|j| {
+                let col: Vec<TokenStream> = (0..m.rows()).map(|i| em.expr(m.get(i, j))).collect();
+                quote! { [#(#col),*] }
+            })
+            .collect();
+        values.push(quote! { SMatrix::from_array_storage(ArrayStorage([#(#cols),*])) });
+        types.push(mat_type(m));
+    }
+    Ok(Body {
+        statements,
+        values,
+        types,
+        ops: em.ops,
+        fallible: !plan.guards.is_empty(),
+        uses_rates,
+    })
+}
+
+/// What a function returns and how: (struct declaration if any, return type, return value).
+fn return_type(spec: &Spec, body: &Body) -> (TokenStream, TokenStream, TokenStream) {
+    let (types, values) = (&body.types, &body.values);
+    let (item, ty, val) = match &spec.ret {
+        Ret::One => (quote! {}, types[0].clone(), values[0].clone()),
+        Ret::Tuple => (
+            quote! {},
+            quote! { (#(#types),*) },
+            quote! { (#(#values),*) },
+        ),
+        Ret::Struct(sname, sdoc) => {
+            let sname = format_ident!("{}", sname);
+            let fields: Vec<_> = spec
+                .outputs
+                .iter()
+                .map(|(f, _, _)| format_ident!("{}", f))
+                .collect();
+            let docs: Vec<String> = spec
+                .outputs
+                .iter()
+                .map(|(_, doc, _)| format!(" {doc}"))
+                .collect();
+            let sdoc = format!(" {sdoc}");
+            let item = quote! {
+                #[doc = #sdoc]
+                #[derive(Debug, Clone, Copy, PartialEq)]
+                pub struct #sname { #( #[doc = #docs] pub #fields: #types, )* }
+            };
+            (
+                item,
+                quote! { #sname },
+                quote! { #sname { #( #fields: #values, )* } },
+            )
+        }
+    };
+    if body.fallible {
+        (item, quote! { Result<#ty, Singular> }, quote! { Ok(#val) })
+    } else {
+        (item, ty, val)
+    }
+}
+
+/// One spec as items: its return struct (if any) and the documented function.
+fn function(
+    spec: &Spec,
+    d: &Derivation,
+    guard: Guard,
+    units: usize,
+) -> Result<(TokenStream, FunctionStats), FunctionError> {
+    let body = body(spec, d, guard)?;
+    let (item, ret_ty, ret_val) = return_type(spec, &body);
+    let name = format_ident!("{}", spec.name);
+    let nn = Literal::usize_unsuffixed(units);
+    let doc1 = format!(" {}", spec.doc);
+    let doc2 = format!(" Operations: {}.", body.ops);
+    let err_doc = if body.fallible {
+        format!(
+            " Returns `Singular` where J_b is singular or ill-conditioned: |det P_a| below {:e} of the product of its row norms.",
+            wmr_model::SINGULAR_RATIO
+        )
+    } else {
+        " Never fails; the inputs must be finite.".to_string()
+    };
+    let rates_arg = match (spec.rates, body.uses_rates) {
+        (true, true) => quote! { , rates: &[f64; 3] },
+        (true, false) => quote! { , _rates: &[f64; 3] },
+        (false, _) => quote! {},
+    };
+    let statements = &body.statements;
+    let tokens = quote! {
+        #item
+        #[doc = #doc1]
+        #[doc = ""]
+        #[doc = #doc2]
+        #[doc = #err_doc]
+        #[inline]
+        pub fn #name(psi: &[f64; #nn] #rates_arg) -> #ret_ty {
+            #statements
+            #ret_val
+        }
+    };
+    let stats = FunctionStats {
+        name: spec.name.to_string(),
+        ops: body.ops,
+    };
+    Ok((tokens, stats))
+}
+
+/// The imports and constants at the top of a module.
+fn header(v: &Vehicle, source: &str) -> TokenStream {
     let name = &v.name;
+    let nn = Literal::usize_unsuffixed(v.n());
     let names: Vec<&str> = v.units.iter().map(|u| u.name.as_str()).collect();
     let independent: Vec<TokenStream> = v
         .independent
@@ -232,15 +279,15 @@ pub fn module(
             }
         })
         .collect();
-    let ratio_sq: TokenStream = format!(
-        "{:e}",
-        crate::emit::SINGULAR_RATIO * crate::emit::SINGULAR_RATIO
-    )
-    .parse()
-    .map_err(|e| format!("ratio literal: {e}"))?;
-    let header = quote! {
-        use nalgebra::{ArrayStorage, SMatrix};
-        use wmr_model::{check_state, sin_cos, DynamicsTerms, Evaluation, Joint, Layout, ModelError, Singular};
+    // `{:e}` of a finite float is always a valid literal.
+    let ratio_sq = syn::LitFloat::new(
+        &format!("{:e}", wmr_model::SINGULAR_RATIO * wmr_model::SINGULAR_RATIO),
+        Span::call_site(),
+    );
+    quote! {
+        use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
+        use ::wmr_model::__private::{check_state, sin_cos};
+        use ::wmr_model::{Joint, Layout, ModelError, Singular};
 
         /// The vehicle's name.
         pub const NAME: &str = #name;
@@ -254,24 +301,29 @@ pub fn module(
         pub const SOURCE: &str = #source;
         /// det^2 below this fraction of the squared row-norm product is reported as `Singular`.
         pub const SINGULAR_RATIO_SQ: f64 = #ratio_sq;
-    };
-    let model = quote! {
-        /// This vehicle as a [`wmr_model::Model`].
+    }
+}
+
+/// The `ClosedForm` type and its `wmr_model::Model` impl over the fused functions.
+fn model_impl(units: usize) -> TokenStream {
+    let nn = Literal::usize_unsuffixed(units);
+    quote! {
+        /// This vehicle's closed-form model, as a [`wmr_model::Model`].
         #[derive(Debug, Clone)]
-        pub struct Model {
+        pub struct ClosedForm {
             layout: Layout,
         }
 
-        impl Model {
+        impl ClosedForm {
             /// The model, with its joint layout.
             pub fn new() -> Self {
-                Model {
+                ClosedForm {
                     layout: Layout::new(UNIT_NAMES.iter().map(|s| s.to_string()).collect(), INDEPENDENT),
                 }
             }
         }
 
-        impl Default for Model {
+        impl Default for ClosedForm {
             fn default() -> Self {
                 Self::new()
             }
@@ -284,7 +336,7 @@ pub fn module(
             Ok(a)
         }
 
-        impl wmr_model::Model for Model {
+        impl ::wmr_model::Model for ClosedForm {
             fn name(&self) -> &str {
                 NAME
             }
@@ -293,7 +345,7 @@ pub fn module(
                 &self.layout
             }
 
-            fn evaluate(&self, psi: &[f64], rates: &[f64; 3], out: &mut Evaluation) -> Result<(), ModelError> {
+            fn evaluate(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::Evaluation) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, rates)?;
                 if !out.fits(UNITS) {
                     return Err(ModelError::Length { what: "evaluation buffer (units)", expected: UNITS, got: out.units() });
@@ -307,13 +359,13 @@ pub fn module(
                 out.tp_dot = a.tp_dot;
                 out.t.copy_from(&a.t);
                 out.t_dot.copy_from(&a.t_dot);
-                out.i = a.inertia;
+                out.inertia = a.inertia;
                 out.c = a.c;
                 out.c_rates = a.c_rates.column(0).into_owned();
                 Ok(())
             }
 
-            fn dynamics(&self, psi: &[f64], rates: &[f64; 3], out: &mut DynamicsTerms) -> Result<(), ModelError> {
+            fn dynamics(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::DynamicsTerms) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, rates)?;
                 if !out.fits(UNITS) {
                     return Err(ModelError::Length { what: "dynamics buffer (units)", expected: UNITS, got: out.units() });
@@ -321,11 +373,46 @@ pub fn module(
                 let d = dynamics(&psi, rates)?;
                 out.g.copy_from(&d.g);
                 out.tp = d.tp;
-                out.i = d.inertia;
+                out.inertia = d.inertia;
                 out.c_rates = d.c_rates.column(0).into_owned();
                 Ok(())
             }
+
+            fn path_terms(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::PathTerms) -> Result<(), ModelError> {
+                let psi = angles(&self.layout, psi, rates)?;
+                if !out.fits(UNITS) {
+                    return Err(ModelError::Length { what: "path-terms buffer (units)", expected: UNITS, got: out.units() });
+                }
+                let p = path_terms(&psi, rates)?;
+                out.g.copy_from(&p.g);
+                out.tp = p.tp;
+                out.tp_dot = p.tp_dot;
+                out.inertia = p.inertia;
+                out.c_rates = p.c_rates.column(0).into_owned();
+                Ok(())
+            }
         }
+    }
+}
+
+/// The tokens of one vehicle's module and the op counts of its functions.
+pub fn module(
+    v: &Vehicle,
+    d: &Derivation,
+    source: &str,
+) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
+    let guard = Guard {
+        recip: d.pivot.recip,
+        pivot: d.pivot.det,
+        scale_sq: d.pivot.scale_sq,
     };
-    Ok((quote! { #header #items #model }, stats))
+    let mut items = header(v, source);
+    let mut stats = vec![];
+    for spec in specs(d) {
+        let (tokens, s) = function(&spec, d, guard, v.n())?;
+        items.extend(tokens);
+        stats.push(s);
+    }
+    items.extend(model_impl(v.n()));
+    Ok((items, stats))
 }

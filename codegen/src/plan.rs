@@ -6,6 +6,7 @@
 //! order, which is topological and deterministic.
 
 use std::collections::{BTreeSet, HashMap};
+use std::fmt;
 
 use wmr_derive::expr::{Graph, Id, Node};
 
@@ -36,119 +37,32 @@ pub struct Plan {
     pub roots: BTreeSet<Id>,
 }
 
+/// A division reachable from a function's outputs that has no run-time check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Unguarded {
+    /// The `Recip` node.
+    pub recip: Id,
+}
+
+impl fmt::Display for Unguarded {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "division by node {} without a run-time check",
+            self.recip.index()
+        )
+    }
+}
+
+impl std::error::Error for Unguarded {}
+
 impl Plan {
     /// Plans a function with these outputs.
-    pub fn new(g: &Graph, roots: &[Id], guards: &[Guard]) -> Result<Plan, String> {
-        let mut uses = vec![0u32; g.len()];
-        let mut seen = vec![false; g.len()];
-        let mut stack: Vec<Id> = Vec::new();
-        for &r in roots {
-            uses[r.index()] += 1;
-            stack.push(r);
-        }
-        let mut active: Vec<Guard> = Vec::new();
-        while let Some(x) = stack.pop() {
-            if seen[x.index()] {
-                continue;
-            }
-            seen[x.index()] = true;
-            let mut kids: Vec<Id> = g.children(x).to_vec();
-            if let Node::Symbol(s) = g.node(x) {
-                kids.extend(g.definition(*s));
-            }
-            if let Node::Recip(_) = g.node(x) {
-                match guards.iter().find(|gd| gd.recip == x) {
-                    Some(gd) => {
-                        active.push(*gd);
-                        // The check reads the pivot and the scale.
-                        kids.push(gd.pivot);
-                        kids.push(gd.scale_sq);
-                    }
-                    None => {
-                        return Err(format!(
-                            "division by node {} without a run-time check",
-                            x.index()
-                        ))
-                    }
-                }
-            }
-            for k in kids {
-                uses[k.index()] += 1;
-                stack.push(k);
-            }
-        }
-        // A product -k x beside a reachable k x is that product negated: one value, one let.
-        let mut twins = HashMap::new();
-        for i in 0..uses.len() {
-            if uses[i] == 0 {
-                continue;
-            }
-            let id = node_id(g, i);
-            let Node::Product(fs) = g.node(id) else {
-                continue;
-            };
-            let Some(c) = g.as_const(fs[0]) else { continue };
-            if c >= 0.0 || c == -1.0 {
-                continue;
-            }
-            let mut pos = fs.to_vec();
-            let Some(k) = g.find(&Node::Const((-c).to_bits())) else {
-                continue;
-            };
-            pos[0] = k;
-            if let Some(twin) = g.find(&Node::Product(pos.into())) {
-                if uses[twin.index()] > 0 {
-                    uses[twin.index()] += uses[i];
-                    twins.insert(id, twin);
-                }
-            }
-        }
-        // k x y and k' x y share x y: count the shared part as a node of its own.
-        let mut scaled = HashMap::new();
-        let mut base_uses: HashMap<Id, u32> = HashMap::new();
-        for (i, &u) in uses.iter().enumerate() {
-            if u == 0 {
-                continue;
-            }
-            let id = node_id(g, i);
-            if twins.contains_key(&id) {
-                continue;
-            }
-            let Node::Product(fs) = g.node(id) else {
-                continue;
-            };
-            if fs.len() < 3 || g.as_const(fs[0]).is_none() {
-                continue;
-            }
-            if let Some(base) = g.find(&Node::Product(fs[1..].into())) {
-                scaled.insert(id, base);
-                *base_uses.entry(base).or_insert(0) += 1;
-            }
-        }
-        scaled.retain(|_, base| base_uses[base] + uses[base.index()] >= 2);
-        for base in scaled.values() {
-            uses[base.index()] += 1;
-        }
-        let mut lets = BTreeSet::new();
-        for (i, &u) in uses.iter().enumerate() {
-            if u == 0 {
-                continue;
-            }
-            let id = node_id(g, i);
-            let compound = matches!(g.node(id), Node::Sum(_) | Node::Product(_) | Node::Recip(_));
-            let bound = matches!(g.node(id), Node::Symbol(s) if g.definition(*s).is_some());
-            if ((compound && u >= 2) || bound) && !twins.contains_key(&id) {
-                lets.insert(id);
-            }
-        }
-        for gd in &active {
-            lets.insert(gd.recip);
-            for x in [gd.pivot, gd.scale_sq] {
-                if matches!(g.node(x), Node::Sum(_) | Node::Product(_) | Node::Recip(_)) {
-                    lets.insert(x);
-                }
-            }
-        }
+    pub fn new(g: &Graph, roots: &[Id], guards: &[Guard]) -> Result<Plan, Unguarded> {
+        let (mut uses, mut active) = count_uses(g, roots, guards)?;
+        let twins = find_twins(g, &mut uses);
+        let scaled = find_scaled(g, &mut uses, &twins);
+        let lets = choose_lets(g, &uses, &twins, &active);
         active.sort_by_key(|gd| gd.recip);
         active.dedup_by_key(|gd| gd.recip);
         Ok(Plan {
@@ -160,6 +74,139 @@ impl Plan {
             roots: roots.iter().copied().collect(),
         })
     }
+}
+
+/// Pass 1: use counts of every node reachable from the roots, and the guards met on the way.
+///
+/// A bound symbol uses its definition; a guarded division uses its pivot and scale.
+fn count_uses(
+    g: &Graph,
+    roots: &[Id],
+    guards: &[Guard],
+) -> Result<(Vec<u32>, Vec<Guard>), Unguarded> {
+    let mut uses = vec![0u32; g.len()];
+    let mut seen = vec![false; g.len()];
+    let mut stack: Vec<Id> = Vec::new();
+    for &r in roots {
+        uses[r.index()] += 1;
+        stack.push(r);
+    }
+    let mut active: Vec<Guard> = Vec::new();
+    while let Some(x) = stack.pop() {
+        if seen[x.index()] {
+            continue;
+        }
+        seen[x.index()] = true;
+        let mut kids: Vec<Id> = g.children(x).to_vec();
+        if let Node::Symbol(s) = g.node(x) {
+            kids.extend(g.definition(*s));
+        }
+        if let Node::Recip(_) = g.node(x) {
+            let gd = guards
+                .iter()
+                .find(|gd| gd.recip == x)
+                .ok_or(Unguarded { recip: x })?;
+            active.push(*gd);
+            // The check reads the pivot and the scale.
+            kids.push(gd.pivot);
+            kids.push(gd.scale_sq);
+        }
+        for k in kids {
+            uses[k.index()] += 1;
+            stack.push(k);
+        }
+    }
+    Ok((uses, active))
+}
+
+/// Pass 2: a product -k x beside a reachable k x is that product negated: one value, one let.
+fn find_twins(g: &Graph, uses: &mut [u32]) -> HashMap<Id, Id> {
+    let mut twins = HashMap::new();
+    for i in 0..uses.len() {
+        if uses[i] == 0 {
+            continue;
+        }
+        let id = node_id(g, i);
+        let Node::Product(fs) = g.node(id) else {
+            continue;
+        };
+        let Some(c) = g.as_const(fs[0]) else { continue };
+        if c >= 0.0 || c == -1.0 {
+            continue;
+        }
+        let mut pos = fs.to_vec();
+        let Some(k) = g.find(&Node::Const((-c).to_bits())) else {
+            continue;
+        };
+        pos[0] = k;
+        if let Some(twin) = g.find(&Node::Product(pos.into())) {
+            if uses[twin.index()] > 0 {
+                uses[twin.index()] += uses[i];
+                twins.insert(id, twin);
+            }
+        }
+    }
+    twins
+}
+
+/// Pass 3: k x y and k' x y share x y: the shared part counts as a node of its own.
+fn find_scaled(g: &Graph, uses: &mut [u32], twins: &HashMap<Id, Id>) -> HashMap<Id, Id> {
+    let mut scaled = HashMap::new();
+    let mut base_uses: HashMap<Id, u32> = HashMap::new();
+    for (i, &u) in uses.iter().enumerate() {
+        if u == 0 {
+            continue;
+        }
+        let id = node_id(g, i);
+        if twins.contains_key(&id) {
+            continue;
+        }
+        let Node::Product(fs) = g.node(id) else {
+            continue;
+        };
+        if fs.len() < 3 || g.as_const(fs[0]).is_none() {
+            continue;
+        }
+        if let Some(base) = g.find(&Node::Product(fs[1..].into())) {
+            scaled.insert(id, base);
+            *base_uses.entry(base).or_insert(0) += 1;
+        }
+    }
+    scaled.retain(|_, base| base_uses[base] + uses[base.index()] >= 2);
+    for base in scaled.values() {
+        uses[base.index()] += 1;
+    }
+    scaled
+}
+
+/// Pass 4: the lets: compound nodes used twice or more, bound symbols, and what guards read.
+fn choose_lets(
+    g: &Graph,
+    uses: &[u32],
+    twins: &HashMap<Id, Id>,
+    active: &[Guard],
+) -> BTreeSet<Id> {
+    let compound = |id: Id| matches!(g.node(id), Node::Sum(_) | Node::Product(_) | Node::Recip(_));
+    let mut lets = BTreeSet::new();
+    for (i, &u) in uses.iter().enumerate() {
+        if u == 0 {
+            continue;
+        }
+        let id = node_id(g, i);
+        let bound = matches!(g.node(id), Node::Symbol(s) if g.definition(*s).is_some());
+        if ((compound(id) && u >= 2) || bound) && !twins.contains_key(&id) {
+            lets.insert(id);
+        }
+    }
+    for gd in active {
+        lets.insert(gd.recip);
+        for x in [gd.pivot, gd.scale_sq] {
+            if compound(x) {
+                lets.insert(x);
+            }
+        }
+    }
+    lets
 }
 
 /// The id of the node at an index (ids are dense).

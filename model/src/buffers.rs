@@ -22,7 +22,7 @@ pub struct Evaluation {
     /// T_dot (31), 6p x 3.
     pub t_dot: DMatrix<f64>,
     /// I = T^T M T (28).
-    pub i: Matrix3<f64>,
+    pub inertia: Matrix3<f64>,
     /// C = -T^T (M T_dot + W M T) (28).
     pub c: Matrix3<f64>,
     /// C theta_dot_a.
@@ -43,7 +43,7 @@ impl Evaluation {
             tp_dot: Matrix3::zeros(),
             t: DMatrix::zeros(6 * p, 3),
             t_dot: DMatrix::zeros(6 * p, 3),
-            i: Matrix3::zeros(),
+            inertia: Matrix3::zeros(),
             c: Matrix3::zeros(),
             c_rates: Vector3::zeros(),
         }
@@ -75,7 +75,7 @@ pub struct DynamicsTerms {
     /// Tp (13): [w, v_Cx, v_Cy] = Tp theta_dot_a.
     pub tp: Matrix3<f64>,
     /// I (28).
-    pub i: Matrix3<f64>,
+    pub inertia: Matrix3<f64>,
     /// C theta_dot_a (28).
     pub c_rates: Vector3<f64>,
 }
@@ -86,7 +86,45 @@ impl DynamicsTerms {
         DynamicsTerms {
             g: DMatrix::zeros(2 * units - 2, 3),
             tp: Matrix3::zeros(),
-            i: Matrix3::zeros(),
+            inertia: Matrix3::zeros(),
+            c_rates: Vector3::zeros(),
+        }
+    }
+
+    /// The number of wheel units these buffers are sized for.
+    pub fn units(&self) -> usize {
+        self.g.nrows() / 2 + 1
+    }
+
+    /// True when the buffers have the shape a vehicle of n units needs.
+    pub fn fits(&self, units: usize) -> bool {
+        self.g.shape() == (2 * units - 2, 3)
+    }
+}
+
+/// What inverse dynamics (eq. 16, 32) needs at a path point (eq. 11, 13, 14, 28).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathTerms {
+    /// G (11), (2n-2) x 3: theta_dot_b = G theta_dot_a; its last row gives w.
+    pub g: DMatrix<f64>,
+    /// Tp (13): [w, v_Cx, v_Cy] = Tp theta_dot_a.
+    pub tp: Matrix3<f64>,
+    /// Tp_dot (14): the derivative of Tp along the motion.
+    pub tp_dot: Matrix3<f64>,
+    /// I (28).
+    pub inertia: Matrix3<f64>,
+    /// C theta_dot_a (28).
+    pub c_rates: Vector3<f64>,
+}
+
+impl PathTerms {
+    /// Zeroed buffers for a vehicle of n wheel units.
+    pub fn new(units: usize) -> Self {
+        PathTerms {
+            g: DMatrix::zeros(2 * units - 2, 3),
+            tp: Matrix3::zeros(),
+            tp_dot: Matrix3::zeros(),
+            inertia: Matrix3::zeros(),
             c_rates: Vector3::zeros(),
         }
     }

@@ -12,10 +12,13 @@ mod error;
 mod layout;
 mod trig;
 
-pub use buffers::{DynamicsTerms, Evaluation};
+pub use buffers::{DynamicsTerms, Evaluation, PathTerms};
 pub use error::{ModelError, Singular};
 pub use layout::{Joint, JointKind, Layout};
-pub use trig::sin_cos;
+pub use nalgebra;
+
+/// |det P_a| below this fraction of the product of its row norms is reported as [`Singular`].
+pub const SINGULAR_RATIO: f64 = 1e-12;
 
 /// A kinematic and dynamic model of one vehicle (eq. 10-32), evaluated at a state.
 ///
@@ -44,28 +47,44 @@ pub trait Model {
         rates: &[f64; 3],
         out: &mut DynamicsTerms,
     ) -> Result<(), ModelError>;
+
+    /// What inverse dynamics (16, 32) needs at a path point: G, Tp, Tp_dot, I, C theta_dot_a.
+    fn path_terms(
+        &self,
+        psi: &[f64],
+        rates: &[f64; 3],
+        out: &mut PathTerms,
+    ) -> Result<(), ModelError>;
 }
 
-/// Checks a state's steering angles and rates: length n and every number finite.
-pub fn check_state(layout: &Layout, psi: &[f64], rates: &[f64; 3]) -> Result<(), ModelError> {
-    if psi.len() != layout.units() {
-        return Err(ModelError::Length {
-            what: "psi",
-            expected: layout.units(),
-            got: psi.len(),
-        });
+/// Helpers of the generated code; not part of the public API.
+#[doc(hidden)]
+pub mod __private {
+    use crate::{Layout, ModelError};
+
+    pub use crate::trig::sin_cos;
+
+    /// Checks a state's steering angles and rates: length n and every number finite.
+    pub fn check_state(layout: &Layout, psi: &[f64], rates: &[f64; 3]) -> Result<(), ModelError> {
+        if psi.len() != layout.units() {
+            return Err(ModelError::Length {
+                what: "psi",
+                expected: layout.units(),
+                got: psi.len(),
+            });
+        }
+        if let Some(i) = psi.iter().position(|x| !x.is_finite()) {
+            return Err(ModelError::NonFinite {
+                what: "psi",
+                index: i,
+            });
+        }
+        if let Some(i) = rates.iter().position(|x| !x.is_finite()) {
+            return Err(ModelError::NonFinite {
+                what: "rates",
+                index: i,
+            });
+        }
+        Ok(())
     }
-    if let Some(i) = psi.iter().position(|x| !x.is_finite()) {
-        return Err(ModelError::NonFinite {
-            what: "psi",
-            index: i,
-        });
-    }
-    if let Some(i) = rates.iter().position(|x| !x.is_finite()) {
-        return Err(ModelError::NonFinite {
-            what: "rates",
-            index: i,
-        });
-    }
-    Ok(())
 }
