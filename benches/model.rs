@@ -187,7 +187,7 @@ macro_rules! vehicle_benches {
                 let s = cycle.next();
                 reference
                     .dynamics(black_box(&s.psi), black_box(&s.rates), &mut terms)
-                    .map(|()| (terms.i, terms.c_rates))
+                    .map(|()| (terms.inertia, terms.c_rates))
             })
         });
         group.finish();
@@ -207,7 +207,7 @@ macro_rules! vehicle_benches {
                 let s = cycle.next();
                 reference
                     .dynamics(black_box(&s.psi), black_box(&s.rates), &mut terms)
-                    .map(|()| solve3(terms.i, terms.c_rates + black_box(s.tau)))
+                    .map(|()| solve3(terms.inertia, terms.c_rates + black_box(s.tau)))
             })
         });
         group.finish();
@@ -230,7 +230,7 @@ macro_rules! vehicle_benches {
             b.iter(|| {
                 let s = cycle.next();
                 let psi = black_box(&s.psi);
-                let sc: [(f64, f64); $n] = std::array::from_fn(|k| wmr_model::sin_cos(psi[k]));
+                let sc: [(f64, f64); $n] = std::array::from_fn(|k| wmr_model::__private::sin_cos(psi[k]));
                 sc
             })
         });

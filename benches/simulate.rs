@@ -49,7 +49,7 @@ fn simulate(c: &mut Criterion) {
     let vehicle =
         Vehicle::from_toml(source, Path::new("vehicles/paper.toml"), "paper").expect("valid");
     let manoeuvre = Manoeuvre::paper();
-    let generated = wmr_generated::paper::Model::new();
+    let generated = wmr_generated::paper::ClosedForm::new();
     let reference = Reference::new(&vehicle);
     let mut group = c.benchmark_group("paper/simulate");
     group.sample_size(10);

@@ -1,6 +1,6 @@
 //! The generated models against the numeric reference: every bundled vehicle,
 //! 10,000 seeded random states, every matrix of the evaluation and the
-//! forward-dynamics terms.
+//! forward- and inverse-dynamics terms.
 
 mod common;
 
@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use common::*;
 use wmr::reference::Reference;
-use wmr_model::{DynamicsTerms, Evaluation, Model, ModelError};
+use wmr_model::{DynamicsTerms, Evaluation, Model, ModelError, PathTerms};
 
 /// Largest difference between the generated and the reference value of a matrix,
 /// relative to its largest-magnitude entry. The two evaluate the same closed
@@ -34,7 +34,7 @@ fn entries(e: &Evaluation) -> [&[f64]; 11] {
         e.tp_dot.as_slice(),
         e.t.as_slice(),
         e.t_dot.as_slice(),
-        e.i.as_slice(),
+        e.inertia.as_slice(),
         e.c.as_slice(),
         e.c_rates.as_slice(),
     ]
@@ -76,8 +76,10 @@ fn generated_models_match_the_reference_on_random_states() {
         let n = refm.layout().units();
         let (mut eg, mut er) = (Evaluation::new(n), Evaluation::new(n));
         let (mut dg, mut dr) = (DynamicsTerms::new(n), DynamicsTerms::new(n));
+        let (mut pg, mut pr) = (PathTerms::new(n), PathTerms::new(n));
         let mut worst: Vec<Worst> = vec![Worst::default(); NAMES.len()];
         let mut worst_dyn = Worst::default();
+        let mut worst_path = Worst::default();
         let (mut checked, mut skipped) = (0usize, 0usize);
         let (mut t_gen, mut t_ref, mut t_gen_dyn) =
             (Duration::ZERO, Duration::ZERO, Duration::ZERO);
@@ -108,9 +110,19 @@ fn generated_models_match_the_reference_on_random_states() {
             refm.dynamics(&psi, &rates, &mut dr).unwrap();
             let d = rel_diff(dg.g.as_slice(), dr.g.as_slice())
                 .max(rel_diff(dg.tp.as_slice(), dr.tp.as_slice()))
-                .max(rel_diff(dg.i.as_slice(), dr.i.as_slice()))
+                .max(rel_diff(dg.inertia.as_slice(), dr.inertia.as_slice()))
                 .max(rel_diff(dg.c_rates.as_slice(), dr.c_rates.as_slice()));
             worst_dyn.see(d, || format!("psi {psi:?} rates {rates:?}"));
+            gen.path_terms(&psi, &rates, &mut pg).unwrap_or_else(|e| {
+                panic!("{name}: generated path_terms fails at psi {psi:?}: {e}")
+            });
+            refm.path_terms(&psi, &rates, &mut pr).unwrap();
+            let d = rel_diff(pg.g.as_slice(), pr.g.as_slice())
+                .max(rel_diff(pg.tp.as_slice(), pr.tp.as_slice()))
+                .max(rel_diff(pg.tp_dot.as_slice(), pr.tp_dot.as_slice()))
+                .max(rel_diff(pg.inertia.as_slice(), pr.inertia.as_slice()))
+                .max(rel_diff(pg.c_rates.as_slice(), pr.c_rates.as_slice()));
+            worst_path.see(d, || format!("psi {psi:?} rates {rates:?}"));
             checked += 1;
         }
         let per = |t: Duration| t.as_secs_f64() * 1e6 / checked.max(1) as f64;
@@ -124,6 +136,10 @@ fn generated_models_match_the_reference_on_random_states() {
         println!(
             "{name}:   dynamics() terms (G, Tp, I, C_rates) {:.2e}",
             worst_dyn.value
+        );
+        println!(
+            "{name}:   path_terms() terms (G, Tp, Tp_dot, I, C_rates) {:.2e}",
+            worst_path.value
         );
         println!(
             "{name}: time per state: generated evaluate {:.2} us, generated dynamics {:.2} us, reference evaluate {:.2} us",
@@ -144,6 +160,11 @@ fn generated_models_match_the_reference_on_random_states() {
             worst_dyn.value <= TOL,
             "{name}: dynamics() differs at {}",
             worst_dyn.at
+        );
+        assert!(
+            worst_path.value <= TOL,
+            "{name}: path_terms() differs at {}",
+            worst_path.at
         );
         assert!(checked > STATES / 2, "{name}: too many states skipped");
     }
@@ -196,4 +217,6 @@ fn generated_models_reject_bad_states_like_the_reference() {
     );
     let mut d = DynamicsTerms::new(4);
     assert!(gen.dynamics(&psi, &[1.0, -0.5, 0.3], &mut d).is_err());
+    let mut p = PathTerms::new(4);
+    assert!(gen.path_terms(&psi, &[1.0, -0.5, 0.3], &mut p).is_err());
 }

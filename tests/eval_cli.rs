@@ -87,7 +87,7 @@ fn check_good(line: &Value, e: &Evaluation, cond: f64) -> f64 {
     cmp("Tp_dot", row_major(&e.tp_dot), 3, 3);
     cmp("T", row_major(&e.t), e.t.nrows(), 3);
     cmp("T_dot", row_major(&e.t_dot), e.t_dot.nrows(), 3);
-    cmp("I", row_major(&e.i), 3, 3);
+    cmp("I", row_major(&e.inertia), 3, 3);
     cmp("C", row_major(&e.c), 3, 3);
     let rates: Vec<f64> = line["C_rates"]
         .as_array()

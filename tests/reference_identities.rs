@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use wmr::reference::{Reference, State, COND_LIMIT};
 use wmr_derive::vehicle::WheelUnit;
 use wmr_derive::Vehicle;
-use wmr_model::{DynamicsTerms, Evaluation, JointKind, Layout, Model, ModelError};
+use wmr_model::{DynamicsTerms, Evaluation, JointKind, Layout, Model, ModelError, PathTerms};
 
 /// Central-difference step, as the angle the fastest joint (or the heading) turns
 /// through in one step. Derivatives are central differences with one Richardson
@@ -260,7 +260,7 @@ fn inertia_is_symmetric_positive_definite() {
         let (mut asym, mut worst_ratio) = (Worst::default(), f64::INFINITY);
         let mut where_ratio = String::new();
         let (checked, skipped) = sweep(&r, 2, |psi, rates, s| {
-            let i = s.i;
+            let i = s.inertia;
             asym.see(rel_diff(i.as_slice(), i.transpose().as_slice()), || {
                 format!("psi {psi:?}")
             });
@@ -306,7 +306,7 @@ fn inertia_and_c_do_not_change_when_the_problem_is_rotated_about_the_vertical() 
             let beta = rng.gen_range(-std::f64::consts::PI..=std::f64::consts::PI);
             let b = r.state_at_heading(beta, psi, rates).unwrap();
             let at = || format!("beta {beta} psi {psi:?} rates {rates:?}");
-            Worst::see(&mut wi, rel_diff(b.i.as_slice(), s.i.as_slice()), at);
+            Worst::see(&mut wi, rel_diff(b.inertia.as_slice(), s.inertia.as_slice()), at);
             Worst::see(&mut wc, rel_diff(b.c.as_slice(), s.c.as_slice()), at);
             // T(beta) = R(beta) T(0) and the same for T_dot (section 5).
             Worst::see(&mut wt, rel_diff_m(&b.t, &rotate_twists(beta, &s.t)), at);
@@ -347,7 +347,7 @@ fn power_balance_without_forces() {
             let d = derivative(
                 |tau| {
                     vec![dyn3(
-                        &r.state(&along(psi, &m.psi_dot, tau), rates).unwrap().i,
+                        &r.state(&along(psi, &m.psi_dot, tau), rates).unwrap().inertia,
                     )]
                 },
                 m.h_matrix,
@@ -492,9 +492,9 @@ fn kinetic_energy_body_by_body_equals_the_reduced_form() {
                 energy += 0.5 * (mass * vel.norm_squared() + omega.dot(&(inertia * omega)));
             }
             let x3 = Vector3::from_column_slice(rates);
-            let reduced = 0.5 * x3.dot(&(s.i * x3));
+            let reduced = 0.5 * x3.dot(&(s.inertia * x3));
             // The rounding error of I is relative to its largest entry, not to its smallest eigenvalue.
-            let scale = 0.5 * max_abs(s.i.as_slice()) * x3.norm_squared();
+            let scale = 0.5 * max_abs(s.inertia.as_slice()) * x3.norm_squared();
             worst.see((energy - reduced).abs() / scale, || {
                 format!("psi {psi:?} rates {rates:?}")
             });
@@ -680,8 +680,12 @@ fn dynamics_and_evaluate_agree_and_sizes_follow_the_layout() {
             r.dynamics(&psi, &rates, &mut d).unwrap();
             assert_eq!(e.g, d.g);
             assert_eq!(e.tp, d.tp);
-            assert_eq!(e.i, d.i);
+            assert_eq!(e.inertia, d.inertia);
             assert_eq!(e.c_rates, d.c_rates);
+            let mut p = PathTerms::new(n);
+            r.path_terms(&psi, &rates, &mut p).unwrap();
+            assert_eq!((&e.g, e.tp, e.tp_dot), (&p.g, p.tp, p.tp_dot));
+            assert_eq!((e.inertia, e.c_rates), (p.inertia, p.c_rates));
             let fresh = Evaluation::new(n);
             for (a, b) in [
                 (&e.j_a, &fresh.j_a),

@@ -308,7 +308,7 @@ fn kinetic_energy(model: &dyn Model, damping: &[f64], man: &Manoeuvre, t: f64, p
     let mut id = InverseDynamics::new(model, damping);
     let p = id.solve(&man.twist(t), &man.twist_dot(t), psi).unwrap();
     let r = Vector3::from(p.rates);
-    0.5 * r.dot(&(id.evaluation().i * r))
+    0.5 * r.dot(&(id.evaluation().inertia * r))
 }
 
 fn check_work(vehicle_name: &str, man: &Manoeuvre) {

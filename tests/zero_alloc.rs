@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use wmr_model::{DynamicsTerms, Evaluation, Model};
+use wmr_model::{DynamicsTerms, Evaluation, Model, PathTerms};
 
 /// The system allocator, counting the allocations the current thread makes while counting is on.
 struct Counting;
@@ -83,10 +83,11 @@ macro_rules! exercise {
                 )
             })
             .collect();
-        let model = gen::Model::new();
+        let model = gen::ClosedForm::new();
         let dyn_model: &dyn Model = &model;
         let mut eval = Evaluation::new(N);
         let mut terms = DynamicsTerms::new(N);
+        let mut path = PathTerms::new(N);
         let mut ok = 0usize;
         let mut calls = 0usize;
         let allocations = count(|| {
@@ -107,15 +108,18 @@ macro_rules! exercise {
                         black_box(gen::c_rates(psi, rates)).is_ok(),
                         black_box(gen::inertia_and_c_rates(psi, rates)).is_ok(),
                         black_box(gen::dynamics(psi, rates)).is_ok(),
+                        black_box(gen::path_terms(psi, rates)).is_ok(),
                         black_box(gen::evaluate_all(psi, rates)).is_ok(),
                         model.evaluate(psi, rates, &mut eval).is_ok(),
                         model.dynamics(psi, rates, &mut terms).is_ok(),
+                        model.path_terms(psi, rates, &mut path).is_ok(),
                         dyn_model.evaluate(psi, rates, &mut eval).is_ok(),
                         dyn_model.dynamics(psi, rates, &mut terms).is_ok(),
+                        dyn_model.path_terms(psi, rates, &mut path).is_ok(),
                     ];
                     calls += results.len() + 2;
                     ok += results.iter().filter(|r| **r).count() + 2;
-                    black_box((&eval, &terms));
+                    black_box((&eval, &terms, &path));
                 }
             }
         });

@@ -60,6 +60,16 @@ fn emitted_code_evaluates_to_the_graph_values() {
         worst = worst
             .max(rel(&dy.g, &num(&d.g)))
             .max(rel(&dy.tp, &num(&d.tp)));
+        let pt = paper::path_terms(&psi, &rates).unwrap();
+        for e in [
+            rel(&pt.g, &num(&d.g)),
+            rel(&pt.tp, &num(&d.tp)),
+            rel(&pt.tp_dot, &num(&d.tp_dot)),
+            rel(&pt.inertia, &num(&d.inertia)),
+            rel(&pt.c_rates, &num(&d.c_rates)),
+        ] {
+            worst = worst.max(e);
+        }
         worst = worst.max(rel(&paper::g(&psi).unwrap(), &num(&d.g)));
         worst = worst.max(rel(&paper::t_dot(&psi, &rates).unwrap(), &num(&d.t_dot)));
         checked += 1;

@@ -46,7 +46,7 @@ struct Output {
     #[serde(rename = "T_dot")]
     t_dot: Vec<Vec<f64>>,
     #[serde(rename = "I")]
-    i: Vec<Vec<f64>>,
+    inertia: Vec<Vec<f64>>,
     #[serde(rename = "C")]
     c: Vec<Vec<f64>>,
     #[serde(rename = "C_rates")]
@@ -173,7 +173,7 @@ fn evaluate_line(model: &dyn Model, line: &str, out: &mut Evaluation) -> Result<
             .chain(out.tp_dot.iter())
             .all(|x| x.is_finite())
         && out
-            .i
+            .inertia
             .iter()
             .chain(out.c.iter())
             .chain(out.c_rates.iter())
@@ -192,7 +192,7 @@ fn evaluate_line(model: &dyn Model, line: &str, out: &mut Evaluation) -> Result<
         tp_dot: rows(&out.tp_dot),
         t: rows(&out.t),
         t_dot: rows(&out.t_dot),
-        i: rows(&out.i),
+        inertia: rows(&out.inertia),
         c: rows(&out.c),
         c_rates: out.c_rates.iter().copied().collect(),
         cond_jb,

@@ -20,7 +20,8 @@ pub mod twists;
 
 use nalgebra::DMatrix;
 use wmr_derive::Vehicle;
-use wmr_model::{check_state, DynamicsTerms, Evaluation, Layout, Model, ModelError};
+use wmr_model::__private::check_state;
+use wmr_model::{DynamicsTerms, Evaluation, Layout, Model, ModelError, PathTerms};
 
 pub use rates::Split;
 pub use state::State;
@@ -131,7 +132,7 @@ impl Model for Reference {
         out.tp_dot = s.tp_dot;
         out.t = s.t;
         out.t_dot = s.t_dot;
-        out.i = s.i;
+        out.inertia = s.inertia;
         out.c = s.c;
         out.c_rates = s.c_rates;
         Ok(())
@@ -146,7 +147,22 @@ impl Model for Reference {
         let s = self.state(psi, rates)?;
         out.g = s.g;
         out.tp = s.tp;
-        out.i = s.i;
+        out.inertia = s.inertia;
+        out.c_rates = s.c_rates;
+        Ok(())
+    }
+
+    fn path_terms(
+        &self,
+        psi: &[f64],
+        rates: &[f64; 3],
+        out: &mut PathTerms,
+    ) -> Result<(), ModelError> {
+        let s = self.state(psi, rates)?;
+        out.g = s.g;
+        out.tp = s.tp;
+        out.tp_dot = s.tp_dot;
+        out.inertia = s.inertia;
         out.c_rates = s.c_rates;
         Ok(())
     }

@@ -57,7 +57,7 @@ pub struct State {
     /// W (22), 6p x 6p.
     pub w: DMatrix<f64>,
     /// I = T^T M T (28).
-    pub i: Matrix3<f64>,
+    pub inertia: Matrix3<f64>,
     /// C = -T^T (M T_dot + W M T) (28).
     pub c: Matrix3<f64>,
     /// C theta_dot_a (28).
@@ -160,7 +160,7 @@ pub fn assemble(
     let mt = block_diagonal_mul(&m, &t);
     let i_dyn = t.transpose() * &mt;
     let c_dyn = -(t.transpose() * (block_diagonal_mul(&m, &t_dot) + block_diagonal_mul(&w, &mt)));
-    let i = Matrix3::from_fn(|r, k| 0.5 * (i_dyn[(r, k)] + i_dyn[(k, r)]));
+    let inertia = Matrix3::from_fn(|r, k| 0.5 * (i_dyn[(r, k)] + i_dyn[(k, r)]));
     let c = Matrix3::from_fn(|r, k| c_dyn[(r, k)]);
     let c_rates = c * Vector3::from_column_slice(rates);
 
@@ -199,7 +199,7 @@ pub fn assemble(
         twist,
         m,
         w,
-        i,
+        inertia,
         c,
         c_rates,
     };

@@ -75,7 +75,7 @@ impl<'a> InverseDynamics<'a> {
         let delta = self
             .map
             .dissipation(&self.eval.g, &self.damping, &self.joint_rates);
-        let tau = self.eval.i * a - self.eval.c_rates - delta;
+        let tau = self.eval.inertia * a - self.eval.c_rates - delta;
         Ok(PathPoint {
             rates,
             accelerations: [a[0], a[1], a[2]],
@@ -136,7 +136,7 @@ impl<'a> ForwardStep<'a> {
             .dissipation(&self.terms.g, &self.damping, &self.joint_rates);
         let chol = self
             .terms
-            .i
+            .inertia
             .cholesky()
             .ok_or(SimError::NotPositiveDefinite)?;
         Ok(chol.solve(&(self.terms.c_rates + tau + delta)))
@@ -144,7 +144,7 @@ impl<'a> ForwardStep<'a> {
 
     /// I (28) at the last evaluated state.
     pub fn inertia(&self) -> &Matrix3<f64> {
-        &self.terms.i
+        &self.terms.inertia
     }
 
     /// Tp (13) at the last evaluated state.

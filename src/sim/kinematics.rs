@@ -138,7 +138,7 @@ impl RateMap {
 pub fn solve_tp(tp: &Matrix3<f64>, b: &Vector3<f64>) -> Result<Vector3<f64>, SimError> {
     let scale = tp.row(0).norm() * tp.row(1).norm() * tp.row(2).norm();
     let det = tp.determinant();
-    if !det.is_finite() || det.abs() <= 1e-12 * scale {
+    if !det.is_finite() || det.abs() <= wmr_model::SINGULAR_RATIO * scale {
         return Err(SimError::Singular {
             what: "Tp (13)",
             ratio: if scale > 0.0 { det.abs() / scale } else { 0.0 },
