@@ -375,3 +375,102 @@ impl<'a> Emitter<'a> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::Guard;
+
+    /// The emitted statements, then each root's expression, and the ops counted.
+    fn emit(g: &Graph, roots: &[Id], guards: &[Guard]) -> (String, Ops) {
+        let plan = Plan::new(g, roots, guards).unwrap();
+        let mut em = Emitter::new(g, &plan);
+        let mut out = em.statements("the pivot");
+        for &r in roots {
+            let e = em.expr(r);
+            out.extend(quote! { out(#e); });
+        }
+        (out.to_string(), em.ops)
+    }
+
+    /// A graph over the inputs psi_1 and rate_0.
+    fn graph() -> (Graph, Id, Id) {
+        let mut g = Graph::new();
+        let psi = g.symbol("psi_1");
+        let rate = g.symbol("rate_0");
+        (g, psi, rate)
+    }
+
+    fn ops(add: usize, mul: usize, div: usize, sin_cos: usize) -> Ops {
+        Ops {
+            add,
+            mul,
+            div,
+            sqrt: 0,
+            sin_cos,
+        }
+    }
+
+    #[test]
+    fn a_shared_product_is_one_let_and_inputs_are_array_elements() {
+        let (mut g, psi, rate) = graph();
+        let p = g.mul(psi, rate);
+        let (a, b) = (g.add(p, psi), g.add(p, rate));
+        let (code, counted) = emit(&g, &[a, b], &[]);
+        assert_eq!(
+            code,
+            "let t1 = psi [0] * rates [0] ; out (psi [0] + t1) ; out (rates [0] + t1) ;"
+        );
+        assert_eq!(counted, ops(2, 1, 0, 0));
+    }
+
+    #[test]
+    fn one_sin_cos_per_angle_and_signs_become_subtractions() {
+        let (mut g, psi, _) = graph();
+        let (s, c) = (g.sin(psi), g.cos(psi));
+        let (k, two) = (g.constant(-3.0), g.constant(2.0));
+        let p = g.product(&[k, s, c]);
+        let root = g.add(p, two);
+        let (code, counted) = emit(&g, &[root], &[]);
+        assert_eq!(
+            code,
+            "let (s1 , c1) = sin_cos (psi [0]) ; out (2.0 - 3.0 * s1 * c1) ;"
+        );
+        assert_eq!(counted, ops(1, 2, 0, 1));
+    }
+
+    #[test]
+    fn a_guarded_division_is_checked_before_it_is_made() {
+        let (mut g, psi, rate) = graph();
+        let pivot = g.sub(psi, rate);
+        let scale_sq = g.mul(psi, psi);
+        let recip = g.recip(pivot);
+        let root = g.mul(rate, recip);
+        let guard = Guard {
+            recip,
+            pivot,
+            scale_sq,
+        };
+        let (code, counted) = emit(&g, &[root], &[guard]);
+        assert_eq!(
+            code,
+            "let t1 = psi [0] - rates [0] ; let t2 = psi [0] * psi [0] ; \
+             let well_conditioned = t1 * t1 > SINGULAR_RATIO_SQ * t2 ; \
+             if ! well_conditioned { return Err (Singular { what : \"the pivot\" , pivot : t1 , scale : t2 . sqrt () }) ; } \
+             let t3 = 1.0 / t1 ; out (rates [0] * t3) ;"
+        );
+        // The two products of the check count; the error path's sqrt does not.
+        assert_eq!(counted, ops(1, 4, 1, 0));
+    }
+
+    #[test]
+    fn a_bound_symbol_is_a_let_of_its_own_name() {
+        let (mut g, psi, rate) = graph();
+        let p = g.mul(psi, rate);
+        let k = g.bind("k", p);
+        let root = g.mul(k, k);
+        let (code, counted) = emit(&g, &[root], &[]);
+        assert_eq!(code, "let k = psi [0] * rates [0] ; out (k * k) ;");
+        assert_eq!(counted, ops(0, 2, 0, 0));
+    }
+}

@@ -416,3 +416,69 @@ pub fn module(
     items.extend(model_impl(v.n()));
     Ok((items, stats))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TRICYCLE: &str = include_str!("../../vehicles/tricycle.toml");
+
+    fn tricycle() -> (Vehicle, Derivation) {
+        let v = Vehicle::from_toml(TRICYCLE, "tricycle.toml".as_ref(), "tricycle").unwrap();
+        let d = wmr_derive::mechanics::derive(&v);
+        (v, d)
+    }
+
+    fn guard(d: &Derivation) -> Guard {
+        Guard {
+            recip: d.pivot.recip,
+            pivot: d.pivot.det,
+            scale_sq: d.pivot.scale_sq,
+        }
+    }
+
+    #[test]
+    fn a_function_reading_undeclared_rates_is_an_error() {
+        let (_, d) = tricycle();
+        let spec = Spec {
+            name: "c_rates_without_rates",
+            doc: "",
+            rates: false,
+            outputs: vec![("c_rates", "", d.c_rates.clone())],
+            ret: Ret::One,
+        };
+        let e = function(&spec, &d, guard(&d), 3).err().unwrap();
+        assert_eq!(e.function, "c_rates_without_rates");
+        assert!(e.reason.contains("rates"), "{}", e.reason);
+    }
+
+    #[test]
+    fn a_struct_return_declares_its_struct_and_wraps_fallible_values() {
+        let (_, d) = tricycle();
+        let specs = specs(&d);
+        let spec = specs.iter().find(|s| s.name == "path_terms").unwrap();
+        let body = body(spec, &d, guard(&d)).unwrap();
+        assert!(body.fallible && body.uses_rates);
+        let (item, ty, val) = return_type(spec, &body);
+        assert!(item.to_string().contains("pub struct PathTerms"));
+        assert_eq!(ty.to_string(), "Result < PathTerms , Singular >");
+        assert!(val.to_string().starts_with("Ok (PathTerms {"));
+    }
+
+    #[test]
+    fn the_header_squares_the_model_crates_ratio() {
+        let (v, _) = tricycle();
+        let h = header(&v, TRICYCLE).to_string();
+        assert!(h.contains("SINGULAR_RATIO_SQ : f64 = 1e-24"), "{h}");
+        assert!(h.contains(":: wmr_model :: nalgebra"));
+    }
+
+    #[test]
+    fn the_model_impl_implements_every_trait_method() {
+        let m = model_impl(3).to_string();
+        for method in ["fn evaluate", "fn dynamics", "fn path_terms"] {
+            assert!(m.contains(method), "{method}");
+        }
+        assert!(m.contains("impl :: wmr_model :: Model for ClosedForm"));
+    }
+}

@@ -213,3 +213,109 @@ fn choose_lets(
 fn node_id(g: &Graph, index: usize) -> Id {
     g.id_at(index)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A graph with two input symbols.
+    fn graph() -> (Graph, Id, Id) {
+        let mut g = Graph::new();
+        let x = g.symbol("x");
+        let y = g.symbol("y");
+        (g, x, y)
+    }
+
+    #[test]
+    fn a_product_used_twice_is_a_let_and_one_used_once_is_inlined() {
+        let (mut g, x, y) = graph();
+        let xy = g.mul(x, y);
+        let a = g.add(xy, x);
+        let b = g.add(xy, y);
+        let both = Plan::new(&g, &[a, b], &[]).unwrap();
+        assert_eq!(both.uses[xy.index()], 2);
+        assert_eq!(both.lets.iter().copied().collect::<Vec<_>>(), [xy]);
+        let one = Plan::new(&g, &[a], &[]).unwrap();
+        assert_eq!(one.uses[xy.index()], 1);
+        assert!(one.lets.is_empty());
+        assert_eq!(one.uses[b.index()], 0, "an unreachable node is not counted");
+    }
+
+    #[test]
+    fn a_bound_symbol_is_a_let_and_uses_its_definition() {
+        let (mut g, x, y) = graph();
+        let xy = g.mul(x, y);
+        let k = g.bind("k", xy);
+        let root = g.add(k, x);
+        let plan = Plan::new(&g, &[root], &[]).unwrap();
+        assert!(plan.lets.contains(&k));
+        assert_eq!(plan.uses[xy.index()], 1);
+        assert!(!plan.lets.contains(&xy));
+    }
+
+    /// y / (x - y), with its pivot x - y checked against x^2 + y^2.
+    fn guarded() -> (Graph, Id, Guard) {
+        let (mut g, x, y) = graph();
+        let pivot = g.sub(x, y);
+        let (xx, yy) = (g.mul(x, x), g.mul(y, y));
+        let scale_sq = g.add(xx, yy);
+        let recip = g.recip(pivot);
+        let quotient = g.mul(y, recip);
+        let guard = Guard {
+            recip,
+            pivot,
+            scale_sq,
+        };
+        (g, quotient, guard)
+    }
+
+    #[test]
+    fn a_guard_is_planned_only_where_its_division_is_reachable() {
+        let (g, quotient, guard) = guarded();
+        let plan = Plan::new(&g, &[quotient], &[guard, guard]).unwrap();
+        assert_eq!(plan.guards.len(), 1, "one guard, however often it is passed");
+        for id in [guard.recip, guard.pivot, guard.scale_sq] {
+            assert!(plan.lets.contains(&id), "what the check reads is a let");
+        }
+        let elsewhere = Plan::new(&g, &[guard.scale_sq], &[guard]).unwrap();
+        assert!(elsewhere.guards.is_empty());
+        assert!(!elsewhere.lets.contains(&guard.recip));
+    }
+
+    #[test]
+    fn an_unguarded_division_is_an_error() {
+        let (g, quotient, guard) = guarded();
+        let e = Plan::new(&g, &[quotient], &[]).err().unwrap();
+        assert_eq!(e, Unguarded { recip: guard.recip });
+        assert!(e.to_string().contains("without a run-time check"));
+    }
+
+    #[test]
+    fn a_negated_product_is_the_twin_of_its_positive_one() {
+        let (mut g, x, y) = graph();
+        let (two, minus_two) = (g.constant(2.0), g.constant(-2.0));
+        let plus = g.product(&[two, x, y]);
+        let minus = g.product(&[minus_two, x, y]);
+        let plan = Plan::new(&g, &[plus, minus], &[]).unwrap();
+        assert_eq!(plan.twins.get(&minus), Some(&plus));
+        assert_eq!(plan.uses[plus.index()], 2);
+        assert!(plan.lets.contains(&plus) && !plan.lets.contains(&minus));
+        let alone = Plan::new(&g, &[minus], &[]).unwrap();
+        assert!(alone.twins.is_empty(), "a twin must be reachable");
+    }
+
+    #[test]
+    fn products_sharing_their_non_constant_part_share_a_let() {
+        let (mut g, x, y) = graph();
+        let xy = g.mul(x, y);
+        let (three, five) = (g.constant(3.0), g.constant(5.0));
+        let a = g.product(&[three, x, y]);
+        let b = g.product(&[five, x, y]);
+        let plan = Plan::new(&g, &[a, b], &[]).unwrap();
+        assert_eq!(plan.scaled.get(&a), Some(&xy));
+        assert_eq!(plan.scaled.get(&b), Some(&xy));
+        assert!(plan.lets.contains(&xy));
+        let one = Plan::new(&g, &[a], &[]).unwrap();
+        assert!(one.scaled.is_empty() && one.lets.is_empty());
+    }
+}
