@@ -230,7 +230,8 @@ macro_rules! vehicle_benches {
             b.iter(|| {
                 let s = cycle.next();
                 let psi = black_box(&s.psi);
-                let sc: [(f64, f64); $n] = std::array::from_fn(|k| wmr_model::__private::sin_cos(psi[k]));
+                let sc: [(f64, f64); $n] =
+                    std::array::from_fn(|k| wmr_model::__private::sin_cos(psi[k]));
                 sc
             })
         });

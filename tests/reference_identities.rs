@@ -306,7 +306,11 @@ fn inertia_and_c_do_not_change_when_the_problem_is_rotated_about_the_vertical() 
             let beta = rng.gen_range(-std::f64::consts::PI..=std::f64::consts::PI);
             let b = r.state_at_heading(beta, psi, rates).unwrap();
             let at = || format!("beta {beta} psi {psi:?} rates {rates:?}");
-            Worst::see(&mut wi, rel_diff(b.inertia.as_slice(), s.inertia.as_slice()), at);
+            Worst::see(
+                &mut wi,
+                rel_diff(b.inertia.as_slice(), s.inertia.as_slice()),
+                at,
+            );
             Worst::see(&mut wc, rel_diff(b.c.as_slice(), s.c.as_slice()), at);
             // T(beta) = R(beta) T(0) and the same for T_dot (section 5).
             Worst::see(&mut wt, rel_diff_m(&b.t, &rotate_twists(beta, &s.t)), at);
@@ -347,7 +351,9 @@ fn power_balance_without_forces() {
             let d = derivative(
                 |tau| {
                     vec![dyn3(
-                        &r.state(&along(psi, &m.psi_dot, tau), rates).unwrap().inertia,
+                        &r.state(&along(psi, &m.psi_dot, tau), rates)
+                            .unwrap()
+                            .inertia,
                     )]
                 },
                 m.h_matrix,

@@ -281,7 +281,10 @@ fn header(v: &Vehicle, source: &str) -> TokenStream {
         .collect();
     // `{:e}` of a finite float is always a valid literal.
     let ratio_sq = syn::LitFloat::new(
-        &format!("{:e}", wmr_model::SINGULAR_RATIO * wmr_model::SINGULAR_RATIO),
+        &format!(
+            "{:e}",
+            wmr_model::SINGULAR_RATIO * wmr_model::SINGULAR_RATIO
+        ),
         Span::call_site(),
     );
     quote! {

@@ -180,12 +180,7 @@ fn find_scaled(g: &Graph, uses: &mut [u32], twins: &HashMap<Id, Id>) -> HashMap<
 }
 
 /// Pass 4: the lets: compound nodes used twice or more, bound symbols, and what guards read.
-fn choose_lets(
-    g: &Graph,
-    uses: &[u32],
-    twins: &HashMap<Id, Id>,
-    active: &[Guard],
-) -> BTreeSet<Id> {
+fn choose_lets(g: &Graph, uses: &[u32], twins: &HashMap<Id, Id>, active: &[Guard]) -> BTreeSet<Id> {
     let compound = |id: Id| matches!(g.node(id), Node::Sum(_) | Node::Product(_) | Node::Recip(_));
     let mut lets = BTreeSet::new();
     for (i, &u) in uses.iter().enumerate() {
@@ -273,7 +268,11 @@ mod tests {
     fn a_guard_is_planned_only_where_its_division_is_reachable() {
         let (g, quotient, guard) = guarded();
         let plan = Plan::new(&g, &[quotient], &[guard, guard]).unwrap();
-        assert_eq!(plan.guards.len(), 1, "one guard, however often it is passed");
+        assert_eq!(
+            plan.guards.len(),
+            1,
+            "one guard, however often it is passed"
+        );
         for id in [guard.recip, guard.pivot, guard.scale_sq] {
             assert!(plan.lets.contains(&id), "what the check reads is a let");
         }

@@ -2,8 +2,16 @@
 //! `wmr-codegen`: one module per vehicle (`paper`, ...) with its closed-form
 //! functions (`j_a`, `j_b`, `g`, `h`, `tp`, `tp_dot`, `t`, `t_dot`,
 //! `generalized_inertia`, `c_matrix`, `c_rates`, `inertia_and_c_rates`,
-//! `dynamics`, `evaluate_all`), its constants and a `Model` implementing
-//! [`wmr_model::Model`].
+//! `dynamics`, `path_terms`, `evaluate_all`), its constants and a
+//! `ClosedForm` type implementing [`wmr_model::Model`].
+//!
+//! ```
+//! let psi = [0.1, -0.2, 0.3, 0.0]; // steering angles, unit order
+//! let rates = [1.0, 2.0, 0.5]; // theta_dot_a, in the vehicle file's order
+//! let step = wmr_generated::paper::dynamics(&psi, &rates).unwrap();
+//! assert_eq!(step.g.shape(), (6, 3));
+//! assert!(step.inertia.iter().all(|x| x.is_finite()));
+//! ```
 
 #![allow(
     clippy::excessive_precision,
