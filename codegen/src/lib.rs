@@ -28,7 +28,7 @@ use std::time::{Duration, Instant};
 
 use wmr_derive::{Vehicle, VehicleError};
 
-pub use module::{FunctionError, FunctionStats};
+pub use module::FunctionStats;
 pub use ops::Ops;
 
 /// A vehicle's generated module: formatted source, op counts and timings.

@@ -74,3 +74,32 @@ fn a_broken_vehicle_is_an_error_value_with_its_diagnostics() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_builder_reads_no_folder_until_generate() {
+    let missing = std::env::temp_dir().join(format!("wmr-codegen-none-{}", std::process::id()));
+    // Recording a folder that does not exist succeeds; listing it is generate()'s job.
+    let config = wmr_codegen::Config::new()
+        .rerun_if_changed(false)
+        .vehicles_in(&missing)
+        .out_dir(std::env::temp_dir());
+    let e = config.generate().unwrap_err();
+    assert!(
+        matches!(&e, wmr_codegen::Error::Io(p, _) if *p == missing),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_missing_out_dir_is_its_own_error() {
+    if std::env::var_os("OUT_DIR").is_some() {
+        return;
+    }
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/../vehicles/paper.toml");
+    let e = wmr_codegen::Config::new()
+        .rerun_if_changed(false)
+        .vehicle(paper)
+        .generate()
+        .unwrap_err();
+    assert!(matches!(e, wmr_codegen::Error::NoOutDir), "{e}");
+}
