@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use wmr::reference::{Reference, State, COND_LIMIT};
 use wmr_derive::vehicle::WheelUnit;
 use wmr_derive::Vehicle;
-use wmr_model::{DynamicsTerms, Evaluation, JointKind, Layout, Model, ModelError};
+use wmr_model::{DynamicsTerms, Evaluation, JointKind, Layout, Model, ModelError, PathTerms};
 
 /// Central-difference step, as the angle the fastest joint (or the heading) turns
 /// through in one step. Derivatives are central differences with one Richardson
@@ -686,8 +686,12 @@ fn dynamics_and_evaluate_agree_and_sizes_follow_the_layout() {
             r.dynamics(&psi, &rates, &mut d).unwrap();
             assert_eq!(e.g, d.g);
             assert_eq!(e.tp, d.tp);
-            assert_eq!(e.i, d.i);
+            assert_eq!(e.inertia, d.inertia);
             assert_eq!(e.c_rates, d.c_rates);
+            let mut p = PathTerms::new(n);
+            r.path_terms(&psi, &rates, &mut p).unwrap();
+            assert_eq!((&e.g, e.tp, e.tp_dot), (&p.g, p.tp, p.tp_dot));
+            assert_eq!((e.inertia, e.c_rates), (p.inertia, p.c_rates));
             let fresh = Evaluation::new(n);
             for (a, b) in [
                 (&e.j_a, &fresh.j_a),

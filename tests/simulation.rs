@@ -258,7 +258,7 @@ fn distribution_lowers_the_peak_motor_torque() {
             let p = id
                 .solve(&m.twist(smp.t), &m.twist_dot(smp.t), &smp.angles[4..])
                 .unwrap();
-            let tau = id.layout().e_transpose(&id.evaluation().g, &smp.split);
+            let tau = id.layout().e_transpose(&id.terms().g, &smp.split);
             for k in 0..3 {
                 assert!((tau[k] - p.tau[k]).abs() < 1e-12 * (1.0 + p.tau[k].abs()));
             }
@@ -289,7 +289,7 @@ impl System for Work<'_> {
             &self.manoeuvre.twist_dot(t),
             &y[3 + n..3 + 2 * n],
         )?;
-        let b = b_matrix(self.id.layout(), &self.id.evaluation().g);
+        let b = b_matrix(self.id.layout(), &self.id.terms().g);
         let x = minimum_norm(&b, &Vector3::from(p.tau))?;
         let jr = self.id.joint_rates();
         dy[m] = x.iter().zip(jr).map(|(x, r)| x * r).sum();
@@ -307,7 +307,7 @@ fn kinetic_energy(model: &dyn Model, damping: &[f64], man: &Manoeuvre, t: f64, p
     let mut id = InverseDynamics::new(model, damping);
     let p = id.solve(&man.twist(t), &man.twist_dot(t), psi).unwrap();
     let r = Vector3::from(p.rates);
-    0.5 * r.dot(&(id.evaluation().i * r))
+    0.5 * r.dot(&(id.terms().inertia * r))
 }
 
 fn check_work(vehicle_name: &str, man: &Manoeuvre) {

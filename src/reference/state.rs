@@ -160,7 +160,7 @@ pub fn assemble(
     let mt = block_diagonal_mul(&m, &t);
     let i_dyn = t.transpose() * &mt;
     let c_dyn = -(t.transpose() * (block_diagonal_mul(&m, &t_dot) + block_diagonal_mul(&w, &mt)));
-    let i = Matrix3::from_fn(|r, k| 0.5 * (i_dyn[(r, k)] + i_dyn[(k, r)]));
+    let inertia = Matrix3::from_fn(|r, k| 0.5 * (i_dyn[(r, k)] + i_dyn[(k, r)]));
     let c = Matrix3::from_fn(|r, k| c_dyn[(r, k)]);
     let c_rates = c * Vector3::from_column_slice(rates);
 
@@ -199,7 +199,7 @@ pub fn assemble(
         twist,
         m,
         w,
-        inertia: i,
+        inertia,
         c,
         c_rates,
     };

@@ -1,7 +1,7 @@
 //! Inverse dynamics (16, 32) and forward dynamics (33), open and closed loop.
 
 use nalgebra::{Matrix3, Vector3};
-use wmr_model::{DynamicsTerms, Evaluation, Layout, Model};
+use wmr_model::{DynamicsTerms, Layout, Model, PathTerms};
 
 use super::integrate::System;
 use super::kinematics::{pose_rates, solve_tp};
@@ -36,7 +36,7 @@ pub struct InverseDynamics<'a> {
     model: &'a dyn Model,
     damping: Vec<f64>,
     terms: DynamicsTerms,
-    eval: Evaluation,
+    path: PathTerms,
     joint_rates: Vec<f64>,
 }
 
@@ -48,7 +48,7 @@ impl<'a> InverseDynamics<'a> {
             model,
             damping: per_joint(layout, damping),
             terms: DynamicsTerms::new(layout.units()),
-            eval: Evaluation::new(layout.units()),
+            path: PathTerms::new(layout.units()),
             joint_rates: vec![0.0; layout.joints()],
         }
     }
@@ -64,15 +64,13 @@ impl<'a> InverseDynamics<'a> {
         self.model.dynamics(psi, &[0.0; 3], &mut self.terms)?;
         let r = solve_tp(&self.terms.tp, &Vector3::from(*twist))?;
         let rates = [r[0], r[1], r[2]];
-        self.model.evaluate(psi, &rates, &mut self.eval)?;
-        let a = solve_tp(
-            &self.eval.tp,
-            &(Vector3::from(*twist_dot) - self.eval.tp_dot * r),
-        )?;
+        self.model.path_terms(psi, &rates, &mut self.path)?;
+        let p = &self.path;
+        let a = solve_tp(&p.tp, &(Vector3::from(*twist_dot) - p.tp_dot * r))?;
         let layout = self.model.layout();
-        layout.joint_rates(&self.eval.g, &rates, &mut self.joint_rates);
-        let delta = layout.dissipation(&self.eval.g, &self.damping, &self.joint_rates);
-        let tau = self.eval.i * a - self.eval.c_rates - delta;
+        layout.joint_rates(&p.g, &rates, &mut self.joint_rates);
+        let delta = layout.dissipation(&p.g, &self.damping, &self.joint_rates);
+        let tau = p.inertia * a - p.c_rates - delta;
         Ok(PathPoint {
             rates,
             accelerations: [a[0], a[1], a[2]],
@@ -85,9 +83,9 @@ impl<'a> InverseDynamics<'a> {
         &self.joint_rates
     }
 
-    /// The full evaluation (10-31) of the last [`solve`](Self::solve).
-    pub fn evaluation(&self) -> &Evaluation {
-        &self.eval
+    /// G, Tp, Tp_dot, I and C theta_dot_a (11, 13, 14, 28) of the last [`solve`](Self::solve).
+    pub fn terms(&self) -> &PathTerms {
+        &self.path
     }
 
     /// The joint layout, which maps theta_dot_a and G to all joint rates (E).
@@ -133,7 +131,7 @@ impl<'a> ForwardStep<'a> {
                 .dissipation(&self.terms.g, &self.damping, &self.joint_rates);
         let chol = self
             .terms
-            .i
+            .inertia
             .cholesky()
             .ok_or(SimError::NotPositiveDefinite { what: "I (28)" })?;
         Ok(chol.solve(&(self.terms.c_rates + tau + delta)))
@@ -141,7 +139,7 @@ impl<'a> ForwardStep<'a> {
 
     /// I (28) at the last evaluated state.
     pub fn inertia(&self) -> &Matrix3<f64> {
-        &self.terms.i
+        &self.terms.inertia
     }
 
     /// Tp (13) at the last evaluated state.

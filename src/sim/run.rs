@@ -322,7 +322,7 @@ fn path_samples(setup: &Setup, states: &[Vec<f64>]) -> (Vec<Sample>, Option<Stop
         let result = inverse
             .solve(&twist, &twist_dot, state.psi(y))
             .and_then(|point| {
-                let b = distribute::b_matrix(inverse.layout(), &inverse.evaluation().g);
+                let b = distribute::b_matrix(inverse.layout(), &inverse.terms().g);
                 let split = setup
                     .opts
                     .distribution
