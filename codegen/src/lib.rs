@@ -104,9 +104,10 @@ impl From<VehicleError> for Error {
 pub fn emit_vehicle(vehicle: &Vehicle, toml: &str) -> Result<Module, Error> {
     let t0 = Instant::now();
     let d = wmr_derive::mechanics::derive(vehicle);
+    let p = wmr_derive::mechanics::derive_platform(vehicle);
     let derive_time = t0.elapsed();
     let t1 = Instant::now();
-    let (tokens, functions) = module::module(vehicle, &d, toml).map_err(|e| Error::Emit {
+    let (tokens, functions) = module::module(vehicle, &d, &p, toml).map_err(|e| Error::Emit {
         vehicle: vehicle.name.clone(),
         function: Some(e.function),
         reason: e.reason,

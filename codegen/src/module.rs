@@ -3,7 +3,8 @@
 use proc_macro2::{Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 use wmr_derive::expr::Mat;
-use wmr_derive::mechanics::Derivation;
+use wmr_derive::expr::{Graph, Id};
+use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 use wmr_derive::vehicle::JointKind;
 use wmr_derive::Vehicle;
 
@@ -134,8 +135,34 @@ struct Body {
     uses_rates: bool,
 }
 
+/// The graph a function is emitted from: its rate symbols and the guarded divisions.
+#[derive(Clone, Copy)]
+struct Source<'a> {
+    graph: &'a Graph,
+    rates: &'a [Id; 3],
+    guards: &'a [Guard],
+}
+
+impl<'a> Source<'a> {
+    fn joints(d: &'a Derivation, guard: &'a [Guard; 1]) -> Self {
+        Source {
+            graph: &d.graph,
+            rates: &d.rates,
+            guards: guard,
+        }
+    }
+
+    fn platform(p: &'a PlatformDerivation) -> Self {
+        Source {
+            graph: &p.graph,
+            rates: &p.rates,
+            guards: &[],
+        }
+    }
+}
+
 /// Plans and emits one spec's statements and output matrices.
-fn body(spec: &Spec, d: &Derivation, guard: Guard) -> Result<Body, FunctionError> {
+fn body(spec: &Spec, src: Source) -> Result<Body, FunctionError> {
     let error = |reason: String| FunctionError {
         function: spec.name,
         reason,
@@ -145,12 +172,12 @@ fn body(spec: &Spec, d: &Derivation, guard: Guard) -> Result<Body, FunctionError
         .iter()
         .flat_map(|(_, _, m)| m.entries().to_vec())
         .collect();
-    let plan = Plan::new(&d.graph, &roots, &[guard]).map_err(|e| error(e.to_string()))?;
-    let uses_rates = d.rates.iter().any(|r| plan.uses[r.index()] > 0);
+    let plan = Plan::new(src.graph, &roots, src.guards).map_err(|e| error(e.to_string()))?;
+    let uses_rates = src.rates.iter().any(|r| plan.uses[r.index()] > 0);
     if uses_rates && !spec.rates {
         return Err(error("reads the rates but is declared without them".into()));
     }
-    let mut em = Emitter::new(&d.graph, &plan);
+    let mut em = Emitter::new(src.graph, &plan);
     let statements = em.statements("J_b (det P_a, Tp = P_a^-1)");
     let mut values = vec![];
     let mut types = vec![];
@@ -220,11 +247,10 @@ fn return_type(spec: &Spec, body: &Body) -> (TokenStream, TokenStream, TokenStre
 /// One spec as items: its return struct (if any) and the documented function.
 fn function(
     spec: &Spec,
-    d: &Derivation,
-    guard: Guard,
+    src: Source,
     units: usize,
 ) -> Result<(TokenStream, FunctionStats), FunctionError> {
-    let body = body(spec, d, guard)?;
+    let body = body(spec, src)?;
     let (item, ret_ty, ret_val) = return_type(spec, &body);
     let name = format_ident!("{}", spec.name);
     let nn = Literal::usize_unsuffixed(units);
@@ -402,22 +428,83 @@ fn model_impl(units: usize) -> TokenStream {
 pub fn module(
     v: &Vehicle,
     d: &Derivation,
+    p: &PlatformDerivation,
     source: &str,
 ) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
-    let guard = Guard {
+    let guard = [Guard {
         recip: d.pivot.recip,
         pivot: d.pivot.det,
         scale_sq: d.pivot.scale_sq,
-    };
+    }];
     let mut items = header(v, source);
     let mut stats = vec![];
     for spec in specs(d) {
-        let (tokens, s) = function(&spec, d, guard, v.n())?;
+        let (tokens, s) = function(&spec, Source::joints(d, &guard), v.n())?;
         items.extend(tokens);
         stats.push(s);
     }
     items.extend(model_impl(v.n()));
+    let (platform, platform_stats) = platform_module(v, p)?;
+    items.extend(platform);
+    stats.extend(platform_stats);
     Ok((items, stats))
+}
+
+fn platform_specs(p: &PlatformDerivation) -> Vec<Spec> {
+    let one = |name, doc, rates, field, m: &Mat| Spec {
+        name,
+        doc,
+        rates,
+        outputs: vec![(field, "", m.clone())],
+        ret: Ret::One,
+    };
+    vec![
+        one("q", "Q (section 10): all joint rates in canonical order, q_dot = Q t_a.", false, "q", &p.q),
+        one("q_dot", "Q_dot (section 11): the derivative of Q along the motion, psi_dot from Q t_a.", true, "q_dot", &p.q_dot),
+        one("t", "T_P (section 10): the stacked body twists t = T_P t_a, N components at beta = 0.", false, "t", &p.t),
+        one("t_dot", "T_P_dot (section 10, as 31): the derivative of T_P along the motion.", true, "t_dot", &p.t_dot),
+        one("generalized_inertia", "I_P = T_P^T M T_P (28, section 10): symmetric positive definite at every state.", false, "inertia", &p.inertia),
+        one("c_matrix", "C_P = -T_P^T (M T_P_dot + W M T_P) (28, section 10).", true, "c", &p.c),
+        one("c_rates", "C_P t_a (28, section 10), without forming C_P.", true, "c_rates", &p.c_rates),
+        Spec {
+            name: "dynamics",
+            doc: "What a forward-dynamics step in platform coordinates needs (section 10): Q, I_P and C_P t_a, sharing every temporary.",
+            rates: true,
+            outputs: vec![
+                ("q", "Q (section 10).", p.q.clone()),
+                ("inertia", "I_P (28).", p.inertia.clone()),
+                ("c_rates", "C_P t_a (28).", p.c_rates.clone()),
+            ],
+            ret: Ret::Struct("DynamicsTerms", "Q, I_P and C_P t_a at one state (section 10)."),
+        },
+    ]
+}
+
+/// The nested module `platform`: the platform-coordinate functions (section 10), where
+/// the rates are the platform twist t_a = [w, v_Cx, v_Cy] and nothing can be singular.
+fn platform_module(
+    v: &Vehicle,
+    p: &PlatformDerivation,
+) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
+    let mut items = TokenStream::new();
+    let mut stats = vec![];
+    for spec in platform_specs(p) {
+        let (tokens, mut s) = function(&spec, Source::platform(p), v.n())?;
+        items.extend(tokens);
+        s.name = format!("platform::{}", s.name);
+        stats.push(s);
+    }
+    let tokens = quote! {
+        /// Platform coordinates (section 10): the generalized speeds are the platform twist
+        /// t_a = [w, v_Cx, v_Cy] in B components; every function is defined at every state.
+        pub mod platform {
+            #[allow(unused_imports)]
+            use ::wmr_model::__private::sin_cos;
+            use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
+            #items
+        }
+    };
+    Ok((tokens, stats))
 }
 
 #[cfg(test)]
@@ -450,7 +537,9 @@ mod tests {
             outputs: vec![("c_rates", "", d.c_rates.clone())],
             ret: Ret::One,
         };
-        let e = function(&spec, &d, guard(&d), 3).err().unwrap();
+        let e = function(&spec, Source::joints(&d, &[guard(&d)]), 3)
+            .err()
+            .unwrap();
         assert_eq!(e.function, "c_rates_without_rates");
         assert!(e.reason.contains("rates"), "{}", e.reason);
     }
@@ -460,7 +549,7 @@ mod tests {
         let (_, d) = tricycle();
         let specs = specs(&d);
         let spec = specs.iter().find(|s| s.name == "path_terms").unwrap();
-        let body = body(spec, &d, guard(&d)).unwrap();
+        let body = body(spec, Source::joints(&d, &[guard(&d)])).unwrap();
         assert!(body.fallible && body.uses_rates);
         let (item, ty, val) = return_type(spec, &body);
         assert!(item.to_string().contains("pub struct PathTerms"));

@@ -14,6 +14,7 @@
 pub mod geometry;
 pub mod inertia;
 pub mod kinematics;
+pub mod platform;
 pub mod rates;
 pub mod state;
 pub mod twists;
@@ -62,6 +63,16 @@ impl Reference {
     /// Every matrix at a state, twists in N components at beta = 0 (10-31).
     pub fn state(&self, psi: &[f64], rates: &[f64; 3]) -> Result<State, ModelError> {
         self.state_at_heading(0.0, psi, rates)
+    }
+
+    /// Every platform-coordinate matrix (section 10) at steering angles psi and twist t_a.
+    pub fn platform_state(
+        &self,
+        psi: &[f64],
+        t_a: &[f64; 3],
+    ) -> Result<platform::PlatformState, ModelError> {
+        check_state(&self.layout, psi, t_a)?;
+        platform::assemble(&self.vehicle, &self.split, psi, t_a)
     }
 
     /// Every matrix at a state with T, T_dot, Sa, Sb, M and W in N components at heading beta (10-31).

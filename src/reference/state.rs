@@ -65,7 +65,7 @@ pub struct State {
 }
 
 /// Real and derivative parts of a matrix of dual numbers.
-fn parts(m: &DMatrix<Dual64>) -> (DMatrix<f64>, DMatrix<f64>) {
+pub(super) fn parts(m: &DMatrix<Dual64>) -> (DMatrix<f64>, DMatrix<f64>) {
     (m.map(|x| x.re), m.map(|x| x.eps))
 }
 

@@ -25,7 +25,24 @@
 use crate::expr::{Graph, Id, Mat, TimeDerivative};
 use crate::vehicle::Vehicle;
 
-use super::kinematics::Kinematics;
+use super::kinematics::Trig;
+
+/// The generalized speeds the inertia is written in: theta_dot_a (joint coordinates,
+/// section 5) or the platform twist t_a itself (platform coordinates, section 10).
+pub struct Speeds<'a> {
+    /// t_a = [w, v_Cx, v_Cy]: bound symbols, or the inputs themselves.
+    pub t_a: [Id; 3],
+    /// Per unit: theta_dot_i.
+    pub roll: &'a [Id],
+    /// Per unit: Omega_i = w + psi_dot_i.
+    pub omega: &'a [Id],
+    /// Per unit: cos psi_i and sin psi_i.
+    pub trig: &'a [Trig],
+    /// Tp (13) when the speeds are theta_dot_a; `None` when they are t_a.
+    pub tp: Option<&'a Mat>,
+    /// The map from the speeds to z = (t_a, theta_dot_1, Omega_1, ...): E, or Z.
+    pub e_map: &'a Mat,
+}
 
 /// I and C of (28): the generalized inertia in theta_dot_a and its velocity term.
 pub struct GeneralizedInertia {
@@ -66,7 +83,7 @@ fn block_diag6(g: &mut Graph, a: &Mat, b: &Mat) -> Mat {
     m
 }
 
-fn bodies(g: &mut Graph, v: &Vehicle, k: &Kinematics) -> Vec<LocalBody> {
+fn bodies(g: &mut Graph, v: &Vehicle, k: &Speeds) -> Vec<LocalBody> {
     let dim = 3 + 2 * v.n();
     let mut out = vec![];
     let l_of = |g: &mut Graph, entries: &[(usize, usize, f64)]| {
@@ -137,7 +154,7 @@ impl GeneralizedInertia {
     pub fn new(
         g: &mut Graph,
         v: &Vehicle,
-        k: &Kinematics,
+        k: &Speeds,
         d: &mut TimeDerivative,
     ) -> GeneralizedInertia {
         let dim = 3 + 2 * v.n();
@@ -172,7 +189,7 @@ impl GeneralizedInertia {
         let units: Vec<(Mat, Mat, Mat)> = v
             .units
             .iter()
-            .zip(&k.trig)
+            .zip(k.trig)
             .map(|(u, t)| {
                 let a = Mat::constants(g, &[&[-u.axis[1], 1.0, 0.0], &[u.axis[0], 0.0, 1.0]]);
                 let ns = g.neg(t.s);
@@ -189,8 +206,11 @@ impl GeneralizedInertia {
             let ki = a.congruence(g, &rotated);
             metric = metric.add(g, &ki);
         }
-        let inertia = k.tp.congruence(g, &metric);
-        let e = &k.e_map;
+        let inertia = match k.tp {
+            Some(tp) => tp.congruence(g, &metric),
+            None => metric,
+        };
+        let e = k.e_map;
         let e_dot = e.derivative(g, d);
         let ge = gamma.mul(g, e);
         let de = dmat.mul(g, &e_dot);
@@ -213,7 +233,11 @@ impl GeneralizedInertia {
             let back = a.transpose().mul(g, &rsf);
             zf = zf.add(g, &back);
         }
-        let c_rates = k.tp.transpose().mul(g, &zf).map(g, |g, x| g.neg(x));
+        let c_rates = match k.tp {
+            Some(tp) => tp.transpose().mul(g, &zf),
+            None => zf,
+        }
+        .map(g, |g, x| g.neg(x));
         GeneralizedInertia {
             inertia,
             c,

@@ -67,6 +67,18 @@ pub struct Kinematics {
 }
 
 impl Kinematics {
+    /// The joint-coordinate speeds theta_dot_a as the inertia sees them (section 5).
+    pub fn speeds(&self) -> super::inertia::Speeds<'_> {
+        super::inertia::Speeds {
+            t_a: self.t_a,
+            roll: &self.roll,
+            omega: &self.omega,
+            trig: &self.trig,
+            tp: Some(&self.tp),
+            e_map: &self.e_map,
+        }
+    }
+
     /// Every kinematic expression of the vehicle, built phase by phase; sets in `d` the
     /// rates of psi, Tp, t_a and the unit rates, so later derivatives follow the motion.
     pub fn new(g: &mut Graph, d: &mut TimeDerivative, v: &Vehicle) -> Kinematics {
@@ -189,7 +201,7 @@ fn det3(g: &mut Graph, m: &[[Id; 3]; 3]) -> (Id, [[Id; 3]; 3]) {
 }
 
 /// v_A = v_C + w k x a_i for a platform twist `t` = [w, v_x, v_y], from (V_i).
-fn axis_velocity(g: &mut Graph, u: &WheelUnit, t: [Id; 3]) -> [Id; 2] {
+pub(super) fn axis_velocity(g: &mut Graph, u: &WheelUnit, t: [Id; 3]) -> [Id; 2] {
     let [ax, ay] = u.axis;
     let kx = g.constant(-ay);
     let ky = g.constant(ax);
@@ -199,7 +211,7 @@ fn axis_velocity(g: &mut Graph, u: &WheelUnit, t: [Id; 3]) -> [Id; 2] {
 }
 
 /// (theta_dot_i, Omega_i) = (u . v_A / r, e . v_A / d) for a platform twist `t`, through v_A.
-fn rates_of_twist(g: &mut Graph, u: &WheelUnit, tr: Trig, t: [Id; 3]) -> (Id, Id) {
+pub(super) fn rates_of_twist(g: &mut Graph, u: &WheelUnit, tr: Trig, t: [Id; 3]) -> (Id, Id) {
     let [vax, vay] = axis_velocity(g, u, t);
     let a = g.mul(tr.c, vax);
     let b = g.mul(tr.s, vay);

@@ -9,6 +9,7 @@
 
 mod inertia;
 mod kinematics;
+mod platform;
 pub(crate) mod rows;
 mod twists;
 
@@ -16,6 +17,7 @@ use crate::expr::{Graph, Id, Mat, TimeDerivative};
 use crate::vehicle::Vehicle;
 
 pub use kinematics::Pivot;
+pub use platform::{derive_platform, PlatformDerivation};
 
 /// Every matrix of the model as expressions over `psi` and `theta_dot_a`.
 #[derive(Debug, Clone)]
@@ -66,7 +68,7 @@ pub fn derive(vehicle: &Vehicle) -> Derivation {
     let mut d = TimeDerivative::new();
     let k = kinematics::Kinematics::new(&mut g, &mut d, vehicle);
     let tw = twists::Twists::new(&mut g, vehicle, &k, &mut d);
-    let gi = inertia::GeneralizedInertia::new(&mut g, vehicle, &k, &mut d);
+    let gi = inertia::GeneralizedInertia::new(&mut g, vehicle, &k.speeds(), &mut d);
     Derivation {
         psi: k.psi.clone(),
         rates: k.rates,

@@ -3,7 +3,7 @@
 use crate::expr::{Graph, Id, Mat, TimeDerivative};
 use crate::vehicle::Vehicle;
 
-use super::kinematics::Kinematics;
+use super::kinematics::{Kinematics, Trig};
 
 /// The bodies' twist maps and mass matrices, N components.
 pub struct Twists {
@@ -25,7 +25,7 @@ pub struct Twists {
 ///
 /// Bodies: platform, then per unit its steering link and its wheel; each twist
 /// `[omega; v]` with v the velocity of the body's mass centre, N components at beta = 0.
-fn stacked_twist(g: &mut Graph, v: &Vehicle, k: &Kinematics, q: &[Id]) -> Vec<Id> {
+pub(super) fn stacked_twist(g: &mut Graph, v: &Vehicle, trig: &[Trig], q: &[Id]) -> Vec<Id> {
     let n = v.n();
     let w = q[2 * n];
     let lin = |g: &mut Graph, terms: &[(f64, Id)]| -> Id {
@@ -40,7 +40,7 @@ fn stacked_twist(g: &mut Graph, v: &Vehicle, k: &Kinematics, q: &[Id]) -> Vec<Id
     };
     let omega: Vec<Id> = (0..n).map(|i| g.add(w, q[2 * i + 1])).collect();
     // v_C from (V_1): r theta_dot u + d Omega e - w k x a.
-    let (u1, t1) = (&v.units[0], k.trig[0]);
+    let (u1, t1) = (&v.units[0], trig[0]);
     let a = g.mul(t1.c, q[0]);
     let b = g.mul(t1.s, omega[0]);
     let vcx = lin(g, &[(u1.radius, a), (-u1.trail, b), (u1.axis[1], w)]);
@@ -54,7 +54,7 @@ fn stacked_twist(g: &mut Graph, v: &Vehicle, k: &Kinematics, q: &[Id]) -> Vec<Id
     t.push(lin(g, &[(1.0, vcy), (c0x, w)]));
     t.push(zero);
     for (i, u) in v.units.iter().enumerate() {
-        let tr = k.trig[i];
+        let tr = trig[i];
         let o = omega[i];
         // v_A = v_C + w k x a_i
         let vax = lin(g, &[(1.0, vcx), (-u.axis[1], w)]);
@@ -81,6 +81,26 @@ fn stacked_twist(g: &mut Graph, v: &Vehicle, k: &Kinematics, q: &[Id]) -> Vec<Id
     t
 }
 
+/// The derivative of a twist map in N components at beta = 0 along the motion (31):
+/// `w blockdiag(K) T + sum_j dT/dpsi_j psi_dot_j`, K x = (-x_y, x_x, 0).
+pub(super) fn twist_map_rate(g: &mut Graph, t: &Mat, w: Id, d: &mut TimeDerivative) -> Mat {
+    let dt = t.derivative(g, d);
+    let mut t_dot = dt.clone();
+    for blk in 0..t.rows() / 3 {
+        for col in 0..t.cols() {
+            let x = t.get(3 * blk, col);
+            let y = t.get(3 * blk + 1, col);
+            let wy = g.mul(w, y);
+            let wx = g.mul(w, x);
+            let e0 = g.sub(dt.get(3 * blk, col), wy);
+            let e1 = g.add(dt.get(3 * blk + 1, col), wx);
+            t_dot.set(3 * blk, col, e0);
+            t_dot.set(3 * blk + 1, col, e1);
+        }
+    }
+    t_dot
+}
+
 /// `R I R^T` for the rotation by psi about k, R = [u e k].
 fn rotated(g: &mut Graph, inertia: &[[f64; 3]; 3], c: Id, s: Id) -> Mat {
     let zero = g.zero();
@@ -100,7 +120,7 @@ impl Twists {
         let unit = |g: &mut Graph, var: usize| -> Vec<Id> {
             let mut q = vec![g.zero(); 2 * n + 1];
             q[var] = g.one();
-            stacked_twist(g, v, k, &q)
+            stacked_twist(g, v, &k.trig, &q)
         };
         let mut sa_cols = vec![];
         for j in &k.independent {
@@ -117,22 +137,7 @@ impl Twists {
         let sb = Mat::from_rows(&sb_cols).transpose();
         let sbg = sb.mul(g, &k.g);
         let t = sa.add(g, &sbg);
-        // T_dot = w blockdiag(K) T + sum_j dT/dpsi_j psi_dot_j, K x = (-x_y, x_x, 0).
-        let dt = t.derivative(g, d);
-        let mut t_dot = dt.clone();
-        let w = k.t_a[0];
-        for blk in 0..2 * p {
-            for col in 0..3 {
-                let x = t.get(3 * blk, col);
-                let y = t.get(3 * blk + 1, col);
-                let wy = g.mul(w, y);
-                let wx = g.mul(w, x);
-                let e0 = g.sub(dt.get(3 * blk, col), wy);
-                let e1 = g.add(dt.get(3 * blk + 1, col), wx);
-                t_dot.set(3 * blk, col, e0);
-                t_dot.set(3 * blk + 1, col, e1);
-            }
-        }
+        let t_dot = twist_map_rate(g, &t, k.t_a[0], d);
         // M and W, block-diagonal over bodies.
         let mut m = Mat::zeros(g, 6 * p, 6 * p);
         let mut wm = Mat::zeros(g, 6 * p, 6 * p);

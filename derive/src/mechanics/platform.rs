@@ -1,0 +1,151 @@
+//! Platform coordinates (MODEL section 10): the platform twist t_a = [w, v_Cx, v_Cy] as
+//! generalized speeds. Each unit's two joint rates follow from t_a through its own rolling
+//! and castor geometry, dividing only by r_i and d_i, so nothing here can be singular:
+//! Q (all joint rates), Q_dot, T_P (30 with t_a), T_P_dot (31), I_P and C_P (28).
+
+use wmr_model::JointKind;
+
+use super::inertia::{GeneralizedInertia, Speeds};
+use super::kinematics::{rates_of_twist, Trig};
+use super::rows::unit_row;
+use super::twists::{stacked_twist, twist_map_rate};
+use crate::expr::{Graph, Id, Mat, TimeDerivative};
+use crate::vehicle::Vehicle;
+
+/// Every platform-coordinate matrix as expressions over `psi` and `t_a`.
+#[derive(Debug, Clone)]
+pub struct PlatformDerivation {
+    /// The expression graph holding everything below.
+    pub graph: Graph,
+    /// The steering-angle symbols psi_1..psi_n.
+    pub psi: Vec<Id>,
+    /// The generalized-speed symbols t_a = [w, v_Cx, v_Cy] (B components).
+    pub rates: [Id; 3],
+    /// Q (2n x 3): all joint rates in canonical order, `q_dot = Q t_a` (section 10).
+    pub q: Mat,
+    /// Q_dot = sum_j dQ/dpsi_j psi_dot_j along the motion (section 11).
+    pub q_dot: Mat,
+    /// T_P (6p x 3): the stacked body twists `t = T_P t_a`, N components at beta = 0.
+    pub t: Mat,
+    /// T_P_dot (6p x 3), as (31) with psi_dot from Q t_a.
+    pub t_dot: Mat,
+    /// I_P = T_P^T M T_P (28), symmetric positive definite at every state.
+    pub inertia: Mat,
+    /// C_P = -T_P^T (M T_P_dot + W M T_P) (28).
+    pub c: Mat,
+    /// C_P t_a (28), 3 x 1.
+    pub c_rates: Mat,
+}
+
+/// Derives the platform-coordinate matrices of MODEL section 10 for a vehicle.
+pub fn derive_platform(v: &Vehicle) -> PlatformDerivation {
+    let mut g = Graph::new();
+    let mut d = TimeDerivative::new();
+    let n = v.n();
+    let psi: Vec<Id> = (1..=n).map(|i| g.symbol(&format!("psi_{i}"))).collect();
+    let rates = [0, 1, 2].map(|k| g.symbol(&format!("rate_{k}")));
+    let trig: Vec<Trig> = psi
+        .iter()
+        .map(|&p| Trig {
+            c: g.cos(p),
+            s: g.sin(p),
+        })
+        .collect();
+    let (roll, omega) = unit_speeds(&mut g, &mut d, v, &trig, &psi, rates);
+    let z_map = z_map(&mut g, v, &trig);
+    let q = joint_rate_map(&mut g, &z_map, n);
+    let q_dot = q.derivative(&mut g, &mut d);
+    let t = twist_map(&mut g, v, &trig, &q);
+    let t_dot = twist_map_rate(&mut g, &t, rates[0], &mut d);
+    let speeds = Speeds {
+        t_a: rates,
+        roll: &roll,
+        omega: &omega,
+        trig: &trig,
+        tp: None,
+        e_map: &z_map,
+    };
+    let gi = GeneralizedInertia::new(&mut g, v, &speeds, &mut d);
+    PlatformDerivation {
+        psi,
+        rates,
+        q,
+        q_dot,
+        t,
+        t_dot,
+        inertia: gi.inertia,
+        c: gi.c,
+        c_rates: gi.c_rates,
+        graph: g,
+    }
+}
+
+/// Per unit theta_dot_i and Omega_i from t_a (bound symbols), with their rates along the
+/// motion at fixed t_a: `theta_dot_i' = (d_i / r_i) psi_dot_i Omega_i`,
+/// `Omega_i' = -(r_i / d_i) psi_dot_i theta_dot_i` (u_i' = psi_dot_i e_i, e_i' = -psi_dot_i u_i);
+/// sets psi_dot_i = Omega_i - w as the rate of psi_i.
+fn unit_speeds(
+    g: &mut Graph,
+    d: &mut TimeDerivative,
+    v: &Vehicle,
+    trig: &[Trig],
+    psi: &[Id],
+    t_a: [Id; 3],
+) -> (Vec<Id>, Vec<Id>) {
+    let mut roll = vec![];
+    let mut omega = vec![];
+    for (i, u) in v.units.iter().enumerate() {
+        let (r, o) = rates_of_twist(g, u, trig[i], t_a);
+        roll.push(g.bind(&format!("theta_dot_{}", i + 1), r));
+        omega.push(g.bind(&format!("omega_{}", i + 1), o));
+    }
+    for (i, u) in v.units.iter().enumerate() {
+        let psi_dot = g.sub(omega[i], t_a[0]);
+        let psi_dot = g.bind(&format!("psi_dot_{}", i + 1), psi_dot);
+        d.rate(g, psi[i], psi_dot);
+        let a = g.constant(u.trail / u.radius);
+        let b = g.constant(-u.radius / u.trail);
+        let roll_rate = g.product(&[a, psi_dot, omega[i]]);
+        let omega_rate = g.product(&[b, psi_dot, roll[i]]);
+        d.rate(g, roll[i], roll_rate);
+        d.rate(g, omega[i], omega_rate);
+    }
+    (roll, omega)
+}
+
+/// Z: rows t_a (identity), then per unit the rows of theta_dot_i and Omega_i in t_a.
+fn z_map(g: &mut Graph, v: &Vehicle, trig: &[Trig]) -> Mat {
+    let id3 = Mat::identity(g, 3);
+    let mut rows: Vec<Vec<Id>> = (0..3).map(|i| id3.row(i).entries().to_vec()).collect();
+    for (i, u) in v.units.iter().enumerate() {
+        rows.push(unit_row(g, u, trig[i].c, trig[i].s, JointKind::Drive).to_vec());
+        rows.push(unit_row(g, u, trig[i].c, trig[i].s, JointKind::Steer).to_vec());
+    }
+    Mat::from_rows(&rows)
+}
+
+/// Q (section 10): the drive rows of Z, and the steer rows of Z less the w column
+/// (psi_dot_i = Omega_i - w), in canonical order.
+fn joint_rate_map(g: &mut Graph, z_map: &Mat, n: usize) -> Mat {
+    let mut rows = vec![];
+    for i in 0..n {
+        rows.push(z_map.row(3 + 2 * i).entries().to_vec());
+        let mut steer = z_map.row(4 + 2 * i).entries().to_vec();
+        let one = g.one();
+        steer[0] = g.sub(steer[0], one);
+        rows.push(steer);
+    }
+    Mat::from_rows(&rows)
+}
+
+/// T_P: column k is the stacked twist of the joint rates `Q e_k` and w = (e_k)_0.
+fn twist_map(g: &mut Graph, v: &Vehicle, trig: &[Trig], q: &Mat) -> Mat {
+    let cols: Vec<Vec<Id>> = (0..3)
+        .map(|k| {
+            let mut rates: Vec<Id> = (0..q.rows()).map(|r| q.get(r, k)).collect();
+            rates.push(if k == 0 { g.one() } else { g.zero() });
+            stacked_twist(g, v, trig, &rates)
+        })
+        .collect();
+    Mat::from_rows(&cols).transpose()
+}

@@ -1,0 +1,132 @@
+//! Platform coordinates (MODEL section 10): the generated closed forms against the
+//! numeric reference on 10,000 seeded states per bundled vehicle, the identities that
+//! tie them to the joint coordinates, and I_P positive definite where every joint set fails.
+
+use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
+use rand::{rngs::StdRng, Rng, SeedableRng};
+use std::f64::consts::PI;
+use wmr::reference::Reference;
+use wmr_generated::{carrier6, paper, tricycle};
+
+/// Generated vs reference, relative to the largest entry: both evaluate the same
+/// quantities by different routes (closed forms on a graph vs a 2x2 solve per unit, the
+/// full twist map and dual numbers); nothing is inverted but by r_i and d_i, so the
+/// difference is round-off of a few hundred operations, ~1e-14; 1e-10 leaves ample room.
+const TOL: f64 = 1e-10;
+
+fn rel<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &[f64]) -> f64 {
+    let b = DMatrix::from_column_slice(R, C, b);
+    let a = DMatrix::from_fn(R, C, |i, j| a[(i, j)]);
+    (&a - &b).amax() / a.amax().max(b.amax()).max(1e-300)
+}
+
+fn reference(name: &str) -> Reference {
+    Reference::new(&wmr::backend::vehicle(name).unwrap())
+}
+
+macro_rules! crosscheck {
+    ($name:ident, $module:ident, $n:expr, $seed:expr) => {
+        #[test]
+        fn $name() {
+            let r = reference(stringify!($module));
+            let mut rng = StdRng::seed_from_u64($seed);
+            let mut worst = [0.0f64; 7];
+            for _ in 0..10_000 {
+                let psi: [f64; $n] = [0.0; $n].map(|_| rng.gen_range(-PI..PI));
+                let t_a: [f64; 3] = [0; 3].map(|_| rng.gen_range(-3.0..3.0));
+                let s = r.platform_state(&psi, &t_a).unwrap();
+                let p = &$module::platform::dynamics(&psi, &t_a);
+                let e = [
+                    rel(&$module::platform::q(&psi), s.q.as_slice()),
+                    rel(&$module::platform::q_dot(&psi, &t_a), s.q_dot.as_slice()),
+                    rel(&$module::platform::t(&psi), s.t.as_slice()),
+                    rel(&$module::platform::t_dot(&psi, &t_a), s.t_dot.as_slice()),
+                    rel(
+                        &$module::platform::generalized_inertia(&psi),
+                        s.inertia.as_slice(),
+                    ),
+                    rel(&$module::platform::c_matrix(&psi, &t_a), s.c.as_slice()),
+                    rel(
+                        &$module::platform::c_rates(&psi, &t_a),
+                        s.c_rates.as_slice(),
+                    ),
+                ];
+                // The fused step agrees with the single-purpose functions.
+                assert!(rel(&p.inertia, s.inertia.as_slice()) < TOL);
+                assert!(rel(&p.c_rates, s.c_rates.as_slice()) < TOL);
+                assert!(rel(&p.q, s.q.as_slice()) < TOL);
+                for (w, x) in worst.iter_mut().zip(e) {
+                    *w = w.max(x);
+                }
+            }
+            println!(
+                "{}: worst Q, Q_dot, T_P, T_P_dot, I_P, C_P, C_P t_a: {worst:?}",
+                stringify!($module)
+            );
+            assert!(worst.iter().all(|w| *w < TOL), "{worst:?}");
+        }
+    };
+}
+
+crosscheck!(paper_matches_the_reference, paper, 4, 101);
+crosscheck!(tricycle_matches_the_reference, tricycle, 3, 102);
+crosscheck!(carrier6_matches_the_reference, carrier6, 6, 103);
+
+#[test]
+fn platform_and_joint_coordinates_agree_where_tp_is_regular() {
+    // I_P = P_a^T I P_a, C_P t_a = P_a^T (C theta_dot_a - I P_a_dot t_a), Q = E P_a, with
+    // P_a = Tp^-1 and theta_dot_a = P_a t_a; P_a_dot = -P_a Tp_dot P_a. Checked where
+    // cond(J_b) < 1e3 so that the joint side is accurate to ~1e-13.
+    let r = reference("paper");
+    let mut rng = StdRng::seed_from_u64(104);
+    let mut checked = 0;
+    let mut worst: f64 = 0.0;
+    for _ in 0..2000 {
+        let psi: [f64; 4] = [0.0; 4].map(|_| rng.gen_range(-PI..PI));
+        let t_a: [f64; 3] = [0; 3].map(|_| rng.gen_range(-3.0..3.0));
+        if r.cond_jb(&psi) > 1e3 {
+            continue;
+        }
+        let s0 = r.state(&psi, &[0.0; 3]).unwrap();
+        let pa = s0.tp.try_inverse().unwrap();
+        let th = pa * Vector3::from(t_a);
+        let s = r.state(&psi, &[th[0], th[1], th[2]]).unwrap();
+        let pa_dot = -pa * s.tp_dot * pa;
+        let inertia_p = pa.transpose() * s.inertia * pa;
+        let c_rates_p = pa.transpose() * (s.c_rates - s.inertia * (pa_dot * Vector3::from(t_a)));
+        let e = wmr_model::Model::layout(&r).e_matrix(&s.g);
+        let q = &e * DMatrix::from_column_slice(3, 3, pa.as_slice());
+        let p = paper::platform::dynamics(&psi, &t_a);
+        let scale = |m: &[f64]| m.iter().fold(0.0f64, |a, x| a.max(x.abs())).max(1e-300);
+        let d_i = (p.inertia - inertia_p).amax() / scale(inertia_p.as_slice());
+        let d_c = (p.c_rates - c_rates_p).amax()
+            / scale(c_rates_p.as_slice()).max(scale(s.c_rates.as_slice()));
+        let d_q =
+            (DMatrix::from_column_slice(8, 3, p.q.as_slice()) - &q).amax() / scale(q.as_slice());
+        worst = worst.max(d_i).max(d_c).max(d_q);
+        checked += 1;
+    }
+    println!("{checked} states: worst identity residual {worst:.2e}");
+    assert!(checked > 500);
+    assert!(worst < 1e-9, "{worst}");
+}
+
+#[test]
+fn inertia_is_positive_definite_where_every_joint_set_is_singular() {
+    // Crabbing sideways: every wheel turned across (psi_i = pi/2). J_b is singular for the
+    // paper's set; the platform-coordinate inertia is SPD there and its functions are total.
+    let psi = [PI / 2.0; 4];
+    assert!(paper::g(&psi).is_err(), "the joint set is singular here");
+    let i: Matrix3<f64> = paper::platform::generalized_inertia(&psi);
+    let eig = i.symmetric_eigen().eigenvalues;
+    assert!(eig.min() > 0.0, "{eig}");
+    let r = reference("paper");
+    let s = r.platform_state(&psi, &[0.0, 0.0, 0.3]).unwrap();
+    assert!(rel(&i, s.inertia.as_slice()) < TOL);
+    // The joint rates of a sideways twist: drives roll at v / r, steering holds.
+    let q = paper::platform::q(&psi) * Vector3::new(0.0, 0.0, 0.3);
+    for unit in 0..4 {
+        assert!((q[2 * unit] - 3.0).abs() < 1e-12, "{q}");
+        assert!(q[2 * unit + 1].abs() < 1e-12, "{q}");
+    }
+}
