@@ -212,6 +212,27 @@ macro_rules! vehicle_benches {
         });
         group.finish();
 
+        // Platform coordinates (docs/model.md §10): the rates are read as t_a; no P_a to invert.
+        let mut group = $c.benchmark_group(format!("{name}/platform_dynamics_step"));
+        group.bench_function("generated", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                let d = gen::platform::dynamics(black_box(&s.psi), black_box(&s.rates));
+                solve3(d.inertia, d.c_rates + black_box(s.tau))
+            })
+        });
+        group.bench_function("reference", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                reference
+                    .platform_state(black_box(&s.psi), black_box(&s.rates))
+                    .map(|p| solve3(p.inertia, p.c_rates + black_box(s.tau)))
+            })
+        });
+        group.finish();
+
         // Where the time of the generated dynamics step goes.
         let mut group = $c.benchmark_group(format!("{name}/dynamics"));
         group.bench_function("generated", |b| {

@@ -14,7 +14,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Evaluate a model on JSON lines from standard input (MODEL section 9).
+    /// Evaluate a model on JSON lines from standard input (docs/model.md §9).
     Eval(cli::eval::Args),
     /// Inverse kinematics and dynamics, load distribution and forward dynamics of a manoeuvre.
     Simulate(cli::simulate::Args),

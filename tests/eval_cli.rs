@@ -1,5 +1,5 @@
 //! `wmr eval` as a user runs it: the built program on JSON lines, good and bad,
-//! every output line checked (MODEL section 9).
+//! every output line checked (docs/model.md §9).
 
 mod common;
 
@@ -105,7 +105,7 @@ fn check_good(line: &Value, e: &Evaluation, cond: f64) -> f64 {
     assert_eq!(
         line.as_object().unwrap().len(),
         12,
-        "exactly the 12 keys of MODEL section 9"
+        "exactly the 12 keys of docs/model.md §9"
     );
     worst.max(d)
 }

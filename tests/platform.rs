@@ -1,4 +1,4 @@
-//! Platform coordinates (MODEL section 10): the generated closed forms against the
+//! Platform coordinates (docs/model.md §10): the generated closed forms against the
 //! numeric reference on 10,000 seeded states per bundled vehicle, the identities that
 //! tie them to the joint coordinates, and I_P positive definite where every joint set fails.
 

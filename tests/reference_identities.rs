@@ -73,7 +73,7 @@ fn sweep(
 }
 
 /// The full joint-rate vector [theta_dot_1, psi_dot_1, ..., w] from G, written
-/// from MODEL section 3 directly (independent of the reference's own split).
+/// from docs/model.md §3 directly (independent of the reference's own split).
 fn full_rates(layout: &Layout, g: &DMatrix<f64>, rates: &[f64; 3]) -> Vec<f64> {
     let n = layout.units();
     let mut q = vec![0.0; 2 * n + 1];
@@ -88,7 +88,7 @@ fn full_rates(layout: &Layout, g: &DMatrix<f64>, rates: &[f64; 3]) -> Vec<f64> {
     q
 }
 
-/// u_i and e_i at angle `angle` (section 2).
+/// u_i and e_i at angle `angle` (docs/model.md §2).
 fn u_e(angle: f64) -> ([f64; 2], [f64; 2]) {
     let (s, c) = angle.sin_cos();
     ([c, s], [-s, c])
@@ -126,7 +126,7 @@ fn k_blocks(x: &DMatrix<f64>) -> DMatrix<f64> {
     out
 }
 
-/// Rotation about the vertical by beta applied to both 3-blocks of every twist (section 5).
+/// Rotation about the vertical by beta applied to both 3-blocks of every twist (docs/model.md §5).
 fn rotate_twists(beta: f64, x: &DMatrix<f64>) -> DMatrix<f64> {
     let (s, c) = beta.sin_cos();
     let mut out = x.clone();
@@ -217,7 +217,7 @@ fn t_dot_and_tp_dot_match_central_differences_along_the_motion() {
             let err = rel_diff_m(&d[0], &s.t_dot);
             decades.see(s.cond_jb, err);
             wt.see(err, at);
-            // MODEL's definition: w blockdiag(K) T + sum_j dT/dpsi_j psi_dot_j at beta = 0;
+            // docs/model.md's definition: w blockdiag(K) T + sum_j dT/dpsi_j psi_dot_j at beta = 0;
             // Tp is in B components, with no frame rotation.
             let d0 = derivative(
                 |tau| {
@@ -312,7 +312,7 @@ fn inertia_and_c_do_not_change_when_the_problem_is_rotated_about_the_vertical() 
                 at,
             );
             Worst::see(&mut wc, rel_diff(b.c.as_slice(), s.c.as_slice()), at);
-            // T(beta) = R(beta) T(0) and the same for T_dot (section 5).
+            // T(beta) = R(beta) T(0) and the same for T_dot (docs/model.md §5).
             Worst::see(&mut wt, rel_diff_m(&b.t, &rotate_twists(beta, &s.t)), at);
             Worst::see(
                 &mut wtd,

@@ -1,6 +1,6 @@
 //! Inverse kinematics -> inverse dynamics -> forward dynamics returns to the inverse-
-//! kinematics path (section 8), the work of the actuators equals the change of kinetic
-//! energy (section 5), the load distribution lowers the peak torque (section 6), and
+//! kinematics path (docs/model.md §8), the work of the actuators equals the change of kinetic
+//! energy (docs/model.md §5), the load distribution lowers the peak torque (docs/model.md §6), and
 //! manoeuvre files are checked.
 
 use std::path::{Path, PathBuf};
@@ -65,7 +65,7 @@ fn lane_change() -> &'static [(&'static str, Simulation)] {
     SIMS.get_or_init(|| run("paper", &manoeuvre("lane_change"), &Options::default()))
 }
 
-/// The targets of section 8: closed loop within 1e-9 rad over the whole manoeuvre, open loop
+/// The targets of docs/model.md §8: closed loop within 1e-9 rad over the whole manoeuvre, open loop
 /// within 1e-8 rad over its first 5 s, at the default tolerances.
 fn check_returns_to_path(sims: &[(&str, Simulation)], what: &str) {
     for (backend, sim) in sims {
@@ -136,7 +136,7 @@ fn steering_not_matching_the_initial_twist_still_returns_to_the_path() {
 fn the_paper_open_loop_diverges_at_the_linearised_growth_rate() {
     for (backend, sim) in paper() {
         let s = output::summary(sim, backend);
-        // Unstable along the path (MODEL section 8: +0.5 to +2.5 per second).
+        // Unstable along the path (docs/model.md §8: +0.5 to +2.5 per second).
         let mid: Vec<f64> = sim
             .stability
             .iter()
@@ -204,7 +204,7 @@ fn steady_steering_is_constant_on_the_paper_circle() {
                 i + 1
             );
         }
-        // ... and stay constant: the turning centre is fixed in B (section 8).
+        // ... and stay constant: the turning centre is fixed in B (docs/model.md §8).
         for s in &sim.samples {
             for i in 0..n {
                 let d = (s.angles[n + i] - sim.samples[0].angles[n + i]).abs();
@@ -250,7 +250,7 @@ fn distribution_lowers_the_peak_motor_torque() {
             "{backend}: {:?}",
             s.peak_torque
         );
-        // The split reproduces tau at every sample (B x = tau, section 6).
+        // The split reproduces tau at every sample (B x = tau, docs/model.md §6).
         let model = Reference::new(&vehicle("paper"));
         let mut id = InverseDynamics::new(&model, &[0.0; 8]);
         for smp in sim.samples.iter().step_by(50) {
@@ -302,7 +302,7 @@ impl System for Work<'_> {
     }
 }
 
-/// Kinetic energy 1/2 theta_dot_a^T I theta_dot_a (section 5) on the path at (t, psi).
+/// Kinetic energy 1/2 theta_dot_a^T I theta_dot_a (docs/model.md §5) on the path at (t, psi).
 fn kinetic_energy(model: &dyn Model, damping: &[f64], man: &Manoeuvre, t: f64, psi: &[f64]) -> f64 {
     let mut id = InverseDynamics::new(model, damping);
     let p = id.solve(&man.twist(t), &man.twist_dot(t), psi).unwrap();

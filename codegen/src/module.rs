@@ -459,28 +459,28 @@ fn platform_specs(p: &PlatformDerivation) -> Vec<Spec> {
         ret: Ret::One,
     };
     vec![
-        one("q", "Q (section 10): all joint rates in canonical order, q_dot = Q t_a.", false, "q", &p.q),
-        one("q_dot", "Q_dot (section 11): the derivative of Q along the motion, psi_dot from Q t_a.", true, "q_dot", &p.q_dot),
-        one("t", "T_P (section 10): the stacked body twists t = T_P t_a, N components at beta = 0.", false, "t", &p.t),
-        one("t_dot", "T_P_dot (section 10, as 31): the derivative of T_P along the motion.", true, "t_dot", &p.t_dot),
-        one("generalized_inertia", "I_P = T_P^T M T_P (28, section 10): symmetric positive definite at every state.", false, "inertia", &p.inertia),
-        one("c_matrix", "C_P = -T_P^T (M T_P_dot + W M T_P) (28, section 10).", true, "c", &p.c),
-        one("c_rates", "C_P t_a (28, section 10), without forming C_P.", true, "c_rates", &p.c_rates),
+        one("q", "Q (docs/model.md §10): all joint rates in canonical order, q_dot = Q t_a.", false, "q", &p.q),
+        one("q_dot", "Q_dot (docs/model.md §11): the derivative of Q along the motion, psi_dot from Q t_a.", true, "q_dot", &p.q_dot),
+        one("t", "T_P (docs/model.md §10): the stacked body twists t = T_P t_a, N components at beta = 0.", false, "t", &p.t),
+        one("t_dot", "T_P_dot (docs/model.md §10, as 31): the derivative of T_P along the motion.", true, "t_dot", &p.t_dot),
+        one("generalized_inertia", "I_P = T_P^T M T_P (28, docs/model.md §10): symmetric positive definite at every state.", false, "inertia", &p.inertia),
+        one("c_matrix", "C_P = -T_P^T (M T_P_dot + W M T_P) (28, docs/model.md §10).", true, "c", &p.c),
+        one("c_rates", "C_P t_a (28, docs/model.md §10), without forming C_P.", true, "c_rates", &p.c_rates),
         Spec {
             name: "dynamics",
-            doc: "What a forward-dynamics step in platform coordinates needs (section 10): Q, I_P and C_P t_a, sharing every temporary.",
+            doc: "What a forward-dynamics step in platform coordinates needs (docs/model.md §10): Q, I_P and C_P t_a, sharing every temporary.",
             rates: true,
             outputs: vec![
-                ("q", "Q (section 10).", p.q.clone()),
+                ("q", "Q (docs/model.md §10).", p.q.clone()),
                 ("inertia", "I_P (28).", p.inertia.clone()),
                 ("c_rates", "C_P t_a (28).", p.c_rates.clone()),
             ],
-            ret: Ret::Struct("DynamicsTerms", "Q, I_P and C_P t_a at one state (section 10)."),
+            ret: Ret::Struct("DynamicsTerms", "Q, I_P and C_P t_a at one state (docs/model.md §10)."),
         },
     ]
 }
 
-/// The nested module `platform`: the platform-coordinate functions (section 10), where
+/// The nested module `platform`: the platform-coordinate functions (docs/model.md §10), where
 /// the rates are the platform twist t_a = [w, v_Cx, v_Cy] and nothing can be singular.
 fn platform_module(
     v: &Vehicle,
@@ -495,7 +495,7 @@ fn platform_module(
         stats.push(s);
     }
     let tokens = quote! {
-        /// Platform coordinates (section 10): the generalized speeds are the platform twist
+        /// Platform coordinates (docs/model.md §10): the generalized speeds are the platform twist
         /// t_a = [w, v_Cx, v_Cy] in B components; every function is defined at every state.
         pub mod platform {
             #[allow(unused_imports)]

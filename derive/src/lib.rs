@@ -1,5 +1,5 @@
 //! wmr-derive: the symbolic side of wmr: vehicle files, a hash-consed
-//! expression engine and the mechanics of MODEL sections 4 and 5 built on it
+//! expression engine and the mechanics of docs/model.md §4 and §5 built on it
 //! (J_a, J_b, G, Tp, Tp_dot, T, T_dot, I and C as expression graphs), with no
 //! code emission; `wmr-codegen` turns a [`mechanics::Derivation`] into Rust.
 //!

@@ -1,7 +1,7 @@
 //! The derived expressions against the model's definitions, evaluated numerically.
 //!
 //! These checks do not reuse the derivation's own shortcuts: (V_i) is
-//! evaluated from MODEL's formula, T^T M T and -T^T (M T_dot + W M T) from the
+//! evaluated from docs/model.md's formula, T^T M T and -T^T (M T_dot + W M T) from the
 //! graph's T, T_dot, M and W, which are built by a separate route (body
 //! twists in N components) from I and C (built in body frames).
 

@@ -1,5 +1,5 @@
-//! Joints, their canonical order and the independent/dependent split (section 3), and the
-//! one map from canonical joint order to theta_dot_a and the rows of G: E (section 5).
+//! Joints, their canonical order and the independent/dependent split (docs/model.md §3), and the
+//! one map from canonical joint order to theta_dot_a and the rows of G: E (docs/model.md §5).
 
 use std::fmt;
 
@@ -40,7 +40,7 @@ impl Joint {
         }
     }
 
-    /// Index in the canonical order `theta_1, psi_1, theta_2, psi_2, ...` (section 3).
+    /// Index in the canonical order `theta_1, psi_1, theta_2, psi_2, ...` (docs/model.md §3).
     pub const fn canonical(self) -> usize {
         2 * self.unit
             + match self.kind {
@@ -49,7 +49,7 @@ impl Joint {
             }
     }
 
-    /// The joint at a canonical index (section 3).
+    /// The joint at a canonical index (docs/model.md §3).
     pub const fn from_canonical(index: usize) -> Self {
         Joint {
             unit: index / 2,
@@ -89,11 +89,11 @@ pub enum RateSource {
     Dependent(usize),
 }
 
-/// The joints of a vehicle and the split into theta_dot_a and theta_dot_b (section 3).
+/// The joints of a vehicle and the split into theta_dot_a and theta_dot_b (docs/model.md §3).
 ///
 /// This is the one place that maps canonical joint order to theta_dot_a and to the
 /// rows of G, and so to E, the 2n x 3 map from theta_dot_a to all joint rates
-/// (section 5): row c of E is a unit row for an independent joint and row r of G
+/// (docs/model.md §5): row c of E is a unit row for an independent joint and row r of G
 /// for a dependent one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
@@ -141,7 +141,7 @@ impl Layout {
         &self.unit_names
     }
 
-    /// theta_dot_a: the three independent joints, in the vehicle file's order (section 3).
+    /// theta_dot_a: the three independent joints, in the vehicle file's order (docs/model.md §3).
     pub fn independent(&self) -> &[Joint; 3] {
         &self.independent
     }
@@ -165,7 +165,7 @@ impl Layout {
         self.sources[joint.canonical()]
     }
 
-    /// Row c of E (section 5), from G (11): the coefficients of joint c's rate in theta_dot_a.
+    /// Row c of E (docs/model.md §5), from G (11): the coefficients of joint c's rate in theta_dot_a.
     pub fn e_row(&self, g: &DMatrix<f64>, c: usize) -> [f64; 3] {
         match self.sources[c] {
             RateSource::Independent(k) => {
@@ -177,7 +177,7 @@ impl Layout {
         }
     }
 
-    /// All joint rates E theta_dot_a (section 5), canonical order, written into `out` (2n).
+    /// All joint rates E theta_dot_a (docs/model.md §5), canonical order, written into `out` (2n).
     pub fn joint_rates(&self, g: &DMatrix<f64>, rates: &[f64; 3], out: &mut [f64]) {
         for (c, o) in out.iter_mut().enumerate().take(self.joints()) {
             let e = self.e_row(g, c);
@@ -185,7 +185,7 @@ impl Layout {
         }
     }
 
-    /// E^T y for y in canonical joint order (section 5; also B y of (37)).
+    /// E^T y for y in canonical joint order (docs/model.md §5; also B y of (37)).
     pub fn e_transpose(&self, g: &DMatrix<f64>, y: &[f64]) -> Vector3<f64> {
         self.e_transpose_of(g, |c| y[c])
     }
@@ -201,7 +201,7 @@ impl Layout {
         out
     }
 
-    /// E as a matrix, 2n x 3 (section 5), from G (11).
+    /// E as a matrix, 2n x 3 (docs/model.md §5), from G (11).
     pub fn e_matrix(&self, g: &DMatrix<f64>) -> DMatrix<f64> {
         let mut e = DMatrix::zeros(self.joints(), 3);
         for c in 0..self.joints() {
@@ -212,7 +212,7 @@ impl Layout {
         e
     }
 
-    /// The dissipation delta = -E^T D E theta_dot_a (section 5), `joint_rates` = E theta_dot_a,
+    /// The dissipation delta = -E^T D E theta_dot_a (docs/model.md §5), `joint_rates` = E theta_dot_a,
     /// `damping` the diagonal of D in canonical order.
     pub fn dissipation(
         &self,

@@ -28,7 +28,7 @@ pub trait Model {
     /// The vehicle's name (the vehicle file's stem).
     fn name(&self) -> &str;
 
-    /// Units, joint names and the independent and dependent sets (section 3).
+    /// Units, joint names and the independent and dependent sets (docs/model.md §3).
     fn layout(&self) -> &Layout;
 
     /// Every matrix of the model at a state: J_a, J_b, G, H, Tp, Tp_dot, T, T_dot, I, C (10-31).

@@ -1,4 +1,4 @@
-//! `wmr eval`: the model on JSON lines from standard input (MODEL section 9).
+//! `wmr eval`: the model on JSON lines from standard input (docs/model.md §9).
 //!
 //! Each input line `{"psi": [n numbers], "rates": [3 numbers]}` gives one output
 //! line with J_a, J_b, G, H, Tp, Tp_dot, T, T_dot, I, C (arrays of rows),
@@ -26,7 +26,7 @@ pub struct Args {
     pub backend: Backend,
 }
 
-/// One output line (MODEL section 9), keys in the contract's order.
+/// One output line (docs/model.md §9), keys in the contract's order.
 #[derive(Serialize)]
 struct Output {
     #[serde(rename = "Ja")]

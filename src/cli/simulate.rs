@@ -15,7 +15,7 @@ use wmr::sim::{output, plot, simulate, Manoeuvre, Options};
 pub struct Args {
     /// A bundled vehicle's name (e.g. `paper`) or a vehicle file.
     pub vehicle: String,
-    /// A manoeuvre file (TOML, see manoeuvres/); default: the paper's (MODEL section 8).
+    /// A manoeuvre file (TOML, see manoeuvres/); default: the paper's (docs/model.md §8).
     #[arg(long, value_name = "FILE")]
     pub manoeuvre: Option<PathBuf>,
     /// Which implementation of the model to use.

@@ -5,13 +5,13 @@ use wmr_derive::Vehicle;
 
 use super::twists::bodies;
 
-/// `R_z(angle) I R_z(angle)^T`: an inertia given in axes rotated by `angle` about k, in N axes (section 5).
+/// `R_z(angle) I R_z(angle)^T`: an inertia given in axes rotated by `angle` about k, in N axes (docs/model.md §5).
 pub fn rotated(angle: f64, inertia: &Matrix3<f64>) -> Matrix3<f64> {
     let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), angle);
     r.matrix() * inertia * r.matrix().transpose()
 }
 
-/// Mass and rotational inertia about the mass centre (N axes at heading beta) of every body, in body order (section 5).
+/// Mass and rotational inertia about the mass centre (N axes at heading beta) of every body, in body order (docs/model.md §5).
 pub fn body_inertias(vehicle: &Vehicle, beta: f64, psi: &[f64]) -> Vec<(f64, Matrix3<f64>)> {
     let mut out = Vec::with_capacity(bodies(vehicle));
     let p = &vehicle.platform;

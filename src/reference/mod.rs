@@ -1,4 +1,4 @@
-//! The numeric reference path: MODEL sections 4 and 5 with nalgebra, LU and dual numbers.
+//! The numeric reference path: docs/model.md §4 and §5 with nalgebra, LU and dual numbers.
 //!
 //! It shares nothing with the symbolic engine beyond the parsed [`Vehicle`]:
 //! J_a, J_b (10) and Sa, Sb (29) are assembled from their definitions, J_b is
@@ -55,7 +55,7 @@ impl Reference {
         &self.vehicle
     }
 
-    /// Where theta_dot_a and theta_dot_b sit in the full rate vector q (section 3).
+    /// Where theta_dot_a and theta_dot_b sit in the full rate vector q (docs/model.md §3).
     pub fn split(&self) -> &Split {
         &self.split
     }
@@ -65,7 +65,7 @@ impl Reference {
         self.state_at_heading(0.0, psi, rates)
     }
 
-    /// Every platform-coordinate matrix (section 10) at steering angles psi and twist t_a.
+    /// Every platform-coordinate matrix (docs/model.md §10) at steering angles psi and twist t_a.
     pub fn platform_state(
         &self,
         psi: &[f64],

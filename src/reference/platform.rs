@@ -1,4 +1,4 @@
-//! Platform coordinates (MODEL section 10) with nalgebra and dual numbers: the platform
+//! Platform coordinates (docs/model.md §10) with nalgebra and dual numbers: the platform
 //! twist t_a = [w, v_Cx, v_Cy] as generalized speeds, defined at every state.
 //!
 //! Each unit's two joint rates come from solving its own velocity relation (V_i) for
@@ -65,7 +65,7 @@ pub fn expansion<D: DualNum<f64> + Copy>(
     e
 }
 
-/// Every platform-coordinate matrix at steering angles psi and twist t_a (section 10).
+/// Every platform-coordinate matrix at steering angles psi and twist t_a (docs/model.md §10).
 pub fn assemble(
     vehicle: &Vehicle,
     split: &Split,

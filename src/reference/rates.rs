@@ -1,10 +1,10 @@
-//! The full joint-rate vector and its split into theta_dot_a and theta_dot_b (section 3).
+//! The full joint-rate vector and its split into theta_dot_a and theta_dot_b (docs/model.md §3).
 
 use nalgebra::{DMatrix, DVector};
 use wmr_model::Layout;
 
 /// Positions of theta_dot_a and theta_dot_b in the full rate vector
-/// `q = [theta_dot_1, psi_dot_1, ..., theta_dot_n, psi_dot_n, w]` (section 3, eq. 9).
+/// `q = [theta_dot_1, psi_dot_1, ..., theta_dot_n, psi_dot_n, w]` (docs/model.md §3, eq. 9).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Split {
     /// Number of wheel units n.
@@ -16,7 +16,7 @@ pub struct Split {
 }
 
 impl Split {
-    /// The split of a vehicle's joint layout (section 3).
+    /// The split of a vehicle's joint layout (docs/model.md §3).
     pub fn new(layout: &Layout) -> Self {
         let units = layout.units();
         let mut dependent: Vec<usize> = layout.dependent().map(|j| j.canonical()).collect();
@@ -28,22 +28,22 @@ impl Split {
         }
     }
 
-    /// Length of q: 2n joint rates and w (section 3).
+    /// Length of q: 2n joint rates and w (docs/model.md §3).
     pub fn q_len(&self) -> usize {
         2 * self.units + 1
     }
 
-    /// Index of w in q (section 3).
+    /// Index of w in q (docs/model.md §3).
     pub fn yaw(&self) -> usize {
         2 * self.units
     }
 
-    /// Index of psi_dot_i in q, i 0-based (section 3).
+    /// Index of psi_dot_i in q, i 0-based (docs/model.md §3).
     pub fn steer(&self, unit: usize) -> usize {
         2 * unit + 1
     }
 
-    /// Index of theta_dot_i in q, i 0-based (section 3).
+    /// Index of theta_dot_i in q, i 0-based (docs/model.md §3).
     pub fn drive(&self, unit: usize) -> usize {
         2 * unit
     }

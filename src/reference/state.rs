@@ -14,7 +14,7 @@ use super::COND_LIMIT;
 /// Every matrix of the reference at one state (10-31); twists, M and W in N components at heading `beta`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
-    /// The heading beta the N-component matrices are taken at (section 1).
+    /// The heading beta the N-component matrices are taken at (docs/model.md §1).
     pub beta: f64,
     /// J_a (10), B components.
     pub j_a: DMatrix<f64>,
@@ -148,7 +148,7 @@ pub fn assemble(
     let sb_dot = split.columns_b(&s_dot);
     // (31) regrouped: Sb G_dot = -Sb J_b^-1 J_b_dot G + Sb J_b^-1 J_a_dot. Sa_dot and Sb_dot
     // differentiate the N-component matrices (the heading's dual part is w), so T_dot holds
-    // the frame-rotation term w blockdiag(K, K, ...) T of MODEL section 5.
+    // the frame-rotation term w blockdiag(K, K, ...) T of docs/model.md §5.
     let t = &sa + &sb * &g;
     let t_dot = &sa_dot + &sb_dot * &g + &sb * &g_dot;
 

@@ -8,7 +8,7 @@ use super::geometry::{k_cross, rotate, UnitVectors};
 use super::kinematics::unit_velocity;
 use super::rates::Split;
 
-/// Number of bodies p = 2n + 1: platform, then link i and wheel i for each unit (section 5).
+/// Number of bodies p = 2n + 1: platform, then link i and wheel i for each unit (docs/model.md §5).
 pub fn bodies(vehicle: &Vehicle) -> usize {
     2 * vehicle.n() + 1
 }

@@ -1,4 +1,4 @@
-//! Load distribution (35-38, MODEL section 6): the generalized torque tau is `B x`,
+//! Load distribution (35-38, docs/model.md §6): the generalized torque tau is `B x`,
 //! `B = [1_3 | G_j^T]` with columns in canonical joint order, x the 2n joint torques.
 
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -6,7 +6,7 @@ use wmr_model::{Layout, RateSource};
 
 use super::error::DistributionError;
 
-/// How the generalized forces are split over the 2n motors (section 6).
+/// How the generalized forces are split over the 2n motors (docs/model.md §6).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Distribution {
     /// x = B^+ tau (38), as the paper.

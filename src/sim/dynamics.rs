@@ -20,7 +20,7 @@ pub struct PathPoint {
     pub tau: [f64; 3],
 }
 
-/// The damping coefficients of every joint (canonical order, section 5), one per joint.
+/// The damping coefficients of every joint (canonical order, docs/model.md §5), one per joint.
 fn per_joint(layout: &Layout, damping: &[f64]) -> Vec<f64> {
     assert_eq!(
         damping.len(),
@@ -41,7 +41,7 @@ pub struct InverseDynamics<'a> {
 }
 
 impl<'a> InverseDynamics<'a> {
-    /// Inverse dynamics on a model with per-joint viscous damping (canonical order, section 5).
+    /// Inverse dynamics on a model with per-joint viscous damping (canonical order, docs/model.md §5).
     pub fn new(model: &'a dyn Model, damping: &[f64]) -> Self {
         let layout = model.layout();
         InverseDynamics {
@@ -158,7 +158,7 @@ impl<'a> ForwardStep<'a> {
     }
 }
 
-/// How forward dynamics is driven (section 8).
+/// How forward dynamics is driven (docs/model.md §8).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Drive {
     /// tau = tau_ID(t).

@@ -152,7 +152,7 @@ impl fmt::Display for SetupError {
 
 impl std::error::Error for SetupError {}
 
-/// Why the initial steering angles of a manoeuvre cannot be found (section 8).
+/// Why the initial steering angles of a manoeuvre cannot be found (docs/model.md §8).
 #[derive(Debug, Clone, PartialEq)]
 pub enum SteeringError {
     /// Given angles whose number differs from the vehicle's units.

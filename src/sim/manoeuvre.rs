@@ -59,7 +59,7 @@ impl Polynomial {
 /// How the initial steering angles are chosen.
 #[derive(Debug, Clone, PartialEq)]
 pub enum InitialSteering {
-    /// Every wheel centre moves along its own u_i at the start (section 8).
+    /// Every wheel centre moves along its own u_i at the start (docs/model.md §8).
     Steady,
     /// Given angles psi_1..psi_n, rad.
     Given(Vec<f64>),
@@ -83,7 +83,7 @@ pub struct Manoeuvre {
 }
 
 impl Manoeuvre {
-    /// The paper's manoeuvre (section 8): beta(t) a quintic from 0 to 2 pi in 60 s on a circle of R = 1 m.
+    /// The paper's manoeuvre (docs/model.md §8): beta(t) a quintic from 0 to 2 pi in 60 s on a circle of R = 1 m.
     pub fn paper() -> Self {
         let t_end: f64 = 60.0;
         let a3 = 20.0 * PI / t_end.powi(3);
@@ -141,7 +141,7 @@ impl Manoeuvre {
         })
     }
 
-    /// The initial steering angles psi_i(0) for a vehicle (section 8 when steady).
+    /// The initial steering angles psi_i(0) for a vehicle (docs/model.md §8 when steady).
     pub fn initial_steering(&self, vehicle: &Vehicle) -> Result<Vec<f64>, SteeringError> {
         match &self.steering {
             InitialSteering::Given(psi) if psi.len() != vehicle.n() => Err(SteeringError::Count {
@@ -262,7 +262,7 @@ impl Manoeuvre {
     }
 }
 
-/// Steady steering for a twist (section 8): every wheel centre O_i moves along +u_i,
+/// Steady steering for a twist (docs/model.md §8): every wheel centre O_i moves along +u_i,
 /// `psi_i = gamma_i - asin(d_i / rho_i)` about the instantaneous centre P.
 ///
 /// With `q_i = a_i - P`, `gamma_i = atan2(q_iy, q_ix) + pi/2` for w > 0 (the paper's case);

@@ -19,7 +19,7 @@ pub use error::{DistributionError, SetupError, SimError, SteeringError, Stop};
 pub use manoeuvre::Manoeuvre;
 pub use run::{simulate, Options, Simulation};
 
-/// The per-joint viscous damping of a vehicle in canonical order (section 5): drive, steer, unit by unit.
+/// The per-joint viscous damping of a vehicle in canonical order (docs/model.md §5): drive, steer, unit by unit.
 pub fn damping(vehicle: &wmr_derive::Vehicle) -> Vec<f64> {
     vehicle
         .units

@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::integrate::Stats;
 use super::run::{ForwardRun, Simulation};
 
-/// The open-loop threshold of section 8: report when |forward - inverse| first exceeds it, rad.
+/// The open-loop threshold of docs/model.md §8: report when |forward - inverse| first exceeds it, rad.
 pub const OPEN_LOOP_THRESHOLD: f64 = 1e-6;
 
 /// The horizon over which the open-loop difference is also reported, s.
@@ -23,7 +23,7 @@ pub fn angle_names(n: usize) -> Vec<String> {
         .collect()
 }
 
-/// The CSV header (section 8 outputs): pose, angles, rates, w, theta_ddot_a, tau, the split,
+/// The CSV header (docs/model.md §8 outputs): pose, angles, rates, w, theta_ddot_a, tau, the split,
 /// the closed-loop forward angles and differences, the open-loop differences.
 pub fn csv_header(n: usize) -> Vec<String> {
     let names = angle_names(n);

@@ -30,9 +30,9 @@ pub struct Options {
     pub ik_rtol: f64,
     /// Absolute tolerance of the inverse kinematics.
     pub ik_atol: f64,
-    /// Kp of the computed-torque loop, s^-2 (section 8).
+    /// Kp of the computed-torque loop, s^-2 (docs/model.md §8).
     pub kp: f64,
-    /// Kd of the computed-torque loop, s^-1 (section 8).
+    /// Kd of the computed-torque loop, s^-1 (docs/model.md §8).
     pub kd: f64,
     /// Integrator of the forward dynamics.
     pub integrator: Integrator,
@@ -48,7 +48,7 @@ pub struct Options {
     pub divergence: f64,
     /// Interval of the stability linearisations, s.
     pub stability_interval: f64,
-    /// How the generalized forces are split over the 2n motors (section 6).
+    /// How the generalized forces are split over the 2n motors (docs/model.md §6).
     pub distribution: Distribution,
 }
 

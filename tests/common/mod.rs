@@ -37,7 +37,7 @@ pub fn vehicles() -> Vec<Vehicle> {
         .collect()
 }
 
-/// The paper's reference vehicle (MODEL section 7), from `vehicles/paper.toml`.
+/// The paper's reference vehicle (docs/model.md §7), from `vehicles/paper.toml`.
 pub fn paper() -> Vehicle {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml");
     Vehicle::from_file(path).unwrap_or_else(|e| panic!("{e}"))

@@ -28,7 +28,7 @@ use crate::vehicle::Vehicle;
 use super::kinematics::Trig;
 
 /// The generalized speeds the inertia is written in: theta_dot_a (joint coordinates,
-/// section 5) or the platform twist t_a itself (platform coordinates, section 10).
+/// docs/model.md §5) or the platform twist t_a itself (platform coordinates, docs/model.md §10).
 pub struct Speeds<'a> {
     /// t_a = [w, v_Cx, v_Cy]: bound symbols, or the inputs themselves.
     pub t_a: [Id; 3],

@@ -67,7 +67,7 @@ pub struct Kinematics {
 }
 
 impl Kinematics {
-    /// The joint-coordinate speeds theta_dot_a as the inertia sees them (section 5).
+    /// The joint-coordinate speeds theta_dot_a as the inertia sees them (docs/model.md §5).
     pub fn speeds(&self) -> super::inertia::Speeds<'_> {
         super::inertia::Speeds {
             t_a: self.t_a,

@@ -1,4 +1,4 @@
-//! The mechanics of MODEL sections 4 and 5 as expression graphs.
+//! The mechanics of docs/model.md §4 and §5 as expression graphs.
 //!
 //! Structure known at build time keeps the graph small and every division
 //! checked: each wheel unit's joint rates follow from the platform twist
@@ -62,7 +62,7 @@ pub struct Derivation {
     pub c_rates: Mat,
 }
 
-/// Derives every matrix of MODEL sections 4 and 5 for a vehicle.
+/// Derives every matrix of docs/model.md §4 and §5 for a vehicle.
 pub fn derive(vehicle: &Vehicle) -> Derivation {
     let mut g = Graph::new();
     let mut d = TimeDerivative::new();

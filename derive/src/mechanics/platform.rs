@@ -1,4 +1,4 @@
-//! Platform coordinates (MODEL section 10): the platform twist t_a = [w, v_Cx, v_Cy] as
+//! Platform coordinates (docs/model.md §10): the platform twist t_a = [w, v_Cx, v_Cy] as
 //! generalized speeds. Each unit's two joint rates follow from t_a through its own rolling
 //! and castor geometry, dividing only by r_i and d_i, so nothing here can be singular:
 //! Q (all joint rates), Q_dot, T_P (30 with t_a), T_P_dot (31), I_P and C_P (28).
@@ -21,9 +21,9 @@ pub struct PlatformDerivation {
     pub psi: Vec<Id>,
     /// The generalized-speed symbols t_a = [w, v_Cx, v_Cy] (B components).
     pub rates: [Id; 3],
-    /// Q (2n x 3): all joint rates in canonical order, `q_dot = Q t_a` (section 10).
+    /// Q (2n x 3): all joint rates in canonical order, `q_dot = Q t_a` (docs/model.md §10).
     pub q: Mat,
-    /// Q_dot = sum_j dQ/dpsi_j psi_dot_j along the motion (section 11).
+    /// Q_dot = sum_j dQ/dpsi_j psi_dot_j along the motion (docs/model.md §11).
     pub q_dot: Mat,
     /// T_P (6p x 3): the stacked body twists `t = T_P t_a`, N components at beta = 0.
     pub t: Mat,
@@ -37,7 +37,7 @@ pub struct PlatformDerivation {
     pub c_rates: Mat,
 }
 
-/// Derives the platform-coordinate matrices of MODEL section 10 for a vehicle.
+/// Derives the platform-coordinate matrices of docs/model.md §10 for a vehicle.
 pub fn derive_platform(v: &Vehicle) -> PlatformDerivation {
     let mut g = Graph::new();
     let mut d = TimeDerivative::new();
@@ -124,7 +124,7 @@ fn z_map(g: &mut Graph, v: &Vehicle, trig: &[Trig]) -> Mat {
     Mat::from_rows(&rows)
 }
 
-/// Q (section 10): the drive rows of Z, and the steer rows of Z less the w column
+/// Q (docs/model.md §10): the drive rows of Z, and the steer rows of Z less the w column
 /// (psi_dot_i = Omega_i - w), in canonical order.
 fn joint_rate_map(g: &mut Graph, z_map: &Mat, n: usize) -> Mat {
     let mut rows = vec![];

@@ -46,7 +46,7 @@ pub struct Wheel {
     pub diametral_inertia: f64,
 }
 
-/// One steered and driven wheel unit (MODEL section 2).
+/// One steered and driven wheel unit (docs/model.md §2).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WheelUnit {
     /// The unit's name.
