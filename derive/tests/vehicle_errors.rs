@@ -28,6 +28,22 @@ fn the_paper_vehicle_is_valid() {
 }
 
 #[test]
+fn rate_limits_are_optional_and_read_per_unit() {
+    let v = parse(PAPER).unwrap();
+    assert!(v
+        .units
+        .iter()
+        .all(|u| u.drive_rate_limit.is_none() && u.steer_rate_limit.is_none()));
+    let text = broken("drive_damping = 0.0", "drive_rate_limit = 12.5")
+        .replacen("steer_damping = 0.0", "steer_rate_limit = 3.0", 1);
+    let v = parse(&text).unwrap();
+    assert_eq!(v.units[0].drive_rate_limit, Some(12.5));
+    assert_eq!(v.units[0].steer_rate_limit, Some(3.0));
+    assert_eq!(v.units[1].drive_rate_limit, None);
+    assert_eq!(v.units[1].steer_rate_limit, None);
+}
+
+#[test]
 fn each_rule_names_its_field_and_line() {
     let cases: Vec<(String, &str, &str, Option<&str>)> = vec![
         (
@@ -116,6 +132,24 @@ fn each_rule_names_its_field_and_line() {
             "unit[0].drive_damping",
             ">= 0",
             Some("drive_damping = -1.0"),
+        ),
+        (
+            broken("drive_damping = 0.0", "drive_rate_limit = 0.0"),
+            "unit[0].drive_rate_limit",
+            "must be > 0",
+            Some("drive_rate_limit = 0.0"),
+        ),
+        (
+            broken("steer_damping = 0.0", "steer_rate_limit = -2.0"),
+            "unit[0].steer_rate_limit",
+            "must be > 0",
+            Some("steer_rate_limit = -2.0"),
+        ),
+        (
+            broken("steer_damping = 0.0", "steer_rate_limit = nan"),
+            "unit[0].steer_rate_limit",
+            "finite",
+            Some("steer_rate_limit = nan"),
         ),
     ];
     for (text, field, what, line_at) in cases {

@@ -63,6 +63,10 @@ impl Ctx<'_> {
         Ok(v)
     }
 
+    fn optional_positive(&self, field: &str, x: &Option<Num>) -> Result<Option<f64>, VehicleError> {
+        x.as_ref().map(|x| self.positive(field, x)).transpose()
+    }
+
     fn pair(&self, field: &str, x: &Spanned<Vec<Num>>) -> Result<[f64; 2], VehicleError> {
         let v = x.get_ref();
         if v.len() != 2 {
@@ -236,6 +240,8 @@ fn unit(cx: &Ctx, i: usize, u: &RawUnit) -> Result<WheelUnit, VehicleError> {
         wheel,
         drive_damping: cx.non_negative(&f("drive_damping"), &u.drive_damping)?,
         steer_damping: cx.non_negative(&f("steer_damping"), &u.steer_damping)?,
+        drive_rate_limit: cx.optional_positive(&f("drive_rate_limit"), &u.drive_rate_limit)?,
+        steer_rate_limit: cx.optional_positive(&f("steer_rate_limit"), &u.steer_rate_limit)?,
     })
 }
 

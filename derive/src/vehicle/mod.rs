@@ -1,7 +1,8 @@
 //! Vehicle description files (TOML, SI units): parsing and validation.
 //!
 //! A file describes the platform, n >= 2 wheel units (steering axis, castor
-//! trail, radius, steering link, wheel, joint damping) and the three
+//! trail, radius, steering link, wheel, joint damping, optional joint rate
+//! limits) and the three
 //! independent joints. Every error names the file, the field, the line where
 //! it is known, and what is wrong.
 
@@ -65,6 +66,10 @@ pub struct WheelUnit {
     pub drive_damping: f64,
     /// Viscous damping of the steering joint, N m s.
     pub steer_damping: f64,
+    /// Largest drive rate |theta_dot_i| a controller may command, rad/s; `None` when unlimited.
+    pub drive_rate_limit: Option<f64>,
+    /// Largest steering rate |psi_dot_i| a controller may command, rad/s; `None` when unlimited.
+    pub steer_rate_limit: Option<f64>,
 }
 
 /// A validated vehicle.

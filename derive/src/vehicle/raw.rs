@@ -36,6 +36,10 @@ pub struct RawUnit {
     pub drive_damping: Option<Num>,
     #[serde(default)]
     pub steer_damping: Option<Num>,
+    #[serde(default)]
+    pub drive_rate_limit: Option<Num>,
+    #[serde(default)]
+    pub steer_rate_limit: Option<Num>,
     pub link: RawLink,
     pub wheel: RawWheel,
 }
