@@ -18,6 +18,8 @@ enum Command {
     Eval(cli::eval::Args),
     /// Inverse kinematics and dynamics, load distribution and forward dynamics of a manoeuvre.
     Simulate(cli::simulate::Args),
+    /// Slip-robust odometry on JSON lines from standard input (MODEL section 11).
+    Odometry(cli::odometry::Args),
     /// Derive and emit a vehicle's model: op counts, timings, generated Rust.
     Derive(cli::derive::Args),
 }
@@ -27,6 +29,7 @@ fn main() {
     let result = match cli.command {
         Command::Eval(a) => cli::eval::run(a),
         Command::Simulate(a) => cli::simulate::run(a),
+        Command::Odometry(a) => cli::odometry::run(a),
         Command::Derive(a) => cli::derive::run(a),
     };
     if let Err(e) = result {

@@ -96,15 +96,23 @@ fn dq_dpsi_q_dot_and_accelerations_match_central_differences() {
             let fd = (q_of(&k, &pp) - q_of(&k, &pm)) / (2.0 * h);
             worst = worst.max(rel_diff_m(&an, &fd));
             let mut q_ddot = vec![0.0; 2 * n];
-            k.joint_accelerations(&psi, &t, &t_dot, &mut q_ddot).unwrap();
+            k.joint_accelerations(&psi, &t, &t_dot, &mut q_ddot)
+                .unwrap();
             let mut rp = vec![0.0; 2 * n];
             let mut rm = vec![0.0; 2 * n];
             k.joint_rates(&pp, &tp, &mut rp).unwrap();
             k.joint_rates(&pm, &tm, &mut rm).unwrap();
-            let fd: Vec<f64> = rp.iter().zip(&rm).map(|(a, b)| (a - b) / (2.0 * h)).collect();
+            let fd: Vec<f64> = rp
+                .iter()
+                .zip(&rm)
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect();
             worst = worst.max(rel_diff(&q_ddot, &fd));
         }
-        println!("{}: worst relative difference to central differences {worst:.2e}", v.name);
+        println!(
+            "{}: worst relative difference to central differences {worst:.2e}",
+            v.name
+        );
         assert!(worst < 1e-7, "{}: {worst:e}", v.name);
     }
 }
@@ -200,7 +208,12 @@ fn steady_steering_holds_every_steering_joint_still() {
                 tested += 1;
                 k.joint_rates(&psi, &t, &mut rates).unwrap();
                 for i in 0..n {
-                    assert!(rates[2 * i + 1].abs() < 1e-12, "psi_dot_{} = {}", i + 1, rates[2 * i + 1]);
+                    assert!(
+                        rates[2 * i + 1].abs() < 1e-12,
+                        "psi_dot_{} = {}",
+                        i + 1,
+                        rates[2 * i + 1]
+                    );
                     let rolling = rates[2 * i];
                     match branch {
                         Some(Branch::Forward) => assert!(rolling >= -1e-12),
@@ -222,22 +235,29 @@ fn steady_steering_is_the_papers_initial_steering_and_names_an_unreachable_unit(
     let expected = m.initial_steering(&v).unwrap();
     let mut psi = vec![0.0; 4];
     // Twist direction of the paper manoeuvre: [1, R, 0] beta_dot.
-    k.steady_steering(&[0.3, 0.3, 0.0], Branch::Forward, &mut psi).unwrap();
+    k.steady_steering(&[0.3, 0.3, 0.0], Branch::Forward, &mut psi)
+        .unwrap();
     for i in 0..4 {
         assert!((psi[i] - expected[i]).abs() < 1e-14, "{psi:?} {expected:?}");
     }
     // Turning about unit 3's steering axis a_3 = (0.4, 0.4): v_A = 0 there, w != 0.
     let w = 0.5;
     let t = [w, w * 0.4, -w * 0.4];
-    let e = k.steady_steering(&t, Branch::Forward, &mut psi).unwrap_err();
-    assert!(matches!(e, SteeringError::Unreachable { unit: 3, .. }), "{e}");
+    let e = k
+        .steady_steering(&t, Branch::Forward, &mut psi)
+        .unwrap_err();
+    assert!(
+        matches!(e, SteeringError::Unreachable { unit: 3, .. }),
+        "{e}"
+    );
     assert!(e.to_string().starts_with("unit 3:"), "{e}");
     assert_eq!(
         k.steady_steering(&[0.0; 3], Branch::Forward, &mut psi),
         Err(SteeringError::ZeroTwist)
     );
     let current = [0.1, 0.2, 0.3, 0.4];
-    k.steady_steering_nearest(&[0.0; 3], &current, &mut psi).unwrap();
+    k.steady_steering_nearest(&[0.0; 3], &current, &mut psi)
+        .unwrap();
     assert_eq!(psi, current);
     let e = k
         .steady_steering(&[f64::NAN, 0.0, 0.0], Branch::Forward, &mut psi)
@@ -300,7 +320,12 @@ fn the_rate_scale_is_the_largest_that_keeps_every_limited_joint_within_its_limit
     );
     // No limits at all: always 1. Bad input: an error value.
     let free = Kinematics::new(&paper());
-    assert_eq!(free.rate_scale(&[0.0; 4], &[50.0, 30.0, 0.0]).unwrap().scale, 1.0);
+    assert_eq!(
+        free.rate_scale(&[0.0; 4], &[50.0, 30.0, 0.0])
+            .unwrap()
+            .scale,
+        1.0
+    );
     assert_eq!(
         k.rate_scale(&[0.0; 3], &[1.0, 0.0, 0.0]),
         Err(InputError::Length {

@@ -150,12 +150,19 @@ fn the_paper_manoeuvre_ends_on_the_exact_pose() {
         assert!(dp < 1e-9 && db < 1e-9, "{name}: integration {dp:e} {db:e}");
         let mut odo = Odometry::new(&v);
         let mut k = 0;
-        let pose = run(&mut odo, &samples, |_, _| {}, |t, slip| {
-            assert!(slip.is_empty(), "{name}: t = {t}: {slip:?}");
-            k += 1;
-        });
+        let pose = run(
+            &mut odo,
+            &samples,
+            |_, _| {},
+            |t, slip| {
+                assert!(slip.is_empty(), "{name}: t = {t}: {slip:?}");
+                k += 1;
+            },
+        );
         let (dp, db) = errors(pose, paper_pose(60.0));
-        println!("paper manoeuvre, {name}: final pose error {dp:.2e} m, {db:.2e} rad ({k} samples)");
+        println!(
+            "paper manoeuvre, {name}: final pose error {dp:.2e} m, {db:.2e} rad ({k} samples)"
+        );
         assert!(dp < 1e-6 && db < 1e-6, "{name}: {dp:e} m, {db:e} rad");
     }
 }
@@ -180,15 +187,24 @@ fn the_bundled_manoeuvres_end_within_1e_5_of_the_integrated_pose() {
             let v = vehicle(name);
             let samples = samples(&v, &m);
             let mut odo = Odometry::new(&v).with_pose(m.pose).unwrap();
-            let pose = run(&mut odo, &samples, |_, _| {}, |t, slip| {
-                assert!(slip.is_empty(), "{}/{name}: t = {t}: {slip:?}", m.name);
-            });
+            let pose = run(
+                &mut odo,
+                &samples,
+                |_, _| {},
+                |t, slip| {
+                    assert!(slip.is_empty(), "{}/{name}: t = {t}: {slip:?}", m.name);
+                },
+            );
             let (dp, db) = errors(pose, samples.last().unwrap().pose);
             println!(
                 "{} manoeuvre, {name}: final pose error {dp:.2e} m, {db:.2e} rad",
                 m.name
             );
-            assert!(dp < 1e-5 && db < 1e-5, "{}/{name}: {dp:e} m, {db:e} rad", m.name);
+            assert!(
+                dp < 1e-5 && db < 1e-5,
+                "{}/{name}: {dp:e} m, {db:e} rad",
+                m.name
+            );
         }
     }
 }

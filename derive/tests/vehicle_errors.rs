@@ -34,8 +34,11 @@ fn rate_limits_are_optional_and_read_per_unit() {
         .units
         .iter()
         .all(|u| u.drive_rate_limit.is_none() && u.steer_rate_limit.is_none()));
-    let text = broken("drive_damping = 0.0", "drive_rate_limit = 12.5")
-        .replacen("steer_damping = 0.0", "steer_rate_limit = 3.0", 1);
+    let text = broken("drive_damping = 0.0", "drive_rate_limit = 12.5").replacen(
+        "steer_damping = 0.0",
+        "steer_rate_limit = 3.0",
+        1,
+    );
     let v = parse(&text).unwrap();
     assert_eq!(v.units[0].drive_rate_limit, Some(12.5));
     assert_eq!(v.units[0].steer_rate_limit, Some(3.0));

@@ -101,7 +101,7 @@ fn numbers(
 }
 
 /// Why a line is not JSON, with a hint for the non-finite numbers JSON cannot spell.
-fn parse_error(e: &serde_json::Error, line: &str) -> String {
+pub fn parse_error(e: &serde_json::Error, line: &str) -> String {
     let msg = e.to_string();
     if msg.contains("number out of range") {
         return format!(

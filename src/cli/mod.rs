@@ -2,4 +2,5 @@
 
 pub mod derive;
 pub mod eval;
+pub mod odometry;
 pub mod simulate;

@@ -1,0 +1,217 @@
+//! `wmr odometry`: slip-robust odometry on JSON lines from standard input (MODEL section 11).
+//!
+//! Each input line `{"dt": s, "psi": [n], "rates": [2n, canonical order]}` is answered by
+//! one output line `{"line", "t", "twist", "twist_cov", "pose", "residual", "slip"}`, or by
+//! `{"line", "error"}` when it cannot be used (blank, not JSON, wrong lengths, a number that
+//! is not finite, dt <= 0 after the first sample, a degenerate fit); the stream goes on and
+//! the pose does not move. The first line's dt is ignored. When a bad line has a valid dt,
+//! that time is added to the next good line's interval, since every dt counts from the
+//! line before it.
+
+use std::io::{self, BufRead, Write};
+
+use serde::Serialize;
+use serde_json::Value;
+
+use wmr::backend;
+use wmr::controller::{Odometry, DEFAULT_SLIP_THRESHOLD};
+
+use super::eval::parse_error;
+
+/// Arguments of `wmr odometry`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A bundled vehicle's name (e.g. `paper`) or the path of a vehicle file.
+    pub vehicle: String,
+    /// A unit whose residual norm exceeds this is slipping, m/s.
+    #[arg(long, value_name = "M_PER_S", default_value_t = DEFAULT_SLIP_THRESHOLD)]
+    pub slip_threshold: f64,
+    /// The plain least-squares fit: keep every unit, even a slipping one.
+    #[arg(long)]
+    pub no_exclusion: bool,
+}
+
+/// One output line, keys in the contract's order.
+#[derive(Serialize)]
+struct Output<'a> {
+    line: usize,
+    t: f64,
+    twist: [f64; 3],
+    twist_cov: [[f64; 3]; 3],
+    pose: [f64; 3],
+    residual: &'a [f64],
+    slip: Vec<usize>,
+}
+
+/// An error line.
+#[derive(Serialize)]
+struct ErrorLine<'a> {
+    line: usize,
+    error: &'a str,
+}
+
+const FORMAT: &str = "{\"dt\": s, \"psi\": [n numbers], \"rates\": [2n numbers]}";
+
+/// The finite numbers under `key`, `expected` of them, into `out`.
+fn numbers(
+    obj: &serde_json::Map<String, Value>,
+    key: &str,
+    expected: usize,
+    what: &str,
+    out: &mut Vec<f64>,
+) -> Result<(), String> {
+    let value = obj
+        .get(key)
+        .ok_or_else(|| format!("missing key \"{key}\": expected {FORMAT}"))?;
+    let list = value.as_array().ok_or_else(|| {
+        format!("\"{key}\" must be an array of {expected} numbers ({what}), got {value}")
+    })?;
+    out.clear();
+    for (k, x) in list.iter().enumerate() {
+        let v = x
+            .as_f64()
+            .ok_or_else(|| format!("\"{key}\"[{k}] must be a number, got {x}"))?;
+        if !v.is_finite() {
+            return Err(format!("\"{key}\"[{k}] is not a finite number"));
+        }
+        out.push(v);
+    }
+    if out.len() != expected {
+        return Err(format!(
+            "\"{key}\" has {} numbers, expected {expected} ({what})",
+            out.len()
+        ));
+    }
+    Ok(())
+}
+
+/// The stream's state: the odometry, the time carried over bad lines, the input buffers.
+struct Stream {
+    odometry: Odometry,
+    n: usize,
+    started: bool,
+    carried: f64,
+    psi: Vec<f64>,
+    rates: Vec<f64>,
+}
+
+impl Stream {
+    /// The answer to one non-blank line: an output line, or why there is none.
+    fn line(&mut self, number: usize, text: &str) -> Result<String, String> {
+        let value: Value = serde_json::from_str(text).map_err(|e| parse_error(&e, text))?;
+        let obj = value
+            .as_object()
+            .ok_or_else(|| format!("expected a JSON object {FORMAT}, got {value}"))?;
+        let dt = obj
+            .get("dt")
+            .ok_or_else(|| format!("missing key \"dt\": expected {FORMAT}"))?;
+        let dt = dt
+            .as_f64()
+            .ok_or_else(|| format!("\"dt\" must be a number of seconds, got {dt}"))?;
+        let dt_ok = dt.is_finite() && dt > 0.0;
+        if self.started && !dt_ok {
+            return Err(format!(
+                "\"dt\" must be a finite number of seconds > 0 (the time since the previous line), got {dt}"
+            ));
+        }
+        let result = self.sample(number, obj, dt);
+        if result.is_err() && self.started {
+            // The time still passed: the next good line's interval includes it.
+            self.carried += dt;
+        }
+        result
+    }
+
+    fn sample(
+        &mut self,
+        number: usize,
+        obj: &serde_json::Map<String, Value>,
+        dt: f64,
+    ) -> Result<String, String> {
+        let n = self.n;
+        numbers(
+            obj,
+            "psi",
+            n,
+            "one steering angle per wheel unit, in unit order",
+            &mut self.psi,
+        )?;
+        numbers(
+            obj,
+            "rates",
+            2 * n,
+            "theta_dot_1, psi_dot_1, ..., theta_dot_n, psi_dot_n",
+            &mut self.rates,
+        )?;
+        let interval = if self.started { dt + self.carried } else { dt };
+        let s = self
+            .odometry
+            .update(interval, &self.psi, &self.rates)
+            .map_err(|e| e.to_string())?;
+        self.started = true;
+        self.carried = 0.0;
+        let out = Output {
+            line: number,
+            t: s.t,
+            twist: s.twist,
+            twist_cov: s.twist_cov,
+            pose: s.pose,
+            residual: &s.residual,
+            slip: s.slip().collect(),
+        };
+        serde_json::to_string(&out).map_err(|e| format!("cannot write JSON: {e}"))
+    }
+}
+
+/// Runs `wmr odometry`: JSON lines in on standard input, one JSON object per line out.
+pub fn run(args: Args) -> Result<(), String> {
+    let vehicle = backend::vehicle(&args.vehicle).map_err(|e| e.to_string())?;
+    let odometry = Odometry::new(&vehicle)
+        .with_slip_threshold(args.slip_threshold)
+        .map_err(|e| format!("--slip-threshold: {e}"))?
+        .with_exclusion(!args.no_exclusion);
+    let n = vehicle.n();
+    let mut stream = Stream {
+        odometry,
+        n,
+        started: false,
+        carried: 0.0,
+        psi: Vec::with_capacity(n),
+        rates: Vec::with_capacity(2 * n),
+    };
+    let stdin = io::stdin();
+    let mut input = stdin.lock();
+    let stdout = io::stdout();
+    let mut output = io::BufWriter::new(stdout.lock());
+    let mut buf = Vec::new();
+    let mut number = 0usize;
+    loop {
+        buf.clear();
+        let read = input
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| format!("cannot read standard input: {e}"))?;
+        if read == 0 {
+            break;
+        }
+        number += 1;
+        let answer = match std::str::from_utf8(&buf) {
+            Err(e) => Err(format!("not UTF-8 text: {e}")),
+            Ok(t) if t.trim().is_empty() => Err("blank line".to_string()),
+            Ok(t) => stream.line(number, t.trim()),
+        };
+        let line = answer.unwrap_or_else(|e| error_line(number, &e));
+        writeln!(output, "{line}")
+            .and_then(|()| output.flush())
+            .map_err(|e| format!("cannot write standard output: {e}"))?;
+    }
+    Ok(())
+}
+
+/// `{"line": number, "error": message}`.
+fn error_line(number: usize, message: &str) -> String {
+    serde_json::to_string(&ErrorLine {
+        line: number,
+        error: message,
+    })
+    .unwrap_or_else(|_| format!("{{\"line\": {number}, \"error\": \"cannot write the error\"}}"))
+}

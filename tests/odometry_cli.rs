@@ -1,0 +1,191 @@
+//! `wmr odometry` as a user runs it: the built program on JSON lines, good and bad, every
+//! output line checked against the library (MODEL section 11).
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use serde_json::{json, Value};
+use wmr::controller::{Branch, Kinematics, Odometry};
+
+/// Runs `wmr <args>` with `input` on standard input: (success, stdout lines, stderr).
+fn wmr(args: &[&str], input: &str) -> (bool, Vec<Value>, String) {
+    let (ok, lines, stderr) = wmr_text(args, input);
+    let values = lines
+        .iter()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON: {l}: {e}")))
+        .collect();
+    (ok, values, stderr)
+}
+
+/// As [`wmr`], with the output lines as text.
+fn wmr_text(args: &[&str], input: &str) -> (bool, Vec<String>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run wmr");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .expect("write stdin");
+    let out = child.wait_with_output().expect("wait for wmr");
+    let stdout = String::from_utf8(out.stdout).expect("stdout is UTF-8");
+    (
+        out.status.success(),
+        stdout.lines().map(str::to_string).collect(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// A sample of a steady turn: psi held by the twist, the exact joint rates, unit 3's
+/// drive reading `slip` rad/s too fast.
+fn sample(k: &Kinematics, twist: [f64; 3], slip: f64) -> (Vec<f64>, Vec<f64>) {
+    let mut psi = vec![0.0; k.n()];
+    k.steady_steering(&twist, Branch::Forward, &mut psi)
+        .unwrap();
+    let mut rates = vec![0.0; k.joints()];
+    k.joint_rates(&psi, &twist, &mut rates).unwrap();
+    rates[4] += slip;
+    (psi, rates)
+}
+
+fn line(dt: f64, psi: &[f64], rates: &[f64]) -> String {
+    json!({"dt": dt, "psi": psi, "rates": rates}).to_string()
+}
+
+#[test]
+fn every_line_is_answered_in_order_and_good_lines_match_the_library() {
+    let vehicle = wmr::backend::vehicle("paper").unwrap();
+    let k = Kinematics::new(&vehicle);
+    let twists = [[0.3, 0.3, 0.0], [0.4, 0.35, 0.05], [0.5, 0.4, 0.1]];
+    let good: Vec<(Vec<f64>, Vec<f64>)> = twists
+        .iter()
+        .enumerate()
+        .map(|(i, t)| sample(&k, *t, if i == 1 { 0.5 } else { 0.0 }))
+        .collect();
+    let (psi, rates) = &good[0];
+    let mut input = vec![
+        line(0.0, &good[0].0, &good[0].1), // 1: the first line's dt is ignored
+        line(0.01, &good[1].0, &good[1].1), // 2
+        String::new(),                     // 3: blank
+        "{\"dt\": 0.01, \"psi\": [".into(), // 4: not JSON
+        line(0.0, psi, rates),             // 5: dt = 0
+        line(-0.01, psi, rates),           // 6: dt < 0
+        "{\"dt\": 1e999, \"psi\": [0, 0, 0, 0], \"rates\": [0, 0, 0, 0, 0, 0, 0, 0]}".into(), // 7
+        line(0.01, &psi[..3], rates),      // 8: three angles; its 0.01 s still passes
+        json!({"psi": psi, "rates": rates}).to_string(), // 9: no dt
+        json!({"dt": 0.01, "psi": psi, "rates": [1, 2, "x", 4, 5, 6, 7, 8]}).to_string(), // 10: also passes
+        "[1, 2, 3]".into(), // 11: not an object
+    ];
+    input.push(line(0.01, &good[2].0, &good[2].1)); // 12: 0.01 s + the 0.01 s of lines 8 and 10
+    let text = input.join("\n") + "\n";
+    let (ok, raw, stderr) = wmr_text(&["odometry", "paper"], &text);
+    assert!(ok, "{stderr}");
+    let out: Vec<Value> = raw
+        .iter()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(out.len(), input.len());
+    for (i, o) in out.iter().enumerate() {
+        assert_eq!(o["line"], json!(i + 1), "{o}");
+    }
+    let errors: Vec<(usize, &str)> = out
+        .iter()
+        .enumerate()
+        .filter_map(|(i, o)| o.get("error").map(|e| (i + 1, e.as_str().unwrap())))
+        .collect();
+    let expect = [
+        (3, "blank line"),
+        (4, "not valid JSON"),
+        (5, "\"dt\" must be a finite number of seconds > 0"),
+        (6, "\"dt\" must be a finite number of seconds > 0"),
+        (7, "not finite"),
+        (8, "\"psi\" has 3 numbers, expected 4"),
+        (9, "missing key \"dt\""),
+        (10, "\"rates\"[2] must be a number"),
+        (11, "expected a JSON object"),
+    ];
+    assert_eq!(errors.len(), expect.len(), "{errors:?}");
+    for ((line, msg), (want_line, want)) in errors.iter().zip(expect) {
+        assert_eq!(*line, want_line);
+        assert!(msg.contains(want), "line {line}: {msg}");
+    }
+    // The library on the good lines, with the 0.01 s of lines 8 and 10 carried into line 12.
+    let mut odo = Odometry::new(&vehicle);
+    let mut expected = Vec::new();
+    for (dt, (psi, rates)) in [0.0, 0.01, 0.03].iter().zip(&good) {
+        expected.push(odo.update(*dt, psi, rates).unwrap().clone());
+    }
+    for (i, e) in [0, 1, 11].into_iter().zip(&expected) {
+        let o = &out[i];
+        // Keys in the contract's order.
+        let at: Vec<usize> = [
+            "line",
+            "t",
+            "twist",
+            "twist_cov",
+            "pose",
+            "residual",
+            "slip",
+        ]
+        .iter()
+        .map(|k| raw[i].find(&format!("\"{k}\":")).unwrap())
+        .collect();
+        assert!(at.windows(2).all(|w| w[0] < w[1]), "{}", raw[i]);
+        assert_eq!(o.as_object().unwrap().len(), 7);
+        assert_eq!(o["t"].as_f64().unwrap(), e.t);
+        assert_eq!(numbers(&o["twist"]), e.twist);
+        assert_eq!(numbers(&o["pose"]), e.pose);
+        assert_eq!(numbers(&o["residual"]), e.residual);
+        let cov: Vec<Vec<f64>> = o["twist_cov"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(numbers)
+            .collect();
+        assert_eq!(cov, e.twist_cov.map(|r| r.to_vec()));
+        assert_eq!(o["slip"], json!(e.slip().collect::<Vec<_>>()));
+    }
+    assert_eq!(out[0]["t"], json!(0.0));
+    assert_eq!(out[0]["pose"], json!([0.0, 0.0, 0.0]));
+    assert_eq!(out[1]["slip"], json!([3]));
+    assert_eq!(out[11]["slip"], json!([]));
+    assert!((out[11]["t"].as_f64().unwrap() - 0.04).abs() < 1e-15);
+}
+
+#[test]
+fn the_options_change_the_fit_and_bad_ones_are_refused() {
+    let vehicle = wmr::backend::vehicle("paper").unwrap();
+    let k = Kinematics::new(&vehicle);
+    let (psi, rates) = sample(&k, [0.3, 0.3, 0.0], 0.5);
+    let input = line(0.0, &psi, &rates) + "\n";
+    let file = format!("{}/vehicles/paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let (ok, robust, _) = wmr(&["odometry", &file], &input);
+    assert!(ok);
+    assert_eq!(robust[0]["slip"], json!([3]));
+    assert!((numbers(&robust[0]["twist"])[0] - 0.3).abs() < 1e-12);
+    let (ok, plain, _) = wmr(&["odometry", "paper", "--no-exclusion"], &input);
+    assert!(ok);
+    assert!((numbers(&plain[0]["twist"])[0] - 0.3).abs() > 1e-4);
+    let (ok, loose, _) = wmr(&["odometry", "paper", "--slip-threshold", "0.1"], &input);
+    assert!(ok);
+    assert_eq!(loose[0]["slip"], json!([]));
+    let (ok, out, stderr) = wmr(&["odometry", "paper", "--slip-threshold=-1"], &input);
+    assert!(!ok && out.is_empty());
+    assert!(stderr.contains("slip threshold"), "{stderr}");
+    let (ok, _, stderr) = wmr(&["odometry", "no_such_vehicle"], &input);
+    assert!(!ok);
+    assert!(stderr.contains("neither a bundled vehicle"), "{stderr}");
+}
