@@ -2,6 +2,8 @@
 //! differences and against the joint-coordinate reference (Q = E P_a), steady steering,
 //! rate limits, and the odometry fit on single samples.
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use std::f64::consts::PI;

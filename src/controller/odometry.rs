@@ -124,7 +124,7 @@ impl fmt::Display for OdometryError {
 impl std::error::Error for OdometryError {}
 
 /// The result of one fit; every buffer is sized once.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Fit {
     /// t_a = [w, v_Cx, v_Cy], B components.
     pub twist: [f64; 3],
@@ -174,6 +174,8 @@ pub struct Fitter {
     a: Vec<[f64; 3]>,
     /// S q_dot_m.
     b: Vec<f64>,
+    /// The fit being made; copied into `fit` when it succeeds.
+    work: Fit,
     fit: Fit,
 }
 
@@ -187,6 +189,7 @@ impl Fitter {
             exclusion: true,
             a: vec![[0.0; 3]; 2 * n],
             b: vec![0.0; 2 * n],
+            work: Fit::new(n),
             fit: Fit::new(n),
         }
     }
@@ -239,15 +242,20 @@ impl Fitter {
                 self.b[2 * i + k] = s[k] * rates[2 * i + k];
             }
         }
-        let mut kept = std::mem::take(&mut self.fit.kept);
-        kept.fill(true);
-        let result = self.fit_kept(&mut kept);
-        self.fit.kept = kept;
+        let mut work = std::mem::take(&mut self.work);
+        let result = self.fit_into(&mut work);
+        if result.is_ok() {
+            std::mem::swap(&mut self.fit, &mut work);
+        }
+        self.work = work;
         result?;
         Ok(&self.fit)
     }
 
-    fn fit_kept(&mut self, kept: &mut [bool]) -> Result<(), FitError> {
+    /// The (slip-robust) fit of the rows in `a`, `b` into `fit`.
+    fn fit_into(&self, fit: &mut Fit) -> Result<(), FitError> {
+        let kept = &mut fit.kept;
+        kept.fill(true);
         let n = kept.len();
         let mut units = n;
         loop {
@@ -255,15 +263,15 @@ impl Fitter {
             // Residuals of every unit; the worst kept one.
             let mut worst: Option<(usize, f64)> = None;
             let mut sum_sq = 0.0;
-            for i in 0..n {
+            for (i, &keep) in kept.iter().enumerate() {
                 let mut norm_sq = 0.0;
                 for k in 0..2 {
                     let j = 2 * i + k;
                     let r = self.b[j] - dot(&self.a[j], &twist);
-                    self.fit.residual[j] = r;
+                    fit.residual[j] = r;
                     norm_sq += r * r;
                 }
-                if kept[i] {
+                if keep {
                     sum_sq += norm_sq;
                     if worst.is_none_or(|(_, w)| norm_sq > w) {
                         worst = Some((i, norm_sq));
@@ -283,15 +291,15 @@ impl Fitter {
             } else {
                 0.0
             };
-            self.fit.twist = twist;
+            fit.twist = twist;
             for r in 0..3 {
                 for c in 0..3 {
-                    self.fit.covariance[r][c] = sigma_sq * inverse[(r, c)];
+                    fit.covariance[r][c] = sigma_sq * inverse[(r, c)];
                 }
             }
             for i in 0..n {
-                let norm = self.fit.residual[2 * i].hypot(self.fit.residual[2 * i + 1]);
-                self.fit.slipping[i] = norm > self.threshold;
+                let norm = fit.residual[2 * i].hypot(fit.residual[2 * i + 1]);
+                fit.slipping[i] = norm > self.threshold;
             }
             return Ok(());
         }
@@ -316,7 +324,7 @@ impl Fitter {
         let largest = pivots.iter().fold(0.0f64, |a, p| a.max(*p));
         let smallest = pivots.iter().fold(f64::INFINITY, |a, p| a.min(*p));
         let ratio = smallest / largest;
-        if !(ratio >= DEGENERATE_RATIO) {
+        if ratio.is_nan() || ratio < DEGENERATE_RATIO {
             return Err(degenerate(ratio));
         }
         let t = chol.solve(&atb);

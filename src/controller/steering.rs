@@ -110,7 +110,8 @@ impl Kinematics {
     }
 
     /// The steering angles psi (n, into `psi`) at which `t_a` gives psi_dot_i = 0 for every
-    /// unit, on the chosen branch, as the formulas give them (not wrapped).
+    /// unit, on the chosen branch, as the formulas give them (not wrapped). On error `psi`
+    /// may be partly written.
     pub fn steady_steering(
         &self,
         t_a: &[f64; 3],
@@ -119,9 +120,9 @@ impl Kinematics {
     ) -> Result<(), SteeringError> {
         check("t_a", t_a, 3)?;
         check_len(psi.len(), self.n())?;
-        for i in 0..self.n() {
+        for (i, p) in psi.iter_mut().enumerate() {
             let pair = self.steady_pair(i, t_a)?.ok_or(SteeringError::ZeroTwist)?;
-            psi[i] = match branch {
+            *p = match branch {
                 Branch::Forward => pair[0],
                 Branch::Reverse => pair[1],
             };
@@ -132,7 +133,7 @@ impl Kinematics {
     /// The steady steering angles nearest to the current ones: for each unit, of the two
     /// solutions the one closest to `current[i]` (modulo 2 pi), written as `current[i]` plus a
     /// change in (-pi, pi], so that a controller never commands a full turn. A zero twist
-    /// keeps the current angles.
+    /// keeps the current angles. On error `psi` may be partly written.
     pub fn steady_steering_nearest(
         &self,
         t_a: &[f64; 3],
@@ -142,8 +143,8 @@ impl Kinematics {
         check("t_a", t_a, 3)?;
         check("current", current, self.n())?;
         check_len(psi.len(), self.n())?;
-        for i in 0..self.n() {
-            psi[i] = match self.steady_pair(i, t_a)? {
+        for (i, p) in psi.iter_mut().enumerate() {
+            *p = match self.steady_pair(i, t_a)? {
                 None => current[i],
                 Some(pair) => {
                     let d0 = wrap(pair[0] - current[i]);
