@@ -149,3 +149,43 @@ fn generated_code_allocates_nothing() {
     });
     assert_eq!(seen, 1, "the counting allocator missed an allocation");
 }
+
+#[test]
+fn the_controller_functions_allocate_nothing_per_call() {
+    use wmr::controller::{Branch, Kinematics, Odometry};
+    for name in wmr_generated::NAMES {
+        let vehicle = wmr::backend::vehicle(name).unwrap();
+        let n = vehicle.n();
+        let k = Kinematics::new(&vehicle);
+        let mut odometry = Odometry::new(&vehicle);
+        let mut rng = StdRng::seed_from_u64(0x0c0_de00 + n as u64);
+        let states: Vec<(Vec<f64>, [f64; 3])> = (0..STATES)
+            .map(|_| {
+                let psi = (0..n).map(|_| rng.gen_range(-PI..PI)).collect();
+                let t = [0; 3].map(|_| rng.gen_range(-1.0..1.0));
+                (psi, t)
+            })
+            .collect();
+        let mut q = vec![[0.0; 3]; 2 * n];
+        let mut rates = vec![0.0; 2 * n];
+        let mut acc = vec![0.0; 2 * n];
+        let mut psi_out = vec![0.0; n];
+        let mut ok = 0usize;
+        let allocations = count(|| {
+            for (psi, t) in &states {
+                k.q_matrix(psi, &mut q).unwrap();
+                k.q_dot_matrix(psi, t, &mut q).unwrap();
+                k.joint_accelerations(psi, t, t, &mut acc).unwrap();
+                k.joint_rates(psi, t, &mut rates).unwrap();
+                black_box(k.rate_scale(psi, t).unwrap());
+                ok += usize::from(k.steady_steering(t, Branch::Forward, &mut psi_out).is_ok());
+                ok += usize::from(k.steady_steering_nearest(t, psi, &mut psi_out).is_ok());
+                rates[0] += 0.5; // one slipping wheel: the exclusion loop runs
+                black_box(odometry.update(0.01, psi, &rates).unwrap());
+            }
+        });
+        println!("{name}: controller calls on {STATES} states, {allocations} allocations");
+        assert!(ok > STATES / 2);
+        assert_eq!(allocations, 0, "{name}: {allocations} allocations");
+    }
+}
