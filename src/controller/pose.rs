@@ -58,11 +58,14 @@ mod tests {
 
     #[test]
     fn the_series_meets_the_closed_form() {
-        let t = [1.0, 0.3, -0.2];
-        let below = se2_exp(&t, SERIES_ANGLE * (1.0 - 1e-12));
-        let above = se2_exp(&t, SERIES_ANGLE * (1.0 + 1e-12));
-        for k in 0..3 {
-            assert!((below[k] - above[k]).abs() < 1e-15);
+        // Unit speeds along both axes, phi = w dt up to the series' limit.
+        for phi in [1e-6, 1e-3, 5e-3, 0.999 * SERIES_ANGLE] {
+            let [dx, dy, _] = se2_exp(&[phi, 1.0, 0.0], 1.0);
+            let a = phi.sin() / phi;
+            let b = 2.0 * (phi / 2.0).sin().powi(2) / phi; // (1 - cos phi) / phi without cancellation
+            assert!((dx - a).abs() < 4e-16 && (dy - b).abs() < 4e-16, "{phi}");
+            let [dx, dy, _] = se2_exp(&[phi, 0.0, 1.0], 1.0);
+            assert!((dx + b).abs() < 4e-16 && (dy - a).abs() < 4e-16, "{phi}");
         }
         assert_eq!(se2_exp(&[0.0, 0.3, -0.2], 2.0), [0.6, -0.4, 0.0]);
     }
