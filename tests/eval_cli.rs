@@ -7,7 +7,7 @@ use std::io::Write;
 use std::process::{Command, Stdio};
 
 use common::*;
-use nalgebra::{Dim, Matrix, RawStorage};
+use nalgebra::{DMatrix, Dim, Matrix, RawStorage};
 use serde_json::Value;
 use wmr::reference::{Reference, COND_LIMIT};
 use wmr_model::{Evaluation, Model};
@@ -104,8 +104,8 @@ fn check_good(line: &Value, e: &Evaluation, cond: f64) -> f64 {
     );
     assert_eq!(
         line.as_object().unwrap().len(),
-        12,
-        "exactly the 12 keys of docs/model.md §9"
+        13,
+        "exactly the 12 keys of docs/model.md §9 and \"line\""
     );
     worst.max(d)
 }
@@ -116,8 +116,6 @@ enum Want {
     Good(Vec<f64>, [f64; 3]),
     /// An error whose message contains every one of these words.
     Error(&'static [&'static str]),
-    /// Nothing (a blank line).
-    Nothing,
 }
 
 /// The test input for a vehicle of 4 units: good lines, every kind of bad line, a good line last.
@@ -147,7 +145,7 @@ fn paper_input(refm: &Reference) -> Vec<(String, Want)> {
         line(&[0.1, 0.2, 0.3, 0.4], &[1.0, 2.0]),
         Want::Error(&["\"rates\"", "2 numbers", "expected 3"]),
     ));
-    v.push((String::new(), Want::Nothing));
+    v.push((String::new(), Want::Error(&["blank line"])));
     v.push((
         r#"{"psi": [0.1, 1e999, 0.3, 0.4], "rates": [1, 2, 3]}"#.into(),
         Want::Error(&["not finite"]),
@@ -176,7 +174,7 @@ fn paper_input(refm: &Reference) -> Vec<(String, Want)> {
         r#"{"psi": [0.1, 0.2, 0.3, "x"], "rates": [1, 2, 3]}"#.into(),
         Want::Error(&["\"psi\"[3]", "number"]),
     ));
-    v.push(("   ".into(), Want::Nothing));
+    v.push(("   ".into(), Want::Error(&["blank line"])));
     let (psi, rates) = &good[3];
     v.push((line(psi, rates), Want::Good(psi.clone(), *rates)));
     v
@@ -193,19 +191,19 @@ fn check_stream(vehicle: &str, backend: &[&str], model: &dyn Model, refm: &Refer
     let expected: Vec<(usize, &Want)> = input
         .iter()
         .enumerate()
-        .filter(|(_, (_, w))| !matches!(w, Want::Nothing))
         .map(|(k, (_, w))| (k + 1, w))
         .collect();
     assert_eq!(
         lines.len(),
         expected.len(),
-        "one output line per non-blank input line:\n{}",
+        "one output line per input line, blank lines included:\n{}",
         lines.join("\n")
     );
     let (mut good, mut bad, mut worst) = (0, 0, 0.0f64);
     for (out, (number, want)) in lines.iter().zip(&expected) {
         let v: Value =
             serde_json::from_str(out).unwrap_or_else(|e| panic!("output is not JSON ({e}): {out}"));
+        assert_eq!(v["line"].as_u64(), Some(*number as u64), "{out}");
         match want {
             Want::Good(psi, rates) => {
                 assert!(
@@ -223,8 +221,8 @@ fn check_stream(vehicle: &str, backend: &[&str], model: &dyn Model, refm: &Refer
                     .unwrap_or_else(|| panic!("line {number}: no error: {out}"));
                 assert_eq!(
                     v.as_object().unwrap().len(),
-                    1,
-                    "an error line holds only the error"
+                    2,
+                    "an error line holds only the line and the error"
                 );
                 assert!(
                     msg.starts_with(&format!("line {number}: ")),
@@ -239,7 +237,6 @@ fn check_stream(vehicle: &str, backend: &[&str], model: &dyn Model, refm: &Refer
                 println!("  {msg}");
                 bad += 1;
             }
-            Want::Nothing => unreachable!(),
         }
     }
     println!(
@@ -273,4 +270,83 @@ fn eval_of_an_unknown_vehicle_fails_with_a_message() {
     println!("wmr eval no_such_vehicle: {}", stderr.trim());
     assert!(!ok && lines.is_empty());
     assert!(stderr.contains("no_such_vehicle"), "{stderr}");
+}
+
+#[test]
+fn platform_coordinates_answer_every_state_on_both_backends() {
+    // Random states, the crab configuration (J_b singular for the paper's set) and the
+    // singular state of the joint test: in platform coordinates every one is answered.
+    let refm = Reference::new(&wmr::backend::vehicle("paper").unwrap());
+    let mut rng = rng("eval-platform", 31);
+    let mut states: Vec<(Vec<f64>, [f64; 3])> =
+        (0..20).map(|_| random_state(&mut rng, 4)).collect();
+    states.push((vec![std::f64::consts::FRAC_PI_2; 4], [0.0, 0.0, 0.3]));
+    states.push((
+        vec![0.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0],
+        [1.0, -0.5, 0.3],
+    ));
+    let text: String = states
+        .iter()
+        .map(|(psi, r)| format!("{}\n", serde_json::json!({"psi": psi, "rates": r})))
+        .collect();
+    for backend in ["generated", "reference"] {
+        let (ok, lines, stderr) = wmr(
+            &[
+                "eval",
+                "paper",
+                "--coordinates",
+                "platform",
+                "--backend",
+                backend,
+            ],
+            &text,
+        );
+        assert!(ok, "{stderr}");
+        assert_eq!(lines.len(), states.len());
+        for (k, (out, (psi, twist))) in lines.iter().zip(&states).enumerate() {
+            let v: Value = serde_json::from_str(out).unwrap();
+            assert_eq!(v["line"].as_u64(), Some(k as u64 + 1));
+            assert!(v.get("error").is_none(), "{out}");
+            assert_eq!(
+                v.as_object().unwrap().len(),
+                7,
+                "line, Q, T, T_dot, I, C, C_rates"
+            );
+            let s = refm.platform_state(psi, twist).unwrap();
+            let flat = |key: &str| -> Vec<f64> {
+                v[key]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .flat_map(|r| match r.as_array() {
+                        Some(row) => row.iter().map(|x| x.as_f64().unwrap()).collect(),
+                        None => vec![r.as_f64().unwrap()],
+                    })
+                    .collect()
+            };
+            let row_major = |m: &DMatrix<f64>| -> Vec<f64> {
+                (0..m.nrows())
+                    .flat_map(|r| (0..m.ncols()).map(move |c| m[(r, c)]))
+                    .collect()
+            };
+            let inertia = DMatrix::from_column_slice(3, 3, s.inertia.as_slice());
+            for (key, want) in [
+                ("Q", row_major(&s.q)),
+                ("T_dot", row_major(&s.t_dot)),
+                ("I", row_major(&inertia)),
+                ("C_rates", s.c_rates.iter().copied().collect()),
+            ] {
+                let got = flat(key);
+                let scale = want.iter().fold(1e-300f64, |a, x| a.max(x.abs()));
+                let d = got
+                    .iter()
+                    .zip(&want)
+                    .fold(0.0f64, |a, (g, w)| a.max((g - w).abs()));
+                assert!(
+                    got.len() == want.len() && d <= 1e-10 * scale,
+                    "{key}: {d:e}"
+                );
+            }
+        }
+    }
 }

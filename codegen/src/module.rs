@@ -420,6 +420,33 @@ fn model_impl(units: usize) -> TokenStream {
                 out.c_rates = p.c_rates.column(0).into_owned();
                 Ok(())
             }
+
+            fn platform_evaluate(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformEvaluation) -> Result<(), ModelError> {
+                let psi = angles(&self.layout, psi, twist)?;
+                if !out.fits(UNITS) {
+                    return Err(ModelError::Length { what: "platform evaluation buffer (units)", expected: UNITS, got: out.units() });
+                }
+                let e = platform::evaluate_all(&psi, twist);
+                out.q.copy_from(&e.q);
+                out.t.copy_from(&e.t);
+                out.t_dot.copy_from(&e.t_dot);
+                out.inertia = e.inertia;
+                out.c = e.c;
+                out.c_rates = e.c_rates.column(0).into_owned();
+                Ok(())
+            }
+
+            fn platform_dynamics(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformTerms) -> Result<(), ModelError> {
+                let psi = angles(&self.layout, psi, twist)?;
+                if !out.fits(UNITS) {
+                    return Err(ModelError::Length { what: "platform dynamics buffer (units)", expected: UNITS, got: out.units() });
+                }
+                let d = platform::dynamics(&psi, twist);
+                out.q.copy_from(&d.q);
+                out.inertia = d.inertia;
+                out.c_rates = d.c_rates.column(0).into_owned();
+                Ok(())
+            }
         }
     }
 }
@@ -476,6 +503,20 @@ fn platform_specs(p: &PlatformDerivation) -> Vec<Spec> {
                 ("c_rates", "C_P t_a (28).", p.c_rates.clone()),
             ],
             ret: Ret::Struct("DynamicsTerms", "Q, I_P and C_P t_a at one state (docs/model.md §10)."),
+        },
+        Spec {
+            name: "evaluate_all",
+            doc: "Every platform-coordinate matrix at one state (docs/model.md §10), sharing every temporary.",
+            rates: true,
+            outputs: vec![
+                ("q", "Q (docs/model.md §10).", p.q.clone()),
+                ("t", "T_P (docs/model.md §10).", p.t.clone()),
+                ("t_dot", "T_P_dot (docs/model.md §10).", p.t_dot.clone()),
+                ("inertia", "I_P (28).", p.inertia.clone()),
+                ("c", "C_P (28).", p.c.clone()),
+                ("c_rates", "C_P t_a (28).", p.c_rates.clone()),
+            ],
+            ret: Ret::Struct("Evaluation", "Every platform-coordinate matrix at one state (docs/model.md §10)."),
         },
     ]
 }

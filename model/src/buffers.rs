@@ -139,3 +139,81 @@ impl PathTerms {
         self.g.shape() == (2 * units - 2, 3)
     }
 }
+
+/// Every platform-coordinate matrix at one state (docs/model.md §10), as `wmr eval
+/// --coordinates platform` reports them; the rates are t_a = [w, v_Cx, v_Cy].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlatformEvaluation {
+    /// Q (2n x 3): all joint rates in canonical order, q_dot = Q t_a.
+    pub q: DMatrix<f64>,
+    /// T_P (6p x 3): the stacked body twists t = T_P t_a.
+    pub t: DMatrix<f64>,
+    /// T_P_dot (6p x 3).
+    pub t_dot: DMatrix<f64>,
+    /// I_P = T_P^T M T_P (28).
+    pub inertia: Matrix3<f64>,
+    /// C_P = -T_P^T (M T_P_dot + W M T_P) (28).
+    pub c: Matrix3<f64>,
+    /// C_P t_a.
+    pub c_rates: Vector3<f64>,
+}
+
+impl PlatformEvaluation {
+    /// Zeroed buffers for a vehicle of n wheel units.
+    pub fn new(units: usize) -> Self {
+        let p = 2 * units + 1;
+        PlatformEvaluation {
+            q: DMatrix::zeros(2 * units, 3),
+            t: DMatrix::zeros(6 * p, 3),
+            t_dot: DMatrix::zeros(6 * p, 3),
+            inertia: Matrix3::zeros(),
+            c: Matrix3::zeros(),
+            c_rates: Vector3::zeros(),
+        }
+    }
+
+    /// The number of wheel units these buffers are sized for.
+    pub fn units(&self) -> usize {
+        self.q.nrows() / 2
+    }
+
+    /// True when every buffer has the shape a vehicle of n units needs.
+    pub fn fits(&self, units: usize) -> bool {
+        let p = 2 * units + 1;
+        self.q.shape() == (2 * units, 3)
+            && self.t.shape() == (6 * p, 3)
+            && self.t_dot.shape() == (6 * p, 3)
+    }
+}
+
+/// What one forward-dynamics step in platform coordinates needs (docs/model.md §10).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlatformTerms {
+    /// Q (2n x 3): all joint rates in canonical order, q_dot = Q t_a.
+    pub q: DMatrix<f64>,
+    /// I_P (28), symmetric positive definite.
+    pub inertia: Matrix3<f64>,
+    /// C_P t_a (28).
+    pub c_rates: Vector3<f64>,
+}
+
+impl PlatformTerms {
+    /// Zeroed buffers for a vehicle of n wheel units.
+    pub fn new(units: usize) -> Self {
+        PlatformTerms {
+            q: DMatrix::zeros(2 * units, 3),
+            inertia: Matrix3::zeros(),
+            c_rates: Vector3::zeros(),
+        }
+    }
+
+    /// The number of wheel units these buffers are sized for.
+    pub fn units(&self) -> usize {
+        self.q.nrows() / 2
+    }
+
+    /// True when the buffers have the shape a vehicle of n units needs.
+    pub fn fits(&self, units: usize) -> bool {
+        self.q.shape() == (2 * units, 3)
+    }
+}

@@ -12,12 +12,14 @@
 mod buffers;
 mod error;
 mod layout;
+mod solve;
 mod trig;
 
-pub use buffers::{DynamicsTerms, Evaluation, PathTerms};
+pub use buffers::{DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation, PlatformTerms};
 pub use error::{ModelError, Singular, SINGULAR_RATIO};
 pub use layout::{Joint, JointKind, Layout, RateSource};
 pub use nalgebra;
+pub use solve::ldlt_solve3;
 
 /// A kinematic and dynamic model of one vehicle (eq. 10-32), evaluated at a state.
 ///
@@ -53,6 +55,24 @@ pub trait Model {
         psi: &[f64],
         rates: &[f64; 3],
         out: &mut PathTerms,
+    ) -> Result<(), ModelError>;
+
+    /// Every platform-coordinate matrix at a state (docs/model.md §10): Q, T_P, T_P_dot,
+    /// I_P, C_P, C_P t_a, with `twist` = t_a = [w, v_Cx, v_Cy]. Fails only on bad input.
+    fn platform_evaluate(
+        &self,
+        psi: &[f64],
+        twist: &[f64; 3],
+        out: &mut PlatformEvaluation,
+    ) -> Result<(), ModelError>;
+
+    /// What a forward-dynamics step in platform coordinates needs (docs/model.md §10): Q,
+    /// I_P and C_P t_a. Fails only on bad input.
+    fn platform_dynamics(
+        &self,
+        psi: &[f64],
+        twist: &[f64; 3],
+        out: &mut PlatformTerms,
     ) -> Result<(), ModelError>;
 }
 

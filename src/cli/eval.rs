@@ -3,14 +3,17 @@
 //! Each input line `{"psi": [n numbers], "rates": [3 numbers]}` gives one output
 //! line with J_a, J_b, G, H, Tp, Tp_dot, T, T_dot, I, C (arrays of rows),
 //! `C_rates` and `cond_Jb`, or `{"error": "..."}` when the line cannot be
-//! evaluated; the stream goes on either way. Blank lines are skipped.
+//! evaluated; the stream goes on either way. With `--coordinates platform` the rates
+//! are t_a = [w, v_Cx, v_Cy] and the output holds Q, T, T_dot, I, C, C_rates of
+//! docs/model.md §10. Every output line carries `"line"`, the 1-based input line; a
+//! blank line is answered with an error.
 
 use std::io::{self, BufRead, Write};
 
 use nalgebra::{DMatrix, Dim, Matrix, RawStorage};
 use serde::Serialize;
 use serde_json::Value;
-use wmr_model::{Evaluation, Model, ModelError};
+use wmr_model::{Evaluation, Model, ModelError, PlatformEvaluation};
 
 use wmr::backend::{load, Backend};
 use wmr::reference::kinematics::condition_number;
@@ -24,11 +27,43 @@ pub struct Args {
     /// Which implementation evaluates the model.
     #[arg(long, value_enum, default_value_t = Backend::Generated)]
     pub backend: Backend,
+    /// The generalized speeds: the independent joint rates (docs/model.md §3) or the
+    /// platform twist t_a (docs/model.md §10).
+    #[arg(long, value_enum, default_value_t = Coordinates::Joints)]
+    pub coordinates: Coordinates,
+}
+
+/// The generalized speeds of `wmr eval` (docs/model.md §3, §10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Coordinates {
+    /// theta_dot_a, the vehicle file's independent joint rates.
+    Joints,
+    /// t_a = [w, v_Cx, v_Cy], the platform twist in B components.
+    Platform,
+}
+
+/// One output line in platform coordinates (docs/model.md §10).
+#[derive(Serialize)]
+struct PlatformOutput {
+    line: usize,
+    #[serde(rename = "Q")]
+    q: Vec<Vec<f64>>,
+    #[serde(rename = "T")]
+    t: Vec<Vec<f64>>,
+    #[serde(rename = "T_dot")]
+    t_dot: Vec<Vec<f64>>,
+    #[serde(rename = "I")]
+    inertia: Vec<Vec<f64>>,
+    #[serde(rename = "C")]
+    c: Vec<Vec<f64>>,
+    #[serde(rename = "C_rates")]
+    c_rates: Vec<f64>,
 }
 
 /// One output line (docs/model.md §9), keys in the contract's order.
 #[derive(Serialize)]
 struct Output {
+    line: usize,
     #[serde(rename = "Ja")]
     j_a: Vec<Vec<f64>>,
     #[serde(rename = "Jb")]
@@ -58,6 +93,7 @@ struct Output {
 /// An error line.
 #[derive(Serialize)]
 struct ErrorLine {
+    line: usize,
     error: String,
 }
 
@@ -117,34 +153,80 @@ pub fn parse_error(e: &serde_json::Error, line: &str) -> String {
     format!("not valid JSON: {msg}")
 }
 
-/// The output of one input line: the evaluation, or why there is none.
-fn evaluate_line(model: &dyn Model, line: &str, out: &mut Evaluation) -> Result<Output, String> {
+/// The steering angles and rates of one input line; `rates_are` says what the rates mean.
+fn parse_state(line: &str, units: usize, rates_are: &str) -> Result<(Vec<f64>, [f64; 3]), String> {
     let value: Value = serde_json::from_str(line).map_err(|e| parse_error(&e, line))?;
     let obj = value.as_object().ok_or_else(|| {
         format!(
             "expected a JSON object {{\"psi\": [n numbers], \"rates\": [3 numbers]}}, got {value}"
         )
     })?;
-    let n = model.layout().units();
     let psi = numbers(
         obj,
         "psi",
-        n,
+        units,
         "one steering angle per wheel unit, in unit order",
     )?;
+    let rates = numbers(obj, "rates", 3, rates_are)?;
+    Ok((psi, [rates[0], rates[1], rates[2]]))
+}
+
+/// The output of one input line in platform coordinates, or why there is none.
+fn evaluate_platform_line(
+    model: &dyn Model,
+    number: usize,
+    line: &str,
+    out: &mut PlatformEvaluation,
+) -> Result<PlatformOutput, String> {
+    let (psi, twist) = parse_state(line, model.layout().units(), "t_a = [w, v_Cx, v_Cy]")?;
+    model
+        .platform_evaluate(&psi, &twist, out)
+        .map_err(|e| match e {
+            ModelError::NonFinite { what, .. } if what != "psi" && what != "rates" => {
+                format!("the evaluation overflowed ({e}): the rates are too large")
+            }
+            other => other.to_string(),
+        })?;
+    let finite = out
+        .q
+        .iter()
+        .chain(out.t.iter())
+        .chain(out.t_dot.iter())
+        .chain(out.inertia.iter())
+        .chain(out.c.iter())
+        .chain(out.c_rates.iter())
+        .all(|x| x.is_finite());
+    if !finite {
+        return Err(
+            "the evaluation overflowed (non-finite results): the rates are too large".into(),
+        );
+    }
+    Ok(PlatformOutput {
+        line: number,
+        q: rows(&out.q),
+        t: rows(&out.t),
+        t_dot: rows(&out.t_dot),
+        inertia: rows(&out.inertia),
+        c: rows(&out.c),
+        c_rates: out.c_rates.iter().copied().collect(),
+    })
+}
+
+/// The output of one input line: the evaluation, or why there is none.
+fn evaluate_line(
+    model: &dyn Model,
+    number: usize,
+    line: &str,
+    out: &mut Evaluation,
+) -> Result<Output, String> {
     let independent: Vec<String> = model
         .layout()
         .independent()
         .iter()
         .map(|j| j.to_string())
         .collect();
-    let rates = numbers(
-        obj,
-        "rates",
-        3,
-        &format!("theta_dot_a = [{}]", independent.join(", ")),
-    )?;
-    let rates = [rates[0], rates[1], rates[2]];
+    let rates_are = format!("theta_dot_a = [{}]", independent.join(", "));
+    let (psi, rates) = parse_state(line, model.layout().units(), &rates_are)?;
     model.evaluate(&psi, &rates, out).map_err(|e| match e {
         ModelError::Singular(_) | ModelError::IllConditioned { .. } => {
             format!("singular or ill-conditioned state: {e}")
@@ -184,6 +266,7 @@ fn evaluate_line(model: &dyn Model, line: &str, out: &mut Evaluation) -> Result<
         );
     }
     Ok(Output {
+        line: number,
         j_a: rows(&out.j_a),
         j_b: rows(&out.j_b),
         g: rows(&out.g),
@@ -203,6 +286,7 @@ fn evaluate_line(model: &dyn Model, line: &str, out: &mut Evaluation) -> Result<
 pub fn run(args: Args) -> Result<(), String> {
     let model = load(&args.vehicle, args.backend).map_err(|e| e.to_string())?;
     let mut out = Evaluation::new(model.layout().units());
+    let mut platform = PlatformEvaluation::new(model.layout().units());
     let stdin = io::stdin();
     let mut input = stdin.lock();
     let stdout = io::stdout();
@@ -229,10 +313,19 @@ pub fn run(args: Args) -> Result<(), String> {
             }
         };
         if text.is_empty() {
+            write_line(&mut output, &error_line(number, "blank line"))?;
             continue;
         }
-        let line = match evaluate_line(model.as_ref(), text, &mut out) {
-            Ok(o) => serde_json::to_string(&o).map_err(|e| format!("cannot write JSON: {e}"))?,
+        let json = match args.coordinates {
+            Coordinates::Joints => evaluate_line(model.as_ref(), number, text, &mut out)
+                .map(|o| serde_json::to_string(&o)),
+            Coordinates::Platform => {
+                evaluate_platform_line(model.as_ref(), number, text, &mut platform)
+                    .map(|o| serde_json::to_string(&o))
+            }
+        };
+        let line = match json {
+            Ok(o) => o.map_err(|e| format!("cannot write JSON: {e}"))?,
             Err(e) => error_line(number, &e),
         };
         write_line(&mut output, &line)?;
@@ -240,9 +333,10 @@ pub fn run(args: Args) -> Result<(), String> {
     Ok(())
 }
 
-/// `{"error": "line <number>: <message>"}`.
+/// `{"line": <number>, "error": "line <number>: <message>"}`.
 fn error_line(number: usize, message: &str) -> String {
     serde_json::to_string(&ErrorLine {
+        line: number,
         error: format!("line {number}: {message}"),
     })
     .unwrap_or_else(|_| "{\"error\": \"cannot write the error\"}".into())

@@ -22,7 +22,10 @@ pub mod twists;
 use nalgebra::DMatrix;
 use wmr_derive::Vehicle;
 use wmr_model::__private::check_state;
-use wmr_model::{DynamicsTerms, Evaluation, Layout, Model, ModelError, PathTerms};
+use wmr_model::{
+    DynamicsTerms, Evaluation, Layout, Model, ModelError, PathTerms, PlatformEvaluation,
+    PlatformTerms,
+};
 
 pub use rates::Split;
 pub use state::State;
@@ -173,6 +176,35 @@ impl Model for Reference {
         out.g = s.g;
         out.tp = s.tp;
         out.tp_dot = s.tp_dot;
+        out.inertia = s.inertia;
+        out.c_rates = s.c_rates;
+        Ok(())
+    }
+
+    fn platform_evaluate(
+        &self,
+        psi: &[f64],
+        twist: &[f64; 3],
+        out: &mut PlatformEvaluation,
+    ) -> Result<(), ModelError> {
+        let s = self.platform_state(psi, twist)?;
+        out.q = s.q;
+        out.t = s.t;
+        out.t_dot = s.t_dot;
+        out.inertia = s.inertia;
+        out.c = s.c;
+        out.c_rates = s.c_rates;
+        Ok(())
+    }
+
+    fn platform_dynamics(
+        &self,
+        psi: &[f64],
+        twist: &[f64; 3],
+        out: &mut PlatformTerms,
+    ) -> Result<(), ModelError> {
+        let s = self.platform_state(psi, twist)?;
+        out.q = s.q;
         out.inertia = s.inertia;
         out.c_rates = s.c_rates;
         Ok(())
