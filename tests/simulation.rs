@@ -382,8 +382,10 @@ fn a_singular_stretch_stops_the_run_and_keeps_the_samples() {
         5.0 * c * tt,
         -2.0 * c,
     ]);
+    // In joint coordinates; `auto` would run it in platform coordinates (tests/platform_simulation.rs).
     let opts = Options {
         stability_interval: 0.0,
+        coordinates: wmr::sim::coordinates::CoordinateChoice::Joints,
         ..Options::default()
     };
     let v = vehicle("paper");

@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use wmr::backend::{self, Backend};
 use wmr::reference::Reference;
+use wmr::sim::coordinates::CoordinateChoice;
 use wmr::sim::integrate::Integrator;
 use wmr::sim::{output, plot, simulate, Manoeuvre, Options};
 
@@ -45,6 +46,10 @@ pub struct Args {
     /// Step of the fixed-step integrator (rk4).
     #[arg(long, value_name = "SECONDS", default_value_t = Options::default().step)]
     pub step: f64,
+    /// The generalized speeds: joint rates, platform twist, or auto (joint coordinates where
+    /// J_b stays well conditioned along the path; docs/model.md §10).
+    #[arg(long, value_enum, default_value_t = Options::default().coordinates)]
+    pub coordinates: CoordinateChoice,
     /// Write the CSV and JSON only, no plots.
     #[arg(long)]
     pub no_plots: bool,
@@ -122,6 +127,7 @@ pub fn run(args: Args) -> Result<(), String> {
         kd: args.kd,
         integrator: args.integrator,
         step: args.step,
+        coordinates: args.coordinates,
         ..Options::default()
     };
     let out = args.out.clone().unwrap_or_else(|| {

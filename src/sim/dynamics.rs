@@ -1,22 +1,24 @@
 //! Inverse dynamics (16, 32) and forward dynamics (33), open and closed loop.
 
-use nalgebra::{Matrix3, Vector3};
-use wmr_model::{DynamicsTerms, Layout, Model, PathTerms};
+use nalgebra::{DMatrix, Matrix3, Vector3};
+use wmr_model::{ldlt_solve3, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms};
 
+use super::coordinates::Coordinates;
 use super::integrate::System;
 use super::kinematics::{pose_rates, solve_tp};
 use super::manoeuvre::Manoeuvre;
 use super::state::StateLayout;
 use super::SimError;
 
-/// One point of the inverse-kinematics path: rates (15), accelerations (16), torques (32).
+/// One point of the inverse-kinematics path: speeds (15), their rates (16) and the
+/// generalized forces (32); in platform coordinates t_a, t_a_dot and tau_P.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathPoint {
-    /// theta_dot_a (15).
+    /// theta_dot_a (15), or t_a.
     pub rates: [f64; 3],
-    /// theta_ddot_a (16).
+    /// theta_ddot_a (16), or t_a_dot.
     pub accelerations: [f64; 3],
-    /// tau (32).
+    /// tau (32), or tau_P.
     pub tau: [f64; 3],
 }
 
@@ -30,32 +32,75 @@ fn per_joint(layout: &Layout, damping: &[f64]) -> Vec<f64> {
     damping.to_vec()
 }
 
+/// -Q^T D Q t_a (docs/model.md §10): the dissipation in platform coordinates, with
+/// `joint_rates` = Q t_a.
+fn platform_dissipation(q: &DMatrix<f64>, damping: &[f64], joint_rates: &[f64]) -> Vector3<f64> {
+    let mut out = Vector3::zeros();
+    for (c, (d, v)) in damping.iter().zip(joint_rates).enumerate() {
+        for k in 0..3 {
+            out[k] -= q[(c, k)] * d * v;
+        }
+    }
+    out
+}
+
+/// Q t_a: all joint rates (canonical order) in platform coordinates (docs/model.md §10).
+fn platform_joint_rates(q: &DMatrix<f64>, twist: &[f64; 3], out: &mut [f64]) {
+    for (c, o) in out.iter_mut().enumerate() {
+        *o = q[(c, 0)] * twist[0] + q[(c, 1)] * twist[1] + q[(c, 2)] * twist[2];
+    }
+}
+
 /// Inverse kinematics of rates and accelerations (15, 16) and inverse dynamics (32)
-/// at a state, with buffers sized once.
+/// at a state, with buffers sized once; in platform coordinates the speeds are t_a
+/// itself and tau is the platform generalized force (docs/model.md §10).
 pub struct InverseDynamics<'a> {
     model: &'a dyn Model,
+    coordinates: Coordinates,
     damping: Vec<f64>,
     terms: DynamicsTerms,
     path: PathTerms,
+    platform: PlatformTerms,
     joint_rates: Vec<f64>,
 }
 
 impl<'a> InverseDynamics<'a> {
-    /// Inverse dynamics on a model with per-joint viscous damping (canonical order, docs/model.md §5).
+    /// Inverse dynamics in joint coordinates with per-joint viscous damping (canonical order).
     pub fn new(model: &'a dyn Model, damping: &[f64]) -> Self {
+        Self::in_coordinates(Coordinates::Joints, model, damping)
+    }
+
+    /// Inverse dynamics in the given coordinates.
+    pub fn in_coordinates(coordinates: Coordinates, model: &'a dyn Model, damping: &[f64]) -> Self {
         let layout = model.layout();
         InverseDynamics {
             model,
+            coordinates,
             damping: per_joint(layout, damping),
             terms: DynamicsTerms::new(layout.units()),
             path: PathTerms::new(layout.units()),
+            platform: PlatformTerms::new(layout.units()),
             joint_rates: vec![0.0; layout.joints()],
         }
     }
 
-    /// theta_dot_a = Tp^-1 t_a (15), theta_ddot_a = Tp^-1 (t_a_dot - Tp_dot theta_dot_a) (16),
-    /// tau = I theta_ddot_a - C theta_dot_a - delta (32) at steering angles psi.
+    /// The speeds, their rates and the generalized forces at a path point with steering psi:
+    /// in joint coordinates theta_dot_a = Tp^-1 t_a (15), theta_ddot_a = Tp^-1 (t_a_dot -
+    /// Tp_dot theta_dot_a) (16), tau = I theta_ddot_a - C theta_dot_a - delta (32); in
+    /// platform coordinates tau_P = I_P t_a_dot - C_P t_a + Q^T D Q t_a.
     pub fn solve(
+        &mut self,
+        twist: &[f64; 3],
+        twist_dot: &[f64; 3],
+        psi: &[f64],
+    ) -> Result<PathPoint, SimError> {
+        match self.coordinates {
+            Coordinates::Joints => self.solve_joints(twist, twist_dot, psi),
+            Coordinates::Platform => self.solve_platform(twist, twist_dot, psi),
+        }
+    }
+
+    fn solve_joints(
         &mut self,
         twist: &[f64; 3],
         twist_dot: &[f64; 3],
@@ -78,12 +123,40 @@ impl<'a> InverseDynamics<'a> {
         })
     }
 
-    /// All joint rates E theta_dot_a of the last [`solve`](Self::solve), canonical order.
+    fn solve_platform(
+        &mut self,
+        twist: &[f64; 3],
+        twist_dot: &[f64; 3],
+        psi: &[f64],
+    ) -> Result<PathPoint, SimError> {
+        self.model
+            .platform_dynamics(psi, twist, &mut self.platform)?;
+        let p = &self.platform;
+        platform_joint_rates(&p.q, twist, &mut self.joint_rates);
+        let delta = platform_dissipation(&p.q, &self.damping, &self.joint_rates);
+        let tau = p.inertia * Vector3::from(*twist_dot) - p.c_rates - delta;
+        Ok(PathPoint {
+            rates: *twist,
+            accelerations: *twist_dot,
+            tau: [tau[0], tau[1], tau[2]],
+        })
+    }
+
+    /// B of the last [`solve`](Self::solve), 3 x 2n: `B x = tau` for the joint torques x
+    /// (canonical order): E^T from G (37) in joint coordinates, Q^T in platform coordinates.
+    pub fn b_matrix(&self) -> DMatrix<f64> {
+        match self.coordinates {
+            Coordinates::Joints => self.model.layout().e_matrix(&self.path.g).transpose(),
+            Coordinates::Platform => self.platform.q.transpose(),
+        }
+    }
+
+    /// All joint rates of the last [`solve`](Self::solve), canonical order.
     pub fn joint_rates(&self) -> &[f64] {
         &self.joint_rates
     }
 
-    /// G, Tp, Tp_dot, I and C theta_dot_a (11, 13, 14, 28) of the last [`solve`](Self::solve).
+    /// G, Tp, Tp_dot, I and C theta_dot_a (11, 13, 14, 28) of the last joint-coordinate solve.
     pub fn terms(&self) -> &PathTerms {
         &self.path
     }
@@ -92,62 +165,107 @@ impl<'a> InverseDynamics<'a> {
     pub fn layout(&self) -> &Layout {
         self.model.layout()
     }
+
+    /// The coordinates in use.
+    pub fn coordinates(&self) -> Coordinates {
+        self.coordinates
+    }
 }
 
-/// Forward dynamics at a state (33): theta_ddot_a = I^-1 (C theta_dot_a + tau + delta).
+/// Forward dynamics at a state (33): theta_ddot_a = I^-1 (C theta_dot_a + tau + delta), or in
+/// platform coordinates t_a_dot = I_P^-1 (C_P t_a + tau_P + delta_P) (docs/model.md §10).
 pub struct ForwardStep<'a> {
     model: &'a dyn Model,
+    coordinates: Coordinates,
     damping: Vec<f64>,
     terms: DynamicsTerms,
+    platform: PlatformTerms,
     joint_rates: Vec<f64>,
 }
 
 impl<'a> ForwardStep<'a> {
-    /// Forward dynamics on a model with per-joint viscous damping (canonical order).
+    /// Forward dynamics in joint coordinates with per-joint viscous damping (canonical order).
     pub fn new(model: &'a dyn Model, damping: &[f64]) -> Self {
+        Self::in_coordinates(Coordinates::Joints, model, damping)
+    }
+
+    /// Forward dynamics in the given coordinates.
+    pub fn in_coordinates(coordinates: Coordinates, model: &'a dyn Model, damping: &[f64]) -> Self {
         let layout = model.layout();
         ForwardStep {
             model,
+            coordinates,
             damping: per_joint(layout, damping),
             terms: DynamicsTerms::new(layout.units()),
+            platform: PlatformTerms::new(layout.units()),
             joint_rates: vec![0.0; layout.joints()],
         }
     }
 
-    /// Evaluates the model at (psi, theta_dot_a): G, Tp, I, C theta_dot_a (11, 13, 28) and E theta_dot_a.
-    pub fn evaluate(&mut self, psi: &[f64], rates: &[f64; 3]) -> Result<(), SimError> {
-        self.model.dynamics(psi, rates, &mut self.terms)?;
-        self.model
-            .layout()
-            .joint_rates(&self.terms.g, rates, &mut self.joint_rates);
+    /// Evaluates the model at (psi, speeds): G, Tp, I, C theta_dot_a (11, 13, 28) and
+    /// E theta_dot_a, or Q, I_P, C_P t_a and Q t_a.
+    pub fn evaluate(&mut self, psi: &[f64], speeds: &[f64; 3]) -> Result<(), SimError> {
+        match self.coordinates {
+            Coordinates::Joints => {
+                self.model.dynamics(psi, speeds, &mut self.terms)?;
+                self.model
+                    .layout()
+                    .joint_rates(&self.terms.g, speeds, &mut self.joint_rates);
+            }
+            Coordinates::Platform => {
+                self.model
+                    .platform_dynamics(psi, speeds, &mut self.platform)?;
+                platform_joint_rates(&self.platform.q, speeds, &mut self.joint_rates);
+            }
+        }
         Ok(())
     }
 
-    /// I^-1 (C theta_dot_a + tau + delta) (33) at the last evaluated state.
+    /// The generalized accelerations (33) at the last evaluated state for generalized forces tau.
     pub fn accelerations(&self, tau: &Vector3<f64>) -> Result<Vector3<f64>, SimError> {
-        let delta =
-            self.model
-                .layout()
-                .dissipation(&self.terms.g, &self.damping, &self.joint_rates);
-        let chol = self
-            .terms
-            .inertia
-            .cholesky()
-            .ok_or(SimError::NotPositiveDefinite { what: "I (28)" })?;
-        Ok(chol.solve(&(self.terms.c_rates + tau + delta)))
+        match self.coordinates {
+            Coordinates::Joints => {
+                let delta = self.model.layout().dissipation(
+                    &self.terms.g,
+                    &self.damping,
+                    &self.joint_rates,
+                );
+                let chol = self
+                    .terms
+                    .inertia
+                    .cholesky()
+                    .ok_or(SimError::NotPositiveDefinite { what: "I (28)" })?;
+                Ok(chol.solve(&(self.terms.c_rates + tau + delta)))
+            }
+            Coordinates::Platform => {
+                let p = &self.platform;
+                let delta = platform_dissipation(&p.q, &self.damping, &self.joint_rates);
+                ldlt_solve3(&p.inertia, &(p.c_rates + tau + delta))
+                    .ok_or(SimError::NotPositiveDefinite { what: "I_P (28)" })
+            }
+        }
     }
 
-    /// I (28) at the last evaluated state.
+    /// The generalized inertia (28) at the last evaluated state: I, or I_P.
     pub fn inertia(&self) -> &Matrix3<f64> {
-        &self.terms.inertia
+        match self.coordinates {
+            Coordinates::Joints => &self.terms.inertia,
+            Coordinates::Platform => &self.platform.inertia,
+        }
     }
 
-    /// Tp (13) at the last evaluated state.
-    pub fn tp(&self) -> &Matrix3<f64> {
-        &self.terms.tp
+    /// The platform twist t_a at the last evaluated state: Tp theta_dot_a (13), or the speeds.
+    pub fn twist(&self, speeds: &[f64; 3]) -> [f64; 3] {
+        match self.coordinates {
+            Coordinates::Joints => {
+                let t = self.terms.tp * Vector3::from(*speeds);
+                [t[0], t[1], t[2]]
+            }
+            Coordinates::Platform => *speeds,
+        }
     }
 
-    /// E theta_dot_a at the last evaluated state, canonical order.
+    /// All joint rates at the last evaluated state, canonical order.
     pub fn joint_rates(&self) -> &[f64] {
         &self.joint_rates
     }
@@ -156,6 +274,11 @@ impl<'a> ForwardStep<'a> {
     pub fn layout(&self) -> &Layout {
         self.model.layout()
     }
+
+    /// The coordinates in use.
+    pub fn coordinates(&self) -> Coordinates {
+        self.coordinates
+    }
 }
 
 /// How forward dynamics is driven (docs/model.md §8).
@@ -163,7 +286,8 @@ impl<'a> ForwardStep<'a> {
 pub enum Drive {
     /// tau = tau_ID(t).
     OpenLoop,
-    /// tau = tau_ID(t) + I(psi) (Kp (theta_a_ref - theta_a) + Kd (theta_dot_a_ref - theta_dot_a)).
+    /// tau = tau_ID(t) + I(psi) (Kp (theta_a_ref - theta_a) + Kd (theta_dot_a_ref - theta_dot_a));
+    /// in platform coordinates the error is the pose's, in B components (docs/model.md §10).
     ComputedTorque {
         /// Kp, s^-2.
         kp: f64,
@@ -187,8 +311,19 @@ pub struct ForwardDynamics<'a> {
 }
 
 impl<'a> ForwardDynamics<'a> {
-    /// The augmented system of a manoeuvre on a model.
+    /// The augmented system of a manoeuvre on a model, in joint coordinates.
     pub fn new(
+        model: &'a dyn Model,
+        damping: &[f64],
+        manoeuvre: &'a Manoeuvre,
+        drive: Drive,
+    ) -> Self {
+        Self::in_coordinates(Coordinates::Joints, model, damping, manoeuvre, drive)
+    }
+
+    /// The augmented system of a manoeuvre on a model, in the given coordinates.
+    pub fn in_coordinates(
+        coordinates: Coordinates,
         model: &'a dyn Model,
         damping: &[f64],
         manoeuvre: &'a Manoeuvre,
@@ -198,11 +333,33 @@ impl<'a> ForwardDynamics<'a> {
         ForwardDynamics {
             manoeuvre,
             drive,
-            inverse: InverseDynamics::new(model, damping),
-            forward: ForwardStep::new(model, damping),
+            inverse: InverseDynamics::in_coordinates(coordinates, model, damping),
+            forward: ForwardStep::in_coordinates(coordinates, model, damping),
             run: StateLayout::forward(n),
             path: StateLayout::path(n),
         }
+    }
+
+    /// The computed-torque correction u (docs/model.md §8): I^-1 (tau_ID + I u + ...) =
+    /// I^-1 (tau_ID + ...) + u. Joint coordinates: the independent joints' angle and rate
+    /// errors; platform coordinates: the pose error in B components and the twist error.
+    fn correction(&self, fd: &[f64], ik: &[f64], speeds: &[f64; 3], point: &PathPoint) -> [f64; 3] {
+        let Drive::ComputedTorque { kp, kd } = self.drive else {
+            return [0.0; 3];
+        };
+        let error = match self.forward.coordinates() {
+            Coordinates::Joints => {
+                let joints = self.forward.layout().independent();
+                joints.map(|j| self.path.angle(ik, j) - self.run.angle(fd, j))
+            }
+            Coordinates::Platform => {
+                let (p, r) = (self.run.pose(fd), self.path.pose(ik));
+                let (s, c) = p[2].sin_cos();
+                let (dx, dy) = (r[0] - p[0], r[1] - p[1]);
+                [r[2] - p[2], c * dx + s * dy, -s * dx + c * dy]
+            }
+        };
+        [0, 1, 2].map(|k| kp * error[k] + kd * (point.rates[k] - speeds[k]))
     }
 
     /// The layout of the forward part of the state: pose, 2n angles, 3 rates.
@@ -250,18 +407,12 @@ impl System for ForwardDynamics<'_> {
         // The forward run.
         let rates = self.run.speeds(fd);
         self.forward.evaluate(self.run.psi(fd), &rates)?;
-        let mut acc = self.forward.accelerations(&Vector3::from(point.tau))?;
-        if let Drive::ComputedTorque { kp, kd } = self.drive {
-            // I^-1 (tau_ID + I u + ...) = I^-1 (tau_ID + ...) + u.
-            for (k, j) in self.forward.layout().independent().iter().enumerate() {
-                let error = self.path.angle(ik, *j) - self.run.angle(fd, *j);
-                acc[k] += kp * error + kd * (point.rates[k] - rates[k]);
-            }
-        }
-        let ta = self.forward.tp() * Vector3::from(rates);
+        let acc = self.forward.accelerations(&Vector3::from(point.tau))?
+            + Vector3::from(self.correction(fd, ik, &rates, &point));
+        let ta = self.forward.twist(&rates);
         self.run
             .pose_mut(dfd)
-            .copy_from_slice(&pose_rates(&[ta[0], ta[1], ta[2]], self.run.pose(fd)[2]));
+            .copy_from_slice(&pose_rates(&ta, self.run.pose(fd)[2]));
         self.run.set_joint_rates(dfd, self.forward.joint_rates());
         self.run.speeds_mut(dfd).copy_from_slice(acc.as_slice());
         Ok(())

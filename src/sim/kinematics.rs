@@ -2,7 +2,9 @@
 //! pose and joint angles that integrates them.
 
 use nalgebra::{Matrix3, Vector3};
-use wmr_model::{DynamicsTerms, Model, Singular, SINGULAR_RATIO};
+use wmr_model::{DynamicsTerms, Model, PlatformTerms, Singular, SINGULAR_RATIO};
+
+use super::coordinates::Coordinates;
 
 use super::integrate::System;
 use super::manoeuvre::Manoeuvre;
@@ -36,26 +38,61 @@ pub fn pose_rates(twist: &[f64; 3], beta: f64) -> [f64; 3] {
 }
 
 /// The inverse-kinematics ODE (15, 17, 18) in `[X, Y, beta, theta_1..theta_n, psi_1..psi_n]`:
-/// theta_dot_a = Tp^-1 t_a, the other joint rates from G, the pose from the twist.
+/// in joint coordinates theta_dot_a = Tp^-1 t_a and the other joint rates from G; in
+/// platform coordinates every joint rate from Q t_a (docs/model.md §10); the pose from the twist.
 pub struct InverseKinematics<'a> {
     model: &'a dyn Model,
     manoeuvre: &'a Manoeuvre,
+    coordinates: Coordinates,
     state: StateLayout,
     terms: DynamicsTerms,
+    platform: PlatformTerms,
     joint_rates: Vec<f64>,
 }
 
 impl<'a> InverseKinematics<'a> {
-    /// The ODE of a manoeuvre on a model.
+    /// The ODE of a manoeuvre on a model, in joint coordinates.
     pub fn new(model: &'a dyn Model, manoeuvre: &'a Manoeuvre) -> Self {
+        Self::in_coordinates(Coordinates::Joints, model, manoeuvre)
+    }
+
+    /// The ODE of a manoeuvre on a model, in the given coordinates.
+    pub fn in_coordinates(
+        coordinates: Coordinates,
+        model: &'a dyn Model,
+        manoeuvre: &'a Manoeuvre,
+    ) -> Self {
         let layout = model.layout();
         InverseKinematics {
             model,
             manoeuvre,
+            coordinates,
             state: StateLayout::path(layout.units()),
             terms: DynamicsTerms::new(layout.units()),
+            platform: PlatformTerms::new(layout.units()),
             joint_rates: vec![0.0; layout.joints()],
         }
+    }
+
+    /// All joint rates for the twist at steering psi, canonical order, into the buffer.
+    fn update_joint_rates(&mut self, twist: &[f64; 3], psi: &[f64]) -> Result<(), SimError> {
+        match self.coordinates {
+            Coordinates::Joints => {
+                let rates = self.independent_rates(twist, psi)?;
+                self.model
+                    .layout()
+                    .joint_rates(&self.terms.g, &rates, &mut self.joint_rates);
+            }
+            Coordinates::Platform => {
+                self.model
+                    .platform_dynamics(psi, twist, &mut self.platform)?;
+                let q = &self.platform.q;
+                for (c, o) in self.joint_rates.iter_mut().enumerate() {
+                    *o = q[(c, 0)] * twist[0] + q[(c, 1)] * twist[1] + q[(c, 2)] * twist[2];
+                }
+            }
+        }
+        Ok(())
     }
 
     /// theta_dot_a = Tp(psi)^-1 t_a (15); leaves G in the buffers.
@@ -79,10 +116,7 @@ impl System for InverseKinematics<'_> {
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
         let twist = self.manoeuvre.twist(t);
-        let rates = self.independent_rates(&twist, self.state.psi(y))?;
-        self.model
-            .layout()
-            .joint_rates(&self.terms.g, &rates, &mut self.joint_rates);
+        self.update_joint_rates(&twist, self.state.psi(y))?;
         self.state
             .pose_mut(dy)
             .copy_from_slice(&pose_rates(&twist, self.state.pose(y)[2]));

@@ -3,6 +3,7 @@
 //! stability, and the CSV, JSON and plot outputs. Everything runs over
 //! `&dyn wmr_model::Model`, so either backend drives it.
 
+pub mod coordinates;
 pub mod distribute;
 pub mod dynamics;
 pub mod error;

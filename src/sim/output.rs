@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use super::coordinates::Coordinates;
 use super::integrate::Stats;
 use super::run::{ForwardRun, Simulation};
 
@@ -26,6 +27,13 @@ pub fn angle_names(n: usize) -> Vec<String> {
 /// The CSV header (docs/model.md §8 outputs): pose, angles, rates, w, theta_ddot_a, tau, the split,
 /// the closed-loop forward angles and differences, the open-loop differences.
 pub fn csv_header(n: usize) -> Vec<String> {
+    csv_header_in(n, Coordinates::Joints)
+}
+
+/// The CSV header in the given coordinates: the generalized accelerations and forces are
+/// `theta_ddot_a1..3`, `tau_1..3` in joint coordinates and `w_dot, v_x_dot, v_y_dot`,
+/// `tau_w, tau_vx, tau_vy` in platform coordinates (docs/model.md §10).
+pub fn csv_header_in(n: usize, coordinates: Coordinates) -> Vec<String> {
     let names = angle_names(n);
     let mut h: Vec<String> = ["t", "X", "Y", "beta"]
         .iter()
@@ -35,8 +43,8 @@ pub fn csv_header(n: usize) -> Vec<String> {
     h.extend((1..=n).map(|i| format!("theta_dot_{i}")));
     h.extend((1..=n).map(|i| format!("psi_dot_{i}")));
     h.push("w".into());
-    h.extend((1..=3).map(|k| format!("theta_ddot_a{k}")));
-    h.extend((1..=3).map(|k| format!("tau_{k}")));
+    h.extend(coordinates.acceleration_names().map(String::from));
+    h.extend(coordinates.force_names().map(String::from));
     h.extend((1..=n).map(|i| format!("tau_drive_{i}")));
     h.extend((1..=n).map(|i| format!("tau_steer_{i}")));
     h.extend(names.iter().map(|s| format!("fd_{s}")));
@@ -49,7 +57,7 @@ pub fn csv_header(n: usize) -> Vec<String> {
 /// columns are empty after a run stopped.
 pub fn csv(sim: &Simulation) -> String {
     let n = sim.units;
-    let mut out = csv_header(n).join(",");
+    let mut out = csv_header_in(n, sim.coordinates).join(",");
     out.push('\n');
     let closed = sim.closed.differences(&sim.samples);
     let open = sim.open.differences(&sim.samples);
@@ -105,9 +113,16 @@ pub struct RunSummary {
 
 fn run_summary(sim: &Simulation, run: &ForwardRun) -> RunSummary {
     let n = sim.units;
-    let names = angle_names(n);
-    let diffs = run.differences(&sim.samples);
-    let mut max = vec![0.0f64; 2 * n];
+    let mut names = angle_names(n);
+    let mut diffs = run.differences(&sim.samples);
+    if sim.coordinates == Coordinates::Platform {
+        // In platform coordinates the comparison covers the pose too (docs/model.md §10).
+        names.extend(["X", "Y", "beta"].map(String::from));
+        for (d, p) in diffs.iter_mut().zip(run.pose_differences(&sim.samples)) {
+            d.extend(p);
+        }
+    }
+    let mut max = vec![0.0f64; names.len()];
     let mut first5 = 0.0f64;
     let mut worst = Vec::with_capacity(diffs.len());
     for (k, d) in diffs.iter().enumerate() {
@@ -195,6 +210,8 @@ pub struct IkSummary {
 /// `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
+    /// The generalized speeds used: `joints` or `platform` (docs/model.md §10).
+    pub coordinates: Coordinates,
     /// The vehicle's name.
     pub vehicle: String,
     /// The manoeuvre's name.
@@ -266,6 +283,7 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
     times.insert("stability".to_string(), sim.stability_seconds);
     let o = &sim.options;
     Summary {
+        coordinates: sim.coordinates,
         vehicle: sim.vehicle.clone(),
         manoeuvre: sim.manoeuvre.name.clone(),
         backend: backend.to_string(),
@@ -294,8 +312,11 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
             run_time_s: sim.stability_seconds,
         },
         peak_torque: PeakTorques {
-            independent: (1..=3)
-                .map(|k| format!("tau_{k}"))
+            independent: sim
+                .coordinates
+                .force_names()
+                .map(String::from)
+                .into_iter()
                 .zip(independent)
                 .collect(),
             max_independent: independent.iter().copied().fold(0.0, f64::max),

@@ -10,6 +10,7 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::coordinates::Coordinates;
 use super::error::Stop;
 use super::output::{angle_names, OPEN_LOOP_THRESHOLD};
 use super::run::Simulation;
@@ -338,20 +339,77 @@ fn series(sim: &Simulation, label: String, value: impl Fn(usize) -> f64) -> Seri
     }
 }
 
-/// The eight panels of the paper's Figure 4: angles, steering, rates, w, accelerations (16),
-/// torques (32), the split (38) on drives and on steers.
-pub fn figure4(sim: &Simulation) -> Vec<Panel> {
-    let n = sim.units;
-    let s = &sim.samples;
-    let names = angle_names(n);
-    let panel = |title: &str, y_label: &str, series: Vec<Series>| Panel {
+/// A linear panel over the manoeuvre's duration.
+fn time_panel(sim: &Simulation, title: &str, y_label: &str, series: Vec<Series>) -> Panel {
+    Panel {
         title: title.into(),
         y_label: y_label.into(),
         series,
         log: false,
         reference: None,
         t_range: (0.0, sim.manoeuvre.duration),
+    }
+}
+
+/// The generalized accelerations: of the independent joints (16), or t_a_dot.
+fn accelerations_panel(sim: &Simulation) -> Panel {
+    let s = &sim.samples;
+    let (title, unit, labels): (&str, &str, Vec<String>) = match sim.coordinates {
+        Coordinates::Joints => (
+            "Accelerations of the independent joints (16)",
+            "acceleration (rad/s^2)",
+            (0..3)
+                .map(|j| format!("d2{}/dt2", sim.independent[j]))
+                .collect(),
+        ),
+        Coordinates::Platform => (
+            "Platform accelerations t_a_dot (B components)",
+            "rad/s^2, m/s^2",
+            ["dw/dt", "dv_Cx/dt", "dv_Cy/dt"].map(String::from).to_vec(),
+        ),
     };
+    let series = labels
+        .into_iter()
+        .enumerate()
+        .map(|(j, label)| series(sim, label, |k| s[k].point.accelerations[j]))
+        .collect();
+    time_panel(sim, title, unit, series)
+}
+
+/// The generalized forces: tau of the independent joints (32), or tau_P.
+fn forces_panel(sim: &Simulation) -> Panel {
+    let s = &sim.samples;
+    let names = sim.coordinates.force_names();
+    let (title, unit, labels): (&str, &str, Vec<String>) = match sim.coordinates {
+        Coordinates::Joints => (
+            "Independent torques tau (32)",
+            "torque (N m)",
+            (0..3)
+                .map(|j| format!("{} ({})", names[j], sim.independent[j]))
+                .collect(),
+        ),
+        Coordinates::Platform => (
+            "Platform generalized forces tau_P",
+            "N m, N",
+            names.map(String::from).to_vec(),
+        ),
+    };
+    let series = labels
+        .into_iter()
+        .enumerate()
+        .map(|(j, label)| series(sim, label, |k| s[k].point.tau[j]))
+        .collect();
+    time_panel(sim, title, unit, series)
+}
+
+/// The eight panels of the paper's Figure 4: angles, steering, rates, w, accelerations (16),
+/// torques (32), the split (38) on drives and on steers.
+pub fn figure4(sim: &Simulation) -> Vec<Panel> {
+    let n = sim.units;
+    let s = &sim.samples;
+    let names = angle_names(n);
+    let panel =
+        |title: &str, y_label: &str, series: Vec<Series>| time_panel(sim, title, y_label, series);
     vec![
         panel(
             "Wheel joint angles",
@@ -379,30 +437,8 @@ pub fn figure4(sim: &Simulation) -> Vec<Panel> {
             "w (rad/s)",
             vec![series(sim, "w".into(), |k| s[k].w)],
         ),
-        panel(
-            "Accelerations of the independent joints (16)",
-            "acceleration (rad/s^2)",
-            (0..3)
-                .map(|j| {
-                    series(sim, format!("d2{}/dt2", sim.independent[j]), |k| {
-                        s[k].point.accelerations[j]
-                    })
-                })
-                .collect(),
-        ),
-        panel(
-            "Independent torques tau (32)",
-            "torque (N m)",
-            (0..3)
-                .map(|j| {
-                    series(
-                        sim,
-                        format!("tau_{} ({})", j + 1, sim.independent[j]),
-                        |k| s[k].point.tau[j],
-                    )
-                })
-                .collect(),
-        ),
+        accelerations_panel(sim),
+        forces_panel(sim),
         panel(
             "Distributed drive torques (38)",
             "torque (N m)",

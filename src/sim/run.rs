@@ -8,7 +8,8 @@ use nalgebra::Vector3;
 use wmr_derive::Vehicle;
 use wmr_model::Model;
 
-use super::distribute::{self, Distribution};
+use super::coordinates::{CoordinateChoice, Coordinates, AUTO_COND_LIMIT};
+use super::distribute::Distribution;
 use super::dynamics::{Drive, ForwardDynamics, InverseDynamics, PathPoint};
 use super::error::{SetupError, SimError, Stop};
 use super::integrate::{dopri5, integrate, Flow, Halt, Integrator, Stats, Tolerances};
@@ -50,6 +51,8 @@ pub struct Options {
     pub stability_interval: f64,
     /// How the generalized forces are split over the 2n motors (docs/model.md §6).
     pub distribution: Distribution,
+    /// Which generalized speeds to use (docs/model.md §10).
+    pub coordinates: CoordinateChoice,
 }
 
 impl Options {
@@ -87,6 +90,7 @@ impl Default for Options {
             divergence: 1.0,
             stability_interval: 1.0,
             distribution: Distribution::MinimumNorm,
+            coordinates: CoordinateChoice::Auto,
         }
     }
 }
@@ -117,6 +121,8 @@ pub struct ForwardRun {
     pub drive: Drive,
     /// theta_1..theta_n, psi_1..psi_n at each sample reached.
     pub angles: Vec<Vec<f64>>,
+    /// X, Y (m), beta (rad) at each sample reached.
+    pub poses: Vec<[f64; 3]>,
     /// Integrator statistics.
     pub stats: Stats,
     /// Why it stopped before the end, if it did.
@@ -126,6 +132,15 @@ pub struct ForwardRun {
 }
 
 impl ForwardRun {
+    /// forward - inverse of the pose at each sample reached.
+    pub fn pose_differences(&self, samples: &[Sample]) -> Vec<[f64; 3]> {
+        self.poses
+            .iter()
+            .zip(samples)
+            .map(|(f, s)| [0, 1, 2].map(|k| f[k] - s.pose[k]))
+            .collect()
+    }
+
     /// forward - inverse for each angle at each sample reached.
     pub fn differences(&self, samples: &[Sample]) -> Vec<Vec<f64>> {
         self.angles
@@ -139,6 +154,8 @@ impl ForwardRun {
 /// Everything a simulation computed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Simulation {
+    /// The generalized speeds used (docs/model.md §10).
+    pub coordinates: Coordinates,
     /// The vehicle's name.
     pub vehicle: String,
     /// The manoeuvre.
@@ -225,6 +242,27 @@ pub fn condition_of_jb(model: &dyn Model, psi: &[f64]) -> Option<f64> {
     Some(if min > 0.0 { max / min } else { f64::INFINITY })
 }
 
+/// True when J_b stays well conditioned along a path of states: cond_2(J_b) below
+/// [`AUTO_COND_LIMIT`] at every sample and det J_b of one sign throughout (a sign change
+/// between two samples is a singular choice crossed between them).
+fn joints_regular(model: &dyn Model, states: &[Vec<f64>]) -> bool {
+    let state = StateLayout::path(model.layout().units());
+    let mut eval = wmr_model::Evaluation::new(model.layout().units());
+    let mut sign = 0.0;
+    for y in states {
+        if model.evaluate(state.psi(y), &[0.0; 3], &mut eval).is_err() {
+            return false;
+        }
+        let sv = eval.j_b.clone().singular_values();
+        let det = eval.j_b.determinant();
+        if !(sv.min() > 0.0 && sv.max() / sv.min() < AUTO_COND_LIMIT) || det * sign < 0.0 {
+            return false;
+        }
+        sign = det.signum();
+    }
+    true
+}
+
 /// The sample times t = k dt, k = 0..=floor(duration / dt).
 pub fn sample_times(duration: f64, dt: f64) -> Vec<f64> {
     let count = (duration / dt * (1.0 + 1e-12)).floor() as usize;
@@ -233,6 +271,7 @@ pub fn sample_times(duration: f64, dt: f64) -> Vec<f64> {
 
 /// What every phase of one simulation shares.
 struct Setup<'a> {
+    coordinates: Coordinates,
     model: &'a dyn Model,
     manoeuvre: &'a Manoeuvre,
     opts: &'a Options,
@@ -282,7 +321,7 @@ fn inverse_path(
     progress: &mut dyn FnMut(&str, f64),
 ) -> (Vec<Vec<f64>>, Stats, Option<Stop>) {
     let state = StateLayout::path(setup.psi0.len());
-    let mut ik = InverseKinematics::new(setup.model, setup.manoeuvre);
+    let mut ik = InverseKinematics::in_coordinates(setup.coordinates, setup.model, setup.manoeuvre);
     let mut y0 = vec![0.0; state.len()];
     state
         .pose_mut(&mut y0)
@@ -315,14 +354,15 @@ fn inverse_path(
 /// state that fails.
 fn path_samples(setup: &Setup, states: &[Vec<f64>]) -> (Vec<Sample>, Option<Stop>) {
     let state = StateLayout::path(setup.psi0.len());
-    let mut inverse = InverseDynamics::new(setup.model, &setup.damping);
+    let mut inverse =
+        InverseDynamics::in_coordinates(setup.coordinates, setup.model, &setup.damping);
     let mut samples = Vec::with_capacity(states.len());
     for (y, &t) in states.iter().zip(&setup.times) {
         let (twist, twist_dot) = (setup.manoeuvre.twist(t), setup.manoeuvre.twist_dot(t));
         let result = inverse
             .solve(&twist, &twist_dot, state.psi(y))
             .and_then(|point| {
-                let b = distribute::b_matrix(inverse.layout(), &inverse.terms().g);
+                let b = inverse.b_matrix();
                 let split = setup
                     .opts
                     .distribution
@@ -358,15 +398,23 @@ fn forward_run(
 ) -> ForwardRun {
     let start = Instant::now();
     let reached = &setup.times[..samples.len()];
-    let mut sys = ForwardDynamics::new(setup.model, &setup.damping, setup.manoeuvre, drive);
+    let mut sys = ForwardDynamics::in_coordinates(
+        setup.coordinates,
+        setup.model,
+        &setup.damping,
+        setup.manoeuvre,
+        drive,
+    );
     let state = sys.forward_state();
     let mut angles: Vec<Vec<f64>> = Vec::with_capacity(reached.len());
+    let mut poses: Vec<[f64; 3]> = Vec::with_capacity(reached.len());
     let y0 = match sys.initial_state(setup.manoeuvre.pose, &setup.psi0) {
         Ok(y) => y,
         Err(error) => {
             return ForwardRun {
                 drive,
                 angles,
+                poses,
                 stats: Stats::default(),
                 halt: Some(Stop::Failed { t: 0.0, error }),
                 seconds: start.elapsed().as_secs_f64(),
@@ -390,6 +438,7 @@ fn forward_run(
                 .map(|(f, i)| (f - i).abs())
                 .fold(0.0, f64::max);
             angles.push(a);
+            poses.push(state.pose(y));
             progress(phase, t / setup.duration());
             if drive == Drive::OpenLoop && (worst.is_nan() || worst > opts.divergence) {
                 diverged = Some(Stop::Diverged {
@@ -410,6 +459,7 @@ fn forward_run(
     ForwardRun {
         drive,
         angles,
+        poses,
         stats: outcome.stats,
         halt,
         seconds: start.elapsed().as_secs_f64(),
@@ -437,6 +487,7 @@ fn linearisations(
     for k in picks {
         let s = &samples[k];
         match linearise(
+            setup.coordinates,
             setup.model,
             &setup.damping,
             setup.manoeuvre,
@@ -470,7 +521,8 @@ pub fn simulate(
             vehicle_units: vehicle.n(),
         });
     }
-    let setup = Setup {
+    let mut setup = Setup {
+        coordinates: Coordinates::Platform,
         model,
         manoeuvre,
         opts,
@@ -479,7 +531,25 @@ pub fn simulate(
         times: sample_times(manoeuvre.duration, opts.dt),
     };
     let start = Instant::now();
-    let (states, ik_stats, ik_stop) = inverse_path(&setup, progress);
+    let (states, ik_stats, ik_stop) = match opts.coordinates {
+        CoordinateChoice::Platform => inverse_path(&setup, progress),
+        CoordinateChoice::Joints => {
+            setup.coordinates = Coordinates::Joints;
+            inverse_path(&setup, progress)
+        }
+        CoordinateChoice::Auto => {
+            // The path in platform coordinates exists wherever the manoeuvre does; the
+            // joint coordinates are kept where J_b stays well conditioned along all of it.
+            let platform = inverse_path(&setup, progress);
+            let regular = platform.2.is_none() && joints_regular(model, &platform.0);
+            if regular {
+                setup.coordinates = Coordinates::Joints;
+                inverse_path(&setup, progress)
+            } else {
+                platform
+            }
+        }
+    };
     let (samples, sample_stop) = path_samples(&setup, &states);
     let ik_seconds = start.elapsed().as_secs_f64();
     let closed_loop = Drive::ComputedTorque {
@@ -491,6 +561,7 @@ pub fn simulate(
     let start = Instant::now();
     let (stability, stability_halt) = linearisations(&setup, &samples, progress);
     Ok(Simulation {
+        coordinates: setup.coordinates,
         vehicle: vehicle.name.clone(),
         manoeuvre: manoeuvre.clone(),
         options: opts.clone(),

@@ -8,6 +8,7 @@
 use nalgebra::{Complex, DMatrix, Vector3};
 use wmr_model::{JointKind, Model};
 
+use super::coordinates::Coordinates;
 use super::dynamics::{ForwardStep, InverseDynamics};
 use super::manoeuvre::Manoeuvre;
 use super::SimError;
@@ -28,6 +29,7 @@ pub struct Linearisation {
 /// Central differences with steps `1e-6 max(1, |z_j|)`: truncation error O(h^2) ~ 1e-12
 /// relative, round-off ~ 1e-16 / 1e-6 = 1e-10 relative, far below the growth rates sought.
 pub fn linearise(
+    coordinates: Coordinates,
     model: &dyn Model,
     damping: &[f64],
     manoeuvre: &Manoeuvre,
@@ -35,10 +37,10 @@ pub fn linearise(
     psi: &[f64],
 ) -> Result<Linearisation, SimError> {
     let n = psi.len();
-    let mut inverse = InverseDynamics::new(model, damping);
+    let mut inverse = InverseDynamics::in_coordinates(coordinates, model, damping);
     let point = inverse.solve(&manoeuvre.twist(t), &manoeuvre.twist_dot(t), psi)?;
     let tau = Vector3::from(point.tau);
-    let mut forward = ForwardStep::new(model, damping);
+    let mut forward = ForwardStep::in_coordinates(coordinates, model, damping);
     let steer: Vec<usize> = (0..2 * n)
         .filter(|c| wmr_model::Joint::from_canonical(*c).kind == JointKind::Steer)
         .collect();
