@@ -218,8 +218,11 @@ macro_rules! vehicle_benches {
             let mut cycle = Cycle::new(&states);
             b.iter(|| {
                 let s = cycle.next();
-                let d = gen::platform::dynamics(black_box(&s.psi), black_box(&s.rates));
-                solve3(d.inertia, d.c_rates + black_box(s.tau))
+                gen::platform::step(
+                    black_box(&s.psi),
+                    black_box(&s.rates),
+                    black_box(&[s.tau[0], s.tau[1], s.tau[2]]),
+                )
             })
         });
         group.bench_function("reference", |b| {

@@ -130,3 +130,39 @@ fn inertia_is_positive_definite_where_every_joint_set_is_singular() {
         assert!(q[2 * unit + 1].abs() < 1e-12, "{q}");
     }
 }
+
+macro_rules! step_check {
+    ($name:ident, $module:ident, $n:expr, $seed:expr) => {
+        #[test]
+        fn $name() {
+            // The generated step (LDL^T, damping from the vehicle file) against the
+            // simulator's platform step on the reference (its own damping, a 3x3 LDL^T of
+            // the reference I_P): round-off of well-conditioned solves, 1e-10 relative.
+            let v = wmr::backend::vehicle(stringify!($module)).unwrap();
+            let r = Reference::new(&v);
+            let damping = wmr::sim::damping(&v);
+            let mut forward = wmr::sim::dynamics::ForwardStep::in_coordinates(
+                wmr::sim::coordinates::Coordinates::Platform,
+                &r,
+                &damping,
+            );
+            let mut rng = StdRng::seed_from_u64($seed);
+            let mut worst: f64 = 0.0;
+            for _ in 0..2000 {
+                let psi: [f64; $n] = [0.0; $n].map(|_| rng.gen_range(-PI..PI));
+                let t_a: [f64; 3] = [0; 3].map(|_| rng.gen_range(-3.0..3.0));
+                let tau: [f64; 3] = [0; 3].map(|_| rng.gen_range(-10.0..10.0));
+                let a = $module::platform::step(&psi, &t_a, &tau).expect("I_P is SPD");
+                forward.evaluate(&psi, &t_a).unwrap();
+                let b = forward.accelerations(&Vector3::from(tau)).unwrap();
+                worst = worst.max((a - b).amax() / b.amax().max(1e-300));
+            }
+            println!("{}: worst step difference {worst:.2e}", stringify!($module));
+            assert!(worst < TOL, "{worst:e}");
+        }
+    };
+}
+
+step_check!(paper_step_matches_the_reference, paper, 4, 111);
+step_check!(tricycle_step_matches_the_reference, tricycle, 3, 112);
+step_check!(carrier6_step_matches_the_reference, carrier6, 6, 113);

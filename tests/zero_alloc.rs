@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use wmr_model::{DynamicsTerms, Evaluation, Model, PathTerms};
+use wmr_model::{DynamicsTerms, Evaluation, Model, PathTerms, PlatformEvaluation, PlatformTerms};
 
 /// The system allocator, counting the allocations the current thread makes while counting is on.
 struct Counting;
@@ -88,6 +88,8 @@ macro_rules! exercise {
         let mut eval = Evaluation::new(N);
         let mut terms = DynamicsTerms::new(N);
         let mut path = PathTerms::new(N);
+        let mut platform_eval = PlatformEvaluation::new(N);
+        let mut platform_terms = PlatformTerms::new(N);
         let mut ok = 0usize;
         let mut calls = 0usize;
         let allocations = count(|| {
@@ -96,6 +98,16 @@ macro_rules! exercise {
                     let (psi, rates) = (black_box(psi), black_box(rates));
                     black_box(gen::j_a(psi));
                     black_box(gen::j_b(psi));
+                    // Platform coordinates: total functions, rates read as t_a.
+                    black_box(gen::platform::q(psi));
+                    black_box(gen::platform::q_dot(psi, rates));
+                    black_box(gen::platform::t(psi));
+                    black_box(gen::platform::t_dot(psi, rates));
+                    black_box(gen::platform::generalized_inertia(psi));
+                    black_box(gen::platform::c_matrix(psi, rates));
+                    black_box(gen::platform::c_rates(psi, rates));
+                    black_box(gen::platform::dynamics(psi, rates));
+                    black_box(gen::platform::evaluate_all(psi, rates));
                     let results = [
                         black_box(gen::g(psi)).is_ok(),
                         black_box(gen::h(psi)).is_ok(),
@@ -116,10 +128,17 @@ macro_rules! exercise {
                         dyn_model.evaluate(psi, rates, &mut eval).is_ok(),
                         dyn_model.dynamics(psi, rates, &mut terms).is_ok(),
                         dyn_model.path_terms(psi, rates, &mut path).is_ok(),
+                        black_box(gen::platform::step(psi, rates, rates)).is_some(),
+                        dyn_model
+                            .platform_evaluate(psi, rates, &mut platform_eval)
+                            .is_ok(),
+                        dyn_model
+                            .platform_dynamics(psi, rates, &mut platform_terms)
+                            .is_ok(),
                     ];
                     calls += results.len() + 2;
                     ok += results.iter().filter(|r| **r).count() + 2;
-                    black_box((&eval, &terms, &path));
+                    black_box((&eval, &terms, &path, &platform_eval, &platform_terms));
                 }
             }
         });

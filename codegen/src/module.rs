@@ -477,6 +477,43 @@ pub fn module(
     Ok((items, stats))
 }
 
+/// The forward-dynamics step in platform coordinates: `dynamics`, the dissipation
+/// -Q^T D Q t_a with the vehicle's damping, and the LDL^T solve of wmr-model.
+fn platform_step(v: &Vehicle) -> TokenStream {
+    let joints = Literal::usize_unsuffixed(2 * v.n());
+    let damping: Vec<Literal> = v
+        .units
+        .iter()
+        .flat_map(|u| [u.drive_damping, u.steer_damping])
+        .map(Literal::f64_unsuffixed)
+        .collect();
+    quote! {
+        /// The viscous damping of every joint, canonical order (docs/model.md §5), N m s.
+        pub const DAMPING: [f64; #joints] = [#(#damping),*];
+
+        /// One forward-dynamics step in platform coordinates (docs/model.md §10):
+        /// t_a_dot = I_P^-1 (C_P t_a + tau_P - Q^T D Q t_a), I_P factorised by LDL^T
+        /// (no square root). `None` only where I_P is not positive definite, which no valid
+        /// vehicle reaches with finite inputs.
+        #[inline]
+        pub fn step(psi: &[f64; UNITS_P], rates: &[f64; 3], tau: &[f64; 3]) -> Option<SMatrix<f64, 3, 1>> {
+            let d = dynamics(psi, rates);
+            let mut f = d.c_rates;
+            for k in 0..3 {
+                f[k] += tau[k];
+            }
+            for c in 0..DAMPING.len() {
+                let q_dot = d.q[(c, 0)] * rates[0] + d.q[(c, 1)] * rates[1] + d.q[(c, 2)] * rates[2];
+                let torque = DAMPING[c] * q_dot;
+                for k in 0..3 {
+                    f[k] -= d.q[(c, k)] * torque;
+                }
+            }
+            ::wmr_model::ldlt_solve3(&d.inertia, &f)
+        }
+    }
+}
+
 fn platform_specs(p: &PlatformDerivation) -> Vec<Spec> {
     let one = |name, doc, rates, field, m: &Mat| Spec {
         name,
@@ -535,6 +572,7 @@ fn platform_module(
         s.name = format!("platform::{}", s.name);
         stats.push(s);
     }
+    items.extend(platform_step(v));
     let tokens = quote! {
         /// Platform coordinates (docs/model.md §10): the generalized speeds are the platform twist
         /// t_a = [w, v_Cx, v_Cy] in B components; every function is defined at every state.
@@ -542,6 +580,7 @@ fn platform_module(
             #[allow(unused_imports)]
             use ::wmr_model::__private::sin_cos;
             use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
+            const UNITS_P: usize = super::UNITS;
             #items
         }
     };
