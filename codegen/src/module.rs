@@ -502,9 +502,9 @@ fn platform_step(v: &Vehicle) -> TokenStream {
             for k in 0..3 {
                 f[k] += tau[k];
             }
-            for c in 0..DAMPING.len() {
+            for (c, damping) in DAMPING.iter().enumerate() {
                 let q_dot = d.q[(c, 0)] * rates[0] + d.q[(c, 1)] * rates[1] + d.q[(c, 2)] * rates[2];
-                let torque = DAMPING[c] * q_dot;
+                let torque = damping * q_dot;
                 for k in 0..3 {
                     f[k] -= d.q[(c, k)] * torque;
                 }
