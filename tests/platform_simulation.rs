@@ -149,3 +149,49 @@ fn the_outputs_say_which_coordinates_were_used() {
             <= 1e-9
     );
 }
+
+#[test]
+fn a_vehicle_without_an_independent_set_simulates_in_platform_coordinates() {
+    let text = std::fs::read_to_string(root().join("vehicles/tricycle.toml")).unwrap();
+    let text: String = text
+        .lines()
+        .filter(|l| !l.starts_with("independent"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let v = Vehicle::from_toml(
+        &text,
+        Path::new("tricycle_platform.toml"),
+        "tricycle_platform",
+    )
+    .unwrap();
+    assert!(v.independent.is_none());
+    let model = Reference::new(&v);
+    let m = manoeuvre("lane_change");
+    let opts = |coordinates| Options {
+        coordinates,
+        stability_interval: 5.0,
+        ..Options::default()
+    };
+    let sim = simulate(
+        &model,
+        &v,
+        &m,
+        &opts(CoordinateChoice::Auto),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(sim.coordinates, Coordinates::Platform);
+    assert_on_path(&sim, "tricycle without a set");
+    let err = simulate(
+        &model,
+        &v,
+        &m,
+        &opts(CoordinateChoice::Joints),
+        &mut |_, _| {},
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, wmr::sim::SetupError::NoIndependentSet { .. }),
+        "{err}"
+    );
+}

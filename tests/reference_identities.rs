@@ -77,7 +77,7 @@ fn sweep(
 fn full_rates(layout: &Layout, g: &DMatrix<f64>, rates: &[f64; 3]) -> Vec<f64> {
     let n = layout.units();
     let mut q = vec![0.0; 2 * n + 1];
-    for (k, j) in layout.independent().iter().enumerate() {
+    for (k, j) in layout.independent().unwrap().iter().enumerate() {
         q[j.canonical()] = rates[k];
     }
     let theta_b = g * DVector::from_column_slice(rates);

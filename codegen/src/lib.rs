@@ -107,11 +107,12 @@ pub fn emit_vehicle(vehicle: &Vehicle, toml: &str) -> Result<Module, Error> {
     let p = wmr_derive::mechanics::derive_platform(vehicle);
     let derive_time = t0.elapsed();
     let t1 = Instant::now();
-    let (tokens, functions) = module::module(vehicle, &d, &p, toml).map_err(|e| Error::Emit {
-        vehicle: vehicle.name.clone(),
-        function: Some(e.function),
-        reason: e.reason,
-    })?;
+    let (tokens, functions) =
+        module::module(vehicle, d.as_ref(), &p, toml).map_err(|e| Error::Emit {
+            vehicle: vehicle.name.clone(),
+            function: Some(e.function),
+            reason: e.reason,
+        })?;
     let file: syn::File = syn::parse2(tokens).map_err(|e| Error::Emit {
         vehicle: vehicle.name.clone(),
         function: None,

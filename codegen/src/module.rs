@@ -294,17 +294,19 @@ fn header(v: &Vehicle, source: &str) -> TokenStream {
     let name = &v.name;
     let nn = Literal::usize_unsuffixed(v.n());
     let names: Vec<&str> = v.units.iter().map(|u| u.name.as_str()).collect();
-    let independent: Vec<TokenStream> = v
-        .independent
-        .iter()
-        .map(|j| {
-            let u = Literal::usize_unsuffixed(j.unit);
-            match j.kind {
-                JointKind::Drive => quote! { Joint::drive(#u) },
-                JointKind::Steer => quote! { Joint::steer(#u) },
-            }
-        })
-        .collect();
+    let independent = match v.independent {
+        Some(set) => {
+            let joints = set.map(|j| {
+                let u = Literal::usize_unsuffixed(j.unit);
+                match j.kind {
+                    JointKind::Drive => quote! { Joint::drive(#u) },
+                    JointKind::Steer => quote! { Joint::steer(#u) },
+                }
+            });
+            quote! { Some([#(#joints),*]) }
+        }
+        None => quote! { None },
+    };
     // `{:e}` of a finite float is always a valid literal.
     let ratio_sq = syn::LitFloat::new(
         &format!(
@@ -314,8 +316,11 @@ fn header(v: &Vehicle, source: &str) -> TokenStream {
         Span::call_site(),
     );
     quote! {
+        #[allow(unused_imports)]
         use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
+        #[allow(unused_imports)]
         use ::wmr_model::__private::{check_state, sin_cos};
+        #[allow(unused_imports)]
         use ::wmr_model::{Joint, Layout, ModelError, Singular};
 
         /// The vehicle's name.
@@ -324,8 +329,9 @@ fn header(v: &Vehicle, source: &str) -> TokenStream {
         pub const UNITS: usize = #nn;
         /// The wheel units' names, in unit order.
         pub const UNIT_NAMES: [&str; #nn] = [#(#names),*];
-        /// theta_dot_a: the independent joints, in the vehicle file's order.
-        pub const INDEPENDENT: [Joint; 3] = [#(#independent),*];
+        /// theta_dot_a: the independent joints, in the vehicle file's order; `None` for a
+        /// vehicle with platform coordinates only.
+        pub const INDEPENDENT: Option<[Joint; 3]> = #independent;
         /// The vehicle file this module was generated from.
         pub const SOURCE: &str = #source;
         /// det^2 below this fraction of the squared row-norm product is reported as `Singular`.
@@ -334,8 +340,13 @@ fn header(v: &Vehicle, source: &str) -> TokenStream {
 }
 
 /// The `ClosedForm` type and its `wmr_model::Model` impl over the fused functions.
-fn model_impl(units: usize) -> TokenStream {
+fn model_impl(units: usize, joints: bool) -> TokenStream {
     let nn = Literal::usize_unsuffixed(units);
+    let joint_methods = if joints {
+        joint_methods()
+    } else {
+        no_joint_methods()
+    };
     quote! {
         /// This vehicle's closed-form model, as a [`wmr_model::Model`].
         #[derive(Debug, Clone)]
@@ -374,6 +385,41 @@ fn model_impl(units: usize) -> TokenStream {
                 &self.layout
             }
 
+            #joint_methods
+
+            fn platform_evaluate(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformEvaluation) -> Result<(), ModelError> {
+                let psi = angles(&self.layout, psi, twist)?;
+                if !out.fits(UNITS) {
+                    return Err(ModelError::Length { what: "platform evaluation buffer (units)", expected: UNITS, got: out.units() });
+                }
+                let e = platform::evaluate_all(&psi, twist);
+                out.q.copy_from(&e.q);
+                out.t.copy_from(&e.t);
+                out.t_dot.copy_from(&e.t_dot);
+                out.inertia = e.inertia;
+                out.c = e.c;
+                out.c_rates = e.c_rates.column(0).into_owned();
+                Ok(())
+            }
+
+            fn platform_dynamics(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformTerms) -> Result<(), ModelError> {
+                let psi = angles(&self.layout, psi, twist)?;
+                if !out.fits(UNITS) {
+                    return Err(ModelError::Length { what: "platform dynamics buffer (units)", expected: UNITS, got: out.units() });
+                }
+                let d = platform::dynamics(&psi, twist);
+                out.q.copy_from(&d.q);
+                out.inertia = d.inertia;
+                out.c_rates = d.c_rates.column(0).into_owned();
+                Ok(())
+            }
+        }
+    }
+}
+
+/// The joint-coordinate trait methods: the generated `evaluate_all`, `dynamics`, `path_terms`.
+fn joint_methods() -> TokenStream {
+    quote! {
             fn evaluate(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::Evaluation) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, rates)?;
                 if !out.fits(UNITS) {
@@ -420,33 +466,26 @@ fn model_impl(units: usize) -> TokenStream {
                 out.c_rates = p.c_rates.column(0).into_owned();
                 Ok(())
             }
+    }
+}
 
-            fn platform_evaluate(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformEvaluation) -> Result<(), ModelError> {
-                let psi = angles(&self.layout, psi, twist)?;
-                if !out.fits(UNITS) {
-                    return Err(ModelError::Length { what: "platform evaluation buffer (units)", expected: UNITS, got: out.units() });
-                }
-                let e = platform::evaluate_all(&psi, twist);
-                out.q.copy_from(&e.q);
-                out.t.copy_from(&e.t);
-                out.t_dot.copy_from(&e.t_dot);
-                out.inertia = e.inertia;
-                out.c = e.c;
-                out.c_rates = e.c_rates.column(0).into_owned();
-                Ok(())
-            }
+/// The joint-coordinate trait methods of a vehicle without an independent set: each checks
+/// its input and answers `NoIndependentSet`.
+fn no_joint_methods() -> TokenStream {
+    quote! {
+        fn evaluate(&self, psi: &[f64], rates: &[f64; 3], _out: &mut ::wmr_model::Evaluation) -> Result<(), ModelError> {
+            check_state(&self.layout, psi, rates)?;
+            Err(ModelError::NoIndependentSet)
+        }
 
-            fn platform_dynamics(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformTerms) -> Result<(), ModelError> {
-                let psi = angles(&self.layout, psi, twist)?;
-                if !out.fits(UNITS) {
-                    return Err(ModelError::Length { what: "platform dynamics buffer (units)", expected: UNITS, got: out.units() });
-                }
-                let d = platform::dynamics(&psi, twist);
-                out.q.copy_from(&d.q);
-                out.inertia = d.inertia;
-                out.c_rates = d.c_rates.column(0).into_owned();
-                Ok(())
-            }
+        fn dynamics(&self, psi: &[f64], rates: &[f64; 3], _out: &mut ::wmr_model::DynamicsTerms) -> Result<(), ModelError> {
+            check_state(&self.layout, psi, rates)?;
+            Err(ModelError::NoIndependentSet)
+        }
+
+        fn path_terms(&self, psi: &[f64], rates: &[f64; 3], _out: &mut ::wmr_model::PathTerms) -> Result<(), ModelError> {
+            check_state(&self.layout, psi, rates)?;
+            Err(ModelError::NoIndependentSet)
         }
     }
 }
@@ -454,23 +493,25 @@ fn model_impl(units: usize) -> TokenStream {
 /// The tokens of one vehicle's module and the op counts of its functions.
 pub fn module(
     v: &Vehicle,
-    d: &Derivation,
+    d: Option<&Derivation>,
     p: &PlatformDerivation,
     source: &str,
 ) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
-    let guard = [Guard {
-        recip: d.pivot.recip,
-        pivot: d.pivot.det,
-        scale_sq: d.pivot.scale_sq,
-    }];
     let mut items = header(v, source);
     let mut stats = vec![];
-    for spec in specs(d) {
-        let (tokens, s) = function(&spec, Source::joints(d, &guard), v.n())?;
-        items.extend(tokens);
-        stats.push(s);
+    if let Some(d) = d {
+        let guard = [Guard {
+            recip: d.pivot.recip,
+            pivot: d.pivot.det,
+            scale_sq: d.pivot.scale_sq,
+        }];
+        for spec in specs(d) {
+            let (tokens, s) = function(&spec, Source::joints(d, &guard), v.n())?;
+            items.extend(tokens);
+            stats.push(s);
+        }
     }
-    items.extend(model_impl(v.n()));
+    items.extend(model_impl(v.n(), d.is_some()));
     let (platform, platform_stats) = platform_module(v, p)?;
     items.extend(platform);
     stats.extend(platform_stats);
@@ -595,7 +636,7 @@ mod tests {
 
     fn tricycle() -> (Vehicle, Derivation) {
         let v = Vehicle::from_toml(TRICYCLE, "tricycle.toml".as_ref(), "tricycle").unwrap();
-        let d = wmr_derive::mechanics::derive(&v);
+        let d = wmr_derive::mechanics::derive(&v).expect("the tricycle names an independent set");
         (v, d)
     }
 
@@ -647,10 +688,20 @@ mod tests {
 
     #[test]
     fn the_model_impl_implements_every_trait_method() {
-        let m = model_impl(3).to_string();
-        for method in ["fn evaluate", "fn dynamics", "fn path_terms"] {
-            assert!(m.contains(method), "{method}");
+        for joints in [true, false] {
+            let m = model_impl(3, joints).to_string();
+            for method in [
+                "fn evaluate",
+                "fn dynamics",
+                "fn path_terms",
+                "fn platform_evaluate",
+                "fn platform_dynamics",
+            ] {
+                assert!(m.contains(method), "{method}");
+            }
+            assert!(m.contains("impl :: wmr_model :: Model for ClosedForm"));
+            // Without an independent set the joint methods answer NoIndependentSet.
+            assert_eq!(m.contains("NoIndependentSet"), !joints);
         }
-        assert!(m.contains("impl :: wmr_model :: Model for ClosedForm"));
     }
 }

@@ -65,7 +65,7 @@ const TOL: f64 = 1e-11;
 #[test]
 fn every_wheel_gives_the_same_platform_velocity() {
     for v in vehicles() {
-        let d = derive(&v);
+        let d = derive(&v).expect("bundled vehicles name an independent set");
         let mut worst: f64 = 0.0;
         for s in states(v.n(), 500, 1) {
             let Some(vals) = values(&d, &s) else { continue };
@@ -73,12 +73,12 @@ fn every_wheel_gives_the_same_platform_velocity() {
             // all joint rates in canonical order, then w
             let n = v.n();
             let mut q = vec![0.0; 2 * n + 1];
-            for (k, j) in v.independent.iter().enumerate() {
+            for (k, j) in v.independent.unwrap().iter().enumerate() {
                 q[j.canonical()] = s.rates[k];
             }
             let gb = &g * nalgebra::Vector3::from(s.rates);
             let dep: Vec<usize> = (0..2 * n)
-                .filter(|c| !v.independent.iter().any(|j| j.canonical() == *c))
+                .filter(|c| !v.independent.unwrap().iter().any(|j| j.canonical() == *c))
                 .chain([2 * n])
                 .collect();
             for (r, &c) in dep.iter().enumerate() {
@@ -114,7 +114,7 @@ fn every_wheel_gives_the_same_platform_velocity() {
 #[test]
 fn inertia_and_c_match_their_definitions() {
     for v in vehicles() {
-        let d = derive(&v);
+        let d = derive(&v).expect("bundled vehicles name an independent set");
         let (mut wi, mut wc, mut wr, mut wg) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for s in states(v.n(), 300, 2) {
             let Some(vals) = values(&d, &s) else { continue };
@@ -148,7 +148,7 @@ fn inertia_and_c_match_their_definitions() {
 #[test]
 fn wheels_roll_without_slip_and_inertia_is_positive_definite() {
     for v in vehicles() {
-        let d = derive(&v);
+        let d = derive(&v).expect("bundled vehicles name an independent set");
         let n = v.n();
         let mut worst: f64 = 0.0;
         let mut min_eig = f64::INFINITY;
@@ -163,14 +163,14 @@ fn wheels_roll_without_slip_and_inertia_is_positive_definite() {
             for i in 0..n {
                 // theta_dot_i: independent, or the next dependent row of G in canonical order.
                 let drive = wmr_model::Joint::drive(i);
-                let th = match v.independent.iter().position(|j| *j == drive) {
+                let th = match v.independent.unwrap().iter().position(|j| *j == drive) {
                     Some(k) => s.rates[k],
                     None => {
                         dep += 1;
                         gb[dep - 1]
                     }
                 };
-                if !v.independent.contains(&wmr_model::Joint::steer(i)) {
+                if !v.independent.unwrap().contains(&wmr_model::Joint::steer(i)) {
                     dep += 1;
                 }
                 // A T = 0: the wheel centre moves with r theta_dot u, nothing along the axle.

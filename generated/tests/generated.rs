@@ -22,7 +22,7 @@ fn rel<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &DMatrix<f64>)
 #[test]
 fn emitted_code_evaluates_to_the_graph_values() {
     let v = vehicle("paper");
-    let d = derive(&v);
+    let d = derive(&v).expect("paper names an independent set");
     let mut rng = StdRng::seed_from_u64(11);
     let mut worst: f64 = 0.0;
     let mut checked = 0;

@@ -64,6 +64,8 @@ pub enum ModelError {
         /// The length it got.
         got: usize,
     },
+    /// The vehicle names no independent set: it has platform coordinates only (docs/model.md §10).
+    NoIndependentSet,
     /// An input holds NaN or an infinity.
     NonFinite {
         /// Which input.
@@ -92,6 +94,10 @@ impl fmt::Display for ModelError {
                 expected,
                 got,
             } => write!(f, "{what} has {got} numbers, expected {expected}"),
+            ModelError::NoIndependentSet => write!(
+                f,
+                "the vehicle file names no independent set: only platform coordinates exist"
+            ),
             ModelError::NonFinite { what, index } => {
                 write!(f, "{what}[{index}] is not a finite number")
             }

@@ -98,19 +98,27 @@ pub enum RateSource {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
     unit_names: Vec<String>,
-    independent: [Joint; 3],
+    independent: Option<[Joint; 3]>,
     sources: Vec<RateSource>,
 }
 
 impl Layout {
-    /// A layout from unit names and the independent set (three distinct joints of the units).
-    pub fn new(unit_names: Vec<String>, independent: [Joint; 3]) -> Self {
+    /// A layout from unit names and the independent set (three distinct joints of the
+    /// units), or `None` for a vehicle with platform coordinates only.
+    pub fn new(unit_names: Vec<String>, independent: Option<[Joint; 3]>) -> Self {
+        let Some(set) = independent else {
+            return Layout {
+                unit_names,
+                independent,
+                sources: Vec::new(),
+            };
+        };
         let joints = 2 * unit_names.len();
         let mut dependent = 0;
         let sources = (0..joints)
             .map(|c| {
                 let j = Joint::from_canonical(c);
-                match independent.iter().position(|x| *x == j) {
+                match set.iter().position(|x| *x == j) {
                     Some(k) => RateSource::Independent(k),
                     None => {
                         dependent += 1;
@@ -141,9 +149,10 @@ impl Layout {
         &self.unit_names
     }
 
-    /// theta_dot_a: the three independent joints, in the vehicle file's order (docs/model.md §3).
-    pub fn independent(&self) -> &[Joint; 3] {
-        &self.independent
+    /// theta_dot_a: the three independent joints, in the vehicle file's order (docs/model.md §3);
+    /// `None` for a vehicle with platform coordinates only.
+    pub fn independent(&self) -> Option<&[Joint; 3]> {
+        self.independent.as_ref()
     }
 
     /// The dependent joints of theta_dot_b in canonical order (2n-3 of them; `w` follows).
@@ -230,7 +239,10 @@ mod tests {
 
     fn paper() -> Layout {
         let names = ["rl", "rr", "fl", "fr"].map(String::from).to_vec();
-        Layout::new(names, [Joint::drive(0), Joint::drive(1), Joint::steer(2)])
+        Layout::new(
+            names,
+            Some([Joint::drive(0), Joint::drive(1), Joint::steer(2)]),
+        )
     }
 
     #[test]

@@ -219,12 +219,13 @@ fn evaluate_line(
     line: &str,
     out: &mut Evaluation,
 ) -> Result<Output, String> {
-    let independent: Vec<String> = model
-        .layout()
-        .independent()
-        .iter()
-        .map(|j| j.to_string())
-        .collect();
+    let Some(set) = model.layout().independent() else {
+        return Err(format!(
+            "{}; use --coordinates platform",
+            ModelError::NoIndependentSet
+        ));
+    };
+    let independent: Vec<String> = set.iter().map(|j| j.to_string()).collect();
     let rates_are = format!("theta_dot_a = [{}]", independent.join(", "));
     let (psi, rates) = parse_state(line, model.layout().units(), &rates_are)?;
     model.evaluate(&psi, &rates, out).map_err(|e| match e {

@@ -86,6 +86,9 @@ impl Reference {
         rates: &[f64; 3],
     ) -> Result<State, ModelError> {
         check_state(&self.layout, psi, rates)?;
+        if self.layout.independent().is_none() {
+            return Err(ModelError::NoIndependentSet);
+        }
         if !beta.is_finite() {
             return Err(ModelError::NonFinite {
                 what: "beta",

@@ -9,8 +9,9 @@ use wmr_model::Layout;
 pub struct Split {
     /// Number of wheel units n.
     pub units: usize,
-    /// Index in q of each entry of theta_dot_a, in the vehicle file's order.
-    pub independent: [usize; 3],
+    /// Index in q of each entry of theta_dot_a, in the vehicle file's order; empty for a
+    /// vehicle with platform coordinates only.
+    pub independent: Vec<usize>,
     /// Index in q of each entry of theta_dot_b: the dependent joints in canonical order, then w.
     pub dependent: Vec<usize>,
 }
@@ -23,7 +24,10 @@ impl Split {
         dependent.push(2 * units);
         Split {
             units,
-            independent: layout.independent().map(|j| j.canonical()),
+            independent: layout
+                .independent()
+                .map(|set| set.iter().map(|j| j.canonical()).collect())
+                .unwrap_or_default(),
             dependent,
         }
     }

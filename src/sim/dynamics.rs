@@ -349,7 +349,11 @@ impl<'a> ForwardDynamics<'a> {
         };
         let error = match self.forward.coordinates() {
             Coordinates::Joints => {
-                let joints = self.forward.layout().independent();
+                // Joint coordinates exist only with an independent set: without one the
+                // inverse dynamics has already failed with `NoIndependentSet`.
+                let Some(joints) = self.forward.layout().independent() else {
+                    return [0.0; 3];
+                };
                 joints.map(|j| self.path.angle(ik, j) - self.run.angle(fd, j))
             }
             Coordinates::Platform => {

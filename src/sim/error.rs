@@ -120,6 +120,11 @@ pub enum SetupError {
     },
     /// The manoeuvre's initial steering does not fit the vehicle.
     Steering(SteeringError),
+    /// Joint coordinates were asked for a vehicle whose file names no independent set.
+    NoIndependentSet {
+        /// The vehicle's name.
+        vehicle: String,
+    },
 }
 
 impl From<SteeringError> for SetupError {
@@ -146,6 +151,11 @@ impl fmt::Display for SetupError {
                 "model `{model}` has {model_units} wheel units, vehicle `{vehicle}` has {vehicle_units}"
             ),
             SetupError::Steering(e) => e.fmt(f),
+            SetupError::NoIndependentSet { vehicle } => write!(
+                f,
+                "vehicle `{vehicle}` names no independent set: joint coordinates do not exist; \
+                 use --coordinates platform or auto"
+            ),
         }
     }
 }

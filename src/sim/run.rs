@@ -533,8 +533,16 @@ pub fn simulate(
     let start = Instant::now();
     let (states, ik_stats, ik_stop) = match opts.coordinates {
         CoordinateChoice::Platform => inverse_path(&setup, progress),
+        CoordinateChoice::Joints if model.layout().independent().is_none() => {
+            return Err(SetupError::NoIndependentSet {
+                vehicle: vehicle.name.clone(),
+            })
+        }
         CoordinateChoice::Joints => {
             setup.coordinates = Coordinates::Joints;
+            inverse_path(&setup, progress)
+        }
+        CoordinateChoice::Auto if model.layout().independent().is_none() => {
             inverse_path(&setup, progress)
         }
         CoordinateChoice::Auto => {
@@ -569,9 +577,8 @@ pub fn simulate(
         independent: model
             .layout()
             .independent()
-            .iter()
-            .map(|j| j.to_string())
-            .collect(),
+            .map(|set| set.iter().map(|j| j.to_string()).collect())
+            .unwrap_or_default(),
         samples,
         ik_stats,
         ik_halt: sample_stop.or(ik_stop),

@@ -14,6 +14,23 @@ use super::rows::{joint_row, unit_row};
 use crate::expr::{Graph, Id, Mat, TimeDerivative};
 use crate::vehicle::{Vehicle, WheelUnit};
 
+/// A vehicle with its independent set: the joint coordinates of docs/model.md §3 exist
+/// only for a vehicle file that names one.
+pub struct Selected<'a> {
+    /// The vehicle.
+    pub vehicle: &'a Vehicle,
+    /// theta_dot_a: the independent joints, in the file's order.
+    pub independent: [Joint; 3],
+}
+
+impl std::ops::Deref for Selected<'_> {
+    type Target = Vehicle;
+
+    fn deref(&self) -> &Vehicle {
+        self.vehicle
+    }
+}
+
 /// The run-time check before the one division: |det P_a| against the product of its row norms.
 #[derive(Debug, Clone, Copy)]
 pub struct Pivot {
@@ -81,7 +98,7 @@ impl Kinematics {
 
     /// Every kinematic expression of the vehicle, built phase by phase; sets in `d` the
     /// rates of psi, Tp, t_a and the unit rates, so later derivatives follow the motion.
-    pub fn new(g: &mut Graph, d: &mut TimeDerivative, v: &Vehicle) -> Kinematics {
+    pub fn new(g: &mut Graph, d: &mut TimeDerivative, v: &Selected) -> Kinematics {
         let sym = symbols(g, v);
         let map = platform_map(g, v, &sym.trig);
         let rates = unit_rates(g, v, &sym, &map.tp);
@@ -121,7 +138,7 @@ struct Symbols {
 }
 
 /// The symbols psi_1..psi_n and rate_0..rate_2 (theta_dot_a), then cos psi_i and sin psi_i.
-fn symbols(g: &mut Graph, v: &Vehicle) -> Symbols {
+fn symbols(g: &mut Graph, v: &Selected) -> Symbols {
     let psi: Vec<Id> = (1..=v.n()).map(|i| g.symbol(&format!("psi_{i}"))).collect();
     let rates = [0, 1, 2].map(|k| g.symbol(&format!("rate_{k}")));
     let trig: Vec<Trig> = psi
@@ -141,7 +158,7 @@ struct PlatformMap {
 }
 
 /// Tp (13) as adj(P_a) / det P_a, with the Hadamard scale of P_a for the run-time check.
-fn platform_map(g: &mut Graph, v: &Vehicle, trig: &[Trig]) -> PlatformMap {
+fn platform_map(g: &mut Graph, v: &Selected, trig: &[Trig]) -> PlatformMap {
     // P_a: rows of the independent joints in t_a (Omega_i - w for a steer joint).
     let mut pa = [[g.zero(); 3]; 3];
     for (k, j) in v.independent.iter().enumerate() {
@@ -234,7 +251,7 @@ struct UnitRates {
 
 /// t_a as bound symbols `w`, `v_x`, `v_y`; a dependent unit rate is bound as
 /// `theta_dot_i` or `omega_i`, an independent one is its theta_dot_a entry.
-fn unit_rates(g: &mut Graph, v: &Vehicle, sym: &Symbols, tp: &Mat) -> UnitRates {
+fn unit_rates(g: &mut Graph, v: &Selected, sym: &Symbols, tp: &Mat) -> UnitRates {
     let names = ["w", "v_x", "v_y"];
     let t_a = [0, 1, 2].map(|i| {
         let terms: Vec<Id> = (0..3).map(|k| g.mul(tp.get(i, k), sym.rates[k])).collect();
@@ -274,7 +291,7 @@ fn unit_rates(g: &mut Graph, v: &Vehicle, sym: &Symbols, tp: &Mat) -> UnitRates 
 ///
 /// E is built column by column through v_A, with an independent joint's row the unit
 /// vector it is (for a steer joint, Omega_i = w + psi_dot_i).
-fn z_and_e(g: &mut Graph, v: &Vehicle, trig: &[Trig], tp: &Mat) -> (Mat, Mat) {
+fn z_and_e(g: &mut Graph, v: &Selected, trig: &[Trig], tp: &Mat) -> (Mat, Mat) {
     let mut z_rows = vec![];
     let id3 = Mat::identity(g, 3);
     for i in 0..3 {
@@ -311,7 +328,7 @@ fn z_and_e(g: &mut Graph, v: &Vehicle, trig: &[Trig], tp: &Mat) -> (Mat, Mat) {
 
 /// G (11): the rows of E for the dependent joints (canonical order; psi_dot_i = Omega_i - w),
 /// then the row of w, which is Tp's first.
-fn g_matrix(g: &mut Graph, v: &Vehicle, e_map: &Mat, tp: &Mat) -> Mat {
+fn g_matrix(g: &mut Graph, v: &Selected, e_map: &Mat, tp: &Mat) -> Mat {
     let mut g_rows = vec![];
     for j in (0..2 * v.n()).map(Joint::from_canonical) {
         if v.independent.contains(&j) {
@@ -330,7 +347,7 @@ fn g_matrix(g: &mut Graph, v: &Vehicle, e_map: &Mat, tp: &Mat) -> Mat {
 }
 
 /// J_a and J_b (10): rows 2(k-2), 2(k-2)+1 are the x, y parts of (V_1) - (V_k).
-fn constraint_jacobians(g: &mut Graph, v: &Vehicle, trig: &[Trig]) -> (Mat, Mat) {
+fn constraint_jacobians(g: &mut Graph, v: &Selected, trig: &[Trig]) -> (Mat, Mat) {
     let n = v.n();
     let m = 2 * n - 2;
     // Coefficients in (V_i) of every variable of q = (joints in canonical order, w).
@@ -395,7 +412,7 @@ fn constraint_jacobians(g: &mut Graph, v: &Vehicle, trig: &[Trig]) -> (Mat, Mat)
 fn rates_of_change(
     g: &mut Graph,
     d: &mut TimeDerivative,
-    v: &Vehicle,
+    v: &Selected,
     sym: &Symbols,
     tp: &Mat,
     rates: &UnitRates,
@@ -449,7 +466,7 @@ fn rates_of_change(
 
 /// Per unit, the rotating part of its (theta_dot_i, Omega_i) rows applied to t_a, bound as
 /// `roll_turn_i` = psi_dot_i d_i Omega_i / r_i and `yaw_turn_i` = -psi_dot_i r_i theta_dot_i / d_i.
-fn turning_rates(g: &mut Graph, v: &Vehicle, rates: &UnitRates) -> Vec<(Id, Id)> {
+fn turning_rates(g: &mut Graph, v: &Selected, rates: &UnitRates) -> Vec<(Id, Id)> {
     v.units
         .iter()
         .enumerate()
@@ -471,7 +488,7 @@ fn turning_rates(g: &mut Graph, v: &Vehicle, rates: &UnitRates) -> Vec<(Id, Id)>
 fn unit_rate_derivatives(
     g: &mut Graph,
     d: &mut TimeDerivative,
-    v: &Vehicle,
+    v: &Selected,
     sym: &Symbols,
     rates: &UnitRates,
     turning: &[(Id, Id)],

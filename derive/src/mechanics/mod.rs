@@ -62,14 +62,19 @@ pub struct Derivation {
     pub c_rates: Mat,
 }
 
-/// Derives every matrix of docs/model.md §4 and §5 for a vehicle.
-pub fn derive(vehicle: &Vehicle) -> Derivation {
+/// Derives every matrix of docs/model.md §4 and §5 for a vehicle; `None` for a vehicle
+/// file that names no independent set (it has only platform coordinates, §10).
+pub fn derive(vehicle: &Vehicle) -> Option<Derivation> {
+    let selected = kinematics::Selected {
+        vehicle,
+        independent: vehicle.independent?,
+    };
     let mut g = Graph::new();
     let mut d = TimeDerivative::new();
-    let k = kinematics::Kinematics::new(&mut g, &mut d, vehicle);
+    let k = kinematics::Kinematics::new(&mut g, &mut d, &selected);
     let tw = twists::Twists::new(&mut g, vehicle, &k, &mut d);
     let gi = inertia::GeneralizedInertia::new(&mut g, vehicle, &k.speeds(), &mut d);
-    Derivation {
+    Some(Derivation {
         psi: k.psi.clone(),
         rates: k.rates,
         pivot: k.pivot,
@@ -89,5 +94,5 @@ pub fn derive(vehicle: &Vehicle) -> Derivation {
         c: gi.c,
         c_rates: gi.c_rates,
         graph: g,
-    }
+    })
 }

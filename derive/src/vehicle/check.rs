@@ -178,7 +178,11 @@ pub fn validate(
         }
         units.push(unit);
     }
-    let independent = independent_set(&cx, &raw, &units)?;
+    // Without an independent set the vehicle has platform coordinates only (docs/model.md §10).
+    let independent = match &raw.independent {
+        Some(list) => Some(independent_set(&cx, list, &units)?),
+        None => None,
+    };
     let vehicle = Vehicle {
         name,
         description: raw.description,
@@ -186,15 +190,17 @@ pub fn validate(
         units,
         independent,
     };
-    if best_ratio(&vehicle) < SINGULAR_SET_RATIO {
-        return cx.err(
-            "independent",
-            Some(raw.independent.span()),
+    if let (Some(set), Some(list)) = (vehicle.independent, &raw.independent) {
+        if best_ratio(&vehicle, &set) < SINGULAR_SET_RATIO {
+            return cx.err(
+                "independent",
+                Some(list.span()),
             format!(
                 "J_b is singular at every one of {SINGULAR_SET_SAMPLES} sampled configurations: \
                  these three rates cannot be chosen freely (they do not determine the platform twist)"
-            ),
-        );
+                ),
+            );
+        }
     }
     Ok(vehicle)
 }
@@ -247,14 +253,14 @@ fn unit(cx: &Ctx, i: usize, u: &RawUnit) -> Result<WheelUnit, VehicleError> {
 
 fn independent_set(
     cx: &Ctx,
-    raw: &RawVehicle,
+    spanned: &Spanned<Vec<Spanned<String>>>,
     units: &[WheelUnit],
 ) -> Result<[Joint; 3], VehicleError> {
-    let list = raw.independent.get_ref();
+    let list = spanned.get_ref();
     if list.len() != 3 {
         return cx.err(
             "independent",
-            Some(raw.independent.span()),
+            Some(spanned.span()),
             format!(
                 "must name exactly 3 joints (the vehicle has 3 degrees of freedom), got {}",
                 list.len()
@@ -317,7 +323,7 @@ fn is_identifier(s: &str) -> bool {
 }
 
 /// Largest Hadamard ratio |det P_a| / prod |rows| over deterministic sample configurations.
-fn best_ratio(v: &Vehicle) -> f64 {
+fn best_ratio(v: &Vehicle, set: &[Joint; 3]) -> f64 {
     // A fixed low-discrepancy sequence keeps validation deterministic.
     let mut x = 0.5f64;
     let mut best = 0.0f64;
@@ -330,7 +336,7 @@ fn best_ratio(v: &Vehicle) -> f64 {
                 (2.0 * x - 1.0) * std::f64::consts::PI
             })
             .collect();
-        let rows = v.independent.map(|j| {
+        let rows = set.map(|j| {
             let (s, c) = psi[j.unit].sin_cos();
             joint_row(&mut Numeric, &v.units[j.unit], c, s, j.kind)
         });

@@ -84,7 +84,7 @@ pub struct Vehicle {
     /// The wheel units, n >= 2.
     pub units: Vec<WheelUnit>,
     /// theta_dot_a, in the file's order.
-    pub independent: [Joint; 3],
+    pub independent: Option<[Joint; 3]>,
 }
 
 impl Vehicle {

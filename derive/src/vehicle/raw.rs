@@ -11,7 +11,7 @@ pub struct RawVehicle {
     pub name: Option<String>,
     #[serde(default)]
     pub description: String,
-    pub independent: Spanned<Vec<Spanned<String>>>,
+    pub independent: Option<Spanned<Vec<Spanned<String>>>>,
     pub platform: RawPlatform,
     #[serde(rename = "unit")]
     pub units: Spanned<Vec<RawUnit>>,
