@@ -165,16 +165,19 @@ impl Layout {
     }
 
     /// Where each joint's rate comes from, canonical order (eq. 9, 11).
+    #[inline]
     pub fn sources(&self) -> &[RateSource] {
         &self.sources
     }
 
     /// Where one joint's rate comes from (eq. 9, 11).
+    #[inline]
     pub fn source(&self, joint: Joint) -> RateSource {
         self.sources[joint.canonical()]
     }
 
     /// Row c of E (docs/model.md §5), from G (11): the coefficients of joint c's rate in theta_dot_a.
+    #[inline]
     pub fn e_row(&self, g: &DMatrix<f64>, c: usize) -> [f64; 3] {
         match self.sources[c] {
             RateSource::Independent(k) => {
@@ -186,25 +189,37 @@ impl Layout {
         }
     }
 
-    /// All joint rates E theta_dot_a (docs/model.md §5), canonical order, written into `out` (2n).
+    /// All joint rates E theta_dot_a (section 5), canonical order, written into `out` (2n).
+    #[inline]
     pub fn joint_rates(&self, g: &DMatrix<f64>, rates: &[f64; 3], out: &mut [f64]) {
-        for (c, o) in out.iter_mut().enumerate().take(self.joints()) {
-            let e = self.e_row(g, c);
-            *o = e[0] * rates[0] + e[1] * rates[1] + e[2] * rates[2];
+        for (o, s) in out.iter_mut().zip(&self.sources) {
+            *o = match *s {
+                RateSource::Independent(k) => rates[k],
+                RateSource::Dependent(r) => {
+                    g[(r, 0)] * rates[0] + g[(r, 1)] * rates[1] + g[(r, 2)] * rates[2]
+                }
+            };
         }
     }
 
-    /// E^T y for y in canonical joint order (docs/model.md §5; also B y of (37)).
+    /// E^T y for y in canonical joint order (section 5; also B y of (37)).
+    #[inline]
     pub fn e_transpose(&self, g: &DMatrix<f64>, y: &[f64]) -> Vector3<f64> {
         self.e_transpose_of(g, |c| y[c])
     }
 
+    #[inline]
     fn e_transpose_of(&self, g: &DMatrix<f64>, y: impl Fn(usize) -> f64) -> Vector3<f64> {
         let mut out = Vector3::zeros();
-        for c in 0..self.joints() {
-            let (e, v) = (self.e_row(g, c), y(c));
-            for k in 0..3 {
-                out[k] += e[k] * v;
+        for (c, s) in self.sources.iter().enumerate() {
+            let v = y(c);
+            match *s {
+                RateSource::Independent(k) => out[k] += v,
+                RateSource::Dependent(r) => {
+                    for k in 0..3 {
+                        out[k] += g[(r, k)] * v;
+                    }
+                }
             }
         }
         out
@@ -223,6 +238,7 @@ impl Layout {
 
     /// The dissipation delta = -E^T D E theta_dot_a (docs/model.md §5), `joint_rates` = E theta_dot_a,
     /// `damping` the diagonal of D in canonical order.
+    #[inline]
     pub fn dissipation(
         &self,
         g: &DMatrix<f64>,
