@@ -166,3 +166,39 @@ macro_rules! step_check {
 step_check!(paper_step_matches_the_reference, paper, 4, 111);
 step_check!(tricycle_step_matches_the_reference, tricycle, 3, 112);
 step_check!(carrier6_step_matches_the_reference, carrier6, 6, 113);
+
+#[test]
+fn power_balance_and_positive_inertia_at_every_state() {
+    // d/dt (1/2 t_a^T I_P t_a) = t_a^T (tau_P + delta_P) (docs/model.md §5, §10) holds for
+    // every tau exactly when t_a^T (C_P + 1/2 I_P_dot) t_a = 0, I_P_dot along the motion
+    // (psi_dot from Q t_a) by central differences.
+    // I_P is SPD at every state, including where every joint set is badly conditioned.
+    let mut rng = StdRng::seed_from_u64(105);
+    let (mut worst, mut min_eig): (f64, f64) = (0.0, f64::INFINITY);
+    for _ in 0..10_000 {
+        let psi: [f64; 4] = [0.0; 4].map(|_| rng.gen_range(-PI..PI));
+        let t_a: [f64; 3] = [0; 3].map(|_| rng.gen_range(-3.0..3.0));
+        let q = paper::platform::q(&psi) * Vector3::from(t_a);
+        // Every angle moves by at most 1e-5 rad: truncation ~1e-11, round-off ~1e-11.
+        let fastest = (0..4).map(|i| q[2 * i + 1].abs()).fold(1e-300, f64::max);
+        let h = 1e-5 / fastest;
+        let shifted =
+            |sign: f64| -> [f64; 4] { std::array::from_fn(|i| psi[i] + sign * h * q[2 * i + 1]) };
+        let i_dot = (paper::platform::generalized_inertia(&shifted(1.0))
+            - paper::platform::generalized_inertia(&shifted(-1.0)))
+            / (2.0 * h);
+        let t = Vector3::from(t_a);
+        let c = paper::platform::c_matrix(&psi, &t_a);
+        let i = paper::platform::generalized_inertia(&psi);
+        let residual = t.dot(&(c * t)) + 0.5 * t.dot(&(i_dot * t));
+        let scale = t
+            .abs()
+            .dot(&((c.abs() + 0.5 * i_dot.abs()) * t.abs()))
+            .max(1e-300);
+        worst = worst.max(residual.abs() / scale);
+        min_eig = min_eig.min(i.symmetric_eigen().eigenvalues.min());
+    }
+    println!("power balance: worst relative residual {worst:.2e}; smallest eigenvalue of I_P {min_eig:.3e}");
+    assert!(worst < 1e-8, "{worst:e}");
+    assert!(min_eig > 0.0, "{min_eig}");
+}

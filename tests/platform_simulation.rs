@@ -195,3 +195,34 @@ fn a_vehicle_without_an_independent_set_simulates_in_platform_coordinates() {
         "{err}"
     );
 }
+
+#[test]
+fn the_internal_forces_in_platform_coordinates_change_no_motion() {
+    // docs/model.md §10: the internal forces are the null space of Q^T, dimension 2n - 3;
+    // adding any of them to the minimum-norm split leaves tau_P unchanged.
+    use wmr::sim::distribute::null_space_of;
+    for name in ["paper", "tricycle", "carrier6"] {
+        let v = vehicle(name);
+        let model = Reference::new(&v);
+        let damping = wmr::sim::damping(&v);
+        let mut id = InverseDynamics::in_coordinates(Coordinates::Platform, &model, &damping);
+        let psi = vec![std::f64::consts::FRAC_PI_2; v.n()];
+        let p = id
+            .solve(&[0.1, 0.2, 0.3], &[0.01, -0.02, 0.05], &psi)
+            .unwrap();
+        let b = id.b_matrix();
+        let basis = null_space_of(&b).unwrap();
+        assert_eq!(basis.shape(), (2 * v.n(), 2 * v.n() - 3));
+        let orthonormal = (basis.transpose() * &basis
+            - nalgebra::DMatrix::identity(2 * v.n() - 3, 2 * v.n() - 3))
+        .amax();
+        assert!(orthonormal < 1e-12, "{orthonormal:e}");
+        assert!((&b * &basis).amax() < 1e-12 * b.amax());
+        let x = minimum_norm(&b, &Vector3::from(p.tau)).unwrap();
+        let eps = nalgebra::DVector::from_fn(2 * v.n() - 3, |k, _| 1.0 + k as f64);
+        let tau = &b * (&x + &basis * eps);
+        for k in 0..3 {
+            assert!((tau[k] - p.tau[k]).abs() <= 1e-12 * (1.0 + p.tau[k].abs()));
+        }
+    }
+}

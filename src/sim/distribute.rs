@@ -102,6 +102,18 @@ pub fn null_space(layout: &Layout, g: &DMatrix<f64>) -> DMatrix<f64> {
     v.qr().q()
 }
 
+/// An orthonormal basis of the null space of any full-row-rank B (3 x 2n): 2n x (2n-3);
+/// for platform coordinates B = Q^T (docs/model.md §10). The projector `1 - B^+ B` is
+/// factored by QR with column pivoting and its first 2n - 3 columns of Q kept.
+pub fn null_space_of(b: &DMatrix<f64>) -> Result<DMatrix<f64>, DistributionError> {
+    let joints = b.ncols();
+    let m = b * b.transpose();
+    let chol = m.cholesky().ok_or(DistributionError::Unreachable)?;
+    let projector = DMatrix::identity(joints, joints) - b.transpose() * chol.solve(b);
+    let q = projector.col_piv_qr().q();
+    Ok(q.columns(0, joints.saturating_sub(b.nrows())).into_owned())
+}
+
 /// The projection `(1 - B^+ B) eps` of any joint torques onto the internal forces (38).
 pub fn internal_part(
     b: &DMatrix<f64>,
