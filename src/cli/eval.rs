@@ -19,6 +19,22 @@ use wmr::backend::{load, Backend};
 use wmr::reference::kinematics::condition_number;
 use wmr::reference::COND_LIMIT;
 
+/// The largest magnitude of an input angle (rad) or rate (rad/s, m/s): beyond it the
+/// model's products can overflow, and both backends refuse it alike.
+const LARGEST_INPUT: f64 = 1e6;
+
+/// The longest piece of an offending value an error quotes.
+const QUOTE: usize = 40;
+
+/// A value as an error quotes it: at most [`QUOTE`] characters.
+fn quote(value: &Value) -> String {
+    let text = value.to_string();
+    match text.char_indices().nth(QUOTE) {
+        Some((i, _)) => format!("{}... ({} characters)", &text[..i], text.len()),
+        None => text,
+    }
+}
+
 /// Arguments of `wmr eval`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -115,15 +131,24 @@ fn numbers(
         format!("missing key \"{key}\": expected {{\"psi\": [n numbers], \"rates\": [3 numbers]}}")
     })?;
     let list = value.as_array().ok_or_else(|| {
-        format!("\"{key}\" must be an array of {expected} numbers ({what}), got {value}")
+        format!(
+            "\"{key}\" must be an array of {expected} numbers ({what}), got {}",
+            quote(value)
+        )
     })?;
     let mut out = Vec::with_capacity(list.len());
     for (k, x) in list.iter().enumerate() {
         let v = x
             .as_f64()
-            .ok_or_else(|| format!("\"{key}\"[{k}] must be a number, got {x}"))?;
+            .ok_or_else(|| format!("\"{key}\"[{k}] must be a number, got {}", quote(x)))?;
         if !v.is_finite() {
             return Err(format!("\"{key}\"[{k}] is not a finite number"));
+        }
+        if v.abs() > LARGEST_INPUT {
+            return Err(format!(
+                "\"{key}\"[{k}] = {v:e} is out of range: angles and rates of a vehicle are at \
+                 most {LARGEST_INPUT:e} in magnitude"
+            ));
         }
         out.push(v);
     }
@@ -158,7 +183,8 @@ fn parse_state(line: &str, units: usize, rates_are: &str) -> Result<(Vec<f64>, [
     let value: Value = serde_json::from_str(line).map_err(|e| parse_error(&e, line))?;
     let obj = value.as_object().ok_or_else(|| {
         format!(
-            "expected a JSON object {{\"psi\": [n numbers], \"rates\": [3 numbers]}}, got {value}"
+            "expected a JSON object {{\"psi\": [n numbers], \"rates\": [3 numbers]}}, got {}",
+            quote(&value)
         )
     })?;
     let psi = numbers(

@@ -20,6 +20,12 @@ pub enum SimError {
     },
     /// The load distribution (38) cannot be formed.
     Distribution(DistributionError),
+    /// The linearised dynamics at time t have no computable eigenvalues (not finite, or the
+    /// bounded Schur iteration did not converge).
+    Linearisation {
+        /// Time, s.
+        t: f64,
+    },
 }
 
 impl From<ModelError> for SimError {
@@ -47,6 +53,11 @@ impl fmt::Display for SimError {
             SimError::Singular(s) => s.fmt(f),
             SimError::NotPositiveDefinite { what } => write!(f, "{what} is not positive definite"),
             SimError::Distribution(e) => e.fmt(f),
+            SimError::Linearisation { t } => write!(
+                f,
+                "the linearisation at t = {t:.6} s has no computable eigenvalues (its Jacobian \
+                 is not finite or the bounded Schur iteration did not converge)"
+            ),
         }
     }
 }
@@ -120,6 +131,15 @@ pub enum SetupError {
     },
     /// The manoeuvre's initial steering does not fit the vehicle.
     Steering(SteeringError),
+    /// The run would hold more samples or steps than the simulator allows.
+    TooLarge {
+        /// What is counted.
+        what: &'static str,
+        /// How many the options ask for.
+        count: f64,
+        /// The limit.
+        limit: f64,
+    },
     /// Joint coordinates were asked for a vehicle whose file names no independent set.
     NoIndependentSet {
         /// The vehicle's name.
@@ -151,6 +171,11 @@ impl fmt::Display for SetupError {
                 "model `{model}` has {model_units} wheel units, vehicle `{vehicle}` has {vehicle_units}"
             ),
             SetupError::Steering(e) => e.fmt(f),
+            SetupError::TooLarge { what, count, limit } => write!(
+                f,
+                "the run needs {count:.3e} {what}, more than the {limit:.0e} allowed: \
+                 shorten the manoeuvre or raise dt / step"
+            ),
             SetupError::NoIndependentSet { vehicle } => write!(
                 f,
                 "vehicle `{vehicle}` names no independent set: joint coordinates do not exist; \

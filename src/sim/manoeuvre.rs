@@ -24,6 +24,10 @@ use wmr_derive::{FileError, Vehicle};
 
 use super::error::SteeringError;
 
+/// The largest magnitude of any number in a manoeuvre file (s, m, rad, m/s, rad/s and
+/// their polynomial coefficients): nothing a vehicle does comes near it.
+pub const LARGEST: f64 = 1e6;
+
 /// A polynomial `sum_k c_k t^k`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Polynomial {
@@ -199,6 +203,15 @@ impl Manoeuvre {
                 format!("must be a positive number of seconds, got {}", raw.duration),
             ));
         }
+        if raw.duration > LARGEST {
+            return Err(fail(
+                "duration",
+                format!(
+                    "{:e} s is longer than any manoeuvre; at most {LARGEST:e} s",
+                    raw.duration
+                ),
+            ));
+        }
         let mut twist = Vec::with_capacity(3);
         for (name, c) in [
             ("twist.w", raw.twist.w),
@@ -211,14 +224,27 @@ impl Manoeuvre {
                     format!("coefficient {k} is not a finite number"),
                 ));
             }
+            if let Some(k) = c.iter().position(|x| x.abs() > LARGEST) {
+                return Err(fail(
+                    name,
+                    format!(
+                        "coefficient {k} = {:e} is far outside any vehicle's motion (SI units); \
+                         at most {LARGEST:e} in magnitude",
+                        c[k]
+                    ),
+                ));
+            }
             twist.push(Polynomial::new(c));
         }
         let initial = raw.initial.unwrap_or_default();
         let pose = initial.pose.unwrap_or([0.0; 3]);
-        if let Some(k) = pose.iter().position(|x| !x.is_finite()) {
+        if let Some(k) = pose
+            .iter()
+            .position(|x| !x.is_finite() || x.abs() > LARGEST)
+        {
             return Err(fail(
                 "initial.pose",
-                format!("entry {k} is not a finite number"),
+                format!("entry {k} is not a finite number of at most {LARGEST:e} in magnitude"),
             ));
         }
         let steering = match initial.steering {
@@ -231,10 +257,10 @@ impl Manoeuvre {
                 ))
             }
             Some(RawSteering::Angles(a)) => {
-                if let Some(k) = a.iter().position(|x| !x.is_finite()) {
+                if let Some(k) = a.iter().position(|x| !x.is_finite() || x.abs() > LARGEST) {
                     return Err(fail(
                         "initial.steering",
-                        format!("angle {k} is not a finite number"),
+                        format!("angle {k} is not a finite number of at most {LARGEST:e} rad"),
                     ));
                 }
                 InitialSteering::Given(a)

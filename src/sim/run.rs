@@ -301,7 +301,13 @@ fn check_options(opts: &Options) -> Result<(), SetupError> {
         ("dt", opts.dt),
         ("rtol", opts.rtol),
         ("atol", opts.atol),
+        ("ik_rtol", opts.ik_rtol),
+        ("ik_atol", opts.ik_atol),
         ("step", opts.step),
+        ("max_step", opts.max_step),
+        ("kp", opts.kp),
+        ("kd", opts.kd),
+        ("divergence", opts.divergence),
     ] {
         if !(value.is_finite() && value > 0.0) {
             return Err(SetupError::Option {
@@ -310,6 +316,39 @@ fn check_options(opts: &Options) -> Result<(), SetupError> {
                 requirement: positive,
             });
         }
+    }
+    if !(opts.min_step.is_finite() && opts.min_step >= 0.0) {
+        return Err(SetupError::Option {
+            name: "min_step",
+            value: opts.min_step,
+            requirement: "a number >= 0",
+        });
+    }
+    Ok(())
+}
+
+/// The most samples one simulation keeps (each holds some 10n numbers per run).
+pub const MAX_SAMPLES: f64 = 1e6;
+/// The most fixed steps of one RK4 run.
+pub const MAX_RK4_STEPS: f64 = 1e8;
+
+/// Checks that the run is bounded: samples (duration / dt) and RK4 steps (duration / step).
+fn check_size(opts: &Options, duration: f64) -> Result<(), SetupError> {
+    let samples = duration / opts.dt;
+    if samples > MAX_SAMPLES {
+        return Err(SetupError::TooLarge {
+            what: "samples (duration / dt)",
+            count: samples,
+            limit: MAX_SAMPLES,
+        });
+    }
+    let steps = duration / opts.step;
+    if opts.integrator == Integrator::Rk4 && steps > MAX_RK4_STEPS {
+        return Err(SetupError::TooLarge {
+            what: "RK4 steps (duration / step)",
+            count: steps,
+            limit: MAX_RK4_STEPS,
+        });
     }
     Ok(())
 }
@@ -513,6 +552,7 @@ pub fn simulate(
     progress: &mut dyn FnMut(&str, f64),
 ) -> Result<Simulation, SetupError> {
     check_options(opts)?;
+    check_size(opts, manoeuvre.duration)?;
     if model.layout().units() != vehicle.n() {
         return Err(SetupError::UnitMismatch {
             model: model.name().to_string(),

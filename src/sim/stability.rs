@@ -13,6 +13,9 @@ use super::dynamics::{ForwardStep, InverseDynamics};
 use super::manoeuvre::Manoeuvre;
 use super::SimError;
 
+/// The most QR sweeps of the eigenvalue computation (nalgebra's Schur decomposition).
+const SCHUR_ITERATIONS: usize = 10_000;
+
 /// The linearisation at one time: eigenvalues of d z_dot / d z (33) and their largest real part.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Linearisation {
@@ -71,7 +74,15 @@ pub fn linearise(
             jac[(i, j)] = (plus[i] - minus[i]) / (2.0 * h);
         }
     }
-    let eigenvalues: Vec<Complex<f64>> = jac.complex_eigenvalues().iter().copied().collect();
+    // A bounded Schur iteration: a Jacobian far outside the model's range (or not finite)
+    // is an error value, not an endless loop.
+    if jac.iter().any(|x| !x.is_finite()) {
+        return Err(SimError::Linearisation { t });
+    }
+    let schur = jac
+        .try_schur(f64::EPSILON, SCHUR_ITERATIONS)
+        .ok_or(SimError::Linearisation { t })?;
+    let eigenvalues: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
     let growth_rate = eigenvalues
         .iter()
         .map(|e| e.re)

@@ -13,6 +13,17 @@ use super::{line_of, Joint, Link, Platform, Vehicle, VehicleError, Wheel, WheelU
 const SINGULAR_SET_RATIO: f64 = 1e-9;
 /// Configurations sampled when testing whether an independent set is singular everywhere.
 const SINGULAR_SET_SAMPLES: usize = 16;
+/// The largest magnitude of any number in a vehicle file: no length (m), mass (kg), inertia
+/// (kg m^2), damping (N m s) or rate limit (rad/s) of a wheeled vehicle comes near it, and
+/// beyond it products in the derivation can overflow.
+const LARGEST: f64 = 1e6;
+/// The most wheel units of a vehicle file.
+pub const MAX_UNITS: usize = 64;
+/// The smallest wheel radius, m.
+const SMALLEST_RADIUS: f64 = 1e-3;
+/// The smallest |trail| / radius: below it the steering rate is not resolved against the
+/// rolling rate (cond(J_b) grows like r / |d|).
+const SMALLEST_TRAIL_RATIO: f64 = 1e-4;
 
 struct Ctx<'a> {
     text: &'a str,
@@ -41,6 +52,16 @@ impl Ctx<'_> {
                 field,
                 Some(x.span()),
                 format!("must be a finite number, got {v}"),
+            );
+        }
+        if v.abs() > LARGEST {
+            return self.err(
+                field,
+                Some(x.span()),
+                format!(
+                    "{v:e} is far outside anything a wheeled vehicle can be (SI units: m, kg, \
+                     kg m^2, N m s, rad/s); the largest magnitude accepted is {LARGEST:e}"
+                ),
             );
         }
         Ok(v)
@@ -133,6 +154,25 @@ impl Ctx<'_> {
     }
 }
 
+/// A module name from a file stem: lower case, every character but letters, digits and `_`
+/// replaced by `_`, and a leading `v_` where it would not start with a letter.
+fn module_name(stem: &str) -> String {
+    let mut s: String = stem
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if !s.starts_with(|c: char| c.is_ascii_lowercase()) {
+        s.insert_str(0, "v_");
+    }
+    s
+}
+
 /// Checks every field of a parsed file and the independent set; `stem` is the default name.
 pub fn validate(
     raw: RawVehicle,
@@ -141,7 +181,9 @@ pub fn validate(
     stem: &str,
 ) -> Result<Vehicle, VehicleError> {
     let cx = Ctx { text, file };
-    let name = raw.name.clone().unwrap_or_else(|| stem.to_string());
+    // A file's stem names the vehicle unless the file gives a name; characters a module
+    // name cannot hold become `_`, so that any file can be loaded.
+    let name = raw.name.clone().unwrap_or_else(|| module_name(stem));
     if !is_identifier(&name) {
         return cx.err(
             "name",
@@ -162,6 +204,17 @@ pub fn validate(
             Some(raw.units.span()),
             format!(
                 "a vehicle needs at least 2 wheel units, got {}",
+                raw_units.len()
+            ),
+        );
+    }
+    if raw_units.len() > MAX_UNITS {
+        return cx.err(
+            "unit",
+            Some(raw.units.span()),
+            format!(
+                "{} wheel units are more than the {MAX_UNITS} a vehicle file may hold (the \
+                 derivation grows with the number of units)",
                 raw_units.len()
             ),
         );
@@ -201,6 +254,19 @@ pub fn validate(
                 ),
             );
         }
+        if best_consistent_ratio(&vehicle, &set).is_some_and(|r| r < SINGULAR_SET_RATIO) {
+            return cx.err(
+                "independent",
+                Some(list.span()),
+                "J_b is singular wherever the wheels are steered about one instantaneous centre, \
+                 which is where the vehicle drives: at such steering these three rates do not \
+                 determine the twist (three steering rates, for one, all vanish for the twist the \
+                 wheels are steered for). Choose a set with at least one drive and one steer \
+                 joint that determines v_C and w, or leave `independent` out and use platform \
+                 coordinates"
+                    .into(),
+            );
+        }
     }
     Ok(vehicle)
 }
@@ -237,11 +303,31 @@ fn unit(cx: &Ctx, i: usize, u: &RawUnit) -> Result<WheelUnit, VehicleError> {
         diametral_inertia: cx
             .positive(&f("wheel.diametral_inertia"), &u.wheel.diametral_inertia)?,
     };
+    let radius = cx.positive(&f("radius"), &u.radius)?;
+    if radius < SMALLEST_RADIUS {
+        return cx.err(
+            &f("radius"),
+            Some(u.radius.span()),
+            format!("{radius:e} m is smaller than any wheel; the smallest radius accepted is {SMALLEST_RADIUS} m"),
+        );
+    }
+    if trail.abs() < SMALLEST_TRAIL_RATIO * radius {
+        return cx.err(
+            &f("trail"),
+            Some(u.trail.span()),
+            format!(
+                "|trail| = {:e} m is below {SMALLEST_TRAIL_RATIO:e} of the wheel radius {radius} m: \
+                 the steering rate cannot be resolved against the rolling rate (J_b and Tp are \
+                 ill-conditioned at every configuration, cond ~ radius / |trail|)",
+                trail.abs()
+            ),
+        );
+    }
     Ok(WheelUnit {
         name,
         axis: cx.pair(&f("axis"), &u.axis)?,
         trail,
-        radius: cx.positive(&f("radius"), &u.radius)?,
+        radius,
         link,
         wheel,
         drive_damping: cx.non_negative(&f("drive_damping"), &u.drive_damping)?,
@@ -323,8 +409,25 @@ fn is_identifier(s: &str) -> bool {
 }
 
 /// Largest Hadamard ratio |det P_a| / prod |rows| over deterministic sample configurations.
+/// |det P_a| over the product of its row norms at steering psi: 0 where the set is singular.
+fn ratio_at(v: &Vehicle, set: &[Joint; 3], psi: &[f64]) -> f64 {
+    let rows = set.map(|j| {
+        let (s, c) = psi[j.unit].sin_cos();
+        joint_row(&mut Numeric, &v.units[j.unit], c, s, j.kind)
+    });
+    let det = rows[0][0] * (rows[1][1] * rows[2][2] - rows[1][2] * rows[2][1])
+        - rows[0][1] * (rows[1][0] * rows[2][2] - rows[1][2] * rows[2][0])
+        + rows[0][2] * (rows[1][0] * rows[2][1] - rows[1][1] * rows[2][0]);
+    let norms: f64 = rows
+        .iter()
+        .map(|r| (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt())
+        .product();
+    det.abs() / norms
+}
+
+/// The best ratio over arbitrary steering angles (a fixed low-discrepancy sequence keeps
+/// validation deterministic).
 fn best_ratio(v: &Vehicle, set: &[Joint; 3]) -> f64 {
-    // A fixed low-discrepancy sequence keeps validation deterministic.
     let mut x = 0.5f64;
     let mut best = 0.0f64;
     for _ in 0..SINGULAR_SET_SAMPLES {
@@ -336,18 +439,54 @@ fn best_ratio(v: &Vehicle, set: &[Joint; 3]) -> f64 {
                 (2.0 * x - 1.0) * std::f64::consts::PI
             })
             .collect();
-        let rows = set.map(|j| {
-            let (s, c) = psi[j.unit].sin_cos();
-            joint_row(&mut Numeric, &v.units[j.unit], c, s, j.kind)
-        });
-        let det = rows[0][0] * (rows[1][1] * rows[2][2] - rows[1][2] * rows[2][1])
-            - rows[0][1] * (rows[1][0] * rows[2][2] - rows[1][2] * rows[2][0])
-            + rows[0][2] * (rows[1][0] * rows[2][1] - rows[1][1] * rows[2][0]);
-        let norms: f64 = rows
-            .iter()
-            .map(|r| (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt())
-            .product();
-        best = best.max(det.abs() / norms);
+        best = best.max(ratio_at(v, set, &psi));
     }
     best
+}
+
+/// The best ratio over kinematically consistent steering, where the vehicle drives: every
+/// wheel centre moving along its rolling direction about one instantaneous centre
+/// (docs/model.md §8), for sampled twists; `None` when no sampled twist has such steering.
+fn best_consistent_ratio(v: &Vehicle, set: &[Joint; 3]) -> Option<f64> {
+    let mut x = 0.25f64;
+    let mut best: Option<f64> = None;
+    for _ in 0..SINGULAR_SET_SAMPLES {
+        let mut next = || {
+            x = (x + 0.618_033_988_749_895) % 1.0;
+            2.0 * x - 1.0
+        };
+        let twist = [next(), next(), next()];
+        if let Some(psi) = consistent_steering(v, twist) {
+            let r = ratio_at(v, set, &psi);
+            best = Some(best.map_or(r, |b: f64| b.max(r)));
+        }
+    }
+    best
+}
+
+/// Steady steering for a twist [w, v_x, v_y] (docs/model.md §8): about the centre P with
+/// `q_i = a_i - P`, `psi_i = atan2(q_iy, q_ix) + pi/2 - asin(d_i / |q_i|)` (mirrored for
+/// w < 0); `None` where a centre lies within a unit's trail.
+fn consistent_steering(v: &Vehicle, twist: [f64; 3]) -> Option<Vec<f64>> {
+    let [w, vx, vy] = twist;
+    if w.abs() < 1e-9 {
+        return Some(vec![vy.atan2(vx); v.units.len()]);
+    }
+    let p = [-vy / w, vx / w];
+    v.units
+        .iter()
+        .map(|u| {
+            let q = [u.axis[0] - p[0], u.axis[1] - p[1]];
+            let rho = q[0].hypot(q[1]);
+            (rho > u.trail.abs()).then(|| {
+                let off = std::f64::consts::FRAC_PI_2 - (u.trail / rho).asin();
+                let angle = q[1].atan2(q[0]);
+                if w > 0.0 {
+                    angle + off
+                } else {
+                    angle - off
+                }
+            })
+        })
+        .collect()
 }
