@@ -195,7 +195,7 @@ impl Manoeuvre {
             line: e
                 .span()
                 .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
-            ..fail("", e.message().trim_end().to_string())
+            ..fail("", wmr_derive::toml_message(&e))
         })?;
         if !(raw.duration.is_finite() && raw.duration > 0.0) {
             return Err(fail(

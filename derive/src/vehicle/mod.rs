@@ -126,10 +126,20 @@ impl Vehicle {
                 file: file.to_path_buf(),
                 field: String::new(),
                 line,
-                message: e.message().to_string(),
+                message: toml_message(&e),
             }
         })?;
         check::validate(raw, text, file, stem)
+    }
+}
+
+/// The parser's message, or a description where it gives none (a file cut short).
+pub fn toml_message(e: &toml::de::Error) -> String {
+    let m = e.message().trim();
+    if m.is_empty() {
+        "not valid TOML here (a value or a closing bracket is missing)".to_string()
+    } else {
+        m.to_string()
     }
 }
 
