@@ -26,7 +26,14 @@ pub enum BackendError {
         /// What was asked for.
         spec: String,
     },
-    /// The vehicle is not compiled into this program (or its file differs from the bundled one).
+    /// The file names a bundled vehicle but differs from the file it was generated from.
+    Differs {
+        /// The vehicle's name.
+        name: String,
+        /// What was asked for.
+        spec: String,
+    },
+    /// The vehicle is not compiled into this program.
     NotCompiled {
         /// The vehicle's name.
         name: String,
@@ -49,6 +56,12 @@ impl std::fmt::Display for BackendError {
                 f,
                 "`{spec}` is neither a bundled vehicle ({}) nor a vehicle file",
                 wmr_generated::NAMES.join(", ")
+            ),
+            BackendError::Differs { name, spec } => write!(
+                f,
+                "{spec} describes vehicle `{name}` differently from the `{name}` compiled into \
+                 this program: copy it into vehicles/ and run `cargo build` to regenerate, or use \
+                 `--backend reference`"
             ),
             BackendError::NotCompiled { name, spec } => write!(
                 f,
@@ -94,7 +107,11 @@ pub fn load(spec: &str, backend: Backend) -> Result<Box<dyn Model>, BackendError
                 {
                     Ok(model)
                 }
-                _ => Err(BackendError::NotCompiled {
+                Some(_) => Err(BackendError::Differs {
+                    name: v.name,
+                    spec: spec.to_string(),
+                }),
+                None => Err(BackendError::NotCompiled {
                     name: v.name,
                     spec: spec.to_string(),
                 }),

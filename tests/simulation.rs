@@ -441,14 +441,14 @@ fn bad_manoeuvre_files_name_the_file_and_the_field() {
         (
             "typo.toml",
             "duration = 1.0\n[twist]\nomega = [0.1]\n",
-            "",
+            "twist.omega",
             "omega",
         ),
         ("zero.toml", "duration = 1.0\n[twist]\n", "twist", "zero"),
         (
             "text.toml",
             "duration = 1.0\n[twist]\nw = [\"fast\"]\n",
-            "",
+            "twist.w",
             ":3: ",
         ),
     ];

@@ -192,6 +192,10 @@ impl Manoeuvre {
             message,
         };
         let raw: RawManoeuvre = toml::from_str(text).map_err(|e| ManoeuvreError {
+            field: e
+                .span()
+                .map(|s| wmr_derive::field_at(text, s.start))
+                .unwrap_or_default(),
             line: e
                 .span()
                 .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),

@@ -120,14 +120,14 @@ impl Vehicle {
 
     /// Parses and validates vehicle text; `file` names it in errors, `stem` is the default name.
     pub fn from_toml(text: &str, file: &Path, stem: &str) -> Result<Vehicle, VehicleError> {
-        let raw: raw::RawVehicle = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| line_of(text, s.start));
-            VehicleError {
-                file: file.to_path_buf(),
-                field: String::new(),
-                line,
-                message: toml_message(&e),
-            }
+        let raw: raw::RawVehicle = toml::from_str(text).map_err(|e| VehicleError {
+            file: file.to_path_buf(),
+            field: e
+                .span()
+                .map(|s| field_at(text, s.start))
+                .unwrap_or_default(),
+            line: e.span().map(|s| line_of(text, s.start)),
+            message: toml_message(&e),
         })?;
         check::validate(raw, text, file, stem)
     }
@@ -140,6 +140,38 @@ pub fn toml_message(e: &toml::de::Error) -> String {
         "not valid TOML here (a value or a closing bracket is missing)".to_string()
     } else {
         m.to_string()
+    }
+}
+
+/// The field a byte offset of a TOML text lies in, as `table[k].key`: the key of its line
+/// (text before `=`) under the nearest table header above it (arrays of tables counted);
+/// empty where the line holds no key.
+pub fn field_at(text: &str, offset: usize) -> String {
+    let offset = offset.min(text.len());
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next().unwrap_or("");
+    let Some((key, _)) = line.split_once('=') else {
+        return String::new();
+    };
+    let key = key.trim().trim_start_matches('{').trim();
+    if key.is_empty() || key.starts_with('[') {
+        return String::new();
+    }
+    let mut table = String::new();
+    let mut counts: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    for l in text[..start].lines().map(str::trim) {
+        if let Some(name) = l.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
+            let n = counts.entry(name.to_string()).or_insert(0);
+            table = format!("{name}[{n}]");
+            *n += 1;
+        } else if let Some(name) = l.strip_prefix('[').and_then(|r| r.split(']').next()) {
+            table = name.to_string();
+        }
+    }
+    if table.is_empty() {
+        key.to_string()
+    } else {
+        format!("{table}.{key}")
     }
 }
 
