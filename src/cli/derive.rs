@@ -41,13 +41,48 @@ pub fn run(args: Args) -> Result<(), String> {
     if args.json && args.emit.is_some() {
         return Err("--json goes with --stats, not with --emit".into());
     }
-    let module = derive(&args.vehicle)?;
+    let module = with_progress(&args.vehicle, || derive(&args.vehicle))?;
     match args.emit {
         Some(Emit::Rust) => print!("{}", module.source),
         None if args.json => println!("{}", stats_json(&module)),
         None => print!("{}", stats_table(&module)),
     }
     Ok(())
+}
+
+/// Runs `work`; on a terminal, a line on standard error says what is going on once it has
+/// taken more than a second (large vehicles take seconds), and is cleared at the end.
+fn with_progress<T>(what: &str, work: impl FnOnce() -> T) -> T {
+    use std::io::IsTerminal;
+    use std::sync::mpsc;
+    if !std::io::stderr().is_terminal() {
+        return work();
+    }
+    let (done, wait) = mpsc::channel::<()>();
+    let label = what.to_string();
+    let note = std::thread::spawn(move || {
+        let start = std::time::Instant::now();
+        let mut shown = false;
+        while wait
+            .recv_timeout(std::time::Duration::from_millis(250))
+            .is_err()
+        {
+            if start.elapsed().as_secs_f64() > 1.0 {
+                eprint!(
+                    "\r\x1b[2Kderiving and emitting {label}: {:.0} s",
+                    start.elapsed().as_secs_f64()
+                );
+                shown = true;
+            }
+        }
+        if shown {
+            eprint!("\r\x1b[2K");
+        }
+    });
+    let result = work();
+    let _ = done.send(());
+    let _ = note.join();
+    result
 }
 
 /// Derives and emits a vehicle file, or a bundled vehicle by name when no such file exists.
