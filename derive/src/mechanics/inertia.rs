@@ -83,6 +83,16 @@ fn block_diag6(g: &mut Graph, a: &Mat, b: &Mat) -> Mat {
     m
 }
 
+/// `m[cols[a]][cols[b]] += local[a][b]`, row by row.
+fn scatter_add(g: &mut Graph, m: &mut Mat, cols: &[usize], local: &Mat) {
+    for (a, &i) in cols.iter().enumerate() {
+        for (b, &j) in cols.iter().enumerate() {
+            let x = g.add(m.get(i, j), local.get(a, b));
+            m.set(i, j, x);
+        }
+    }
+}
+
 fn bodies(g: &mut Graph, v: &Vehicle, k: &Speeds) -> Vec<LocalBody> {
     let dim = 3 + 2 * v.n();
     let mut out = vec![];
@@ -167,12 +177,24 @@ impl GeneralizedInertia {
         let mut dmat = Mat::zeros(g, dim, dim);
         let mut gamma = Mat::zeros(g, dim, dim);
         for b in bodies(g, v, k) {
-            let mb = b.l.congruence(g, &b.mass);
-            dmat = dmat.add(g, &mb);
+            // A body's twist depends on at most five entries of z (t_a and its unit's two
+            // rates): work on those columns only, so that each body costs a constant and
+            // the whole is linear in the number of units rather than cubic.
             let zero = g.zero();
+            let cols: Vec<usize> = (0..dim)
+                .filter(|&c| (0..6).any(|r| b.l.get(r, c) != zero))
+                .collect();
+            let l = Mat::from_rows(
+                &(0..6)
+                    .map(|r| cols.iter().map(|&c| b.l.get(r, c)).collect())
+                    .collect::<Vec<_>>(),
+            );
+            let z_local = Mat::column(&cols.iter().map(|&c| z[c]).collect::<Vec<_>>());
+            let mb = l.congruence(g, &b.mass);
+            scatter_add(g, &mut dmat, &cols, &mb);
             let kz = cross(g, [zero, zero, b.frame_rate]);
             let x = block_diag6(g, &kz, &kz);
-            let local = b.l.mul(g, &zv);
+            let local = l.mul(g, &z_local);
             let om = [local.get(0, 0), local.get(1, 0), local.get(2, 0)];
             let wx = cross(g, om);
             let z3 = Mat::zeros(g, 3, 3);
@@ -180,10 +202,10 @@ impl GeneralizedInertia {
             let mx = b.mass.mul(g, &x);
             let wm = w.mul(g, &b.mass);
             let inner = mx.add(g, &wm);
-            let il = inner.mul(g, &b.l);
-            let lt = b.l.transpose();
+            let il = inner.mul(g, &l);
+            let lt = l.transpose();
             let gb = lt.mul(g, &il);
-            gamma = gamma.add(g, &gb);
+            scatter_add(g, &mut gamma, &cols, &gb);
         }
         // Per unit: A_i (v_A = A_i t_a), R_i = [u e], S_i = diag(1/r, 1/d).
         let units: Vec<(Mat, Mat, Mat)> = v
