@@ -213,3 +213,39 @@ fn row_13_14_long_lines_and_huge_rates() {
     assert_eq!(verdicts[0], verdicts[1]);
     assert!(verdicts[0].contains("out of range"), "{}", verdicts[0]);
 }
+
+#[test]
+fn row_17_non_finite_figures_are_strings_not_null() {
+    // No linearisation at all: the largest growth rate is -inf, the smallest +inf.
+    let v = Vehicle::from_toml(&paper_text(), Path::new("paper.toml"), "paper").unwrap();
+    let model = Reference::new(&v);
+    let mut m = Manoeuvre::paper();
+    m.duration = 1.0;
+    let opts = Options {
+        stability_interval: 0.0,
+        ..Options::default()
+    };
+    let sim = simulate(&model, &v, &m, &opts, &mut |_, _| {}).unwrap();
+    let summary = wmr::sim::output::summary(&sim, "reference");
+    assert_eq!(summary.growth_rate.max_real_part, f64::NEG_INFINITY);
+    let json = serde_json::to_value(&summary).unwrap();
+    assert_eq!(json["growth_rate"]["max_real_part"], "-inf");
+    assert_eq!(json["growth_rate"]["min_over_path"], "inf");
+    assert!(json["closed_loop"]["max_abs_difference_all"].is_number());
+    // The only nulls left are the optional entries: a time never reached, no stop.
+    fn nulls(v: &serde_json::Value, key: &str, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Null => out.push(key.to_string()),
+            serde_json::Value::Object(m) => m.iter().for_each(|(k, v)| nulls(v, k, out)),
+            serde_json::Value::Array(a) => a.iter().for_each(|v| nulls(v, key, out)),
+            _ => {}
+        }
+    }
+    let mut found = vec![];
+    nulls(&json, "", &mut found);
+    let optional = ["stopped", "first_sample_above_1e-6_s", "first_above_1e-6_s"];
+    assert!(
+        found.iter().all(|k| optional.contains(&k.as_str())),
+        "{found:?}"
+    );
+}

@@ -10,6 +10,65 @@ use super::coordinates::Coordinates;
 use super::integrate::Stats;
 use super::run::{ForwardRun, Simulation};
 
+/// Figures of the summary as JSON: a finite number as a number, an infinite or undefined
+/// one as the string `"inf"`, `"-inf"` or `"nan"` (JSON has no such numbers, and `null`
+/// would hide what happened).
+mod figures {
+    use std::collections::BTreeMap;
+
+    use serde::ser::{SerializeMap, SerializeSeq};
+    use serde::Serializer;
+
+    fn text(x: f64) -> &'static str {
+        if x.is_nan() {
+            "nan"
+        } else if x > 0.0 {
+            "inf"
+        } else {
+            "-inf"
+        }
+    }
+
+    pub fn number<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_finite() {
+            s.serialize_f64(*x)
+        } else {
+            s.serialize_str(text(*x))
+        }
+    }
+
+    struct Figure(f64);
+
+    impl serde::Serialize for Figure {
+        fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            number(&self.0, s)
+        }
+    }
+
+    pub fn optional<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+        match x {
+            Some(x) => number(x, s),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub fn map<S: Serializer>(m: &BTreeMap<String, f64>, s: S) -> Result<S::Ok, S::Error> {
+        let mut out = s.serialize_map(Some(m.len()))?;
+        for (k, v) in m {
+            out.serialize_entry(k, &Figure(*v))?;
+        }
+        out.end()
+    }
+
+    pub fn pairs<S: Serializer>(v: &[[f64; 2]], s: S) -> Result<S::Ok, S::Error> {
+        let mut out = s.serialize_seq(Some(v.len()))?;
+        for p in v {
+            out.serialize_element(&[Figure(p[0]), Figure(p[1])])?;
+        }
+        out.end()
+    }
+}
+
 /// The open-loop threshold of docs/model.md §8: report when |forward - inverse| first exceeds it, rad.
 pub const OPEN_LOOP_THRESHOLD: f64 = 1e-6;
 
@@ -90,24 +149,31 @@ pub fn csv(sim: &Simulation) -> String {
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
     /// max |forward - inverse| per angle over the samples reached, rad.
+    #[serde(serialize_with = "figures::map")]
     pub max_abs_difference: BTreeMap<String, f64>,
     /// The largest of them, rad.
+    #[serde(serialize_with = "figures::number")]
     pub max_abs_difference_all: f64,
     /// The largest over t <= 5 s, rad.
+    #[serde(serialize_with = "figures::number")]
     pub max_abs_difference_first_5s: f64,
     /// The first sample time at which any difference exceeds 1e-6 rad, s.
     #[serde(rename = "first_sample_above_1e-6_s")]
+    #[serde(serialize_with = "figures::optional")]
     pub first_sample_above: Option<f64>,
     /// That time refined by log-linear interpolation between the bracketing samples, s.
     #[serde(rename = "first_above_1e-6_s")]
+    #[serde(serialize_with = "figures::optional")]
     pub first_above: Option<f64>,
     /// The last sample time reached, s.
+    #[serde(serialize_with = "figures::number")]
     pub reached_s: f64,
     /// Why the run stopped before the end, if it did.
     pub stopped: Option<String>,
     /// Integrator statistics.
     pub integrator: Stats,
     /// Wall time, s.
+    #[serde(serialize_with = "figures::number")]
     pub run_time_s: f64,
 }
 
@@ -168,16 +234,21 @@ fn run_summary(sim: &Simulation, run: &ForwardRun) -> RunSummary {
 #[derive(Debug, Clone, Serialize)]
 pub struct GrowthSummary {
     /// The largest real part of the eigenvalues over the path, 1/s.
+    #[serde(serialize_with = "figures::number")]
     pub max_real_part: f64,
     /// Where it occurs, s.
+    #[serde(serialize_with = "figures::number")]
     pub at_s: f64,
     /// The smallest of the per-time largest real parts, 1/s.
+    #[serde(serialize_with = "figures::number")]
     pub min_over_path: f64,
     /// (t, largest real part) at each linearisation.
+    #[serde(serialize_with = "figures::pairs")]
     pub samples: Vec<[f64; 2]>,
     /// Why a linearisation failed, if one did.
     pub stopped: Option<String>,
     /// Wall time, s.
+    #[serde(serialize_with = "figures::number")]
     pub run_time_s: f64,
 }
 
@@ -185,12 +256,16 @@ pub struct GrowthSummary {
 #[derive(Debug, Clone, Serialize)]
 pub struct PeakTorques {
     /// max |tau_k| of the generalized torques (32), N m.
+    #[serde(serialize_with = "figures::map")]
     pub independent: BTreeMap<String, f64>,
     /// max |x_j| of the minimum-norm split (38), N m.
+    #[serde(serialize_with = "figures::map")]
     pub actuators: BTreeMap<String, f64>,
     /// The largest of `independent`, N m.
+    #[serde(serialize_with = "figures::number")]
     pub max_independent: f64,
     /// The largest of `actuators`, N m.
+    #[serde(serialize_with = "figures::number")]
     pub max_actuator: f64,
 }
 
@@ -204,6 +279,7 @@ pub struct IkSummary {
     /// Integrator statistics.
     pub integrator: Stats,
     /// Wall time of IK, ID and the split, s.
+    #[serde(serialize_with = "figures::number")]
     pub run_time_s: f64,
 }
 
@@ -219,20 +295,27 @@ pub struct Summary {
     /// The backend.
     pub backend: String,
     /// The last sample time, s.
+    #[serde(serialize_with = "figures::number")]
     pub duration_s: f64,
     /// The sample interval, s.
+    #[serde(serialize_with = "figures::number")]
     pub dt_s: f64,
     /// The forward-dynamics integrator.
     pub integrator: super::integrate::Integrator,
     /// Its tolerances (Dormand-Prince) or step (RK4).
+    #[serde(serialize_with = "figures::number")]
     pub rtol: f64,
     /// Absolute tolerance.
+    #[serde(serialize_with = "figures::number")]
     pub atol: f64,
     /// RK4 step, s.
+    #[serde(serialize_with = "figures::number")]
     pub step_s: f64,
     /// Computed-torque gains.
+    #[serde(serialize_with = "figures::number")]
     pub kp: f64,
     /// Computed-torque gains.
+    #[serde(serialize_with = "figures::number")]
     pub kd: f64,
     /// The inverse-kinematics pass.
     pub inverse_kinematics: IkSummary,
@@ -245,6 +328,7 @@ pub struct Summary {
     /// Peak torques.
     pub peak_torque: PeakTorques,
     /// Wall times of the phases and of the whole command, s.
+    #[serde(serialize_with = "figures::map")]
     pub run_time_s: BTreeMap<String, f64>,
 }
 
