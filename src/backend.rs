@@ -76,6 +76,14 @@ pub fn vehicle(spec: &str) -> Result<Vehicle, BackendError> {
     })
 }
 
+/// The text of a vehicle's file: the bundled file for a bundled name, else the file at the path.
+pub fn vehicle_text(spec: &str) -> Option<String> {
+    match wmr_generated::source(spec) {
+        Some(source) => Some(source.to_string()),
+        None => std::fs::read_to_string(spec).ok(),
+    }
+}
+
 /// A model of a vehicle (bundled name or file path) on the chosen backend.
 pub fn load(spec: &str, backend: Backend) -> Result<Box<dyn Model>, BackendError> {
     match backend {

@@ -12,5 +12,6 @@ pub mod backend;
 pub mod controller;
 pub mod reference;
 pub mod sim;
+pub mod view;
 
 pub use wmr_model::{DynamicsTerms, Evaluation, Joint, JointKind, Layout, Model, ModelError};

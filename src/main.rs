@@ -22,6 +22,8 @@ enum Command {
     Odometry(cli::odometry::Args),
     /// Derive and emit a vehicle's model: op counts, timings, generated Rust.
     Derive(cli::derive::Args),
+    /// Draw a vehicle's geometry from above (SVG or PNG).
+    Draw(cli::draw::Args),
 }
 
 fn main() {
@@ -31,6 +33,7 @@ fn main() {
         Command::Simulate(a) => cli::simulate::run(a),
         Command::Odometry(a) => cli::odometry::run(a),
         Command::Derive(a) => cli::derive::run(a),
+        Command::Draw(a) => cli::draw::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -1,6 +1,7 @@
 //! The subcommands of the `wmr` program.
 
 pub mod derive;
+pub mod draw;
 pub mod eval;
 pub mod odometry;
 pub mod simulate;

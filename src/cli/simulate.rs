@@ -10,6 +10,7 @@ use wmr::reference::Reference;
 use wmr::sim::coordinates::CoordinateChoice;
 use wmr::sim::integrate::Integrator;
 use wmr::sim::{output, plot, simulate, Manoeuvre, Options};
+use wmr::view;
 
 /// Arguments of `wmr simulate`.
 #[derive(Debug, clap::Args)]
@@ -53,6 +54,12 @@ pub struct Args {
     /// Write the CSV and JSON only, no plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Write no top-down animation (animation.gif).
+    #[arg(long)]
+    pub no_animation: bool,
+    /// Write no report page (report.html).
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 /// A progress line on a terminal's standard error, for runs longer than a second.
@@ -165,6 +172,24 @@ pub fn run(args: Args) -> Result<(), String> {
     let plots_seconds = plots_start.elapsed().as_secs_f64();
     let mut summary = output::summary(&sim, backend_name);
     summary.run_time_s.insert("plots".into(), plots_seconds);
+    let views_start = Instant::now();
+    let mut view_error = None;
+    if !args.no_animation {
+        match view::gif::write_animation(&vehicle, &sim, &out) {
+            Ok(p) => written.push(p),
+            Err(e) => view_error = Some(e),
+        }
+    }
+    if !args.no_report {
+        let text = backend::vehicle_text(&args.vehicle).unwrap_or_default();
+        match view::report::write_report(&vehicle, &text, &sim, &summary, &out) {
+            Ok(p) => written.push(p),
+            Err(e) => view_error = view_error.or(Some(e)),
+        }
+    }
+    summary
+        .run_time_s
+        .insert("views".into(), views_start.elapsed().as_secs_f64());
     summary
         .run_time_s
         .insert("total".into(), start.elapsed().as_secs_f64());
@@ -188,6 +213,9 @@ pub fn run(args: Args) -> Result<(), String> {
     );
     if let Some(e) = plot_error {
         return Err(format!("plots not written: {e}"));
+    }
+    if let Some(e) = view_error {
+        return Err(format!("animation or report not written: {e}"));
     }
     if let Some(e) = sim.failure() {
         return Err(format!("{e}; the samples computed so far are written"));

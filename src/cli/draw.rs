@@ -1,0 +1,35 @@
+//! `wmr draw`: a vehicle's geometry from above, as SVG or PNG.
+
+use std::path::PathBuf;
+
+use wmr::backend;
+use wmr::view::drawing;
+
+/// Arguments of `wmr draw`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A bundled vehicle's name (e.g. `paper`) or a vehicle file.
+    pub vehicle: String,
+    /// The picture to write: a name ending in .svg or .png.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Steering angles psi_1,psi_2,... in rad; missing ones are 0.
+    #[arg(long, value_name = "A,B,...", value_delimiter = ',', allow_hyphen_values = true)]
+    pub psi: Vec<f64>,
+}
+
+/// Runs `wmr draw`.
+pub fn run(args: Args) -> Result<(), String> {
+    let vehicle = backend::vehicle(&args.vehicle).map_err(|e| e.to_string())?;
+    if args.psi.len() > vehicle.n() {
+        return Err(format!(
+            "--psi has {} angles but vehicle `{}` has {} units",
+            args.psi.len(),
+            vehicle.name,
+            vehicle.n()
+        ));
+    }
+    drawing::write(&vehicle, &args.psi, &args.out).map_err(|e| e.to_string())?;
+    println!("{}", args.out.display());
+    Ok(())
+}

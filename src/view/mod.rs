@@ -1,0 +1,58 @@
+//! Pictures of a vehicle and of a run: the geometry of a frame (`scene`), painting it with
+//! plotters (`paint`), the top-down animation (`gif`), the vehicle drawing (`drawing`) and
+//! the self-contained report page (`report`).
+
+pub mod drawing;
+pub mod gif;
+pub mod paint;
+pub mod report;
+pub mod scene;
+
+use std::path::PathBuf;
+
+/// Why a picture or page could not be written.
+#[derive(Debug)]
+pub enum ViewError {
+    /// The file could not be written.
+    Io {
+        /// The file.
+        file: PathBuf,
+        /// The operating system's error.
+        error: std::io::Error,
+    },
+    /// Painting or encoding failed.
+    Draw {
+        /// The file.
+        file: PathBuf,
+        /// What went wrong.
+        reason: String,
+    },
+    /// The file name's extension is neither `.svg` nor `.png`.
+    Format {
+        /// The file.
+        file: PathBuf,
+    },
+}
+
+impl std::fmt::Display for ViewError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ViewError::Io { file, error } => write!(f, "cannot write {}: {error}", file.display()),
+            ViewError::Draw { file, reason } => {
+                write!(f, "cannot draw {}: {reason}", file.display())
+            }
+            ViewError::Format { file } => write!(
+                f,
+                "cannot draw {}: the name must end in .svg or .png",
+                file.display()
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ViewError {}
+
+/// Registers the text font (see [`crate::sim::plot::ensure_font`]).
+pub(crate) fn ensure_font() -> Result<(), String> {
+    crate::sim::plot::ensure_font().map_err(|e| e.to_string())
+}

@@ -1,0 +1,236 @@
+//! Paints scenes (see [`super::scene`]) with plotters onto any of its backends: the GIF's
+//! RGB frames, the vehicle drawing's PNG and SVG.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::scene::{grid_step, load_colour, Bounds, Frame, Point};
+
+/// The colours drawn, each in the animation's fixed palette (see [`super::gif::palette`]).
+pub mod colour {
+    use plotters::style::RGBColor;
+    /// The background.
+    pub const BACKGROUND: RGBColor = RGBColor(255, 255, 255);
+    /// The ground grid.
+    pub const GRID: RGBColor = RGBColor(221, 221, 221);
+    /// The platform's fill.
+    pub const PLATFORM_FILL: RGBColor = RGBColor(204, 204, 255);
+    /// The platform's edge.
+    pub const PLATFORM_EDGE: RGBColor = RGBColor(51, 51, 153);
+    /// Ink: steering axes, trails, wheel edges, text.
+    pub const INK: RGBColor = RGBColor(0, 0, 0);
+    /// The path of C traced so far.
+    pub const PATH: RGBColor = RGBColor(0, 102, 204);
+    /// The reference (inverse-kinematics) path.
+    pub const REFERENCE: RGBColor = RGBColor(153, 153, 153);
+    /// The instantaneous centre of rotation.
+    pub const ICR: RGBColor = RGBColor(204, 0, 204);
+    /// The platform's mass centre.
+    pub const MASS_CENTRE: RGBColor = RGBColor(204, 0, 0);
+}
+
+/// Maps N coordinates (m) onto a picture's pixels, x to the right and y up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Viewport {
+    /// The part of the ground shown.
+    pub bounds: Bounds,
+    /// The picture's size, px.
+    pub size: (u32, u32),
+}
+
+impl Viewport {
+    /// The view of a box of ground, fitted into a picture of the given size.
+    pub fn fit(bounds: Bounds, size: (u32, u32)) -> Viewport {
+        Viewport {
+            bounds: bounds.with_aspect(size.0 as f64, size.1 as f64),
+            size,
+        }
+    }
+
+    /// Pixels per metre.
+    pub fn scale(&self) -> f64 {
+        self.size.0 as f64 / (self.bounds.max[0] - self.bounds.min[0])
+    }
+
+    /// The pixel of a ground point.
+    pub fn pixel(&self, p: Point) -> (i32, i32) {
+        let s = self.scale();
+        (
+            ((p[0] - self.bounds.min[0]) * s).round() as i32,
+            (self.size.1 as f64 - (p[1] - self.bounds.min[1]) * s).round() as i32,
+        )
+    }
+}
+
+/// A drawing error's text.
+pub type DrawResult = Result<(), String>;
+
+fn err<E: std::fmt::Debug>(e: E) -> String {
+    format!("{e:?}")
+}
+
+/// The ground grid and a scale bar in the lower-left corner.
+pub fn ground<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, view: &Viewport) -> DrawResult {
+    let b = view.bounds;
+    let step = grid_step(b.max[0] - b.min[0], 8.0);
+    let style = ShapeStyle::from(colour::GRID).stroke_width(1);
+    let mut x = (b.min[0] / step).ceil() * step;
+    while x <= b.max[0] {
+        let line = vec![view.pixel([x, b.min[1]]), view.pixel([x, b.max[1]])];
+        area.draw(&PathElement::new(line, style)).map_err(err)?;
+        x += step;
+    }
+    let mut y = (b.min[1] / step).ceil() * step;
+    while y <= b.max[1] {
+        let line = vec![view.pixel([b.min[0], y]), view.pixel([b.max[0], y])];
+        area.draw(&PathElement::new(line, style)).map_err(err)?;
+        y += step;
+    }
+    let (h, px) = (view.size.1 as i32, (step * view.scale()).round() as i32);
+    let (x0, y0) = (16, h - 16);
+    let ink = ShapeStyle::from(colour::INK).stroke_width(2);
+    let bar = vec![
+        (x0, y0 - 5),
+        (x0, y0),
+        (x0 + px, y0),
+        (x0 + px, y0 - 5),
+    ];
+    area.draw(&PathElement::new(bar, ink)).map_err(err)?;
+    area.draw(&Text::new(
+        format!("{} m", trim(step)),
+        (x0 + px + 6, y0 - 14),
+        ("sans-serif", 15).into_font().color(&colour::INK),
+    ))
+    .map_err(err)?;
+    Ok(())
+}
+
+/// A length without trailing zeros.
+pub fn trim(v: f64) -> String {
+    let s = format!("{v:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// A polyline of ground points.
+pub fn path<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    view: &Viewport,
+    points: &[Point],
+    colour: RGBColor,
+    width: u32,
+) -> DrawResult {
+    if points.len() < 2 {
+        return Ok(());
+    }
+    let px: Vec<(i32, i32)> = points.iter().map(|&p| view.pixel(p)).collect();
+    area.draw(&PathElement::new(
+        px,
+        ShapeStyle::from(colour).stroke_width(width),
+    ))
+    .map_err(err)
+}
+
+fn polygon<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    view: &Viewport,
+    points: &[Point],
+    fill: RGBColor,
+    edge: RGBColor,
+) -> DrawResult {
+    let px: Vec<(i32, i32)> = points.iter().map(|&p| view.pixel(p)).collect();
+    area.draw(&Polygon::new(px.clone(), fill.filled()))
+        .map_err(err)?;
+    let mut closed = px;
+    closed.push(closed[0]);
+    area.draw(&PathElement::new(closed, ShapeStyle::from(edge).stroke_width(1)))
+        .map_err(err)
+}
+
+/// The vehicle: platform, then per unit the trail, the wheel (coloured by its drive load) and
+/// the steering axis; the mass centre if asked; the instantaneous centre where it is in view.
+pub fn vehicle<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    view: &Viewport,
+    frame: &Frame,
+    mass_centre: bool,
+) -> DrawResult {
+    polygon(
+        area,
+        view,
+        &frame.outline,
+        colour::PLATFORM_FILL,
+        colour::PLATFORM_EDGE,
+    )?;
+    let ink = ShapeStyle::from(colour::INK).stroke_width(1);
+    let dot = (0.06 * view.scale()).clamp(2.0, 5.0) as i32;
+    for u in &frame.units {
+        area.draw(&PathElement::new(
+            vec![view.pixel(u.axis), view.pixel(u.centre)],
+            ink.stroke_width(2),
+        ))
+        .map_err(err)?;
+        let [r, g, b] = load_colour(u.load);
+        polygon(area, view, &u.wheel, RGBColor(r, g, b), colour::INK)?;
+        area.draw(&Circle::new(view.pixel(u.axis), dot, colour::INK.filled()))
+            .map_err(err)?;
+    }
+    if mass_centre {
+        let (x, y) = view.pixel(frame.mass_centre);
+        let style = ShapeStyle::from(colour::MASS_CENTRE).stroke_width(2);
+        area.draw(&Circle::new((x, y), dot + 2, style))
+            .map_err(err)?;
+        area.draw(&PathElement::new(vec![(x - dot - 5, y), (x + dot + 5, y)], style))
+            .map_err(err)?;
+        area.draw(&PathElement::new(vec![(x, y - dot - 5), (x, y + dot + 5)], style))
+            .map_err(err)?;
+    }
+    if let Some(p) = frame.icr.filter(|p| view.bounds.contains(*p)) {
+        let (x, y) = view.pixel(p);
+        let style = ShapeStyle::from(colour::ICR).stroke_width(2);
+        area.draw(&PathElement::new(vec![(x - 6, y - 6), (x + 6, y + 6)], style))
+            .map_err(err)?;
+        area.draw(&PathElement::new(vec![(x - 6, y + 6), (x + 6, y - 6)], style))
+            .map_err(err)?;
+        area.draw(&Text::new(
+            "ICR",
+            (x + 8, y - 18),
+            ("sans-serif", 13).into_font().color(&colour::ICR),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// A clock face with one hand turning once per minute and the time, in the upper-right corner.
+pub fn clock<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    view: &Viewport,
+    t: f64,
+) -> DrawResult {
+    let (w, radius) = (view.size.0 as i32, 16);
+    let centre = (w - 24, 24);
+    area.draw(&Circle::new(centre, radius, colour::BACKGROUND.filled()))
+        .map_err(err)?;
+    area.draw(&Circle::new(
+        centre,
+        radius,
+        ShapeStyle::from(colour::INK).stroke_width(2),
+    ))
+    .map_err(err)?;
+    let a = std::f64::consts::TAU * (t / 60.0);
+    let tip = (
+        centre.0 + (0.8 * radius as f64 * a.sin()).round() as i32,
+        centre.1 - (0.8 * radius as f64 * a.cos()).round() as i32,
+    );
+    area.draw(&PathElement::new(
+        vec![centre, tip],
+        ShapeStyle::from(colour::INK).stroke_width(2),
+    ))
+    .map_err(err)?;
+    area.draw(&Text::new(
+        format!("t = {t:5.1} s"),
+        (w - 140, 14),
+        ("sans-serif", 16).into_font().color(&colour::INK),
+    ))
+    .map_err(err)
+}

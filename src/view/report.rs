@@ -1,0 +1,475 @@
+//! `report.html`: one self-contained page on a run (no external file or address): the vehicle
+//! (its file, a drawing, the independent set), the manoeuvre, the summary's figures, the
+//! figures 4 and 5 inline, and an animated top-down view with play/pause and a time slider
+//! that also moves a marker over a plot of the motor torques. The samples are embedded as
+//! JSON, at most [`MAX_FRAMES`] of them.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::drawing;
+use super::gif::{frames, viewport};
+use super::scene::{grid_step, load_colour, Shape};
+use super::ViewError;
+use crate::sim::output::Summary;
+use crate::sim::run::Simulation;
+use wmr_derive::Vehicle;
+
+/// The most samples embedded for the animation and the torque plot.
+pub const MAX_FRAMES: usize = 1000;
+
+/// Steps of the wheel colour ramp in the page.
+const RAMP_STEPS: usize = 20;
+
+/// A summary figure as the report prints it.
+pub fn number(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if (1e-3..1e4).contains(&v.abs()) {
+        format!("{v:.4}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// An optional time as the report prints it.
+pub fn time(v: Option<f64>) -> String {
+    v.map_or_else(|| "never".into(), |t| format!("{t:.3} s"))
+}
+
+/// Text escaped for HTML.
+pub fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The rows of the summary table: (quantity, value).
+pub fn summary_rows(summary: &Summary) -> Vec<(String, String)> {
+    let (c, o, g) = (
+        &summary.closed_loop,
+        &summary.open_loop,
+        &summary.growth_rate,
+    );
+    let mut rows = vec![
+        (
+            "closed loop: max |forward - inverse|, rad".to_string(),
+            number(c.max_abs_difference_all),
+        ),
+        (
+            "closed loop: first time above 1e-6 rad".into(),
+            time(c.first_above),
+        ),
+        (
+            "open loop: max |forward - inverse| over the first 5 s, rad".into(),
+            number(o.max_abs_difference_first_5s),
+        ),
+        (
+            "open loop: max |forward - inverse| over the run, rad".into(),
+            number(o.max_abs_difference_all),
+        ),
+        (
+            "open loop: first time above 1e-6 rad".into(),
+            time(o.first_above),
+        ),
+        (
+            "growth rate: largest real part, 1/s".into(),
+            number(g.max_real_part),
+        ),
+        ("growth rate: at".into(), format!("{:.3} s", g.at_s)),
+    ];
+    for (name, v) in &summary.peak_torque.actuators {
+        rows.push((format!("peak |{name}|, N m"), number(*v)));
+    }
+    for (name, v) in &summary.peak_torque.independent {
+        rows.push((format!("peak |{name}| (generalized)"), number(*v)));
+    }
+    rows
+}
+
+/// A number with at most 5 decimals, for the embedded data.
+fn short(v: f64) -> String {
+    let s = format!("{v:.5}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
+}
+
+/// An inline SVG as plotters writes it, fit for embedding: no XML declaration, no namespace
+/// address, scalable.
+fn inline_svg(text: &str) -> String {
+    let start = text.find("<svg").unwrap_or(0);
+    let mut s = text[start..].replace(" xmlns=\"http://www.w3.org/2000/svg\"", "");
+    if !s[..s.find('>').unwrap_or(0)].contains("viewBox") {
+        let attr = |name: &str| -> Option<String> {
+            let head = &s[..s.find('>')?];
+            let at = head.find(&format!(" {name}=\""))? + name.len() + 3;
+            Some(head[at..].split('"').next()?.to_string())
+        };
+        if let (Some(w), Some(h)) = (attr("width"), attr("height")) {
+            s = s.replacen("<svg", &format!("<svg viewBox=\"0 0 {w} {h}\""), 1);
+        }
+    }
+    s
+}
+
+/// The page's HTML.
+pub fn html(
+    vehicle: &Vehicle,
+    vehicle_text: &str,
+    sim: &Simulation,
+    summary: &Summary,
+    figures: &[String],
+) -> Result<String, String> {
+    let n = sim.units;
+    let shape = Shape::new(vehicle);
+    let all = frames(&shape, sim);
+    let step = all.len().div_ceil(MAX_FRAMES).max(1);
+    let picks: Vec<usize> = (0..all.len()).step_by(step).collect();
+    // The animated view's ground box (m) and torque plot (px).
+    let view = viewport(&shape, sim, (600, 600));
+    let b = view.bounds;
+    let (bw, bh) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
+    let (pw, ph, pad) = (760.0, 220.0, 46.0);
+    let duration = sim.samples.last().map_or(0.0, |s| s.t).max(1e-9);
+    let peak = sim
+        .samples
+        .iter()
+        .flat_map(|s| s.split.iter().map(|v| v.abs()))
+        .fold(0.0, f64::max)
+        .max(1e-12);
+    let px = |t: f64| pad + (pw - pad - 10.0) * t / duration;
+    let py = |v: f64| 10.0 + (ph - 40.0) * 0.5 * (1.0 - v / peak);
+
+    // The embedded data: per frame [t, X, Y, beta, psi_1..n, ramp step of drive 1..n,
+    // traced X, Y, ICR X, Y or nulls].
+    let mut data = String::from("{\"frames\":[");
+    for (j, &k) in picks.iter().enumerate() {
+        let s = &sim.samples[k];
+        let f = &all[k];
+        let mut row: Vec<String> = vec![short(s.t), short(s.pose[0]), short(s.pose[1]), short(s.pose[2])];
+        row.extend(s.angles[n..].iter().map(|v| short(*v)));
+        row.extend(
+            f.units
+                .iter()
+                .map(|u| ((u.load * RAMP_STEPS as f64).round() as usize).to_string()),
+        );
+        let traced = sim.closed.poses.get(k).map_or(f.c, |p| [p[0], p[1]]);
+        row.extend(traced.iter().map(|v| short(*v)));
+        match f.icr.filter(|p| b.contains(*p)) {
+            Some(p) => row.extend(p.iter().map(|v| short(*v))),
+            None => row.extend(["null".to_string(), "null".to_string()]),
+        }
+        if j > 0 {
+            data.push(',');
+        }
+        let _ = write!(data, "[{}]", row.join(","));
+    }
+    data.push_str("],\"axes\":[");
+    data.push_str(
+        &shape
+            .units
+            .iter()
+            .map(|u| format!("[{},{}]", short(u.axis[0]), short(u.axis[1])))
+            .collect::<Vec<_>>()
+            .join(","),
+    );
+    let ramp: Vec<String> = (0..=RAMP_STEPS)
+        .map(|i| {
+            let [r, g, b] = load_colour(i as f64 / RAMP_STEPS as f64);
+            format!("\"#{r:02x}{g:02x}{b:02x}\"")
+        })
+        .collect();
+    let _ = write!(
+        data,
+        "],\"ramp\":[{}],\"n\":{n},\"plot\":[{pad},{},{duration}]}}",
+        ramp.join(","),
+        pw - pad - 10.0
+    );
+
+    // The animated view, in N coordinates with y up.
+    let mut anim = String::new();
+    let _ = write!(
+        anim,
+        "<svg id=\"anim\" viewBox=\"{} {} {} {}\" width=\"600\" height=\"600\"><g transform=\"scale(1,-1)\">",
+        short(b.min[0]),
+        short(-b.max[1]),
+        short(bw),
+        short(bh)
+    );
+    let stroke = bw / 600.0;
+    let g = grid_step(bw, 8.0);
+    let mut x = (b.min[0] / g).ceil() * g;
+    while x <= b.max[0] {
+        let _ = write!(anim, "<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\" stroke=\"#ddd\" stroke-width=\"{3}\"/>", short(x), short(b.min[1]), short(b.max[1]), short(stroke));
+        x += g;
+    }
+    let mut y = (b.min[1] / g).ceil() * g;
+    while y <= b.max[1] {
+        let _ = write!(anim, "<line x1=\"{1}\" y1=\"{0}\" x2=\"{2}\" y2=\"{0}\" stroke=\"#ddd\" stroke-width=\"{3}\"/>", short(y), short(b.min[0]), short(b.max[0]), short(stroke));
+        y += g;
+    }
+    let reference: Vec<String> = picks
+        .iter()
+        .map(|&k| format!("{},{}", short(all[k].c[0]), short(all[k].c[1])))
+        .collect();
+    let _ = write!(
+        anim,
+        "<polyline points=\"{}\" fill=\"none\" stroke=\"#999\" stroke-width=\"{}\" stroke-dasharray=\"{} {}\"/>",
+        reference.join(" "),
+        short(stroke),
+        short(6.0 * stroke),
+        short(4.0 * stroke)
+    );
+    let _ = write!(anim, "<polyline id=\"traced\" points=\"\" fill=\"none\" stroke=\"#0066cc\" stroke-width=\"{}\"/>", short(2.0 * stroke));
+    anim.push_str("<g id=\"vehicle\">");
+    let outline: Vec<String> = shape
+        .outline
+        .iter()
+        .map(|p| format!("{},{}", short(p[0]), short(p[1])))
+        .collect();
+    let _ = write!(
+        anim,
+        "<polygon points=\"{}\" fill=\"#ccccff\" stroke=\"#333399\" stroke-width=\"{}\"/>",
+        outline.join(" "),
+        short(stroke)
+    );
+    for (i, u) in shape.units.iter().enumerate() {
+        let (r, w) = (u.radius, 0.5 * super::scene::WHEEL_WIDTH * u.radius);
+        let _ = write!(
+            anim,
+            "<g id=\"unit{i}\"><line x1=\"0\" y1=\"0\" x2=\"{}\" y2=\"0\" stroke=\"#000\" stroke-width=\"{}\"/><rect id=\"wheel{i}\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"#3366ff\" stroke=\"#000\" stroke-width=\"{}\"><title>{}</title></rect><circle r=\"{}\" fill=\"#000\"/></g>",
+            short(-u.trail),
+            short(2.0 * stroke),
+            short(-u.trail - r),
+            short(-w),
+            short(2.0 * r),
+            short(2.0 * w),
+            short(stroke),
+            escape(&u.name),
+            short(4.0 * stroke)
+        );
+    }
+    anim.push_str("</g>");
+    let _ = write!(anim, "<g id=\"icr\" stroke=\"#cc00cc\" stroke-width=\"{0}\"><line x1=\"-{1}\" y1=\"-{1}\" x2=\"{1}\" y2=\"{1}\"/><line x1=\"-{1}\" y1=\"{1}\" x2=\"{1}\" y2=\"-{1}\"/></g>", short(2.0 * stroke), short(6.0 * stroke));
+    anim.push_str("</g>");
+    // The scale bar and the clock, unflipped.
+    let _ = write!(
+        anim,
+        "<g font-family=\"sans-serif\" font-size=\"{0}\"><path d=\"M{1} {2} v{3} h{4} v-{3}\" fill=\"none\" stroke=\"#000\" stroke-width=\"{5}\"/><text x=\"{6}\" y=\"{2}\">{7} m</text><text id=\"clock\" x=\"{8}\" y=\"{9}\" text-anchor=\"end\">t = 0.0 s</text></g>",
+        short(15.0 * stroke),
+        short(b.min[0] + 16.0 * stroke),
+        short(-b.min[1] - 24.0 * stroke),
+        short(6.0 * stroke),
+        short(g),
+        short(2.0 * stroke),
+        short(b.min[0] + 22.0 * stroke + g),
+        super::paint::trim(g),
+        short(b.max[0] - 12.0 * stroke),
+        short(-b.max[1] + 24.0 * stroke)
+    );
+    anim.push_str("</svg>");
+
+    // The torque plot with its marker.
+    let mut plot = String::new();
+    let _ = write!(
+        plot,
+        "<svg id=\"torques\" viewBox=\"0 0 {pw} {ph}\" width=\"{pw}\" height=\"{ph}\" font-family=\"sans-serif\" font-size=\"11\">"
+    );
+    let _ = write!(plot, "<line x1=\"{pad}\" y1=\"{0}\" x2=\"{1}\" y2=\"{0}\" stroke=\"#999\"/><line x1=\"{pad}\" y1=\"10\" x2=\"{pad}\" y2=\"{2}\" stroke=\"#999\"/>", py(0.0), pw - 10.0, ph - 30.0);
+    let _ = write!(plot, "<text x=\"{}\" y=\"14\" text-anchor=\"end\">{}</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">0</text>", pad - 4.0, number(peak), pad - 4.0, ph - 30.0, number(-peak), pad - 4.0, py(0.0) + 4.0);
+    let _ = write!(plot, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">t (s), 0 to {}; motor torques (N m): solid drive, dashed steer</text>", pw / 2.0, ph - 8.0, short(duration));
+    const COLOURS: [&str; 8] = [
+        "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
+    ];
+    for m in 0..2 * n {
+        let points: Vec<String> = picks
+            .iter()
+            .map(|&k| {
+                let s = &sim.samples[k];
+                format!("{:.1},{:.1}", px(s.t), py(s.split[m]))
+            })
+            .collect();
+        let dash = if m % 2 == 1 {
+            " stroke-dasharray=\"5 3\""
+        } else {
+            ""
+        };
+        let name = if m % 2 == 0 { "drive" } else { "steer" };
+        let _ = write!(
+            plot,
+            "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.2\"{dash}><title>{name} {}</title></polyline>",
+            points.join(" "),
+            COLOURS[(m / 2) % COLOURS.len()],
+            m / 2 + 1
+        );
+    }
+    let _ = write!(plot, "<line id=\"marker\" x1=\"{pad}\" y1=\"10\" x2=\"{pad}\" y2=\"{}\" stroke=\"#000\" stroke-width=\"1.5\"/></svg>", ph - 30.0);
+
+    let drawing = inline_svg(&drawing::svg(vehicle, &[])?);
+    let independent = match &vehicle.independent {
+        Some(joints) => joints
+            .iter()
+            .map(|j| j.to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+        None => "none (platform coordinates)".into(),
+    };
+    let legend: String = (0..n)
+        .map(|i| {
+            format!(
+                "<span style=\"color:{}\">&#9644; {} {}</span> ",
+                COLOURS[i % COLOURS.len()],
+                i + 1,
+                escape(&shape.units[i].name)
+            )
+        })
+        .collect();
+    let mut rows = String::new();
+    for (q, v) in summary_rows(summary) {
+        let _ = write!(rows, "<tr><td>{}</td><td>{}</td></tr>", escape(&q), escape(&v));
+    }
+    let ramp_css: Vec<String> = (0..=4)
+        .map(|i| {
+            let [r, g, b] = load_colour(i as f64 / 4.0);
+            format!("#{r:02x}{g:02x}{b:02x}")
+        })
+        .collect();
+    let figures: String = figures
+        .iter()
+        .map(|f| format!("<div class=\"figure\">{}</div>", inline_svg(f)))
+        .collect();
+    let m = &sim.manoeuvre;
+    let page = format!(
+        r#"<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>wmr: {vname} / {mname}</title>
+<style>
+body {{ font-family: sans-serif; margin: 1.5em auto; max-width: 1280px; color: #111; }}
+table {{ border-collapse: collapse; }} td {{ border-bottom: 1px solid #ddd; padding: 2px 10px; }}
+td:last-child {{ text-align: right; font-family: monospace; }}
+.row {{ display: flex; gap: 2em; flex-wrap: wrap; align-items: flex-start; }}
+.figure svg {{ width: 100%; height: auto; }}
+pre {{ background: #f6f6f6; padding: 0.6em; overflow-x: auto; }}
+#ramp {{ display: inline-block; width: 160px; height: 12px; background: linear-gradient(to right, {ramp}); vertical-align: middle; }}
+</style></head><body>
+<h1>{vname} &mdash; manoeuvre {mname}</h1>
+<h2>Vehicle</h2>
+<div class="row"><div>{drawing}</div><div>
+<p><b>{vname}</b>: {vdesc}</p>
+<p>{units} wheel units: {unit_names}</p>
+<p>Independent set: {independent}; the simulation ran in {coords} coordinates.</p>
+<details><summary>Vehicle file</summary><pre>{vtext}</pre></details>
+</div></div>
+<h2>Manoeuvre</h2>
+<p><b>{mname}</b>: {mdesc}. Duration {duration} s, samples every {dt} s, backend {backend}.</p>
+<h2>Summary</h2>
+<table>{rows}</table>
+<h2>The run from above</h2>
+<p><button id="play">Play</button> <input id="slider" type="range" min="0" max="{last}" value="0" style="width:480px"> <span id="time">t = 0.0 s</span></p>
+<div class="row"><div>{anim}</div><div>
+<p>Dashed grey: the reference path of C (inverse kinematics); blue: C in the closed-loop forward run;
+magenta cross: the instantaneous centre of rotation. Wheel colour: drive torque relative to that motor's peak,
+0 <span id="ramp"></span> 1.</p>
+{plot}<p>{legend}</p></div></div>
+<h2>Figures</h2>
+{figures}
+<script type="application/json" id="data">{data}</script>
+<script>
+const D = JSON.parse(document.getElementById("data").textContent);
+const n = D.n, F = D.frames, deg = 180 / Math.PI;
+const slider = document.getElementById("slider"), button = document.getElementById("play");
+const el = id => document.getElementById(id);
+function show(k) {{
+  const f = F[k];
+  el("vehicle").setAttribute("transform", "translate(" + f[1] + " " + f[2] + ") rotate(" + f[3] * deg + ")");
+  for (let i = 0; i < n; i++) {{
+    el("unit" + i).setAttribute("transform", "translate(" + D.axes[i][0] + " " + D.axes[i][1] + ") rotate(" + f[4 + i] * deg + ")");
+    el("wheel" + i).setAttribute("fill", D.ramp[f[4 + n + i]]);
+  }}
+  el("traced").setAttribute("points", F.slice(0, k + 1).map(g => g[4 + 2 * n] + "," + g[5 + 2 * n]).join(" "));
+  const icr = el("icr");
+  if (f[6 + 2 * n] === null) icr.setAttribute("visibility", "hidden");
+  else {{ icr.setAttribute("visibility", "visible"); icr.setAttribute("transform", "translate(" + f[6 + 2 * n] + " " + f[7 + 2 * n] + ")"); }}
+  const x = D.plot[0] + D.plot[1] * f[0] / D.plot[2];
+  el("marker").setAttribute("x1", x); el("marker").setAttribute("x2", x);
+  el("clock").textContent = el("time").textContent = "t = " + f[0].toFixed(1) + " s";
+  slider.value = k;
+}}
+let playing = false, start = 0, t0 = 0;
+function tick(now) {{
+  if (!playing) return;
+  const t = t0 + 4 * (now - start) / 1000;
+  let k = F.findIndex(f => f[0] >= t);
+  if (k < 0) {{ k = F.length - 1; playing = false; button.textContent = "Play"; }}
+  show(k);
+  if (playing) requestAnimationFrame(tick);
+}}
+button.onclick = () => {{
+  playing = !playing; button.textContent = playing ? "Pause" : "Play";
+  if (playing) {{
+    let k = +slider.value; if (k >= F.length - 1) k = 0;
+    t0 = F[k][0]; start = performance.now(); requestAnimationFrame(tick);
+  }}
+}};
+slider.oninput = () => {{ playing = false; button.textContent = "Play"; show(+slider.value); }};
+show(0);
+</script>
+</body></html>
+"#,
+        vname = escape(&vehicle.name),
+        mname = escape(&m.name),
+        vdesc = escape(&vehicle.description),
+        units = n,
+        unit_names = shape
+            .units
+            .iter()
+            .enumerate()
+            .map(|(i, u)| format!("{} {}", i + 1, escape(&u.name)))
+            .collect::<Vec<_>>()
+            .join(", "),
+        coords = match sim.coordinates {
+            crate::sim::coordinates::Coordinates::Joints => "joint",
+            crate::sim::coordinates::Coordinates::Platform => "platform",
+        },
+        vtext = escape(vehicle_text),
+        mdesc = escape(&m.description),
+        duration = short(m.duration),
+        dt = short(sim.options.dt),
+        backend = escape(&summary.backend),
+        ramp = ramp_css.join(", "),
+        last = picks.len().saturating_sub(1),
+    );
+    Ok(page)
+}
+
+/// Writes `report.html` into the folder of the run's other outputs, embedding the
+/// `figure4.svg` and `figure5.svg` found there.
+pub fn write_report(
+    vehicle: &Vehicle,
+    vehicle_text: &str,
+    sim: &Simulation,
+    summary: &Summary,
+    dir: &Path,
+) -> Result<PathBuf, ViewError> {
+    let file = dir.join("report.html");
+    let figures: Vec<String> = ["figure4.svg", "figure5.svg"]
+        .iter()
+        .filter_map(|f| std::fs::read_to_string(dir.join(f)).ok())
+        .collect();
+    let page = html(vehicle, vehicle_text, sim, summary, &figures).map_err(|reason| {
+        ViewError::Draw {
+            file: file.clone(),
+            reason,
+        }
+    })?;
+    std::fs::write(&file, page).map_err(|error| ViewError::Io {
+        file: file.clone(),
+        error,
+    })?;
+    Ok(file)
+}
