@@ -42,7 +42,7 @@ fn paint_drawing<DB: DrawingBackend>(
     // Room for names around, the wheelbase below and the track on the left.
     let room = Bounds {
         min: [b.min[0] - 0.45 * span, b.min[1] - 0.3 * span],
-        max: [b.max[0] + 0.3 * span, b.max[1] + 0.3 * span],
+        max: [b.max[0] + 0.35 * span, b.max[1] + 0.3 * span],
     };
     let view = Viewport::fit(room, SIZE);
     area.fill(&colour::BACKGROUND).map_err(|e| format!("{e:?}"))?;
@@ -81,16 +81,17 @@ fn paint_drawing<DB: DrawingBackend>(
         } else {
             [0.0, 1.0]
         };
-        let off = u.radius + 0.12 * span;
-        let at = view.pixel([f.axis[0] + off * dir[0], f.axis[1] + off * dir[1]]);
-        let h = if dir[0] > 0.3 {
-            HPos::Left
-        } else if dir[0] < -0.3 {
-            HPos::Right
+        // Above or below the unit for units off the centre line, else beside it.
+        let (at, h, v) = if dir[1].abs() > 0.3 {
+            let off = (0.3 * u.radius + 0.04 * span).copysign(dir[1]);
+            let v = if dir[1] > 0.0 { VPos::Bottom } else { VPos::Top };
+            (view.pixel([f.axis[0], f.axis[1] + off]), HPos::Center, v)
         } else {
-            HPos::Center
+            let off = (u.radius + u.trail.abs() + 0.04 * span).copysign(dir[0]);
+            let h = if dir[0] > 0.0 { HPos::Left } else { HPos::Right };
+            (view.pixel([f.axis[0] + off, f.axis[1]]), h, VPos::Center)
         };
-        draw_text(u.name.clone(), at, h, VPos::Center, 15)?;
+        draw_text(u.name.clone(), at, h, v, 15)?;
     }
     // Dimension lines between the extreme steering axes.
     let xs = shape.units.iter().map(|u| u.axis[0]);
@@ -103,7 +104,7 @@ fn paint_drawing<DB: DrawingBackend>(
             .map_err(|e| format!("{e:?}"))
     };
     if x_max - x_min > 1e-9 {
-        let y = view.pixel([0.0, b.min[1] - 0.12 * span]).1;
+        let y = view.pixel([0.0, b.min[1] - 0.2 * span]).1;
         let (p0, p1) = (view.pixel([x_min, 0.0]).0, view.pixel([x_max, 0.0]).0);
         line((p0, y), (p1, y))?;
         line((p0, y - 6), (p0, y + 6))?;

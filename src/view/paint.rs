@@ -228,7 +228,7 @@ pub fn clock<DB: DrawingBackend>(
     ))
     .map_err(err)?;
     area.draw(&Text::new(
-        format!("t = {t:5.1} s"),
+        format!("t = {t:.1} s"),
         (w - 140, 14),
         ("sans-serif", 16).into_font().color(&colour::INK),
     ))

@@ -25,7 +25,7 @@ const RAMP_STEPS: usize = 20;
 pub fn number(v: f64) -> String {
     if v == 0.0 {
         "0".into()
-    } else if (1e-3..1e4).contains(&v.abs()) {
+    } else if (0.1..1e4).contains(&v.abs()) {
         format!("{v:.4}")
     } else {
         format!("{v:.3e}")
@@ -134,7 +134,7 @@ pub fn html(
     let view = viewport(&shape, sim, (600, 600));
     let b = view.bounds;
     let (bw, bh) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
-    let (pw, ph, pad) = (760.0, 220.0, 46.0);
+    let (pw, ph, pad) = (560.0, 220.0, 64.0);
     let duration = sim.samples.last().map_or(0.0, |s| s.t).max(1e-9);
     let peak = sim
         .samples
@@ -349,7 +349,7 @@ pub fn html(
 <html lang="en"><head><meta charset="utf-8">
 <title>wmr: {vname} / {mname}</title>
 <style>
-body {{ font-family: sans-serif; margin: 1.5em auto; max-width: 1280px; color: #111; }}
+body {{ font-family: sans-serif; margin: 1.5em auto; max-width: 1320px; color: #111; }}
 table {{ border-collapse: collapse; }} td {{ border-bottom: 1px solid #ddd; padding: 2px 10px; }}
 td:last-child {{ text-align: right; font-family: monospace; }}
 .row {{ display: flex; gap: 2em; flex-wrap: wrap; align-items: flex-start; }}
@@ -371,7 +371,7 @@ pre {{ background: #f6f6f6; padding: 0.6em; overflow-x: auto; }}
 <table>{rows}</table>
 <h2>The run from above</h2>
 <p><button id="play">Play</button> <input id="slider" type="range" min="0" max="{last}" value="0" style="width:480px"> <span id="time">t = 0.0 s</span></p>
-<div class="row"><div>{anim}</div><div>
+<div class="row" style="flex-wrap: nowrap"><div>{anim}</div><div>
 <p>Dashed grey: the reference path of C (inverse kinematics); blue: C in the closed-loop forward run;
 magenta cross: the instantaneous centre of rotation. Wheel colour: drive torque relative to that motor's peak,
 0 <span id="ramp"></span> 1.</p>
