@@ -1,0 +1,221 @@
+//! The pictures of a run: the animation decodes with the documented frames, the report is
+//! self-contained and carries the summary, the drawing names the units, and
+//! `wmr simulate --no-animation` writes no GIF.
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use wmr::backend::{self, Backend};
+use wmr::sim::manoeuvre::Manoeuvre;
+use wmr::sim::output;
+use wmr::sim::{simulate, Options, Simulation};
+use wmr::view::paint::colour;
+use wmr::view::scene::Shape;
+use wmr::view::{drawing, gif as anim, report};
+use wmr_derive::Vehicle;
+
+fn paper() -> &'static (Vehicle, Simulation) {
+    static RUN: OnceLock<(Vehicle, Simulation)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let vehicle = backend::vehicle("paper").unwrap();
+        let model = backend::load("paper", Backend::Generated).unwrap();
+        let sim = simulate(
+            model.as_ref(),
+            &vehicle,
+            &Manoeuvre::paper(),
+            &Options::default(),
+            &mut |_, _| {},
+        )
+        .unwrap();
+        (vehicle, sim)
+    })
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wmr-view-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn animation_decodes_with_the_documented_frames() {
+    let (vehicle, sim) = paper();
+    let bytes = anim::animation(vehicle, sim).unwrap();
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options.read_info(bytes.as_slice()).unwrap();
+    assert_eq!(
+        (decoder.width() as u32, decoder.height() as u32),
+        anim::SIZE
+    );
+    // 60 s at one frame per 0.4 s: floor(60 / 0.4) + 1 frames.
+    let expected = (60.0f64 / anim::FRAME_INTERVAL).floor() as usize + 1;
+    assert_eq!(expected, 151);
+    let first = decoder.read_next_frame().unwrap().unwrap().clone();
+    assert_eq!(
+        (first.width as u32, first.height as u32),
+        anim::SIZE,
+        "the first frame is whole"
+    );
+    assert_eq!(first.delay, 100 / anim::FPS);
+    let mut count = 1;
+    while decoder.read_next_frame().unwrap().is_some() {
+        count += 1;
+    }
+    assert_eq!(count, expected);
+    assert_eq!(count, anim::frame_samples(sim).len());
+
+    // The pixel at C (the origin at t = 0) is the platform's fill.
+    let view = anim::viewport(&Shape::new(vehicle), sim, anim::SIZE);
+    let (x, y) = view.pixel([sim.samples[0].pose[0], sim.samples[0].pose[1]]);
+    let i = 4 * (y as usize * first.width as usize + x as usize);
+    let fill = colour::PLATFORM_FILL;
+    assert_eq!(&first.buffer[i..i + 3], &[fill.0, fill.1, fill.2]);
+}
+
+#[test]
+fn palette_holds_the_drawing_colours() {
+    let palette = anim::palette();
+    assert_eq!(palette.len(), 256);
+    for c in [
+        colour::BACKGROUND,
+        colour::GRID,
+        colour::PLATFORM_FILL,
+        colour::PLATFORM_EDGE,
+        colour::INK,
+        colour::PATH,
+        colour::REFERENCE,
+        colour::ICR,
+    ] {
+        let rgb = [c.0, c.1, c.2];
+        assert_eq!(palette[anim::nearest(rgb) as usize], rgb, "{rgb:?}");
+    }
+    for (k, &rgb) in palette.iter().enumerate().take(226) {
+        assert_eq!(anim::nearest(rgb) as usize, k, "{rgb:?}");
+    }
+}
+
+#[test]
+fn report_is_self_contained_and_complete() {
+    let (vehicle, sim) = paper();
+    let summary = output::summary(sim, "generated");
+    let text = backend::vehicle_text("paper").unwrap();
+    let html = report::html(vehicle, &text, sim, &summary, &[]).unwrap();
+    assert!(html.len() < 2_000_000, "{} bytes", html.len());
+    assert!(!html.contains("http://") && !html.contains("https://"));
+    for attr in ["src=\"", "href=\""] {
+        assert!(!html.contains(attr), "{attr}");
+    }
+    let c = &summary.closed_loop;
+    let o = &summary.open_loop;
+    let mut figures = vec![
+        report::number(c.max_abs_difference_all),
+        report::number(o.max_abs_difference_first_5s),
+        report::number(o.max_abs_difference_all),
+        report::time(o.first_above),
+        report::time(c.first_above),
+        report::number(summary.growth_rate.max_real_part),
+    ];
+    figures.extend(summary.peak_torque.actuators.values().map(|v| report::number(*v)));
+    for f in figures {
+        assert!(html.contains(&format!("<td>{f}</td>")), "{f}");
+    }
+    for name in summary.peak_torque.actuators.keys() {
+        assert!(html.contains(name.as_str()), "{name}");
+    }
+    for u in &vehicle.units {
+        assert!(html.contains(&u.name), "{}", u.name);
+    }
+    assert!(html.contains(&vehicle.name) && html.contains(&sim.manoeuvre.description));
+    assert!(html.contains("id=\"slider\"") && html.contains("id=\"marker\""));
+    // The embedded samples parse as JSON.
+    let start = html.find("<script type=\"application/json\" id=\"data\">").unwrap();
+    let body = &html[start..];
+    let body = &body[body.find('>').unwrap() + 1..body.find("</script>").unwrap()];
+    let data: serde_json::Value = serde_json::from_str(body).unwrap();
+    assert_eq!(
+        data["frames"].as_array().unwrap().len(),
+        sim.samples.len().min(report::MAX_FRAMES)
+    );
+}
+
+#[test]
+fn drawing_names_every_unit() {
+    for name in ["paper", "tricycle", "carrier6"] {
+        let vehicle = backend::vehicle(name).unwrap();
+        let svg = drawing::svg(&vehicle, &[0.3]).unwrap();
+        for u in &vehicle.units {
+            assert!(svg.contains(&u.name), "{name}: {}", u.name);
+        }
+        assert!(svg.contains("track") && svg.contains("wheelbase"));
+    }
+    let dir = temp_dir("draw");
+    let vehicle = backend::vehicle("tricycle").unwrap();
+    for file in ["t.svg", "t.png"] {
+        drawing::write(&vehicle, &[], &dir.join(file)).unwrap();
+        assert!(std::fs::metadata(dir.join(file)).unwrap().len() > 1000);
+    }
+    assert!(drawing::write(&vehicle, &[], &dir.join("t.jpg")).is_err());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn wmr(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_wmr"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn simulate_writes_the_animation_unless_told_not_to() {
+    let manoeuvre = concat!(env!("CARGO_MANIFEST_DIR"), "/manoeuvres/lane_change.toml");
+    let with = temp_dir("with");
+    let out = wmr(&[
+        "simulate",
+        "paper",
+        "--manoeuvre",
+        manoeuvre,
+        "--no-plots",
+        "--out",
+        with.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(with.join("animation.gif").exists());
+    assert!(with.join("report.html").exists());
+    let without = temp_dir("without");
+    let out = wmr(&[
+        "simulate",
+        "paper",
+        "--manoeuvre",
+        manoeuvre,
+        "--no-plots",
+        "--no-animation",
+        "--out",
+        without.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!without.join("animation.gif").exists());
+    assert!(without.join("summary.json").exists());
+    assert!(without.join("report.html").exists());
+    let _ = std::fs::remove_dir_all(&with);
+    let _ = std::fs::remove_dir_all(&without);
+}
+
+#[test]
+fn draw_command_writes_the_picture() {
+    let dir = temp_dir("cli");
+    let file = dir.join("paper.svg");
+    let out = wmr(&[
+        "draw",
+        "paper",
+        "--out",
+        file.to_str().unwrap(),
+        "--psi",
+        "0.1,-0.2,0,0.4",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let svg = std::fs::read_to_string(&file).unwrap();
+    assert!(svg.contains("front_right") && svg.contains("psi = (0.10, -0.20, 0.00, 0.40) rad"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
