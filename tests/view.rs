@@ -117,7 +117,13 @@ fn report_is_self_contained_and_complete() {
         report::time(c.first_above),
         report::number(summary.growth_rate.max_real_part),
     ];
-    figures.extend(summary.peak_torque.actuators.values().map(|v| report::number(*v)));
+    figures.extend(
+        summary
+            .peak_torque
+            .actuators
+            .values()
+            .map(|v| report::number(*v)),
+    );
     for f in figures {
         assert!(html.contains(&format!("<td>{f}</td>")), "{f}");
     }
@@ -130,7 +136,9 @@ fn report_is_self_contained_and_complete() {
     assert!(html.contains(&vehicle.name) && html.contains(&sim.manoeuvre.description));
     assert!(html.contains("id=\"slider\"") && html.contains("id=\"marker\""));
     // The embedded samples parse as JSON.
-    let start = html.find("<script type=\"application/json\" id=\"data\">").unwrap();
+    let start = html
+        .find("<script type=\"application/json\" id=\"data\">")
+        .unwrap();
     let body = &html[start..];
     let body = &body[body.find('>').unwrap() + 1..body.find("</script>").unwrap()];
     let data: serde_json::Value = serde_json::from_str(body).unwrap();
@@ -180,7 +188,11 @@ fn simulate_writes_the_animation_unless_told_not_to() {
         "--out",
         with.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(with.join("animation.gif").exists());
     assert!(with.join("report.html").exists());
     let without = temp_dir("without");
@@ -194,7 +206,11 @@ fn simulate_writes_the_animation_unless_told_not_to() {
         "--out",
         without.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(!without.join("animation.gif").exists());
     assert!(without.join("summary.json").exists());
     assert!(without.join("report.html").exists());
@@ -214,7 +230,11 @@ fn draw_command_writes_the_picture() {
         "--psi",
         "0.1,-0.2,0,0.4",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let svg = std::fs::read_to_string(&file).unwrap();
     assert!(svg.contains("front_right") && svg.contains("psi = (0.10, -0.20, 0.00, 0.40) rad"));
     let _ = std::fs::remove_dir_all(&dir);

@@ -45,7 +45,8 @@ fn paint_drawing<DB: DrawingBackend>(
         max: [b.max[0] + 0.35 * span, b.max[1] + 0.3 * span],
     };
     let view = Viewport::fit(room, SIZE);
-    area.fill(&colour::BACKGROUND).map_err(|e| format!("{e:?}"))?;
+    area.fill(&colour::BACKGROUND)
+        .map_err(|e| format!("{e:?}"))?;
     paint::vehicle(area, &view, &frame, true)?;
     let font = |size: u32, h: HPos, v: VPos| {
         ("sans-serif", size)
@@ -84,11 +85,19 @@ fn paint_drawing<DB: DrawingBackend>(
         // Above or below the unit for units off the centre line, else beside it.
         let (at, h, v) = if dir[1].abs() > 0.3 {
             let off = (0.3 * u.radius + 0.04 * span).copysign(dir[1]);
-            let v = if dir[1] > 0.0 { VPos::Bottom } else { VPos::Top };
+            let v = if dir[1] > 0.0 {
+                VPos::Bottom
+            } else {
+                VPos::Top
+            };
             (view.pixel([f.axis[0], f.axis[1] + off]), HPos::Center, v)
         } else {
             let off = (u.radius + u.trail.abs() + 0.04 * span).copysign(dir[0]);
-            let h = if dir[0] > 0.0 { HPos::Left } else { HPos::Right };
+            let h = if dir[0] > 0.0 {
+                HPos::Left
+            } else {
+                HPos::Right
+            };
             (view.pixel([f.axis[0] + off, f.axis[1]]), h, VPos::Center)
         };
         draw_text(u.name.clone(), at, h, v, 15)?;
@@ -96,8 +105,14 @@ fn paint_drawing<DB: DrawingBackend>(
     // Dimension lines between the extreme steering axes.
     let xs = shape.units.iter().map(|u| u.axis[0]);
     let ys = shape.units.iter().map(|u| u.axis[1]);
-    let (x_min, x_max) = (xs.clone().fold(f64::INFINITY, f64::min), xs.fold(f64::NEG_INFINITY, f64::max));
-    let (y_min, y_max) = (ys.clone().fold(f64::INFINITY, f64::min), ys.fold(f64::NEG_INFINITY, f64::max));
+    let (x_min, x_max) = (
+        xs.clone().fold(f64::INFINITY, f64::min),
+        xs.fold(f64::NEG_INFINITY, f64::max),
+    );
+    let (y_min, y_max) = (
+        ys.clone().fold(f64::INFINITY, f64::min),
+        ys.fold(f64::NEG_INFINITY, f64::max),
+    );
     let ink = ShapeStyle::from(colour::INK).stroke_width(1);
     let line = |a: (i32, i32), b: (i32, i32)| {
         area.draw(&PathElement::new(vec![a, b], ink))

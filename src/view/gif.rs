@@ -132,8 +132,14 @@ pub fn viewport(shape: &Shape, sim: &Simulation, size: (u32, u32)) -> Viewport {
     let bounds = Bounds::around(points, reach * 1.15);
     // Room for the clock and the scale bar.
     let b = Bounds {
-        min: [bounds.min[0], bounds.min[1] - 0.08 * (bounds.max[1] - bounds.min[1])],
-        max: [bounds.max[0], bounds.max[1] + 0.08 * (bounds.max[1] - bounds.min[1])],
+        min: [
+            bounds.min[0],
+            bounds.min[1] - 0.08 * (bounds.max[1] - bounds.min[1]),
+        ],
+        max: [
+            bounds.max[0],
+            bounds.max[1] + 0.08 * (bounds.max[1] - bounds.min[1]),
+        ],
     };
     Viewport::fit(b, size)
 }
@@ -152,7 +158,13 @@ pub fn paint_frame(
         .map_err(|e| format!("{e:?}"))?;
     paint::ground(&area, view)?;
     paint::path(&area, view, reference, paint::colour::REFERENCE, 1)?;
-    paint::path(&area, view, &traced[..(k + 1).min(traced.len())], paint::colour::PATH, 2)?;
+    paint::path(
+        &area,
+        view,
+        &traced[..(k + 1).min(traced.len())],
+        paint::colour::PATH,
+        2,
+    )?;
     paint::vehicle(&area, view, &frames[k], false)?;
     paint::clock(&area, view, frames[k].t)?;
     area.present().map_err(|e| format!("{e:?}"))
@@ -188,12 +200,7 @@ pub fn animation(vehicle: &Vehicle, sim: &Simulation) -> Result<Vec<u8>, String>
     // The path of C as the closed-loop forward run traced it, at the frames' samples.
     let traced: Vec<Point> = picks
         .iter()
-        .map(|&k| {
-            sim.closed
-                .poses
-                .get(k)
-                .map_or(all[k].c, |p| [p[0], p[1]])
-        })
+        .map(|&k| sim.closed.poses.get(k).map_or(all[k].c, |p| [p[0], p[1]]))
         .collect();
     let (w, h) = (SIZE.0 as usize, SIZE.1 as usize);
     let flat: Vec<u8> = palette().into_iter().flatten().collect();

@@ -89,12 +89,7 @@ pub fn ground<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, view: &Viewport
     let (h, px) = (view.size.1 as i32, (step * view.scale()).round() as i32);
     let (x0, y0) = (16, h - 16);
     let ink = ShapeStyle::from(colour::INK).stroke_width(2);
-    let bar = vec![
-        (x0, y0 - 5),
-        (x0, y0),
-        (x0 + px, y0),
-        (x0 + px, y0 - 5),
-    ];
+    let bar = vec![(x0, y0 - 5), (x0, y0), (x0 + px, y0), (x0 + px, y0 - 5)];
     area.draw(&PathElement::new(bar, ink)).map_err(err)?;
     area.draw(&Text::new(
         format!("{} m", trim(step)),
@@ -142,8 +137,11 @@ fn polygon<DB: DrawingBackend>(
         .map_err(err)?;
     let mut closed = px;
     closed.push(closed[0]);
-    area.draw(&PathElement::new(closed, ShapeStyle::from(edge).stroke_width(1)))
-        .map_err(err)
+    area.draw(&PathElement::new(
+        closed,
+        ShapeStyle::from(edge).stroke_width(1),
+    ))
+    .map_err(err)
 }
 
 /// The vehicle: platform, then per unit the trail, the wheel (coloured by its drive load) and
@@ -179,18 +177,30 @@ pub fn vehicle<DB: DrawingBackend>(
         let style = ShapeStyle::from(colour::MASS_CENTRE).stroke_width(2);
         area.draw(&Circle::new((x, y), dot + 2, style))
             .map_err(err)?;
-        area.draw(&PathElement::new(vec![(x - dot - 5, y), (x + dot + 5, y)], style))
-            .map_err(err)?;
-        area.draw(&PathElement::new(vec![(x, y - dot - 5), (x, y + dot + 5)], style))
-            .map_err(err)?;
+        area.draw(&PathElement::new(
+            vec![(x - dot - 5, y), (x + dot + 5, y)],
+            style,
+        ))
+        .map_err(err)?;
+        area.draw(&PathElement::new(
+            vec![(x, y - dot - 5), (x, y + dot + 5)],
+            style,
+        ))
+        .map_err(err)?;
     }
     if let Some(p) = frame.icr.filter(|p| view.bounds.contains(*p)) {
         let (x, y) = view.pixel(p);
         let style = ShapeStyle::from(colour::ICR).stroke_width(2);
-        area.draw(&PathElement::new(vec![(x - 6, y - 6), (x + 6, y + 6)], style))
-            .map_err(err)?;
-        area.draw(&PathElement::new(vec![(x - 6, y + 6), (x + 6, y - 6)], style))
-            .map_err(err)?;
+        area.draw(&PathElement::new(
+            vec![(x - 6, y - 6), (x + 6, y + 6)],
+            style,
+        ))
+        .map_err(err)?;
+        area.draw(&PathElement::new(
+            vec![(x - 6, y + 6), (x + 6, y - 6)],
+            style,
+        ))
+        .map_err(err)?;
         area.draw(&Text::new(
             "ICR",
             (x + 8, y - 18),

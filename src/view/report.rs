@@ -151,7 +151,12 @@ pub fn html(
     for (j, &k) in picks.iter().enumerate() {
         let s = &sim.samples[k];
         let f = &all[k];
-        let mut row: Vec<String> = vec![short(s.t), short(s.pose[0]), short(s.pose[1]), short(s.pose[2])];
+        let mut row: Vec<String> = vec![
+            short(s.t),
+            short(s.pose[0]),
+            short(s.pose[1]),
+            short(s.pose[2]),
+        ];
         row.extend(s.angles[n..].iter().map(|v| short(*v)));
         row.extend(
             f.units
@@ -331,7 +336,12 @@ pub fn html(
         .collect();
     let mut rows = String::new();
     for (q, v) in summary_rows(summary) {
-        let _ = write!(rows, "<tr><td>{}</td><td>{}</td></tr>", escape(&q), escape(&v));
+        let _ = write!(
+            rows,
+            "<tr><td>{}</td><td>{}</td></tr>",
+            escape(&q),
+            escape(&v)
+        );
     }
     let ramp_css: Vec<String> = (0..=4)
         .map(|i| {
@@ -461,12 +471,11 @@ pub fn write_report(
         .iter()
         .filter_map(|f| std::fs::read_to_string(dir.join(f)).ok())
         .collect();
-    let page = html(vehicle, vehicle_text, sim, summary, &figures).map_err(|reason| {
-        ViewError::Draw {
+    let page =
+        html(vehicle, vehicle_text, sim, summary, &figures).map_err(|reason| ViewError::Draw {
             file: file.clone(),
             reason,
-        }
-    })?;
+        })?;
     std::fs::write(&file, page).map_err(|error| ViewError::Io {
         file: file.clone(),
         error,

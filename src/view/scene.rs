@@ -189,12 +189,7 @@ impl Frame {
                 UnitFrame {
                     axis: place.to_ground(u.axis),
                     centre: place.to_ground(o),
-                    wheel: [
-                        corner(-l, -w),
-                        corner(l, -w),
-                        corner(l, w),
-                        corner(-l, w),
-                    ],
+                    wheel: [corner(-l, -w), corner(l, -w), corner(l, w), corner(-l, w)],
                     load: loads.get(i).copied().unwrap_or(0.0).clamp(0.0, 1.0),
                 }
             })
@@ -234,10 +229,8 @@ impl Bounds {
             max: [f64::NEG_INFINITY; 2],
         };
         for p in points {
-            for k in 0..2 {
-                b.min[k] = b.min[k].min(p[k] - margin);
-                b.max[k] = b.max[k].max(p[k] + margin);
-            }
+            b.min = [b.min[0].min(p[0] - margin), b.min[1].min(p[1] - margin)];
+            b.max = [b.max[0].max(p[0] + margin), b.max[1].max(p[1] + margin)];
         }
         if !b.min[0].is_finite() {
             b = Bounds {
