@@ -2,9 +2,9 @@
 //!
 //! The root crate holds what sits on top of the generated models: the numeric
 //! reference path (`reference`), the choice of backend (`backend`), the
-//! simulator (`sim`), the kinematics a controller calls every cycle and
-//! slip-robust odometry (`controller`), and the command-line program's
-//! subcommands (`cli`).
+//! simulator (`sim`), pictures of a run (`view`), the kinematics a
+//! controller calls every cycle and slip-robust odometry (`controller`), and
+//! the command-line program's subcommands (`cli`).
 
 #![warn(missing_docs)]
 
