@@ -249,3 +249,74 @@ fn row_17_non_finite_figures_are_strings_not_null() {
         "{found:?}"
     );
 }
+
+fn simulate_cli(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_wmr"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn row_6_7_8_a_failed_run_leaves_the_good_output_alone_and_no_stale_files_remain() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("wmr-atomic-{}", std::process::id()));
+    let out = dir.join("run");
+    let out_s = out.to_str().unwrap();
+    let lane = root.join("manoeuvres/lane_change.toml");
+    let tight = root.join("manoeuvres/figure_eight_tight.toml");
+    let (ok, err) = simulate_cli(&[
+        "simulate",
+        "paper",
+        "--manoeuvre",
+        lane.to_str().unwrap(),
+        "--out",
+        out_s,
+        "--no-animation",
+        "--no-report",
+    ]);
+    assert!(ok, "{err}");
+    let good = std::fs::read(out.join("summary.json")).unwrap();
+    assert!(out.join("figure4.png").exists());
+    // A run that fails (the joint set turns singular) leaves the good output untouched.
+    let (ok, err) = simulate_cli(&[
+        "simulate",
+        "paper",
+        "--manoeuvre",
+        tight.to_str().unwrap(),
+        "--coordinates",
+        "joints",
+        "--out",
+        out_s,
+        "--no-animation",
+        "--no-report",
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("is unchanged") && err.contains("partial output is in"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), good);
+    assert!(
+        !err.contains("closed loop: max"),
+        "no success-style summary line for a failed run: {err}"
+    );
+    // A good run without plots replaces the folder whole: no plots of the earlier run remain.
+    let (ok, err) = simulate_cli(&[
+        "simulate",
+        "paper",
+        "--manoeuvre",
+        lane.to_str().unwrap(),
+        "--out",
+        out_s,
+        "--no-plots",
+        "--no-animation",
+        "--no-report",
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.join("summary.json").exists() && !out.join("figure4.png").exists());
+}

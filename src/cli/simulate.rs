@@ -144,8 +144,6 @@ pub fn run(args: Args) -> Result<(), String> {
             PathBuf::from("out").join(format!("{}-{}", vehicle.name, manoeuvre.name))
         }
     });
-    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-
     let mut progress = Progress::new();
     let sim = simulate(
         model.as_ref(),
@@ -156,15 +154,19 @@ pub fn run(args: Args) -> Result<(), String> {
     );
     progress.finish();
     let sim = sim.map_err(|e| e.to_string())?;
+    // Every file goes into a partial folder beside `out`, which replaces `out` only when the
+    // run and all its files are complete: a failed or killed run leaves a good one untouched.
+    let staging = output::Staging::new(&out).map_err(|e| e.to_string())?;
+    let dir = staging.dir().to_path_buf();
     let backend_name = match args.backend {
         Backend::Generated => "generated",
         Backend::Reference => "reference",
     };
-    let mut written = vec![output::write_csv(&sim, &out).map_err(|e| e.to_string())?];
+    let mut written = vec![output::write_csv(&sim, &dir).map_err(|e| e.to_string())?];
     let plots_start = Instant::now();
     let mut plot_error = None;
     if !args.no_plots {
-        match plot::write_plots(&sim, &out) {
+        match plot::write_plots(&sim, &dir) {
             Ok(paths) => written.extend(paths),
             Err(e) => plot_error = Some(e),
         }
@@ -175,14 +177,14 @@ pub fn run(args: Args) -> Result<(), String> {
     let views_start = Instant::now();
     let mut view_error = None;
     if !args.no_animation {
-        match view::gif::write_animation(&vehicle, &sim, &out) {
+        match view::gif::write_animation(&vehicle, &sim, &dir) {
             Ok(p) => written.push(p),
             Err(e) => view_error = Some(e),
         }
     }
     if !args.no_report {
         let text = backend::vehicle_text(&args.vehicle).unwrap_or_default();
-        match view::report::write_report(&vehicle, &text, &sim, &summary, &out) {
+        match view::report::write_report(&vehicle, &text, &sim, &summary, &dir) {
             Ok(p) => written.push(p),
             Err(e) => view_error = view_error.or(Some(e)),
         }
@@ -193,14 +195,31 @@ pub fn run(args: Args) -> Result<(), String> {
     summary
         .run_time_s
         .insert("total".into(), start.elapsed().as_secs_f64());
-    written.push(output::write_summary(&summary, &out).map_err(|e| e.to_string())?);
+    written.push(output::write_summary(&summary, &dir).map_err(|e| e.to_string())?);
+    let failure = sim
+        .failure()
+        .map(|e| e.to_string())
+        .or(plot_error.map(|e| format!("plots not written: {e}")))
+        .or(view_error.map(|e| format!("animation or report not written: {e}")));
+    if let Some(e) = failure {
+        return Err(format!(
+            "{e}; {} is unchanged, and this run's partial output is in {}",
+            out.display(),
+            dir.display()
+        ));
+    }
+    let out = staging.commit().map_err(|e| e.to_string())?;
     for p in &written {
-        println!("{}", p.display());
+        println!("{}", out.join(p.file_name().unwrap_or_default()).display());
     }
     let c = &summary.closed_loop;
     let o = &summary.open_loop;
     eprintln!(
-        "closed loop: max |forward - inverse| = {:.3e} rad; open loop: {:.3e} rad over the first {} s, above {:.0e} rad {}; growth rate up to {:.3} 1/s; {:.3} s",
+        "{} coordinates; closed loop: max |forward - inverse| = {:.3e}; open loop: {:.3e} over the first {} s, above {:.0e} {}; growth rate up to {:.3} 1/s; {:.3} s",
+        match sim.coordinates {
+            wmr::sim::coordinates::Coordinates::Joints => "joint (rad)",
+            wmr::sim::coordinates::Coordinates::Platform => "platform (rad, m)",
+        },
         c.max_abs_difference_all,
         o.max_abs_difference_first_5s,
         output::OPEN_LOOP_HORIZON,
@@ -211,14 +230,5 @@ pub fn run(args: Args) -> Result<(), String> {
         summary.growth_rate.max_real_part,
         start.elapsed().as_secs_f64()
     );
-    if let Some(e) = plot_error {
-        return Err(format!("plots not written: {e}"));
-    }
-    if let Some(e) = view_error {
-        return Err(format!("animation or report not written: {e}"));
-    }
-    if let Some(e) = sim.failure() {
-        return Err(format!("{e}; the samples computed so far are written"));
-    }
     Ok(())
 }
