@@ -320,3 +320,24 @@ fn row_6_7_8_a_failed_run_leaves_the_good_output_alone_and_no_stale_files_remain
     assert!(ok, "{err}");
     assert!(out.join("summary.json").exists() && !out.join("figure4.png").exists());
 }
+
+#[test]
+fn row_19_type_errors_name_the_field_and_a_changed_bundled_file_says_it_differs() {
+    let e = vehicle_error(&paper_with("mass", "mass = \"heavy\""));
+    assert_eq!(e.field, "platform.mass", "{e}");
+    let e = vehicle_error(&paper_with("trail", "trail = \"long\""));
+    assert_eq!(e.field, "unit[0].trail", "{e}");
+    let changed = temp("paper.toml", &paper_with("trail", "trail = 0.06"));
+    let (ok, lines) = eval(&["eval", changed.to_str().unwrap()], "");
+    assert!(!ok && lines.is_empty());
+    let out = Command::new(env!("CARGO_BIN_EXE_wmr"))
+        .args(["eval", changed.to_str().unwrap()])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("differently from the `paper` compiled into this program"),
+        "{err}"
+    );
+}
