@@ -5,7 +5,10 @@ use std::path::Path;
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = root.parent().unwrap_or(root).join("vehicles");
-    if let Err(e) = wmr_codegen::Config::new().vehicles_in(dir).generate() {
+    let config = wmr_codegen::Config::new()
+        .vehicles_in(dir)
+        .std_feature("std");
+    if let Err(e) = config.generate() {
         // A broken vehicle file fails the build with its diagnostics.
         panic!("vehicle generation failed: {e}");
     }

@@ -71,7 +71,7 @@ impl<'a> Emitter<'a> {
                 out.extend(quote! {
                     let well_conditioned = #p * #p > SINGULAR_RATIO_SQ * #s;
                     if !well_conditioned {
-                        return Err(Singular { what: #singular_what, pivot: #p, scale: #s.sqrt() });
+                        return Err(Singular { what: #singular_what, pivot: #p, scale: ::wmr_model::__private::sqrt(#s) });
                     }
                 });
             }
@@ -456,7 +456,7 @@ mod tests {
             code,
             "let t1 = psi [0] - rates [0] ; let t2 = psi [0] * psi [0] ; \
              let well_conditioned = t1 * t1 > SINGULAR_RATIO_SQ * t2 ; \
-             if ! well_conditioned { return Err (Singular { what : \"the pivot\" , pivot : t1 , scale : t2 . sqrt () }) ; } \
+             if ! well_conditioned { return Err (Singular { what : \"the pivot\" , pivot : t1 , scale : :: wmr_model :: __private :: sqrt (t2) }) ; } \
              let t3 = 1.0 / t1 ; out (rates [0] * t3) ;"
         );
         // The two products of the check count; the error path's sqrt does not.

@@ -319,9 +319,9 @@ fn header(v: &Vehicle, source: &str) -> TokenStream {
         #[allow(unused_imports)]
         use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
         #[allow(unused_imports)]
-        use ::wmr_model::__private::{check_state, sin_cos};
+        use ::wmr_model::__private::sin_cos;
         #[allow(unused_imports)]
-        use ::wmr_model::{Joint, Layout, ModelError, Singular};
+        use ::wmr_model::{Joint, ModelError, Singular};
 
         /// The vehicle's name.
         pub const NAME: &str = #name;
@@ -496,6 +496,7 @@ pub fn module(
     d: Option<&Derivation>,
     p: &PlatformDerivation,
     source: &str,
+    std_feature: Option<&str>,
 ) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
     let mut items = header(v, source);
     let mut stats = vec![];
@@ -511,7 +512,24 @@ pub fn module(
             stats.push(s);
         }
     }
-    items.extend(model_impl(v.n(), d.is_some()));
+    let model = model_impl(v.n(), d.is_some());
+    let cfg = match std_feature {
+        Some(f) => quote! { #[cfg(feature = #f)] },
+        None => quote! {},
+    };
+    items.extend(quote! {
+        /// The `wmr_model::Model` implementation (needs `std`: its buffers are dynamically sized).
+        #cfg
+        mod closed_form {
+            #[allow(unused_imports)]
+            use super::*;
+            use ::wmr_model::Layout;
+            use ::wmr_model::__private::check_state;
+            #model
+        }
+        #cfg
+        pub use closed_form::ClosedForm;
+    });
     let (platform, platform_stats) = platform_module(v, p)?;
     items.extend(platform);
     stats.extend(platform_stats);

@@ -13,6 +13,7 @@
 //! assert!(step.inertia.iter().all(|x| x.is_finite()));
 //! ```
 
+#![cfg_attr(not(feature = "std"), no_std)]
 #![allow(
     clippy::excessive_precision,
     clippy::unreadable_literal,

@@ -1,6 +1,6 @@
 //! Errors a model returns instead of NaN, infinity or a panic.
 
-use std::fmt;
+use core::fmt;
 
 /// A pivot too small for its scale: J_b (10) is singular or ill-conditioned at this state.
 ///
@@ -41,7 +41,7 @@ impl fmt::Display for Singular {
     }
 }
 
-impl std::error::Error for Singular {}
+impl core::error::Error for Singular {}
 
 /// Why a model could not be evaluated at a state.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,7 +105,7 @@ impl fmt::Display for ModelError {
     }
 }
 
-impl std::error::Error for ModelError {}
+impl core::error::Error for ModelError {}
 
 /// A pivot whose magnitude is at most this fraction of its scale (the product of the
 /// row norms, Hadamard's bound) is reported as [`Singular`]: about cond > 1e12.

@@ -7,20 +7,34 @@
 //! rates in the order the vehicle file lists them; `theta_dot_b` the other
 //! joint rates in canonical order, then the platform's yaw rate `w`.
 
-#![warn(missing_docs)]
+//!
+//! Without the default feature `std` the crate is `#![no_std]` and needs no allocator: the
+//! joints, the errors, `SINGULAR_RATIO`, the LDL^T solve and the trigonometry that
+//! generated code uses remain; the `Model` trait, `Layout` and the buffers (which hold
+//! dynamically sized matrices) need `std`.
 
+#![warn(missing_docs)]
+#![cfg_attr(not(feature = "std"), no_std)]
+
+#[cfg(feature = "std")]
 mod buffers;
 mod error;
+mod joint;
+#[cfg(feature = "std")]
 mod layout;
 mod solve;
 mod trig;
 
+#[cfg(feature = "std")]
 pub use buffers::{DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation, PlatformTerms};
 pub use error::{ModelError, Singular, SINGULAR_RATIO};
-pub use layout::{Joint, JointKind, Layout, RateSource};
+pub use joint::{Joint, JointKind};
+#[cfg(feature = "std")]
+pub use layout::{Layout, RateSource};
 pub use nalgebra;
 pub use solve::ldlt_solve3;
 
+#[cfg(feature = "std")]
 /// A kinematic and dynamic model of one vehicle (eq. 10-32), evaluated at a state.
 ///
 /// `psi` holds the n steering angles in unit order, `rates` the independent
@@ -79,10 +93,30 @@ pub trait Model {
 /// Helpers of the generated code; not part of the public API.
 #[doc(hidden)]
 pub mod __private {
+    #[cfg(feature = "std")]
     use crate::{Layout, ModelError};
 
     pub use crate::trig::sin_cos;
 
+    /// The square root of a non-negative finite number, without `std` (the error path of
+    /// the generated pivot check reports its scale): the exponent halved, then Newton steps.
+    pub fn sqrt(x: f64) -> f64 {
+        if x.is_nan() || x <= 0.0 || !x.is_finite() {
+            return if x == 0.0 {
+                0.0
+            } else {
+                x.abs() * f64::INFINITY
+            };
+        }
+        // Halving the exponent bits gives a first guess within a factor of 2.
+        let mut y = f64::from_bits((x.to_bits() >> 1) + (1023u64 << 51));
+        for _ in 0..6 {
+            y = 0.5 * (y + x / y);
+        }
+        y
+    }
+
+    #[cfg(feature = "std")]
     /// Checks a state's steering angles and rates: length n and every number finite.
     pub fn check_state(layout: &Layout, psi: &[f64], rates: &[f64; 3]) -> Result<(), ModelError> {
         if psi.len() != layout.units() {

@@ -33,15 +33,36 @@ const C4: f64 = -2.755_731_435_139_066_330_35e-7;
 const C5: f64 = 2.087_572_321_298_174_827_90e-9;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
+/// (sin x, cos x) for |x| >= 1e5 or NaN: the standard library's.
+#[cfg(feature = "std")]
+#[cold]
+fn large(x: f64) -> (f64, f64) {
+    x.sin_cos()
+}
+
+/// (sin x, cos x) for |x| >= 1e5 or NaN without `std`: x less the nearest multiple of
+/// 2 pi (in two parts), then the polynomials; about ulp(x) absolute, NaN beyond 4e15.
+#[cfg(not(feature = "std"))]
+#[cold]
+fn large(x: f64) -> (f64, f64) {
+    const TAU_HI: f64 = 6.283_185_307_179_586;
+    const TAU_LO: f64 = 2.449_293_598_294_706_4e-16;
+    if x.is_nan() || x.abs() >= 4e15 {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = (x * (1.0 / TAU_HI) + ROUNDER) - ROUNDER;
+    sin_cos((x - n * TAU_HI) - n * TAU_LO)
+}
+
 /// (sin x, cos x), within about one ulp of the correctly rounded values.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     // NaN fails the comparison and goes to the library too.
     let reducible = x.abs() < 1e5;
     if !reducible {
-        return x.sin_cos();
+        return large(x);
     }
-    let k = (x * std::f64::consts::FRAC_2_PI + ROUNDER) - ROUNDER;
+    let k = (x * core::f64::consts::FRAC_2_PI + ROUNDER) - ROUNDER;
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     let z = r * r;
     let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
@@ -83,7 +104,7 @@ mod tests {
             x += 0.012_345_678_9;
         }
         for k in -1000..1000 {
-            let v = k as f64 * std::f64::consts::FRAC_PI_2;
+            let v = k as f64 * core::f64::consts::FRAC_PI_2;
             let (s, c) = sin_cos(v);
             let (s0, c0) = v.sin_cos();
             worst = worst

@@ -1,0 +1,29 @@
+//! A `#![no_std]` crate without an allocator that calls the generated models. It defines
+//! its own `#[panic_handler]`, so rustc refuses to build it (a duplicate `panic_impl` lang
+//! item) if anything in its dependency graph links `std`: building it proves that
+//! `wmr-generated` without default features, and `wmr-model` beneath it, need only `core`.
+
+#![no_std]
+
+use wmr_generated::paper;
+
+/// The platform-coordinate step of the paper vehicle (docs/model.md §10): t_a_dot for a
+/// state and a platform generalized force; `None` only where I_P is not positive definite.
+pub fn platform_step(psi: &[f64; 4], t_a: &[f64; 3], tau: &[f64; 3]) -> Option<[f64; 3]> {
+    let a = paper::platform::step(psi, t_a, tau)?;
+    Some([a[0], a[1], a[2]])
+}
+
+/// I and C theta_dot_a in joint coordinates (28), or `None` where J_b is singular.
+pub fn joint_inertia_and_c_rates(psi: &[f64; 4], rates: &[f64; 3]) -> Option<[f64; 12]> {
+    let (i, c) = paper::inertia_and_c_rates(psi, rates).ok()?;
+    let mut out = [0.0; 12];
+    out[..9].copy_from_slice(i.as_slice());
+    out[9..].copy_from_slice(c.as_slice());
+    Some(out)
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    loop {}
+}
