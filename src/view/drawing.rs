@@ -3,6 +3,7 @@
 //! centre, unit names, and the track and wheelbase as dimension lines. SVG or PNG; the
 //! report embeds the SVG.
 
+use crate::view::DrawFailure;
 use std::path::Path;
 
 use plotters::coord::Shift;
@@ -153,11 +154,11 @@ fn paint_drawing<DB: DrawingBackend>(
         VPos::Bottom,
         13,
     )?;
-    area.present().map_err(|e| format!("{e:?}"))
+    area.present().map_err(|e| DrawFailure(format!("{e:?}")))
 }
 
 /// The drawing as SVG text.
-pub fn svg(vehicle: &Vehicle, psi: &[f64]) -> Result<String, String> {
+pub fn svg(vehicle: &Vehicle, psi: &[f64]) -> Result<String, DrawFailure> {
     super::ensure_font()?;
     let mut text = String::new();
     {
@@ -173,9 +174,9 @@ pub fn write(vehicle: &Vehicle, psi: &[f64], file: &Path) -> Result<(), ViewErro
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    let draw_error = |reason: String| ViewError::Draw {
+    let draw_error = |reason: DrawFailure| ViewError::Draw {
         file: file.to_path_buf(),
-        reason,
+        reason: reason.0,
     };
     match ext.as_deref() {
         Some("svg") => {

@@ -7,6 +7,7 @@
 //! transparent entry. After the first frame only the rectangle that changed is stored, its
 //! unchanged pixels transparent.
 
+use crate::view::DrawFailure;
 use std::borrow::Cow;
 use std::path::Path;
 
@@ -152,7 +153,7 @@ pub fn paint_frame(
     reference: &[Point],
     traced: &[Point],
     k: usize,
-) -> Result<(), String> {
+) -> Result<(), DrawFailure> {
     let area = BitMapBackend::with_buffer(buffer, view.size).into_drawing_area();
     area.fill(&paint::colour::BACKGROUND)
         .map_err(|e| format!("{e:?}"))?;
@@ -167,7 +168,7 @@ pub fn paint_frame(
     )?;
     paint::vehicle(&area, view, &frames[k], false)?;
     paint::clock(&area, view, frames[k].t)?;
-    area.present().map_err(|e| format!("{e:?}"))
+    area.present().map_err(|e| DrawFailure(format!("{e:?}")))
 }
 
 /// Writes `animation.gif` of a run into a folder; returns its path.
@@ -179,7 +180,7 @@ pub fn write_animation(
     let file = dir.join("animation.gif");
     let bytes = animation(vehicle, sim).map_err(|reason| ViewError::Draw {
         file: file.clone(),
-        reason,
+        reason: reason.0,
     })?;
     std::fs::write(&file, bytes).map_err(|error| ViewError::Io {
         file: file.clone(),
@@ -189,7 +190,7 @@ pub fn write_animation(
 }
 
 /// The GIF of a run, as bytes.
-pub fn animation(vehicle: &Vehicle, sim: &Simulation) -> Result<Vec<u8>, String> {
+pub fn animation(vehicle: &Vehicle, sim: &Simulation) -> Result<Vec<u8>, DrawFailure> {
     super::ensure_font()?;
     let shape = Shape::new(vehicle);
     let view = viewport(&shape, sim, SIZE);
@@ -207,10 +208,10 @@ pub fn animation(vehicle: &Vehicle, sim: &Simulation) -> Result<Vec<u8>, String>
     let mut out = Vec::new();
     {
         let mut encoder = gif::Encoder::new(&mut out, SIZE.0 as u16, SIZE.1 as u16, &flat)
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawFailure::of)?;
         encoder
             .set_repeat(gif::Repeat::Infinite)
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawFailure::of)?;
         let mut rgb = vec![0u8; 3 * w * h];
         let mut previous: Option<Vec<u8>> = None;
         for k in 0..frames.len() {
@@ -237,7 +238,7 @@ pub fn animation(vehicle: &Vehicle, sim: &Simulation) -> Result<Vec<u8>, String>
                 },
                 Some(prev) => changed(prev, &indices, w, h, delay),
             };
-            encoder.write_frame(&frame).map_err(|e| e.to_string())?;
+            encoder.write_frame(&frame).map_err(DrawFailure::of)?;
             previous = Some(indices);
         }
     }

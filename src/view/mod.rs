@@ -52,7 +52,30 @@ impl std::fmt::Display for ViewError {
 
 impl std::error::Error for ViewError {}
 
+/// Why drawing failed inside a backend or encoder, before it is tied to a file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawFailure(pub String);
+
+impl std::fmt::Display for DrawFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl From<String> for DrawFailure {
+    fn from(reason: String) -> Self {
+        DrawFailure(reason)
+    }
+}
+
+impl DrawFailure {
+    /// A failure from any displayable error.
+    pub fn of(e: impl std::fmt::Display) -> Self {
+        DrawFailure(e.to_string())
+    }
+}
+
 /// Registers the text font (see [`crate::sim::plot::ensure_font`]).
-pub(crate) fn ensure_font() -> Result<(), String> {
-    crate::sim::plot::ensure_font().map_err(|e| e.to_string())
+pub(crate) fn ensure_font() -> Result<(), DrawFailure> {
+    crate::sim::plot::ensure_font().map_err(DrawFailure::of)
 }

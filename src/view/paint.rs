@@ -1,6 +1,7 @@
 //! Paints scenes (see [`super::scene`]) with plotters onto any of its backends: the GIF's
 //! RGB frames, the vehicle drawing's PNG and SVG.
 
+use crate::view::DrawFailure;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -62,11 +63,11 @@ impl Viewport {
     }
 }
 
-/// A drawing error's text.
-pub type DrawResult = Result<(), String>;
+/// The result of a drawing step.
+pub type DrawResult = Result<(), DrawFailure>;
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
-    format!("{e:?}")
+fn err<E: std::fmt::Debug>(e: E) -> DrawFailure {
+    DrawFailure(format!("{e:?}"))
 }
 
 /// The ground grid and a scale bar in the lower-left corner.

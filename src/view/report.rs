@@ -4,6 +4,7 @@
 //! that also moves a marker over a plot of the motor torques. The samples are embedded as
 //! JSON, at most [`MAX_FRAMES`] of them.
 
+use crate::view::DrawFailure;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -124,7 +125,7 @@ pub fn html(
     sim: &Simulation,
     summary: &Summary,
     figures: &[String],
-) -> Result<String, String> {
+) -> Result<String, DrawFailure> {
     let n = sim.units;
     let shape = Shape::new(vehicle);
     let all = frames(&shape, sim);
@@ -474,7 +475,7 @@ pub fn write_report(
     let page =
         html(vehicle, vehicle_text, sim, summary, &figures).map_err(|reason| ViewError::Draw {
             file: file.clone(),
-            reason,
+            reason: reason.0,
         })?;
     std::fs::write(&file, page).map_err(|error| ViewError::Io {
         file: file.clone(),
