@@ -118,14 +118,31 @@ fn inline_svg(text: &str) -> String {
     s
 }
 
-/// The page's HTML.
-pub fn html(
-    vehicle: &Vehicle,
-    vehicle_text: &str,
-    sim: &Simulation,
-    summary: &Summary,
-    figures: &[String],
-) -> Result<String, DrawFailure> {
+/// The motors' colours in the torque plot and the legend.
+const COLOURS: [&str; 8] = [
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
+];
+
+/// What the parts of the page share: the run, the frames embedded, the view's ground box
+/// (m) and the torque plot's size (px).
+struct Page<'a> {
+    sim: &'a Simulation,
+    n: usize,
+    shape: Shape,
+    all: Vec<super::scene::Frame>,
+    picks: Vec<usize>,
+    b: super::scene::Bounds,
+    bw: f64,
+    bh: f64,
+    pw: f64,
+    ph: f64,
+    pad: f64,
+    duration: f64,
+    peak: f64,
+}
+
+/// The shared layout of a page.
+fn layout<'a>(vehicle: &Vehicle, sim: &'a Simulation) -> Page<'a> {
     let n = sim.units;
     let shape = Shape::new(vehicle);
     let all = frames(&shape, sim);
@@ -143,9 +160,39 @@ pub fn html(
         .flat_map(|s| s.split.iter().map(|v| v.abs()))
         .fold(0.0, f64::max)
         .max(1e-12);
-    let px = |t: f64| pad + (pw - pad - 10.0) * t / duration;
-    let py = |v: f64| 10.0 + (ph - 40.0) * 0.5 * (1.0 - v / peak);
 
+    Page {
+        sim,
+        n,
+        shape,
+        all,
+        picks,
+        b,
+        bw,
+        bh,
+        pw,
+        ph,
+        pad,
+        duration,
+        peak,
+    }
+}
+
+/// The samples the page's script plays, as JSON.
+fn embedded_data(page: &Page) -> String {
+    let Page {
+        sim,
+        n,
+        shape,
+        all,
+        picks,
+        b,
+        pw,
+        pad,
+        duration,
+        ..
+    } = page;
+    let (n, b, pw, pad, duration) = (*n, *b, *pw, *pad, *duration);
     // The embedded data: per frame [t, X, Y, beta, psi_1..n, ramp step of drive 1..n,
     // traced X, Y, ICR X, Y or nulls].
     let mut data = String::from("{\"frames\":[");
@@ -197,6 +244,21 @@ pub fn html(
         pw - pad - 10.0
     );
 
+    data
+}
+
+/// The animated top-down view: an SVG in N coordinates that the script moves.
+fn animated_view(page: &Page) -> String {
+    let Page {
+        shape,
+        all,
+        picks,
+        b,
+        bw,
+        bh,
+        ..
+    } = page;
+    let (b, bw, bh) = (*b, *bw, *bh);
     // The animated view, in N coordinates with y up.
     let mut anim = String::new();
     let _ = write!(
@@ -280,6 +342,25 @@ pub fn html(
     );
     anim.push_str("</svg>");
 
+    anim
+}
+
+/// The motor torques over time with the slider's marker.
+fn torque_plot(page: &Page) -> String {
+    let Page {
+        sim,
+        n,
+        picks,
+        pw,
+        ph,
+        pad,
+        duration,
+        peak,
+        ..
+    } = page;
+    let (n, pw, ph, pad, duration, peak) = (*n, *pw, *ph, *pad, *duration, *peak);
+    let px = |t: f64| pad + (pw - pad - 10.0) * t / duration;
+    let py = |v: f64| 10.0 + (ph - 40.0) * 0.5 * (1.0 - v / peak);
     // The torque plot with its marker.
     let mut plot = String::new();
     let _ = write!(
@@ -289,9 +370,6 @@ pub fn html(
     let _ = write!(plot, "<line x1=\"{pad}\" y1=\"{0}\" x2=\"{1}\" y2=\"{0}\" stroke=\"#999\"/><line x1=\"{pad}\" y1=\"10\" x2=\"{pad}\" y2=\"{2}\" stroke=\"#999\"/>", py(0.0), pw - 10.0, ph - 30.0);
     let _ = write!(plot, "<text x=\"{}\" y=\"14\" text-anchor=\"end\">{}</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">0</text>", pad - 4.0, number(peak), pad - 4.0, ph - 30.0, number(-peak), pad - 4.0, py(0.0) + 4.0);
     let _ = write!(plot, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">t (s), 0 to {}; motor torques (N m): solid drive, dashed steer</text>", pw / 2.0, ph - 8.0, short(duration));
-    const COLOURS: [&str; 8] = [
-        "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
-    ];
     for m in 0..2 * n {
         let points: Vec<String> = picks
             .iter()
@@ -315,6 +393,25 @@ pub fn html(
         );
     }
     let _ = write!(plot, "<line id=\"marker\" x1=\"{pad}\" y1=\"10\" x2=\"{pad}\" y2=\"{}\" stroke=\"#000\" stroke-width=\"1.5\"/></svg>", ph - 30.0);
+    plot
+}
+
+/// The page's HTML.
+pub fn html(
+    vehicle: &Vehicle,
+    vehicle_text: &str,
+    sim: &Simulation,
+    summary: &Summary,
+    figures: &[String],
+) -> Result<String, DrawFailure> {
+    let page = layout(vehicle, sim);
+    let data = embedded_data(&page);
+    let anim = animated_view(&page);
+    let plot = torque_plot(&page);
+    let Page {
+        n, shape, picks, ..
+    } = &page;
+    let n = *n;
 
     let drawing = inline_svg(&drawing::svg(vehicle, &[])?);
     let independent = match &vehicle.independent {
