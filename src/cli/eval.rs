@@ -8,8 +8,6 @@
 //! docs/model.md §10. Every output line carries `"line"`, the 1-based input line; a
 //! blank line is answered with an error.
 
-use std::io::{self, BufRead, Write};
-
 use nalgebra::{DMatrix, Dim, Matrix, RawStorage};
 use serde::Serialize;
 use serde_json::Value;
@@ -104,13 +102,6 @@ struct Output {
     c_rates: Vec<f64>,
     #[serde(rename = "cond_Jb")]
     cond_jb: f64,
-}
-
-/// An error line.
-#[derive(Serialize)]
-struct ErrorLine {
-    line: usize,
-    error: String,
 }
 
 /// A matrix as an array of rows.
@@ -314,64 +305,18 @@ pub fn run(args: Args) -> Result<(), String> {
     let model = load(&args.vehicle, args.backend).map_err(|e| e.to_string())?;
     let mut out = Evaluation::new(model.layout().units());
     let mut platform = PlatformEvaluation::new(model.layout().units());
-    let stdin = io::stdin();
-    let mut input = stdin.lock();
-    let stdout = io::stdout();
-    let mut output = io::BufWriter::new(stdout.lock());
-    let mut buf = Vec::new();
-    let mut number = 0usize;
-    loop {
-        buf.clear();
-        let read = input
-            .read_until(b'\n', &mut buf)
-            .map_err(|e| format!("cannot read standard input: {e}"))?;
-        if read == 0 {
-            break;
-        }
-        number += 1;
-        let text = match std::str::from_utf8(&buf) {
-            Ok(t) => t.trim(),
-            Err(e) => {
-                write_line(
-                    &mut output,
-                    &error_line(number, &format!("not UTF-8 text: {e}")),
-                )?;
-                continue;
-            }
-        };
-        if text.is_empty() {
-            write_line(&mut output, &error_line(number, "blank line"))?;
-            continue;
-        }
-        let json = match args.coordinates {
-            Coordinates::Joints => evaluate_line(model.as_ref(), number, text, &mut out)
-                .map(|o| serde_json::to_string(&o)),
-            Coordinates::Platform => {
-                evaluate_platform_line(model.as_ref(), number, text, &mut platform)
-                    .map(|o| serde_json::to_string(&o))
-            }
-        };
-        let line = match json {
-            Ok(o) => o.map_err(|e| format!("cannot write JSON: {e}"))?,
-            Err(e) => error_line(number, &e),
-        };
-        write_line(&mut output, &line)?;
-    }
-    Ok(())
-}
-
-/// `{"line": <number>, "error": "line <number>: <message>"}`.
-fn error_line(number: usize, message: &str) -> String {
-    serde_json::to_string(&ErrorLine {
-        line: number,
-        error: format!("line {number}: {message}"),
-    })
-    .unwrap_or_else(|_| "{\"error\": \"cannot write the error\"}".into())
-}
-
-/// Writes one line and flushes it, so that a reader on a pipe sees every answer at once.
-fn write_line(output: &mut impl Write, line: &str) -> Result<(), String> {
-    writeln!(output, "{line}")
-        .and_then(|()| output.flush())
-        .map_err(|e| format!("cannot write standard output: {e}"))
+    super::stream::json_lines(
+        |number, text| {
+            let json = match args.coordinates {
+                Coordinates::Joints => evaluate_line(model.as_ref(), number, text, &mut out)
+                    .map(|o| serde_json::to_string(&o)),
+                Coordinates::Platform => {
+                    evaluate_platform_line(model.as_ref(), number, text, &mut platform)
+                        .map(|o| serde_json::to_string(&o))
+                }
+            }?;
+            json.map_err(|e| format!("cannot write JSON: {e}"))
+        },
+        |number, e| format!("line {number}: {e}"),
+    )
 }

@@ -5,3 +5,4 @@ pub mod draw;
 pub mod eval;
 pub mod odometry;
 pub mod simulate;
+pub mod stream;

@@ -8,8 +8,6 @@
 //! that time is added to the next good line's interval, since every dt counts from the
 //! line before it.
 
-use std::io::{self, BufRead, Write};
-
 use serde::Serialize;
 use serde_json::Value;
 
@@ -41,13 +39,6 @@ struct Output<'a> {
     pose: [f64; 3],
     residual: &'a [f64],
     slip: Vec<usize>,
-}
-
-/// An error line.
-#[derive(Serialize)]
-struct ErrorLine<'a> {
-    line: usize,
-    error: &'a str,
 }
 
 const FORMAT: &str = "{\"dt\": s, \"psi\": [n numbers], \"rates\": [2n numbers]}";
@@ -179,39 +170,8 @@ pub fn run(args: Args) -> Result<(), String> {
         psi: Vec::with_capacity(n),
         rates: Vec::with_capacity(2 * n),
     };
-    let stdin = io::stdin();
-    let mut input = stdin.lock();
-    let stdout = io::stdout();
-    let mut output = io::BufWriter::new(stdout.lock());
-    let mut buf = Vec::new();
-    let mut number = 0usize;
-    loop {
-        buf.clear();
-        let read = input
-            .read_until(b'\n', &mut buf)
-            .map_err(|e| format!("cannot read standard input: {e}"))?;
-        if read == 0 {
-            break;
-        }
-        number += 1;
-        let answer = match std::str::from_utf8(&buf) {
-            Err(e) => Err(format!("not UTF-8 text: {e}")),
-            Ok(t) if t.trim().is_empty() => Err("blank line".to_string()),
-            Ok(t) => stream.line(number, t.trim()),
-        };
-        let line = answer.unwrap_or_else(|e| error_line(number, &e));
-        writeln!(output, "{line}")
-            .and_then(|()| output.flush())
-            .map_err(|e| format!("cannot write standard output: {e}"))?;
-    }
-    Ok(())
-}
-
-/// `{"line": number, "error": message}`.
-fn error_line(number: usize, message: &str) -> String {
-    serde_json::to_string(&ErrorLine {
-        line: number,
-        error: message,
-    })
-    .unwrap_or_else(|_| format!("{{\"line\": {number}, \"error\": \"cannot write the error\"}}"))
+    super::stream::json_lines(
+        |number, text| stream.line(number, text),
+        |_, e| e.to_string(),
+    )
 }
