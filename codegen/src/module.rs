@@ -36,14 +36,18 @@ struct Spec {
     ret: Ret,
 }
 
-fn specs(d: &Derivation) -> Vec<Spec> {
-    let one = |name, doc, rates, field, m: &Mat| Spec {
+/// A function with one matrix output.
+fn one(name: &'static str, doc: &'static str, rates: bool, field: &'static str, m: &Mat) -> Spec {
+    Spec {
         name,
         doc,
         rates,
         outputs: vec![(field, "", m.clone())],
         ret: Ret::One,
-    };
+    }
+}
+
+fn specs(d: &Derivation) -> Vec<Spec> {
     vec![
         one("j_a", "J_a (10): the negated coefficients of theta_dot_a in (V_1) - (V_k).", false, "j_a", &d.j_a),
         one("j_b", "J_b (10): the coefficients of theta_dot_b in (V_1) - (V_k).", false, "j_b", &d.j_b),
@@ -574,13 +578,6 @@ fn platform_step(v: &Vehicle) -> TokenStream {
 }
 
 fn platform_specs(p: &PlatformDerivation) -> Vec<Spec> {
-    let one = |name, doc, rates, field, m: &Mat| Spec {
-        name,
-        doc,
-        rates,
-        outputs: vec![(field, "", m.clone())],
-        ret: Ret::One,
-    };
     vec![
         one("q", "Q (docs/model.md §10): all joint rates in canonical order, q_dot = Q t_a.", false, "q", &p.q),
         one("q_dot", "Q_dot (docs/model.md §11): the derivative of Q along the motion, psi_dot from Q t_a.", true, "q_dot", &p.q_dot),

@@ -14,7 +14,7 @@ use wmr_model::ModelError;
 use super::inertia::{angular_velocity_matrix, block_diagonal_mul, mass_matrix};
 use super::kinematics::unit_velocity;
 use super::rates::Split;
-use super::state::parts;
+use super::state::{check_finite, parts};
 use super::twists::twist_map;
 
 /// Every platform-coordinate matrix at one state, twists in N components at beta = 0.
@@ -102,20 +102,10 @@ pub fn assemble(
         c,
         c_rates,
     };
-    let outputs = [
+    check_finite(&[
         state.t_dot.as_slice(),
         state.c.as_slice(),
         state.c_rates.as_slice(),
-    ];
-    if let Some(index) = outputs
-        .iter()
-        .flat_map(|m| m.iter())
-        .position(|x| !x.is_finite())
-    {
-        return Err(ModelError::NonFinite {
-            what: "result",
-            index,
-        });
-    }
+    ])?;
     Ok(state)
 }

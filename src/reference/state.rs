@@ -64,6 +64,22 @@ pub struct State {
     pub c_rates: Vector3<f64>,
 }
 
+/// `Err(NonFinite { what: "result", index })` at the first entry of `outputs` that is not
+/// finite: finite inputs can still overflow for huge rates.
+pub(super) fn check_finite(outputs: &[&[f64]]) -> Result<(), ModelError> {
+    match outputs
+        .iter()
+        .flat_map(|m| m.iter())
+        .position(|x| !x.is_finite())
+    {
+        Some(index) => Err(ModelError::NonFinite {
+            what: "result",
+            index,
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Real and derivative parts of a matrix of dual numbers.
 pub(super) fn parts(m: &DMatrix<Dual64>) -> (DMatrix<f64>, DMatrix<f64>) {
     (m.map(|x| x.re), m.map(|x| x.eps))
@@ -166,17 +182,7 @@ pub fn assemble(
 
     // Finite inputs with cond_2(J_b) <= COND_LIMIT can still overflow for huge rates:
     // the error names the `result` and the index of the first non-finite entry.
-    let outputs = [t_dot.as_slice(), c.as_slice(), c_rates.as_slice()];
-    if let Some(index) = outputs
-        .iter()
-        .flat_map(|m| m.iter())
-        .position(|x| !x.is_finite())
-    {
-        return Err(ModelError::NonFinite {
-            what: "result",
-            index,
-        });
-    }
+    check_finite(&[t_dot.as_slice(), c.as_slice(), c_rates.as_slice()])?;
     let state = State {
         beta,
         j_a,

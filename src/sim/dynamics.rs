@@ -45,7 +45,7 @@ fn platform_dissipation(q: &DMatrix<f64>, damping: &[f64], joint_rates: &[f64]) 
 }
 
 /// Q t_a: all joint rates (canonical order) in platform coordinates (docs/model.md §10).
-fn platform_joint_rates(q: &DMatrix<f64>, twist: &[f64; 3], out: &mut [f64]) {
+pub(super) fn platform_joint_rates(q: &DMatrix<f64>, twist: &[f64; 3], out: &mut [f64]) {
     for (c, o) in out.iter_mut().enumerate() {
         *o = q[(c, 0)] * twist[0] + q[(c, 1)] * twist[1] + q[(c, 2)] * twist[2];
     }

@@ -5,6 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 use wmr_model::{DynamicsTerms, Model, PlatformTerms, Singular, SINGULAR_RATIO};
 
 use super::coordinates::Coordinates;
+use super::dynamics::platform_joint_rates;
 
 use super::integrate::System;
 use super::manoeuvre::Manoeuvre;
@@ -86,10 +87,7 @@ impl<'a> InverseKinematics<'a> {
             Coordinates::Platform => {
                 self.model
                     .platform_dynamics(psi, twist, &mut self.platform)?;
-                let q = &self.platform.q;
-                for (c, o) in self.joint_rates.iter_mut().enumerate() {
-                    *o = q[(c, 0)] * twist[0] + q[(c, 1)] * twist[1] + q[(c, 2)] * twist[2];
-                }
+                platform_joint_rates(&self.platform.q, twist, &mut self.joint_rates);
             }
         }
         Ok(())
