@@ -1,4 +1,5 @@
-//! Regenerates one module per `vehicles/*.toml` whenever a vehicle file changes.
+//! Regenerates one module per `vehicles/*.toml` (with its f32 variant, `<vehicle>::f32`)
+//! whenever a vehicle file changes.
 
 use std::path::Path;
 
@@ -7,7 +8,8 @@ fn main() {
     let dir = root.parent().unwrap_or(root).join("vehicles");
     let config = wmr_codegen::Config::new()
         .vehicles_in(dir)
-        .std_feature("std");
+        .std_feature("std")
+        .f32(true);
     if let Err(e) = config.generate() {
         // A broken vehicle file fails the build with its diagnostics.
         panic!("vehicle generation failed: {e}");

@@ -1,47 +1,54 @@
-//! Emission of one function body: `let`s in id order, expressions as tokens.
+//! Emission of one function body: `let`s in id order, expressions through a printer.
+//!
+//! One walk of the plan serves every target (target.rs): the printer spells the
+//! syntax, the emitter decides what is a let, how signs and constants fold and
+//! counts the operations, so every target has the same arithmetic and op counts.
 
-use proc_macro2::{Literal, TokenStream};
-use quote::{format_ident, quote};
 use wmr_derive::expr::{Graph, Id, Node};
 
 use crate::ops::Ops;
 use crate::plan::Plan;
+use crate::target::{Op, Printer};
 
 /// Emits expressions of one function under its plan.
-pub struct Emitter<'a> {
+pub struct Emitter<'a, P: Printer> {
     g: &'a Graph,
     plan: &'a Plan,
-    names: Vec<Option<proc_macro2::Ident>>,
+    p: P,
+    names: Vec<Option<String>>,
     /// Lets that hold the magnitude of a negative product.
     negated: Vec<bool>,
     /// Operations counted so far.
     pub ops: Ops,
+    /// Whether an emitted expression reads `psi`.
+    pub reads_psi: bool,
     next: usize,
 }
 
 /// Sign and magnitude of a term inside a sum.
-enum Term {
-    Plus(TokenStream),
-    Minus(TokenStream),
+enum Term<C> {
+    Plus(C),
+    Minus(C),
 }
 
-impl<'a> Emitter<'a> {
-    /// An emitter for a planned function.
-    pub fn new(g: &'a Graph, plan: &'a Plan) -> Self {
+impl<'a, P: Printer> Emitter<'a, P> {
+    /// An emitter for a planned function, printing through `p`.
+    pub fn new(g: &'a Graph, plan: &'a Plan, p: P) -> Self {
         Emitter {
             g,
             plan,
+            p,
             names: vec![None; g.len()],
             negated: vec![false; g.len()],
             ops: Ops::default(),
+            reads_psi: false,
             next: 0,
         }
     }
 
     /// The statements of the body: sin_cos of every angle used, then every let and check.
-    pub fn statements(&mut self, singular_what: &str) -> TokenStream {
+    pub fn statements(&mut self, singular_what: &str) -> P::Code {
         let g = self.g;
-        let mut out = TokenStream::new();
         // One sin_cos per angle whose sine or cosine is used.
         let mut angles: Vec<usize> = Vec::new();
         for (i, &u) in self.plan.uses.iter().enumerate() {
@@ -54,26 +61,17 @@ impl<'a> Emitter<'a> {
         }
         angles.sort_unstable();
         angles.dedup();
-        for s in angles {
-            let k = s + 1;
-            let (sn, cs) = (format_ident!("s{}", k), format_ident!("c{}", k));
-            let idx = Literal::usize_unsuffixed(s);
-            out.extend(quote! { let (#sn, #cs) = sin_cos(psi[#idx]); });
-            self.ops.sin_cos += 1;
-        }
+        self.ops.sin_cos += angles.len();
+        self.reads_psi |= !angles.is_empty();
+        let mut out = self.p.sin_cos(&angles);
         let lets: Vec<Id> = self.plan.lets.iter().copied().collect();
         for id in lets {
             if let Some(gd) = self.plan.guards.iter().find(|gd| gd.recip == id).copied() {
                 let p = self.expr(gd.pivot);
                 let s = self.expr(gd.scale_sq);
                 self.ops.mul += 2;
-                // NaN compares false, so a NaN pivot is reported too.
-                out.extend(quote! {
-                    let well_conditioned = #p * #p > SINGULAR_RATIO_SQ * #s;
-                    if !well_conditioned {
-                        return Err(Singular { what: #singular_what, pivot: #p, scale: ::wmr_model::__private::sqrt(#s) });
-                    }
-                });
+                let check = self.p.guard(p, s, singular_what);
+                self.p.then(&mut out, check);
             }
             let value = match g.node(id).clone() {
                 Node::Symbol(s) => {
@@ -97,45 +95,47 @@ impl<'a> Emitter<'a> {
                 _ => self.inline(id),
             };
             let name = match g.node(id) {
-                Node::Symbol(s) => format_ident!("{}", g.symbol_name(*s)),
+                Node::Symbol(s) => g.symbol_name(*s).to_string(),
                 _ => {
                     self.next += 1;
-                    format_ident!("t{}", self.next)
+                    format!("t{}", self.next)
                 }
             };
-            out.extend(quote! { let #name = #value; });
+            let stmt = self.p.let_(&name, value);
+            self.p.then(&mut out, stmt);
             self.names[id.index()] = Some(name);
         }
         out
     }
 
-    /// Tokens for a node where it is used: its let's name, or the node inlined.
-    pub fn expr(&mut self, id: Id) -> TokenStream {
+    /// Code for a node where it is used: its let's name, or the node inlined.
+    pub fn expr(&mut self, id: Id) -> P::Code {
         if let Some(name) = &self.names[id.index()] {
+            let n = self.p.name(name);
             if self.negated[id.index()] {
                 self.ops.add += 1;
-                return quote! { (-#name) };
+                return self.p.paren(self.p.neg(n));
             }
-            return quote! { #name };
+            return n;
         }
         self.inline(id)
     }
 
-    fn inline(&mut self, id: Id) -> TokenStream {
+    fn inline(&mut self, id: Id) -> P::Code {
         let g = self.g;
         if let Some(&twin) = self.plan.twins.get(&id) {
             let t = self.factor(twin);
             self.ops.add += 1;
-            return quote! { -#t };
+            return self.p.neg(t);
         }
         match g.node(id).clone() {
             Node::Const(bits) => {
                 let x = f64::from_bits(bits);
-                let lit = Literal::f64_unsuffixed(x.abs());
+                let lit = self.p.literal(x.abs());
                 if x < 0.0 {
-                    quote! { -#lit }
+                    self.p.neg(lit)
                 } else {
-                    quote! { #lit }
+                    lit
                 }
             }
             Node::Symbol(s) => {
@@ -148,31 +148,19 @@ impl<'a> Emitter<'a> {
                 };
                 match (input, index("psi_"), index("rate_")) {
                     (true, Some(k), _) if k >= 1 => {
-                        let k = Literal::usize_unsuffixed(k - 1);
-                        quote! { psi[#k] }
+                        self.reads_psi = true;
+                        self.p.input("psi", k - 1)
                     }
-                    (true, _, Some(k)) => {
-                        let k = Literal::usize_unsuffixed(k);
-                        quote! { rates[#k] }
-                    }
-                    _ => {
-                        let n = format_ident!("{}", name);
-                        quote! { #n }
-                    }
+                    (true, _, Some(k)) => self.p.input("rates", k),
+                    _ => self.p.name(name),
                 }
             }
-            Node::Sin(s) => {
-                let n = format_ident!("s{}", s.index() + 1);
-                quote! { #n }
-            }
-            Node::Cos(s) => {
-                let n = format_ident!("c{}", s.index() + 1);
-                quote! { #n }
-            }
+            Node::Sin(s) => self.p.name(&format!("s{}", s.index() + 1)),
+            Node::Cos(s) => self.p.name(&format!("c{}", s.index() + 1)),
             Node::Recip(x) => {
                 let d = self.factor(x);
                 self.ops.div += 1;
-                quote! { 1.0 / #d }
+                self.p.binary(self.p.literal(1.0), Op::Div, d)
             }
             Node::Product(fs) if self.folds_into_sum(&fs) => {
                 let k = g.as_const(fs[0]).unwrap_or(1.0);
@@ -187,9 +175,9 @@ impl<'a> Emitter<'a> {
                     self.ops.add += 1;
                     let atomic = fs.iter().filter(|f| self.g.as_const(**f).is_none()).count() == 1;
                     if atomic {
-                        quote! { -#t }
+                        self.p.neg(t)
                     } else {
-                        quote! { -(#t) }
+                        self.p.neg(self.p.paren(t))
                     }
                 }
             },
@@ -198,7 +186,7 @@ impl<'a> Emitter<'a> {
     }
 
     /// `k * (t_1 + ... + t_m)` with k folded into the terms' coefficients.
-    fn sum(&mut self, ts: &[Id], k: f64) -> TokenStream {
+    fn sum(&mut self, ts: &[Id], k: f64) -> P::Code {
         let mut plus = vec![];
         let mut minus = vec![];
         for t in ts.iter() {
@@ -214,14 +202,14 @@ impl<'a> Emitter<'a> {
             None => {
                 self.ops.add += 1;
                 let first = minus.remove(0);
-                quote! { -#first }
+                self.p.neg(first)
             }
         };
         for x in it {
-            acc = quote! { #acc + #x };
+            acc = self.p.binary(acc, Op::Add, x);
         }
         for x in minus {
-            acc = quote! { #acc - #x };
+            acc = self.p.binary(acc, Op::Sub, x);
         }
         acc
     }
@@ -248,61 +236,63 @@ impl<'a> Emitter<'a> {
     }
 
     /// A node as an operand of `*` or `/`: parenthesised unless atomic.
-    fn factor(&mut self, id: Id) -> TokenStream {
+    fn factor(&mut self, id: Id) -> P::Code {
         let t = self.expr(id);
         if self.names[id.index()].is_some() {
             return t;
         }
         match self.g.node(id) {
-            Node::Sum(_) | Node::Product(_) | Node::Recip(_) => quote! { (#t) },
+            Node::Sum(_) | Node::Product(_) | Node::Recip(_) => self.p.paren(t),
             _ => t,
         }
     }
 
-    /// A term of a sum, times k, with its sign.
-    fn term(&mut self, id: Id, k: f64) -> Term {
-        let scaled = |t: TokenStream, this: &mut Self, negative: bool| {
-            let t = if k.abs() != 1.0 {
-                this.ops.mul += 1;
-                let lit = Literal::f64_unsuffixed(k.abs());
-                quote! { #lit * #t }
-            } else {
-                t
-            };
-            if negative ^ (k < 0.0) {
-                Term::Minus(t)
-            } else {
-                Term::Plus(t)
-            }
+    /// `|k| * t` (or t where |k| = 1), with the sign of the term.
+    fn scaled(&mut self, t: P::Code, k: f64, negative: bool) -> Term<P::Code> {
+        let t = if k.abs() != 1.0 {
+            self.ops.mul += 1;
+            self.p.binary(self.p.literal(k.abs()), Op::Mul, t)
+        } else {
+            t
         };
+        if negative ^ (k < 0.0) {
+            Term::Minus(t)
+        } else {
+            Term::Plus(t)
+        }
+    }
+
+    /// A term of a sum, times k, with its sign.
+    fn term(&mut self, id: Id, k: f64) -> Term<P::Code> {
         if let Some(name) = self.names[id.index()].clone() {
             let negative = self.negated[id.index()];
-            return scaled(quote! { #name }, self, negative);
+            let n = self.p.name(&name);
+            return self.scaled(n, k, negative);
         }
         if let Some(&twin) = self.plan.twins.get(&id) {
             let t = self.factor(twin);
-            return scaled(t, self, true);
+            return self.scaled(t, k, true);
         }
         match self.g.node(id).clone() {
             Node::Product(fs) => self.signed_product(&fs, k),
             Node::Const(bits) => {
                 let c = f64::from_bits(bits) * k;
-                let lit = Literal::f64_unsuffixed(c.abs());
+                let lit = self.p.literal(c.abs());
                 if c < 0.0 {
-                    Term::Minus(quote! { #lit })
+                    Term::Minus(lit)
                 } else {
-                    Term::Plus(quote! { #lit })
+                    Term::Plus(lit)
                 }
             }
             _ => {
                 let t = self.expr(id);
-                scaled(t, self, false)
+                self.scaled(t, k, false)
             }
         }
     }
 
     /// A product's magnitude and sign; a single-use reciprocal factor becomes a division.
-    fn signed_product(&mut self, fs: &[Id], k: f64) -> Term {
+    fn signed_product(&mut self, fs: &[Id], k: f64) -> Term<P::Code> {
         let g = self.g;
         // k x y with x y a shared let: one multiplication.
         if let Some(base) = g
@@ -312,28 +302,16 @@ impl<'a> Emitter<'a> {
             if self.names[base.index()].is_some() {
                 let c = g.as_const(fs[0]).unwrap_or(1.0) * k;
                 let b = self.expr(*base);
-                let t = if c.abs() != 1.0 {
-                    self.ops.mul += 1;
-                    let lit = Literal::f64_unsuffixed(c.abs());
-                    quote! { #lit * #b }
-                } else {
-                    b
-                };
-                return if c < 0.0 {
-                    Term::Minus(t)
-                } else {
-                    Term::Plus(t)
-                };
+                return self.scaled(b, c, false);
             }
         }
         let mut negative = k < 0.0;
-        let mut num: Vec<TokenStream> = vec![];
-        let mut den: Vec<TokenStream> = vec![];
+        let mut num: Vec<P::Code> = vec![];
+        let mut den: Vec<P::Code> = vec![];
         // The scale joins the product's own constant, or stands as one.
         let has_const = g.as_const(fs[0]).is_some() && self.names[fs[0].index()].is_none();
         if !has_const && k.abs() != 1.0 {
-            let lit = Literal::f64_unsuffixed(k.abs());
-            num.push(quote! { #lit });
+            num.push(self.p.literal(k.abs()));
         }
         for &f in fs {
             if self.names[f.index()].is_none() {
@@ -342,8 +320,7 @@ impl<'a> Emitter<'a> {
                         let c = f64::from_bits(bits) * k.abs();
                         negative ^= c < 0.0;
                         if c.abs() != 1.0 {
-                            let lit = Literal::f64_unsuffixed(c.abs());
-                            num.push(quote! { #lit });
+                            num.push(self.p.literal(c.abs()));
                         }
                         continue;
                     }
@@ -357,16 +334,16 @@ impl<'a> Emitter<'a> {
             num.push(self.factor(f));
         }
         if num.is_empty() {
-            num.push(quote! { 1.0 });
+            num.push(self.p.literal(1.0));
         }
         self.ops.mul += num.len() - 1;
         self.ops.div += den.len();
         let mut acc = num.remove(0);
         for x in num {
-            acc = quote! { #acc * #x };
+            acc = self.p.binary(acc, Op::Mul, x);
         }
         for x in den {
-            acc = quote! { #acc / #x };
+            acc = self.p.binary(acc, Op::Div, x);
         }
         if negative {
             Term::Minus(acc)
@@ -380,11 +357,13 @@ impl<'a> Emitter<'a> {
 mod tests {
     use super::*;
     use crate::plan::Guard;
+    use crate::target::{Precision, Rust};
+    use quote::quote;
 
     /// The emitted statements, then each root's expression, and the ops counted.
     fn emit(g: &Graph, roots: &[Id], guards: &[Guard]) -> (String, Ops) {
         let plan = Plan::new(g, roots, guards).unwrap();
-        let mut em = Emitter::new(g, &plan);
+        let mut em = Emitter::new(g, &plan, Rust(Precision::F64));
         let mut out = em.statements("the pivot");
         for &r in roots {
             let e = em.expr(r);

@@ -17,10 +17,13 @@
 // Every public item carries a doc comment; the lint flags any that does not.
 #![warn(missing_docs)]
 
+mod c;
 mod emit;
 mod module;
 mod ops;
 mod plan;
+mod rust_f32;
+mod target;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -28,6 +31,7 @@ use std::time::{Duration, Instant};
 
 use wmr_derive::{Vehicle, VehicleError};
 
+pub use c::CModule;
 pub use module::FunctionStats;
 pub use ops::Ops;
 
@@ -112,13 +116,41 @@ pub fn emit_vehicle_with(
     toml: &str,
     std_feature: Option<&str>,
 ) -> Result<Module, Error> {
+    emit(
+        vehicle,
+        toml,
+        &Options {
+            std_feature: std_feature.map(str::to_string),
+            f32: false,
+        },
+    )
+}
+
+/// What a generated Rust module contains beyond the f64 functions.
+#[derive(Debug, Clone, Default)]
+struct Options {
+    /// The feature the `Model` implementation needs, if any.
+    std_feature: Option<String>,
+    /// Whether to add the nested module `f32`.
+    f32: bool,
+}
+
+fn emit(vehicle: &Vehicle, toml: &str, options: &Options) -> Result<Module, Error> {
     let t0 = Instant::now();
     let d = wmr_derive::mechanics::derive(vehicle);
     let p = wmr_derive::mechanics::derive_platform(vehicle);
     let derive_time = t0.elapsed();
     let t1 = Instant::now();
     let (tokens, functions) =
-        module::module(vehicle, d.as_ref(), &p, toml, std_feature).map_err(|e| Error::Emit {
+        module::module(
+            vehicle,
+            d.as_ref(),
+            &p,
+            toml,
+            options.std_feature.as_deref(),
+            options.f32,
+        )
+        .map_err(|e| Error::Emit {
             vehicle: vehicle.name.clone(),
             function: Some(e.function),
             reason: e.reason,
@@ -140,18 +172,45 @@ pub fn emit_vehicle_with(
 
 /// Reads, derives and emits one vehicle file.
 pub fn emit_file(path: impl AsRef<Path>) -> Result<Module, Error> {
-    emit_file_with(path, None)
+    let (vehicle, text) = read_vehicle(path.as_ref())?;
+    emit(&vehicle, &text, &Options::default())
 }
 
-fn emit_file_with(path: impl AsRef<Path>, std_feature: Option<&str>) -> Result<Module, Error> {
-    let path = path.as_ref();
+/// Reads and parses a vehicle file (its name is the file stem); returns it with its text.
+pub fn read_vehicle(path: &Path) -> Result<(Vehicle, String), Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::Io(path.to_path_buf(), e))?;
     let stem = path
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or("vehicle");
     let vehicle = Vehicle::from_toml(&text, path, stem)?;
-    emit_vehicle_with(&vehicle, &text, std_feature)
+    Ok((vehicle, text))
+}
+
+/// Derives one parsed vehicle and emits it as C99 (`<name>.h`, `<name>.c`), double and float.
+pub fn emit_c(vehicle: &Vehicle) -> Result<CModule, Error> {
+    let d = wmr_derive::mechanics::derive(vehicle);
+    let p = wmr_derive::mechanics::derive_platform(vehicle);
+    c::module(vehicle, d.as_ref(), &p).map_err(|e| Error::Emit {
+        vehicle: vehicle.name.clone(),
+        function: Some(e.function),
+        reason: e.reason,
+    })
+}
+
+/// Reads, derives and emits one vehicle file as C99.
+pub fn emit_c_file(path: impl AsRef<Path>) -> Result<CModule, Error> {
+    emit_c(&read_vehicle(path.as_ref())?.0)
+}
+
+/// Writes a C module's `<name>.h` and `<name>.c` into a folder (unchanged files are left
+/// untouched); returns the two paths.
+pub fn write_c(module: &CModule, dir: &Path) -> Result<[PathBuf; 2], Error> {
+    let h = dir.join(format!("{}.h", module.name));
+    let c = dir.join(format!("{}.c", module.name));
+    write_if_changed(&h, &module.header)?;
+    write_if_changed(&c, &module.source)?;
+    Ok([h, c])
 }
 
 /// The build-script API: which vehicles to generate and where.
@@ -178,7 +237,8 @@ pub struct Config {
     sources: Vec<Source>,
     out_dir: Option<PathBuf>,
     rerun: bool,
-    std_feature: Option<String>,
+    options: Options,
+    c: bool,
 }
 
 /// Where vehicle files come from, in the order they were added.
@@ -197,7 +257,8 @@ impl Config {
             sources: vec![],
             out_dir: None,
             rerun: true,
-            std_feature: None,
+            options: Options::default(),
+            c: false,
         }
     }
 
@@ -229,7 +290,20 @@ impl Config {
     /// `model(name)` behind `#[cfg(feature = "<name>")]` of the including crate, so that the
     /// crate builds `#![no_std]` without that feature; the free functions need only `core`.
     pub fn std_feature(mut self, name: impl Into<String>) -> Self {
-        self.std_feature = Some(name.into());
+        self.options.std_feature = Some(name.into());
+        self
+    }
+
+    /// Adds to each module the nested module `f32`: every function again in f32, with its
+    /// own `platform` module (docs/model.md §14).
+    pub fn f32(mut self, yes: bool) -> Self {
+        self.options.f32 = yes;
+        self
+    }
+
+    /// Also writes each vehicle as C99, `<name>.h` and `<name>.c`, beside the Rust modules.
+    pub fn c(mut self, yes: bool) -> Self {
+        self.c = yes;
         self
     }
 
@@ -248,7 +322,11 @@ impl Config {
         let mut modules = vec![];
         for path in &files {
             self.watch(path);
-            modules.push(emit_file_with(path, self.std_feature.as_deref())?);
+            let (vehicle, text) = read_vehicle(path)?;
+            modules.push(emit(&vehicle, &text, &self.options)?);
+            if self.c {
+                write_c(&emit_c(&vehicle)?, &out)?;
+            }
         }
         for m in &modules {
             let p = out.join(format!("{}.rs", m.name));
@@ -256,7 +334,7 @@ impl Config {
         }
         write_if_changed(
             &out.join("vehicles.rs"),
-            &index(&modules, self.std_feature.as_deref()),
+            &index(&modules, self.options.std_feature.as_deref()),
         )?;
         Ok(modules)
     }

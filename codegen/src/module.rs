@@ -11,6 +11,7 @@ use wmr_derive::Vehicle;
 use crate::emit::Emitter;
 use crate::ops::Ops;
 use crate::plan::{Guard, Plan};
+use crate::target::{Precision, Printer, Rust};
 
 /// A generated function's name and operation counts.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -22,18 +23,20 @@ pub struct FunctionStats {
 }
 
 /// What a function returns: one matrix, a tuple, or a struct of named matrices.
-enum Ret {
+pub(crate) enum Ret {
     One,
     Tuple,
     Struct(&'static str, &'static str),
 }
 
-struct Spec {
-    name: &'static str,
-    doc: &'static str,
-    rates: bool,
-    outputs: Vec<(&'static str, &'static str, Mat)>,
-    ret: Ret,
+/// One generated function: name, doc, whether it takes rates, its output matrices
+/// (field, doc, matrix) and how they are returned.
+pub(crate) struct Spec {
+    pub(crate) name: &'static str,
+    pub(crate) doc: &'static str,
+    pub(crate) rates: bool,
+    pub(crate) outputs: Vec<(&'static str, &'static str, Mat)>,
+    pub(crate) ret: Ret,
 }
 
 /// A function with one matrix output.
@@ -47,7 +50,7 @@ fn one(name: &'static str, doc: &'static str, rates: bool, field: &'static str, 
     }
 }
 
-fn specs(d: &Derivation) -> Vec<Spec> {
+pub(crate) fn specs(d: &Derivation) -> Vec<Spec> {
     vec![
         one("j_a", "J_a (10): the negated coefficients of theta_dot_a in (V_1) - (V_k).", false, "j_a", &d.j_a),
         one("j_b", "J_b (10): the coefficients of theta_dot_b in (V_1) - (V_k).", false, "j_b", &d.j_b),
@@ -114,10 +117,16 @@ fn specs(d: &Derivation) -> Vec<Spec> {
     ]
 }
 
-fn mat_type(m: &Mat) -> TokenStream {
+/// What a `Singular` from the pivot of J_b names.
+pub(crate) const SINGULAR_WHAT: &str = "J_b (det P_a, Tp = P_a^-1)";
+
+const RUST_F64: Rust = Rust(Precision::F64);
+
+fn mat_type(m: &Mat, t: Rust) -> TokenStream {
     let r = Literal::usize_unsuffixed(m.rows());
     let c = Literal::usize_unsuffixed(m.cols());
-    quote! { SMatrix<f64, #r, #c> }
+    let s = t.scalar();
+    quote! { SMatrix<#s, #r, #c> }
 }
 
 /// Why one function of a module could not be emitted: a bug of the generator.
@@ -141,14 +150,15 @@ struct Body {
 
 /// The graph a function is emitted from: its rate symbols and the guarded divisions.
 #[derive(Clone, Copy)]
-struct Source<'a> {
-    graph: &'a Graph,
-    rates: &'a [Id; 3],
-    guards: &'a [Guard],
+pub(crate) struct Source<'a> {
+    pub(crate) graph: &'a Graph,
+    pub(crate) rates: &'a [Id; 3],
+    pub(crate) guards: &'a [Guard],
 }
 
 impl<'a> Source<'a> {
-    fn joints(d: &'a Derivation, guard: &'a [Guard; 1]) -> Self {
+    /// Joint coordinates: the rates theta_dot_a, the pivot of J_b guarded.
+    pub(crate) fn joints(d: &'a Derivation, guard: &'a [Guard; 1]) -> Self {
         Source {
             graph: &d.graph,
             rates: &d.rates,
@@ -156,7 +166,8 @@ impl<'a> Source<'a> {
         }
     }
 
-    fn platform(p: &'a PlatformDerivation) -> Self {
+    /// Platform coordinates: the rates t_a, no division.
+    pub(crate) fn platform(p: &'a PlatformDerivation) -> Self {
         Source {
             graph: &p.graph,
             rates: &p.rates,
@@ -165,8 +176,8 @@ impl<'a> Source<'a> {
     }
 }
 
-/// Plans and emits one spec's statements and output matrices.
-fn body(spec: &Spec, src: Source) -> Result<Body, FunctionError> {
+/// The plan of one spec's outputs, and whether it reads the rates (an error unless declared).
+pub(crate) fn plan(spec: &Spec, src: Source) -> Result<(Plan, bool), FunctionError> {
     let error = |reason: String| FunctionError {
         function: spec.name,
         reason,
@@ -181,8 +192,14 @@ fn body(spec: &Spec, src: Source) -> Result<Body, FunctionError> {
     if uses_rates && !spec.rates {
         return Err(error("reads the rates but is declared without them".into()));
     }
-    let mut em = Emitter::new(src.graph, &plan);
-    let statements = em.statements("J_b (det P_a, Tp = P_a^-1)");
+    Ok((plan, uses_rates))
+}
+
+/// Plans and emits one spec's statements and output matrices.
+fn body(spec: &Spec, src: Source, t: Rust) -> Result<Body, FunctionError> {
+    let (plan, uses_rates) = plan(spec, src)?;
+    let mut em = Emitter::new(src.graph, &plan, t);
+    let statements = em.statements(SINGULAR_WHAT);
     let mut values = vec![];
     let mut types = vec![];
     for (_, _, m) in &spec.outputs {
@@ -194,7 +211,7 @@ fn body(spec: &Spec, src: Source) -> Result<Body, FunctionError> {
             })
             .collect();
         values.push(quote! { SMatrix::from_array_storage(ArrayStorage([#(#cols),*])) });
-        types.push(mat_type(m));
+        types.push(mat_type(m, t));
     }
     Ok(Body {
         statements,
@@ -249,28 +266,33 @@ fn return_type(spec: &Spec, body: &Body) -> (TokenStream, TokenStream, TokenStre
 }
 
 /// One spec as items: its return struct (if any) and the documented function.
-fn function(
+pub(crate) fn function(
     spec: &Spec,
     src: Source,
     units: usize,
+    t: Rust,
 ) -> Result<(TokenStream, FunctionStats), FunctionError> {
-    let body = body(spec, src)?;
+    let body = body(spec, src, t)?;
+    let s = t.scalar();
     let (item, ret_ty, ret_val) = return_type(spec, &body);
     let name = format_ident!("{}", spec.name);
     let nn = Literal::usize_unsuffixed(units);
     let doc1 = format!(" {}", spec.doc);
     let doc2 = format!(" Operations: {}.", body.ops);
+    let ratio = match t.0 {
+        Precision::F64 => wmr_model::SINGULAR_RATIO,
+        Precision::F32 => wmr_model::SINGULAR_RATIO_F32,
+    };
     let err_doc = if body.fallible {
         format!(
-            " Returns `Singular` where J_b is singular or ill-conditioned: |det P_a| below {:e} of the product of its row norms.",
-            wmr_model::SINGULAR_RATIO
+            " Returns `Singular` where J_b is singular or ill-conditioned: |det P_a| below {ratio:e} of the product of its row norms."
         )
     } else {
         " Never fails; the inputs must be finite.".to_string()
     };
     let rates_arg = match (spec.rates, body.uses_rates) {
-        (true, true) => quote! { , rates: &[f64; 3] },
-        (true, false) => quote! { , _rates: &[f64; 3] },
+        (true, true) => quote! { , rates: &[#s; 3] },
+        (true, false) => quote! { , _rates: &[#s; 3] },
         (false, _) => quote! {},
     };
     let statements = &body.statements;
@@ -281,7 +303,7 @@ fn function(
         #[doc = #doc2]
         #[doc = #err_doc]
         #[inline]
-        pub fn #name(psi: &[f64; #nn] #rates_arg) -> #ret_ty {
+        pub fn #name(psi: &[#s; #nn] #rates_arg) -> #ret_ty {
             #statements
             #ret_val
         }
@@ -501,6 +523,7 @@ pub fn module(
     p: &PlatformDerivation,
     source: &str,
     std_feature: Option<&str>,
+    f32: bool,
 ) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
     let mut items = header(v, source);
     let mut stats = vec![];
@@ -511,7 +534,7 @@ pub fn module(
             scale_sq: d.pivot.scale_sq,
         }];
         for spec in specs(d) {
-            let (tokens, s) = function(&spec, Source::joints(d, &guard), v.n())?;
+            let (tokens, s) = function(&spec, Source::joints(d, &guard), v.n(), RUST_F64)?;
             items.extend(tokens);
             stats.push(s);
         }
@@ -537,29 +560,33 @@ pub fn module(
     let (platform, platform_stats) = platform_module(v, p)?;
     items.extend(platform);
     stats.extend(platform_stats);
+    if f32 {
+        items.extend(crate::rust_f32::module(v, d, p)?);
+    }
     Ok((items, stats))
 }
 
 /// The forward-dynamics step in platform coordinates: `dynamics`, the dissipation
 /// -Q^T D Q t_a with the vehicle's damping, and the LDL^T solve of wmr-model.
-fn platform_step(v: &Vehicle) -> TokenStream {
+pub(crate) fn platform_step(v: &Vehicle, t: Rust) -> TokenStream {
     let joints = Literal::usize_unsuffixed(2 * v.n());
-    let damping: Vec<Literal> = v
+    let damping: Vec<TokenStream> = v
         .units
         .iter()
         .flat_map(|u| [u.drive_damping, u.steer_damping])
-        .map(Literal::f64_unsuffixed)
+        .map(|x| t.literal(x))
         .collect();
+    let s = t.scalar();
     quote! {
         /// The viscous damping of every joint, canonical order (docs/model.md §5), N m s.
-        pub const DAMPING: [f64; #joints] = [#(#damping),*];
+        pub const DAMPING: [#s; #joints] = [#(#damping),*];
 
         /// One forward-dynamics step in platform coordinates (docs/model.md §10):
         /// t_a_dot = I_P^-1 (C_P t_a + tau_P - Q^T D Q t_a), I_P factorised by LDL^T
         /// (no square root). `None` only where I_P is not positive definite, which no valid
         /// vehicle reaches with finite inputs.
         #[inline]
-        pub fn step(psi: &[f64; UNITS_P], rates: &[f64; 3], tau: &[f64; 3]) -> Option<SMatrix<f64, 3, 1>> {
+        pub fn step(psi: &[#s; UNITS_P], rates: &[#s; 3], tau: &[#s; 3]) -> Option<SMatrix<#s, 3, 1>> {
             let d = dynamics(psi, rates);
             let mut f = d.c_rates;
             for k in 0..3 {
@@ -577,7 +604,7 @@ fn platform_step(v: &Vehicle) -> TokenStream {
     }
 }
 
-fn platform_specs(p: &PlatformDerivation) -> Vec<Spec> {
+pub(crate) fn platform_specs(p: &PlatformDerivation) -> Vec<Spec> {
     vec![
         one("q", "Q (docs/model.md §10): all joint rates in canonical order, q_dot = Q t_a.", false, "q", &p.q),
         one("q_dot", "Q_dot (docs/model.md §11): the derivative of Q along the motion, psi_dot from Q t_a.", true, "q_dot", &p.q_dot),
@@ -623,12 +650,12 @@ fn platform_module(
     let mut items = TokenStream::new();
     let mut stats = vec![];
     for spec in platform_specs(p) {
-        let (tokens, mut s) = function(&spec, Source::platform(p), v.n())?;
+        let (tokens, mut s) = function(&spec, Source::platform(p), v.n(), RUST_F64)?;
         items.extend(tokens);
         s.name = format!("platform::{}", s.name);
         stats.push(s);
     }
-    items.extend(platform_step(v));
+    items.extend(platform_step(v, RUST_F64));
     let tokens = quote! {
         /// Platform coordinates (docs/model.md §10): the generalized speeds are the platform twist
         /// t_a = [w, v_Cx, v_Cy] in B components; every function is defined at every state.
@@ -673,7 +700,7 @@ mod tests {
             outputs: vec![("c_rates", "", d.c_rates.clone())],
             ret: Ret::One,
         };
-        let e = function(&spec, Source::joints(&d, &[guard(&d)]), 3)
+        let e = function(&spec, Source::joints(&d, &[guard(&d)]), 3, RUST_F64)
             .err()
             .unwrap();
         assert_eq!(e.function, "c_rates_without_rates");
@@ -685,7 +712,7 @@ mod tests {
         let (_, d) = tricycle();
         let specs = specs(&d);
         let spec = specs.iter().find(|s| s.name == "path_terms").unwrap();
-        let body = body(spec, Source::joints(&d, &[guard(&d)])).unwrap();
+        let body = body(spec, Source::joints(&d, &[guard(&d)]), RUST_F64).unwrap();
         assert!(body.fallible && body.uses_rates);
         let (item, ty, val) = return_type(spec, &body);
         assert!(item.to_string().contains("pub struct PathTerms"));

@@ -110,3 +110,7 @@ impl core::error::Error for ModelError {}
 /// A pivot whose magnitude is at most this fraction of its scale (the product of the
 /// row norms, Hadamard's bound) is reported as [`Singular`]: about cond > 1e12.
 pub const SINGULAR_RATIO: f64 = 1e-12;
+
+/// [`SINGULAR_RATIO`] for f32 models (docs/model.md §14): scaled by the ratio of the machine
+/// epsilons (2^29), so that it leaves the same headroom over round-off, about cond > 2e3.
+pub const SINGULAR_RATIO_F32: f64 = SINGULAR_RATIO * (f32::EPSILON as f64 / f64::EPSILON);

@@ -24,15 +24,16 @@ mod joint;
 mod layout;
 mod solve;
 mod trig;
+mod trig_f32;
 
 #[cfg(feature = "std")]
 pub use buffers::{DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation, PlatformTerms};
-pub use error::{ModelError, Singular, SINGULAR_RATIO};
+pub use error::{ModelError, Singular, SINGULAR_RATIO, SINGULAR_RATIO_F32};
 pub use joint::{Joint, JointKind};
 #[cfg(feature = "std")]
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
-pub use solve::ldlt_solve3;
+pub use solve::{ldlt_solve3, Real};
 
 #[cfg(feature = "std")]
 /// A kinematic and dynamic model of one vehicle (eq. 10-32), evaluated at a state.
@@ -97,6 +98,7 @@ pub mod __private {
     use crate::{Layout, ModelError};
 
     pub use crate::trig::sin_cos;
+    pub use crate::trig_f32::sin_cos_f32;
 
     /// The square root of a non-negative finite number, without `std` (the error path of
     /// the generated pivot check reports its scale): the exponent halved, then Newton steps.

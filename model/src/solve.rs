@@ -1,13 +1,45 @@
 //! The 3x3 symmetric positive definite solve of a forward-dynamics step (33), by LDL^T:
 //! no square root, so it needs nothing beyond `core`.
 
+use core::ops::{Add, Div, Mul, Sub};
+
 use nalgebra::{Matrix3, Vector3};
+
+/// The scalars a generated model computes in: f64, or f32 (docs/model.md §14).
+pub trait Real:
+    nalgebra::Scalar
+    + Copy
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+{
+    /// 0.
+    const ZERO: Self;
+    /// Neither infinite nor NaN.
+    fn finite(self) -> bool;
+}
+
+impl Real for f64 {
+    const ZERO: f64 = 0.0;
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+}
+
+impl Real for f32 {
+    const ZERO: f32 = 0.0;
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+}
 
 /// Solves `A x = b` for a symmetric positive definite A by LDL^T (only the lower triangle
 /// is read); `None` where a pivot is not positive and finite, i.e. A is not SPD.
-pub fn ldlt_solve3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
+pub fn ldlt_solve3<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
     let d0 = a[(0, 0)];
-    let ok = |d: f64| d > 0.0 && d.is_finite();
+    let ok = |d: T| d > T::ZERO && d.finite();
     if !ok(d0) {
         return None;
     }
@@ -30,7 +62,7 @@ pub fn ldlt_solve3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
     let x1 = y1 / d1 - l21 * x2;
     let x0 = y0 / d0 - l10 * x1 - l20 * x2;
     let x = Vector3::new(x0, x1, x2);
-    x.iter().all(|v| v.is_finite()).then_some(x)
+    x.iter().all(|v| v.finite()).then_some(x)
 }
 
 #[cfg(test)]

@@ -1,0 +1,274 @@
+//! C99 emission: a vehicle's functions as `<name>.h` and `<name>.c`, in double and in
+//! float (suffix `_f32`), from the same plans and the same emitter as the Rust module.
+//!
+//! Every function is `int wmr_<vehicle>_<function>(inputs, outputs)`: the inputs are
+//! `const` arrays, each output a caller-provided row-major array written only on success;
+//! it returns 0, or `WMR_SINGULAR` where the Rust function returns `Singular`. The .c
+//! includes only its header and `<math.h>` and allocates nothing.
+
+mod printer;
+mod trig;
+
+use std::fmt::Write as _;
+
+use wmr_derive::mechanics::{Derivation, PlatformDerivation};
+use wmr_derive::Vehicle;
+
+use crate::emit::Emitter;
+use crate::module::{
+    plan, platform_specs, specs, FunctionError, FunctionStats, Source, Spec, SINGULAR_WHAT,
+};
+use crate::plan::Guard;
+use crate::target::Precision;
+use printer::C;
+
+/// The emitted C of one vehicle.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CModule {
+    /// The vehicle's name: the files are `<name>.h` and `<name>.c`.
+    pub name: String,
+    /// The header: declarations and their documentation.
+    pub header: String,
+    /// The implementation.
+    pub source: String,
+    /// Op counts per function (the double and float variants have the same).
+    pub functions: Vec<FunctionStats>,
+}
+
+/// One emitted C function: its documented declaration and its definition.
+struct Function {
+    declaration: String,
+    definition: String,
+}
+
+/// The C name of a function: `wmr_<vehicle>_[platform_]<function>[_f32]`.
+fn c_name(vehicle: &str, platform: bool, spec: &Spec, t: C) -> String {
+    let p = if platform { "platform_" } else { "" };
+    let suffix = match t.0 {
+        Precision::F64 => "",
+        Precision::F32 => "_f32",
+    };
+    format!("wmr_{vehicle}_{p}{}{suffix}", spec.name)
+}
+
+/// The parameter list: psi, rates if declared, then one output array per matrix.
+fn parameters(spec: &Spec, units: usize, t: C) -> String {
+    let s = t.scalar();
+    let mut params = vec![format!("const {s} psi[{units}]")];
+    if spec.rates {
+        params.push(format!("const {s} rates[3]"));
+    }
+    for (field, _, m) in &spec.outputs {
+        params.push(format!("{s} {field}[{}]", m.rows() * m.cols()));
+    }
+    params.join(", ")
+}
+
+/// The header comment of one function: what it computes, its arrays, its op counts.
+fn doc(spec: &Spec, platform: bool, stats: &FunctionStats, fallible: bool) -> String {
+    let mut d = format!("/* {}\n", spec.doc);
+    let rates = if platform {
+        "the platform twist t_a = [w, v_Cx, v_Cy]"
+    } else {
+        "theta_dot_a, in the vehicle file's order"
+    };
+    d += " * psi: the steering angles, unit order";
+    if spec.rates {
+        let _ = write!(d, "; rates: {rates}");
+    }
+    d += ".\n";
+    for (field, what, m) in &spec.outputs {
+        let what = if what.is_empty() {
+            spec.doc.split(':').next().unwrap_or(field)
+        } else {
+            what.trim_end_matches('.')
+        };
+        let _ = writeln!(
+            d,
+            " * {field}: {what}, {} x {}, row-major (element (i, j) at [i * {} + j]).",
+            m.rows(),
+            m.cols(),
+            m.cols()
+        );
+    }
+    let _ = writeln!(d, " * Operations: {}.", stats.ops);
+    if fallible {
+        d += " * Returns WMR_SINGULAR, writing nothing, where J_b is singular or ill-conditioned\n * (the Rust function's Singular); 0 otherwise.\n */\n";
+    } else {
+        d += " * Always returns 0; the inputs must be finite.\n */\n";
+    }
+    d
+}
+
+/// One spec in one precision.
+fn function(
+    vehicle: &str,
+    spec: &Spec,
+    src: Source,
+    units: usize,
+    platform: bool,
+    t: C,
+) -> Result<(Function, FunctionStats), FunctionError> {
+    let (plan, uses_rates) = plan(spec, src)?;
+    let mut em = Emitter::new(src.graph, &plan, t);
+    let mut body = em.statements(SINGULAR_WHAT);
+    for (field, _, m) in &spec.outputs {
+        for i in 0..m.rows() {
+            for j in 0..m.cols() {
+                let e = em.expr(m.get(i, j));
+                let _ = writeln!(body, "    {field}[{}] = {e};", i * m.cols() + j);
+            }
+        }
+    }
+    let mut unused = String::new();
+    if !em.reads_psi {
+        unused += "    (void)psi;\n";
+    }
+    if spec.rates && !uses_rates {
+        unused += "    (void)rates;\n";
+    }
+    let stats = FunctionStats {
+        name: spec.name.to_string(),
+        ops: em.ops,
+    };
+    let signature = format!(
+        "int {}({})",
+        c_name(vehicle, platform, spec, t),
+        parameters(spec, units, t)
+    );
+    let declaration = format!(
+        "{}{signature};\n",
+        doc(spec, platform, &stats, !plan.guards.is_empty())
+    );
+    let definition = format!("{signature}\n{{\n{unused}{body}    return 0;\n}}\n");
+    Ok((
+        Function {
+            declaration,
+            definition,
+        },
+        stats,
+    ))
+}
+
+/// Every function of a vehicle, double then float, joint coordinates then platform.
+fn functions(
+    v: &Vehicle,
+    d: Option<&Derivation>,
+    p: &PlatformDerivation,
+) -> Result<(Vec<Function>, Vec<FunctionStats>), FunctionError> {
+    let mut out = vec![];
+    let mut stats = vec![];
+    let guard = d.map(|d| {
+        [Guard {
+            recip: d.pivot.recip,
+            pivot: d.pivot.det,
+            scale_sq: d.pivot.scale_sq,
+        }]
+    });
+    for t in [C(Precision::F64), C(Precision::F32)] {
+        if let (Some(d), Some(guard)) = (d, guard.as_ref()) {
+            for spec in specs(d) {
+                let (f, s) = function(&v.name, &spec, Source::joints(d, guard), v.n(), false, t)?;
+                out.push(f);
+                if t.0 == Precision::F64 {
+                    stats.push(s);
+                }
+            }
+        }
+        for spec in platform_specs(p) {
+            let (f, mut s) = function(&v.name, &spec, Source::platform(p), v.n(), true, t)?;
+            out.push(f);
+            if t.0 == Precision::F64 {
+                s.name = format!("platform::{}", s.name);
+                stats.push(s);
+            }
+        }
+    }
+    Ok((out, stats))
+}
+
+/// The C header and source of one vehicle.
+pub fn module(
+    v: &Vehicle,
+    d: Option<&Derivation>,
+    p: &PlatformDerivation,
+) -> Result<CModule, FunctionError> {
+    let (fns, functions) = functions(v, d, p)?;
+    let name = &v.name;
+    let upper = name.to_uppercase();
+    let mut header = format!(
+        "/* The `{name}` vehicle's closed-form model, generated by wmr-codegen from its vehicle\n \
+         * file; do not edit. C99; the implementation needs only <math.h> and allocates nothing.\n \
+         *\n \
+         * Every function takes the steering angles psi (unit order: {units}) and, where it\n \
+         * needs them, the rates: theta_dot_a (joint coordinates, the vehicle file's\n \
+         * independent joints in order) or the platform twist t_a = [w, v_Cx, v_Cy]\n \
+         * (functions named _platform_, docs/model.md §10). Outputs are caller-provided arrays,\n \
+         * row-major, written only on success. Each function returns 0, or WMR_SINGULAR where\n \
+         * J_b is singular or ill-conditioned. The _f32 functions compute in float\n \
+         * (docs/model.md §14). */\n\
+         #ifndef WMR_{upper}_H\n#define WMR_{upper}_H\n\n\
+         #ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n\
+         /* The return code of a singular or ill-conditioned state. */\n\
+         #ifndef WMR_SINGULAR\n#define WMR_SINGULAR 1\n#endif\n\n\
+         /* Number of wheel units n. */\n#define WMR_{upper}_UNITS {n}\n\n",
+        units = v
+            .units
+            .iter()
+            .map(|u| u.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        n = v.n(),
+    );
+    for f in &fns {
+        header += &f.declaration;
+        header += "\n";
+    }
+    header += &format!("#ifdef __cplusplus\n}}\n#endif\n\n#endif /* WMR_{upper}_H */\n");
+    let ratio = wmr_model::SINGULAR_RATIO;
+    let ratio_f32 = wmr_model::SINGULAR_RATIO_F32;
+    let mut source = format!(
+        "/* The `{name}` vehicle's closed-form model, generated by wmr-codegen; do not edit. */\n\
+         #include \"{name}.h\"\n#include <math.h>\n\n\
+         /* det^2 below this fraction of the squared row-norm product is singular. */\n\
+         static const double SINGULAR_RATIO_SQ = {:?};\n\
+         static const float SINGULAR_RATIO_SQ_F32 = {:?}f;\n\n{}",
+        ratio * ratio,
+        (ratio_f32 * ratio_f32) as f32,
+        trig::SIN_COS
+    );
+    for f in &fns {
+        source += "\n";
+        source += &f.definition;
+    }
+    Ok(CModule {
+        name: name.clone(),
+        header,
+        source,
+        functions,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_parameters_follow_the_rust_function() {
+        let text = include_str!("../../../vehicles/paper.toml");
+        let v = Vehicle::from_toml(text, "paper.toml".as_ref(), "paper").unwrap();
+        let d = wmr_derive::mechanics::derive(&v).unwrap();
+        let s = specs(&d);
+        let spec = s.iter().find(|s| s.name == "inertia_and_c_rates").unwrap();
+        let t = C(Precision::F64);
+        assert_eq!(
+            format!("int {}({})", c_name("paper", false, spec, t), parameters(spec, 4, t)),
+            "int wmr_paper_inertia_and_c_rates(const double psi[4], const double rates[3], double inertia[9], double c_rates[3])"
+        );
+        let f = C(Precision::F32);
+        assert_eq!(
+            c_name("paper", true, spec, f),
+            "wmr_paper_platform_inertia_and_c_rates_f32"
+        );
+    }
+}

@@ -1,0 +1,104 @@
+//! C99 spelling of the emitted arithmetic, in double or float.
+
+use crate::target::{Op, Precision, Printer};
+
+/// C text in double or float; statements are indented one level, one per line.
+#[derive(Debug, Clone, Copy)]
+pub struct C(pub Precision);
+
+impl C {
+    /// The scalar type's name.
+    pub fn scalar(&self) -> &'static str {
+        match self.0 {
+            Precision::F64 => "double",
+            Precision::F32 => "float",
+        }
+    }
+
+    /// The static sin_cos function of the .c file in this precision.
+    pub fn sin_cos_name(&self) -> &'static str {
+        match self.0 {
+            Precision::F64 => "sin_cos",
+            Precision::F32 => "sin_cos_f32",
+        }
+    }
+
+    /// The static constant the pivot check compares with.
+    pub fn ratio_name(&self) -> &'static str {
+        match self.0 {
+            Precision::F64 => "SINGULAR_RATIO_SQ",
+            Precision::F32 => "SINGULAR_RATIO_SQ_F32",
+        }
+    }
+}
+
+impl Printer for C {
+    type Code = String;
+
+    fn literal(&self, x: f64) -> String {
+        // `{:?}` gives the shortest digits that round back to the value, always with a `.`
+        // or an exponent, so the `f` suffix is valid; the f32 value is rounded once.
+        match self.0 {
+            Precision::F64 => format!("{x:?}"),
+            Precision::F32 => format!("{:?}f", x as f32),
+        }
+    }
+
+    fn name(&self, name: &str) -> String {
+        name.to_string()
+    }
+
+    fn input(&self, array: &str, k: usize) -> String {
+        format!("{array}[{k}]")
+    }
+
+    fn neg(&self, x: String) -> String {
+        // `--` would be a decrement.
+        if x.starts_with('-') {
+            format!("-({x})")
+        } else {
+            format!("-{x}")
+        }
+    }
+
+    fn paren(&self, x: String) -> String {
+        format!("({x})")
+    }
+
+    fn binary(&self, a: String, op: Op, b: String) -> String {
+        let op = match op {
+            Op::Add => "+",
+            Op::Sub => "-",
+            Op::Mul => "*",
+            Op::Div => "/",
+        };
+        format!("{a} {op} {b}")
+    }
+
+    fn sin_cos(&self, angles: &[usize]) -> String {
+        let mut out = String::new();
+        for &k in angles {
+            let (t, f) = (self.scalar(), self.sin_cos_name());
+            let n = k + 1;
+            out += &format!("    {t} s{n}, c{n};\n    {f}(psi[{k}], &s{n}, &c{n});\n");
+        }
+        out
+    }
+
+    fn let_(&self, name: &str, value: String) -> String {
+        format!("    const {} {name} = {value};\n", self.scalar())
+    }
+
+    fn guard(&self, p: String, s: String, what: &str) -> String {
+        // NaN compares false, so a NaN pivot is reported too; nothing is written yet.
+        format!(
+            "    /* {what}: singular or ill-conditioned unless the pivot is large enough. */\n    if (!({p} * {p} > {} * {s})) {{\n        return WMR_SINGULAR;\n    }}\n",
+            self.ratio_name()
+        )
+    }
+
+
+    fn then(&self, a: &mut String, b: String) {
+        a.push_str(&b);
+    }
+}

@@ -1,0 +1,69 @@
+//! The nested module `f32` of a vehicle's module: every function again in f32
+//! (docs/model.md §14), from the same plans, with constants rounded once from their f64
+//! values, `sin_cos_f32` and the singularity threshold scaled for f32.
+
+use proc_macro2::{Literal, TokenStream};
+use quote::quote;
+use wmr_derive::mechanics::{Derivation, PlatformDerivation};
+use wmr_derive::Vehicle;
+
+use crate::module::{function, platform_specs, platform_step, specs, FunctionError, Source};
+use crate::plan::Guard;
+use crate::target::{Precision, Rust};
+
+const RUST_F32: Rust = Rust(Precision::F32);
+
+/// The tokens of `pub mod f32 { ... pub mod platform { ... } }` for one vehicle.
+pub fn module(
+    v: &Vehicle,
+    d: Option<&Derivation>,
+    p: &PlatformDerivation,
+) -> Result<TokenStream, FunctionError> {
+    let mut items = TokenStream::new();
+    if let Some(d) = d {
+        let guard = [Guard {
+            recip: d.pivot.recip,
+            pivot: d.pivot.det,
+            scale_sq: d.pivot.scale_sq,
+        }];
+        for spec in specs(d) {
+            items.extend(function(&spec, Source::joints(d, &guard), v.n(), RUST_F32)?.0);
+        }
+    }
+    let mut platform = TokenStream::new();
+    for spec in platform_specs(p) {
+        platform.extend(function(&spec, Source::platform(p), v.n(), RUST_F32)?.0);
+    }
+    platform.extend(platform_step(v, RUST_F32));
+    let ratio_sq = Literal::f32_unsuffixed(
+        (wmr_model::SINGULAR_RATIO_F32 * wmr_model::SINGULAR_RATIO_F32) as f32,
+    );
+    Ok(quote! {
+        /// The functions in f32 (docs/model.md §14): the same arithmetic as the f64 ones, with
+        /// every constant rounded once from its f64 value and sin_cos fitted for f32.
+        pub mod f32 {
+            #[allow(unused_imports)]
+            use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
+            #[allow(unused_imports)]
+            use ::wmr_model::__private::sin_cos_f32 as sin_cos;
+            #[allow(unused_imports)]
+            use ::wmr_model::Singular;
+
+            /// det^2 below this fraction of the squared row-norm product is reported as
+            /// `Singular`: `wmr_model::SINGULAR_RATIO_F32` squared.
+            pub const SINGULAR_RATIO_SQ: f32 = #ratio_sq;
+
+            #items
+
+            /// Platform coordinates (docs/model.md §10) in f32; every function is defined at
+            /// every state.
+            pub mod platform {
+                #[allow(unused_imports)]
+                use ::wmr_model::__private::sin_cos_f32 as sin_cos;
+                use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
+                const UNITS_P: usize = super::super::UNITS;
+                #platform
+            }
+        }
+    })
+}

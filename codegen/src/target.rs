@@ -1,0 +1,152 @@
+//! What the emitter prints into: Rust tokens in f64 or f32, or C text in double or float.
+//!
+//! The emitter walks a function's plan once (emit.rs) and asks a [`Printer`] for each
+//! piece of syntax; a printer knows only its language's spelling of literals, names,
+//! operators and the three statements (the sin_cos prologue, a let, a pivot check).
+
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+
+/// The floating-point type a function computes in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Precision {
+    /// f64 / double.
+    F64,
+    /// f32 / float: every constant rounded once from its f64 value.
+    F32,
+}
+
+/// A binary operator of the emitted arithmetic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Op {
+    /// `+`
+    Add,
+    /// `-`
+    Sub,
+    /// `*`
+    Mul,
+    /// `/`
+    Div,
+}
+
+/// The spelling of emitted arithmetic in one target language and precision.
+pub trait Printer {
+    /// A piece of code: an expression or a run of statements.
+    type Code: Clone;
+    /// A non-negative constant, in the target's precision.
+    fn literal(&self, x: f64) -> Self::Code;
+    /// A local variable or a constant by name.
+    fn name(&self, name: &str) -> Self::Code;
+    /// Element `k` of an input array (`psi` or `rates`).
+    fn input(&self, array: &str, k: usize) -> Self::Code;
+    /// `-x`.
+    fn neg(&self, x: Self::Code) -> Self::Code;
+    /// `(x)`.
+    fn paren(&self, x: Self::Code) -> Self::Code;
+    /// `a op b`.
+    fn binary(&self, a: Self::Code, op: Op, b: Self::Code) -> Self::Code;
+    /// The sin_cos prologue: `s<k+1>, c<k+1>` = sin and cos of `psi[k]` for each angle k.
+    fn sin_cos(&self, angles: &[usize]) -> Self::Code;
+    /// `let name = value;`.
+    fn let_(&self, name: &str, value: Self::Code) -> Self::Code;
+    /// Returns `Singular` unless `pivot^2 > SINGULAR_RATIO_SQ * scale_sq` (NaN fails too).
+    fn guard(&self, pivot: Self::Code, scale_sq: Self::Code, what: &str) -> Self::Code;
+    /// `a` followed by `b`.
+    fn then(&self, a: &mut Self::Code, b: Self::Code);
+}
+
+/// Rust tokens in f64 or f32 (the f32 module imports `sin_cos_f32` as `sin_cos` and its
+/// own `SINGULAR_RATIO_SQ: f32`, so the statements read the same).
+#[derive(Debug, Clone, Copy)]
+pub struct Rust(pub Precision);
+
+impl Rust {
+    /// The scalar type's tokens.
+    pub fn scalar(&self) -> TokenStream {
+        match self.0 {
+            Precision::F64 => quote! { f64 },
+            Precision::F32 => quote! { f32 },
+        }
+    }
+}
+
+fn op_tokens(op: Op) -> TokenStream {
+    match op {
+        Op::Add => quote! { + },
+        Op::Sub => quote! { - },
+        Op::Mul => quote! { * },
+        Op::Div => quote! { / },
+    }
+}
+
+impl Printer for Rust {
+    type Code = TokenStream;
+
+    fn literal(&self, x: f64) -> TokenStream {
+        let lit = match self.0 {
+            Precision::F64 => Literal::f64_unsuffixed(x),
+            // Rounded once from the f64 value; the shortest digits that round back to it.
+            Precision::F32 => Literal::f32_unsuffixed(x as f32),
+        };
+        quote! { #lit }
+    }
+
+    fn name(&self, name: &str) -> TokenStream {
+        let n = format_ident!("{}", name);
+        quote! { #n }
+    }
+
+    fn input(&self, array: &str, k: usize) -> TokenStream {
+        let a = format_ident!("{}", array);
+        let k = Literal::usize_unsuffixed(k);
+        quote! { #a[#k] }
+    }
+
+    fn neg(&self, x: TokenStream) -> TokenStream {
+        quote! { -#x }
+    }
+
+    fn paren(&self, x: TokenStream) -> TokenStream {
+        quote! { (#x) }
+    }
+
+    fn binary(&self, a: TokenStream, op: Op, b: TokenStream) -> TokenStream {
+        let op = op_tokens(op);
+        quote! { #a #op #b }
+    }
+
+    fn sin_cos(&self, angles: &[usize]) -> TokenStream {
+        let mut out = TokenStream::new();
+        for &s in angles {
+            let (sn, cs) = (format_ident!("s{}", s + 1), format_ident!("c{}", s + 1));
+            let idx = Literal::usize_unsuffixed(s);
+            out.extend(quote! { let (#sn, #cs) = sin_cos(psi[#idx]); });
+        }
+        out
+    }
+
+    fn let_(&self, name: &str, value: TokenStream) -> TokenStream {
+        let n = format_ident!("{}", name);
+        quote! { let #n = #value; }
+    }
+
+    fn guard(&self, p: TokenStream, s: TokenStream, what: &str) -> TokenStream {
+        // Singular reports in f64 whatever the precision computed in; what a check reads
+        // is a let or atomic, so `as` needs no parentheses.
+        let (pivot, scale_sq) = match self.0 {
+            Precision::F64 => (p.clone(), s.clone()),
+            Precision::F32 => (quote! { #p as f64 }, quote! { #s as f64 }),
+        };
+        quote! {
+            let well_conditioned = #p * #p > SINGULAR_RATIO_SQ * #s;
+            if !well_conditioned {
+                return Err(Singular { what: #what, pivot: #pivot, scale: ::wmr_model::__private::sqrt(#scale_sq) });
+            }
+        }
+    }
+
+
+    fn then(&self, a: &mut TokenStream, b: TokenStream) {
+        a.extend(b);
+    }
+}
