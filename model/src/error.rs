@@ -112,5 +112,5 @@ impl core::error::Error for ModelError {}
 pub const SINGULAR_RATIO: f64 = 1e-12;
 
 /// [`SINGULAR_RATIO`] for f32 models (docs/model.md §14): scaled by the ratio of the machine
-/// epsilons (2^29), so that it leaves the same headroom over round-off, about cond > 2e3.
+/// epsilons (2^29) to 5.4e-4, so that it leaves the same headroom over round-off.
 pub const SINGULAR_RATIO_F32: f64 = SINGULAR_RATIO * (f32::EPSILON as f64 / f64::EPSILON);
