@@ -102,6 +102,37 @@ fn emit_rust_prints_the_generated_module() {
 }
 
 #[test]
+fn emit_c_writes_header_and_source_of_several_vehicles_into_one_folder() {
+    let dir = std::env::temp_dir().join(format!("wmr-derive-c-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out_dir = dir.to_str().expect("a UTF-8 temporary path");
+    for vehicle in ["vehicles/paper.toml", "tricycle"] {
+        let out = wmr(&["derive", vehicle, "--emit", "c", "--out", out_dir]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let paper = wmr_codegen::emit_c_file(root().join("vehicles/paper.toml")).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(dir.join("paper.h")).unwrap(),
+        paper.header
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("paper.c")).unwrap(),
+        paper.source
+    );
+    for f in ["tricycle.h", "tricycle.c"] {
+        assert!(dir.join(f).exists(), "{f} beside paper's files");
+    }
+    let missing = wmr(&["derive", "paper", "--emit", "c"]);
+    assert!(!missing.status.success());
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("--out"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn a_broken_vehicle_file_names_its_field_and_line() {
     let dir = std::env::temp_dir().join(format!("wmr-derive-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("a temporary folder");

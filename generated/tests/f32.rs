@@ -139,9 +139,8 @@ fn check(w: &Worst) {
         w.platform_step_over_cancellation <= 1e-5,
         "t_a_dot beyond 1e-5 times the cancellation of its right side: {w:?}"
     );
-    // SINGULAR_RATIO_F32 (5.4e-4) bounds det J_b against the product of its row norms,
-    // which is below 1 / cond(J_b): a report where J_b is well conditioned (cond < 1e2)
-    // would be a false alarm.
+    // SINGULAR_RATIO_F32 (5.4e-4) is a threshold on the pivot against the product of its
+    // row norms; a report where J_b is well conditioned (cond < 1e2) would be a false alarm.
     assert!(
         w.singular_min_cond >= 1e2,
         "f32 Singular at cond(J_b) {:e}",

@@ -3,11 +3,12 @@
 //! `--stats` prints the operation counts of every generated function and the
 //! derivation and emission times (`--json`: one JSON object keyed by function
 //! name, plus `derive_seconds` and `emit_seconds`); `--emit rust` prints the
-//! generated module's source. A bad vehicle file is reported with its file,
-//! field and line.
+//! generated module's source; `--emit c --out DIR` writes `<name>.h` and `<name>.c`
+//! (C99, double and float) into DIR and prints their paths. A bad vehicle file is
+//! reported with its file, field and line.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde_json::{json, Map, Value};
 use wmr_codegen::Module;
@@ -18,6 +19,8 @@ use wmr_derive::Vehicle;
 pub enum Emit {
     /// The generated Rust module.
     Rust,
+    /// C99 `<name>.h` and `<name>.c` (needs `--out`).
+    C,
 }
 
 /// Arguments of `wmr derive`.
@@ -34,6 +37,10 @@ pub struct Args {
     /// Print the generated code instead of the statistics.
     #[arg(long, value_enum)]
     pub emit: Option<Emit>,
+    /// With `--emit c`: the folder to write `<name>.h` and `<name>.c` into (created if
+    /// missing; other vehicles' files in it are left alone).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// Runs `wmr derive`.
@@ -41,11 +48,20 @@ pub fn run(args: Args) -> Result<(), String> {
     if args.json && args.emit.is_some() {
         return Err("--json goes with --stats, not with --emit".into());
     }
+    match (args.emit, &args.out) {
+        (Some(Emit::C), Some(dir)) => return emit_c(&args.vehicle, dir),
+        (Some(Emit::C), None) => return Err("--emit c needs --out DIR".into()),
+        (_, Some(_)) => return Err("--out goes with --emit c".into()),
+        _ => {}
+    }
     let module = with_progress(&args.vehicle, || derive(&args.vehicle))?;
-    match args.emit {
-        Some(Emit::Rust) => print!("{}", module.source),
-        None if args.json => println!("{}", stats_json(&module)),
-        None => print!("{}", stats_table(&module)),
+    // `--emit c` was written above; what is left prints to standard output.
+    if args.emit == Some(Emit::Rust) {
+        print!("{}", module.source);
+    } else if args.json {
+        println!("{}", stats_json(&module));
+    } else {
+        print!("{}", stats_table(&module));
     }
     Ok(())
 }
@@ -87,20 +103,38 @@ fn with_progress<T>(what: &str, work: impl FnOnce() -> T) -> T {
 
 /// Derives and emits a vehicle file, or a bundled vehicle by name when no such file exists.
 pub fn derive(spec: &str) -> Result<Module, String> {
+    let (vehicle, text) = vehicle(spec)?;
+    wmr_codegen::emit_vehicle(&vehicle, &text).map_err(|e| e.to_string())
+}
+
+/// A vehicle file and its text, or a bundled vehicle by name when no such file exists.
+fn vehicle(spec: &str) -> Result<(Vehicle, String), String> {
     let path = Path::new(spec);
     if path.exists() {
-        return wmr_codegen::emit_file(path).map_err(|e| e.to_string());
+        return wmr_codegen::read_vehicle(path).map_err(|e| e.to_string());
     }
     if let Some(source) = wmr_generated::source(spec) {
         let file = format!("vehicles/{spec}.toml");
         let vehicle =
             Vehicle::from_toml(source, Path::new(&file), spec).map_err(|e| e.to_string())?;
-        return wmr_codegen::emit_vehicle(&vehicle, source).map_err(|e| e.to_string());
+        return Ok((vehicle, source.to_string()));
     }
     Err(format!(
         "{spec}: no such vehicle file, and no bundled vehicle of that name ({})",
         wmr_generated::NAMES.join(", ")
     ))
+}
+
+/// `--emit c --out DIR`: writes the vehicle's `<name>.h` and `<name>.c` and prints their paths.
+fn emit_c(spec: &str, dir: &Path) -> Result<(), String> {
+    let (vehicle, _) = vehicle(spec)?;
+    let module = with_progress(spec, || wmr_codegen::emit_c(&vehicle)).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let paths = wmr_codegen::write_c(&module, dir).map_err(|e| e.to_string())?;
+    for p in paths {
+        println!("{}", p.display());
+    }
+    Ok(())
 }
 
 /// The statistics as an aligned table: one row per generated function, then the timings.
