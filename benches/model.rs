@@ -142,9 +142,28 @@ fn pair<const N: usize, R>(
     group.finish();
 }
 
-/// Benchmarks one bundled vehicle: `$m` is its generated module, `$n` its number of units.
+/// The emitted C's I and C theta_dot_a (through FFI), as the Rust function returns them.
+type InertiaAndCRatesC<const N: usize> = fn(&[f64; N], &[f64; 3]) -> (i32, [f64; 9], [f64; 3]);
+
+/// `wmr_paper_inertia_and_c_rates` of the emitted C, compiled by wmr-c-harness.
+fn paper_inertia_and_c_rates_c(psi: &[f64; 4], rates: &[f64; 3]) -> (i32, [f64; 9], [f64; 3]) {
+    let (mut inertia, mut c_rates) = ([0.0; 9], [0.0; 3]);
+    // SAFETY: the arrays have the lengths the C function's parameters declare.
+    let code = unsafe {
+        wmr_c_harness::wmr_paper_inertia_and_c_rates(
+            psi.as_ptr(),
+            rates.as_ptr(),
+            inertia.as_mut_ptr(),
+            c_rates.as_mut_ptr(),
+        )
+    };
+    (code, inertia, c_rates)
+}
+
+/// Benchmarks one bundled vehicle: `$m` is its generated module, `$n` its number of units,
+/// `$ffi` its emitted C's `inertia_and_c_rates`, if the harness compiles it.
 macro_rules! vehicle_benches {
-    ($c:expr, $m:ident, $n:literal, $seed:expr) => {{
+    ($c:expr, $m:ident, $n:literal, $seed:expr, $ffi:expr) => {{
         use wmr_generated::$m as gen;
         let name = stringify!($m);
         let reference = reference(name);
@@ -181,6 +200,28 @@ macro_rules! vehicle_benches {
                 gen::inertia_and_c_rates(black_box(&s.psi), black_box(&s.rates))
             })
         });
+        // The same states rounded to f32.
+        let states_f32: Vec<([f32; $n], [f32; 3])> = states
+            .iter()
+            .map(|s| (s.psi.map(|x| x as f32), s.rates.map(|x| x as f32)))
+            .collect();
+        group.bench_function("generated_f32", |b| {
+            let mut cycle = Cycle::new(&states_f32);
+            b.iter(|| {
+                let (psi, rates) = cycle.next();
+                gen::f32::inertia_and_c_rates(black_box(psi), black_box(rates))
+            })
+        });
+        let ffi: Option<InertiaAndCRatesC<$n>> = $ffi;
+        if let Some(ffi) = ffi {
+            group.bench_function("c", |b| {
+                let mut cycle = Cycle::new(&states);
+                b.iter(|| {
+                    let s = cycle.next();
+                    ffi(black_box(&s.psi), black_box(&s.rates))
+                })
+            });
+        }
         group.bench_function("reference", |b| {
             let mut cycle = Cycle::new(&states);
             b.iter(|| {
@@ -290,11 +331,11 @@ fn config() -> Criterion {
 }
 
 fn paper(c: &mut Criterion) {
-    vehicle_benches!(c, paper, 4, 0x5eed_0004);
+    vehicle_benches!(c, paper, 4, 0x5eed_0004, Some(paper_inertia_and_c_rates_c));
 }
 
 fn carrier6(c: &mut Criterion) {
-    vehicle_benches!(c, carrier6, 6, 0x5eed_0006);
+    vehicle_benches!(c, carrier6, 6, 0x5eed_0006, None);
 }
 
 criterion_group! {
