@@ -141,20 +141,19 @@ fn emit(vehicle: &Vehicle, toml: &str, options: &Options) -> Result<Module, Erro
     let p = wmr_derive::mechanics::derive_platform(vehicle);
     let derive_time = t0.elapsed();
     let t1 = Instant::now();
-    let (tokens, functions) =
-        module::module(
-            vehicle,
-            d.as_ref(),
-            &p,
-            toml,
-            options.std_feature.as_deref(),
-            options.f32,
-        )
-        .map_err(|e| Error::Emit {
-            vehicle: vehicle.name.clone(),
-            function: Some(e.function),
-            reason: e.reason,
-        })?;
+    let (tokens, functions) = module::module(
+        vehicle,
+        d.as_ref(),
+        &p,
+        toml,
+        options.std_feature.as_deref(),
+        options.f32,
+    )
+    .map_err(|e| Error::Emit {
+        vehicle: vehicle.name.clone(),
+        function: Some(e.function),
+        reason: e.reason,
+    })?;
     let file: syn::File = syn::parse2(tokens).map_err(|e| Error::Emit {
         vehicle: vehicle.name.clone(),
         function: None,

@@ -145,7 +145,6 @@ impl Printer for Rust {
         }
     }
 
-
     fn then(&self, a: &mut TokenStream, b: TokenStream) {
         a.extend(b);
     }

@@ -77,20 +77,29 @@ fn every_vehicle_compiles_warning_free_as_c99_and_links_into_one_program() {
             .collect();
         assert_eq!(
             includes,
-            [format!("#include \"{}.h\"", m.name).as_str(), "#include <math.h>"]
+            [
+                format!("#include \"{}.h\"", m.name).as_str(),
+                "#include <math.h>"
+            ]
         );
         let c_name = format!("{}.c", m.name);
         let o_name = format!("{}.o", m.name);
         cc(
             &dir,
-            &["-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-c", &c_name, "-o", &o_name],
+            &[
+                "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-c", &c_name, "-o", &o_name,
+            ],
         );
         objects.push(o_name);
         main += &format!("#include \"{}.h\"\n", m.name);
-        let n = m.header.lines().find_map(|l| {
-            l.strip_prefix(&format!("#define WMR_{}_UNITS ", m.name.to_uppercase()))
-        });
-        let n: usize = n.expect("the header defines the number of units").parse().unwrap();
+        let n = m
+            .header
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("#define WMR_{}_UNITS ", m.name.to_uppercase())));
+        let n: usize = n
+            .expect("the header defines the number of units")
+            .parse()
+            .unwrap();
         calls += &format!(
             "    {{ double psi[{n}] = {{0}}; double rates[3] = {{1, 2, 3}}; double q[{}], i[9], c[3]; /* Q: 2n x 3 */\n      \
              fails |= wmr_{}_platform_dynamics(psi, rates, q, i, c); }}\n",

@@ -86,7 +86,9 @@ macro_rules! compare {
             // the ratio of the terms' size to the sum's, as for any sum of rounded terms.
             let q_dot = p64.q * Vector3::from(rates64);
             let damping: Vector3<f64> = p64.q.transpose()
-                * SMatrix::<f64, { 2 * $n }, 1>::from_fn(|c, _| $v::platform::DAMPING[c] * q_dot[c]);
+                * SMatrix::<f64, { 2 * $n }, 1>::from_fn(|c, _| {
+                    $v::platform::DAMPING[c] * q_dot[c]
+                });
             let terms = p64.c_rates.abs() + Vector3::from(tau64).abs() + damping.abs();
             let sum = p64.c_rates + Vector3::from(tau64) - damping;
             let cancellation = (terms.amax() / sum.amax()).max(1.0);

@@ -12,7 +12,8 @@
 //! 128 or more, and NaN, go through the f64 `sin_cos` and are rounded once.
 
 /// pi/2 in three f32 parts: the first two have 16 significant bits.
-const PIO2_1: f32 = 1.570_770_263_671_875;
+// PIO2_1 is 1.570770263671875 exactly (0x3FC90F00): 16 significant bits.
+const PIO2_1: f32 = 1.570_770_3;
 const PIO2_2: f32 = 2.606_306_2e-5;
 const PIO2_3: f32 = 6.077_100_6e-11;
 /// 1.5 * 2^23: adding and subtracting it rounds an f32 to the nearest integer.
@@ -117,8 +118,16 @@ mod tests {
             for _ in 0..64 {
                 check(v);
                 check(w);
-                v = f32::from_bits(if v > 0.0 { v.to_bits() + 1 } else { v.to_bits() - 1 });
-                w = if w == 0.0 { -f32::MIN_POSITIVE } else { w - ulp(w) as f32 };
+                v = f32::from_bits(if v > 0.0 {
+                    v.to_bits() + 1
+                } else {
+                    v.to_bits() - 1
+                });
+                w = if w == 0.0 {
+                    -f32::MIN_POSITIVE
+                } else {
+                    w - ulp(w) as f32
+                };
             }
         }
         // Small arguments, down to the subnormals' neighbourhood.
@@ -131,6 +140,16 @@ mod tests {
         }
         println!("worst error {worst:.3} ulp at {at:e}");
         assert!(worst <= 2.0, "{worst} ulp at {at:e}");
+    }
+
+    #[test]
+    fn the_first_two_parts_of_pi_over_2_have_16_significant_bits() {
+        for part in [super::PIO2_1, super::PIO2_2] {
+            assert_eq!(part.to_bits() & 0xff, 0, "{part:e}");
+        }
+        assert_eq!(super::PIO2_1 as f64, 1.570_770_263_671_875);
+        let sum = super::PIO2_1 as f64 + super::PIO2_2 as f64 + super::PIO2_3 as f64;
+        assert!((sum - core::f64::consts::FRAC_PI_2).abs() < 1e-16);
     }
 
     #[test]

@@ -128,7 +128,8 @@ fn vehicle(spec: &str) -> Result<(Vehicle, String), String> {
 /// `--emit c --out DIR`: writes the vehicle's `<name>.h` and `<name>.c` and prints their paths.
 fn emit_c(spec: &str, dir: &Path) -> Result<(), String> {
     let (vehicle, _) = vehicle(spec)?;
-    let module = with_progress(spec, || wmr_codegen::emit_c(&vehicle)).map_err(|e| e.to_string())?;
+    let module =
+        with_progress(spec, || wmr_codegen::emit_c(&vehicle)).map_err(|e| e.to_string())?;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let paths = wmr_codegen::write_c(&module, dir).map_err(|e| e.to_string())?;
     for p in paths {

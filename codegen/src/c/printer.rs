@@ -97,7 +97,6 @@ impl Printer for C {
         )
     }
 
-
     fn then(&self, a: &mut String, b: String) {
         a.push_str(&b);
     }

@@ -2,7 +2,6 @@
 //! crate's build script), declared for Rust: tests and benchmarks call it through FFI and
 //! compare it with the Rust module. The arrays are row-major, as the C header documents.
 
-
 /// The C return code of a singular or ill-conditioned state (`WMR_SINGULAR`).
 pub const WMR_SINGULAR: i32 = 1;
 

@@ -15,9 +15,9 @@ const BUF: usize = 256;
 
 /// max |c - rust| / max |rust| of a row-major C array's first rows x cols entries against
 /// a matrix.
-fn rel<T: Into<f64> + Copy, const R: usize, const C: usize>(c: &[T], m: &SMatrix<T, R, C>) -> f64
+fn rel<T, const R: usize, const C: usize>(c: &[T], m: &SMatrix<T, R, C>) -> f64
 where
-    T: wmr_model::nalgebra::Scalar,
+    T: Into<f64> + Copy + wmr_model::nalgebra::Scalar,
 {
     let mut diff: f64 = 0.0;
     let mut scale: f64 = 0.0;
@@ -51,7 +51,8 @@ fn double_functions_match_the_rust_module() {
     for _ in 0..STATES {
         let (psi, rates) = state::<4>(&mut rng);
         let (mut j_a, mut j_b, mut g, mut h) = ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
-        let (mut tp, mut tp_dot, mut t, mut t_dot) = ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
+        let (mut tp, mut tp_dot, mut t, mut t_dot) =
+            ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
         let (mut inertia, mut cm, mut c_rates) = ([0.0; BUF], [0.0; BUF], [0.0; BUF]);
         let code = unsafe {
             c::wmr_paper_evaluate_all(
@@ -142,7 +143,8 @@ fn six_units_match_too() {
     for _ in 0..STATES {
         let (psi, rates) = state::<6>(&mut rng);
         let (mut j_a, mut j_b, mut g, mut h) = ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
-        let (mut tp, mut tp_dot, mut t, mut t_dot) = ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
+        let (mut tp, mut tp_dot, mut t, mut t_dot) =
+            ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
         let (mut inertia, mut cm, mut c_rates) = ([0.0; BUF], [0.0; BUF], [0.0; BUF]);
         let code = unsafe {
             c::wmr_carrier6_evaluate_all(
@@ -194,7 +196,8 @@ fn float_functions_match_the_rust_f32_module() {
     for _ in 0..STATES {
         let (psi, rates) = state::<4>(&mut rng);
         let (psi, rates) = (psi.map(|x| x as f32), rates.map(|x| x as f32));
-        let (mut g, mut tp, mut inertia, mut c_rates) = ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
+        let (mut g, mut tp, mut inertia, mut c_rates) =
+            ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
         let code = unsafe {
             c::wmr_paper_dynamics_f32(
                 psi.as_ptr(),
@@ -300,12 +303,20 @@ fn singular_states_are_a_return_code_where_rust_returns_singular() {
         }
     }
     println!("{roots} roots of det J_b, {reported} states reported singular");
-    assert!(roots >= 20 && reported >= roots, "{roots} roots, {reported} reported");
+    assert!(
+        roots >= 20 && reported >= roots,
+        "{roots} roots, {reported} reported"
+    );
     // NaN input: the return code, not NaN.
     let (mut i, mut cr) = ([0.0; BUF], [0.0; BUF]);
     let nan = [f64::NAN, 0.0, 0.0, 0.0];
     let code = unsafe {
-        c::wmr_paper_inertia_and_c_rates(nan.as_ptr(), [1.0; 3].as_ptr(), i.as_mut_ptr(), cr.as_mut_ptr())
+        c::wmr_paper_inertia_and_c_rates(
+            nan.as_ptr(),
+            [1.0; 3].as_ptr(),
+            i.as_mut_ptr(),
+            cr.as_mut_ptr(),
+        )
     };
     assert_eq!(code, c::WMR_SINGULAR);
 }
