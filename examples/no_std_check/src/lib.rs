@@ -23,6 +23,12 @@ pub fn joint_inertia_and_c_rates(psi: &[f64; 4], rates: &[f64; 3]) -> Option<[f6
     Some(out)
 }
 
+/// The same step in f32 (docs/model.md §14), as a single-precision controller calls it.
+pub fn platform_step_f32(psi: &[f32; 4], t_a: &[f32; 3], tau: &[f32; 3]) -> Option<[f32; 3]> {
+    let a = paper::f32::platform::step(psi, t_a, tau)?;
+    Some([a[0], a[1], a[2]])
+}
+
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
     loop {}
