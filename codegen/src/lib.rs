@@ -1,5 +1,6 @@
 //! wmr-codegen: turns the expression graphs of `wmr-derive` into flat,
-//! allocation-free Rust, and offers the build-script API.
+//! allocation-free Rust (f64, and with `Config::f32` an f32 variant) or C99
+//! (`emit_c`, `Config::c`), and offers the build-script API.
 //!
 //! A crate that generates its vehicles at build time needs `wmr-model` as a
 //! dependency (the generated code names only `::wmr_model::...` paths) and

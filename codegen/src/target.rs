@@ -149,3 +149,26 @@ impl Printer for Rust {
         a.extend(b);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f32_constants_are_rounded_once_from_the_f64_value() {
+        let (f64_, f32_) = (Rust(Precision::F64), Rust(Precision::F32));
+        assert_eq!(f64_.literal(0.1).to_string(), "0.1");
+        assert_eq!(f32_.literal(1.0 / 3.0).to_string(), "0.33333334");
+        // 1 + 2^-30 is 1 in f32.
+        assert_eq!(f32_.literal(1.0 + 2f64.powi(-30)).to_string(), "1.0");
+        assert_eq!(f32_.scalar().to_string(), "f32");
+    }
+
+    #[test]
+    fn the_f32_guard_reports_in_f64() {
+        let t = Rust(Precision::F32).guard(quote! { t1 }, quote! { t2 }, "the pivot");
+        let s = t.to_string();
+        assert!(s.contains("t1 * t1 > SINGULAR_RATIO_SQ * t2"), "{s}");
+        assert!(s.contains("pivot : t1 as f64"), "{s}");
+    }
+}

@@ -2,8 +2,10 @@
 //! `wmr-codegen`: one module per vehicle (`paper`, ...) with its closed-form
 //! functions (`j_a`, `j_b`, `g`, `h`, `tp`, `tp_dot`, `t`, `t_dot`,
 //! `generalized_inertia`, `c_matrix`, `c_rates`, `inertia_and_c_rates`,
-//! `dynamics`, `path_terms`, `evaluate_all`), its constants and a
-//! `ClosedForm` type implementing [`wmr_model::Model`].
+//! `dynamics`, `path_terms`, `evaluate_all`), its constants, a
+//! `ClosedForm` type implementing [`wmr_model::Model`], the platform-coordinate
+//! functions in `platform`, and every function again in f32 in `f32`
+//! (`paper::f32::dynamics`, `paper::f32::platform::step`, docs/model.md §14).
 //!
 //! ```
 //! let psi = [0.1, -0.2, 0.3, 0.0]; // steering angles, unit order

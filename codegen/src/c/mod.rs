@@ -7,6 +7,7 @@
 //! includes only its header and `<math.h>` and allocates nothing.
 
 mod printer;
+mod step;
 mod trig;
 
 use std::fmt::Write as _;
@@ -183,6 +184,11 @@ fn functions(
                 stats.push(s);
             }
         }
+        let (declaration, definition) = step::step(v, t);
+        out.push(Function {
+            declaration,
+            definition,
+        });
     }
     Ok((out, stats))
 }
@@ -213,6 +219,8 @@ pub fn module(
          #ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n\
          /* The return code of a singular or ill-conditioned state. */\n\
          #ifndef WMR_SINGULAR\n#define WMR_SINGULAR 1\n#endif\n\n\
+         /* The return code of a platform step whose I_P is not positive definite. */\n\
+         #ifndef WMR_NOT_SPD\n#define WMR_NOT_SPD 2\n#endif\n\n\
          /* Number of wheel units n. */\n#define WMR_{upper}_UNITS {n}\n\n",
         units = v
             .units

@@ -101,3 +101,72 @@ impl Printer for C {
         a.push_str(&b);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::emit::Emitter;
+    use crate::plan::{Guard, Plan};
+    use wmr_derive::expr::Graph;
+
+    /// The C statements and root expressions of a small graph over psi_1 and rate_0.
+    fn emit(t: C, build: impl Fn(&mut Graph) -> (Vec<wmr_derive::expr::Id>, Vec<Guard>)) -> String {
+        let mut g = Graph::new();
+        let (roots, guards) = build(&mut g);
+        let plan = Plan::new(&g, &roots, &guards).unwrap();
+        let mut em = Emitter::new(&g, &plan, t);
+        let mut out = em.statements("the pivot");
+        for r in roots {
+            out += &format!("    out = {};\n", em.expr(r));
+        }
+        out
+    }
+
+    #[test]
+    fn statements_are_c_with_the_precision_s_literals() {
+        let build = |g: &mut Graph| {
+            let psi = g.symbol("psi_1");
+            let rate = g.symbol("rate_0");
+            let (s, c) = (g.sin(psi), g.cos(psi));
+            let third = g.constant(1.0 / 3.0);
+            let p = g.product(&[third, s, rate]);
+            (vec![g.add(p, c)], vec![])
+        };
+        assert_eq!(
+            emit(C(Precision::F64), build),
+            "    double s1, c1;\n    sin_cos(psi[0], &s1, &c1);\n    out = c1 + 0.3333333333333333 * rates[0] * s1;\n"
+        );
+        // The constant rounded once to float, with the shortest digits that give it back.
+        assert_eq!(
+            emit(C(Precision::F32), build),
+            "    float s1, c1;\n    sin_cos_f32(psi[0], &s1, &c1);\n    out = c1 + 0.33333334f * rates[0] * s1;\n"
+        );
+    }
+
+    #[test]
+    fn a_guard_returns_the_code_and_a_negation_never_prints_a_decrement() {
+        let p = C(Precision::F64);
+        assert_eq!(p.neg(p.literal(2.0)), "-2.0");
+        assert_eq!(p.neg(p.neg(p.literal(2.0))), "-(-2.0)");
+        let code = emit(p, |g| {
+            let psi = g.symbol("psi_1");
+            let rate = g.symbol("rate_0");
+            let pivot = g.sub(psi, rate);
+            let scale_sq = g.mul(psi, psi);
+            let recip = g.recip(pivot);
+            let guard = Guard {
+                recip,
+                pivot,
+                scale_sq,
+            };
+            (vec![g.mul(rate, recip)], vec![guard])
+        });
+        assert!(
+            code.contains(
+                "if (!(t1 * t1 > SINGULAR_RATIO_SQ * t2)) {\n        return WMR_SINGULAR;"
+            ),
+            "{code}"
+        );
+        assert!(code.contains("const double t3 = 1.0 / t1;"), "{code}");
+    }
+}

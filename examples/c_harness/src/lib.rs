@@ -5,6 +5,9 @@
 /// The C return code of a singular or ill-conditioned state (`WMR_SINGULAR`).
 pub const WMR_SINGULAR: i32 = 1;
 
+/// The C return code of a platform step whose I_P is not positive definite (`WMR_NOT_SPD`).
+pub const WMR_NOT_SPD: i32 = 2;
+
 extern "C" {
     /// `wmr_paper_inertia_and_c_rates`: I (3x3) and C theta_dot_a (3) (28).
     pub fn wmr_paper_inertia_and_c_rates(
@@ -72,6 +75,27 @@ extern "C" {
         q: *mut f32,
         inertia: *mut f32,
         c_rates: *mut f32,
+    ) -> i32;
+    /// `wmr_paper_platform_step`: t_a_dot (3) of one platform-coordinate step.
+    pub fn wmr_paper_platform_step(
+        psi: *const f64,
+        twist: *const f64,
+        tau: *const f64,
+        t_a_dot: *mut f64,
+    ) -> i32;
+    /// `wmr_paper_platform_step_f32`: the float variant.
+    pub fn wmr_paper_platform_step_f32(
+        psi: *const f32,
+        twist: *const f32,
+        tau: *const f32,
+        t_a_dot: *mut f32,
+    ) -> i32;
+    /// `wmr_carrier6_platform_step`: as the paper's, with carrier6's joint damping.
+    pub fn wmr_carrier6_platform_step(
+        psi: *const f64,
+        twist: *const f64,
+        tau: *const f64,
+        t_a_dot: *mut f64,
     ) -> i32;
     /// `wmr_carrier6_evaluate_all`: as the paper's, for six units.
     pub fn wmr_carrier6_evaluate_all(

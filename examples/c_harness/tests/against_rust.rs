@@ -119,6 +119,19 @@ fn double_functions_match_the_rust_module() {
             )
         };
         assert_eq!(code, 0, "platform functions never fail");
+        let tau: [f64; 3] = std::array::from_fn(|_| rng.gen_range(-10.0..10.0));
+        let mut t_a_dot = [0.0; BUF];
+        let code = unsafe {
+            c::wmr_paper_platform_step(
+                psi.as_ptr(),
+                rates.as_ptr(),
+                tau.as_ptr(),
+                t_a_dot.as_mut_ptr(),
+            )
+        };
+        assert_eq!(code, 0, "I_P is positive definite at every finite state");
+        let step = paper::platform::step(&psi, &rates, &tau).unwrap();
+        worst = worst.max(rel(&t_a_dot, &step));
         let p = paper::platform::evaluate_all(&psi, &rates);
         for r in [
             rel(&q, &p.q),
@@ -163,6 +176,20 @@ fn six_units_match_too() {
                 c_rates.as_mut_ptr(),
             )
         };
+        let tau: [f64; 3] = std::array::from_fn(|_| rng.gen_range(-10.0..10.0));
+        let mut t_a_dot = [0.0; BUF];
+        let scode = unsafe {
+            c::wmr_carrier6_platform_step(
+                psi.as_ptr(),
+                rates.as_ptr(),
+                tau.as_ptr(),
+                t_a_dot.as_mut_ptr(),
+            )
+        };
+        assert_eq!(scode, 0);
+        // carrier6's joints are damped: the step's damping term is compared too.
+        let step = carrier6::platform::step(&psi, &rates, &tau).unwrap();
+        worst = worst.max(rel(&t_a_dot, &step));
         let Ok(e) = carrier6::evaluate_all(&psi, &rates) else {
             assert_eq!(code, c::WMR_SINGULAR);
             continue;
@@ -219,6 +246,19 @@ fn float_functions_match_the_rust_f32_module() {
             )
         };
         assert_eq!(pcode, 0);
+        let tau: [f32; 3] = std::array::from_fn(|_| rng.gen_range(-10.0..10.0));
+        let mut t_a_dot = [0.0f32; BUF];
+        let scode = unsafe {
+            c::wmr_paper_platform_step_f32(
+                psi.as_ptr(),
+                rates.as_ptr(),
+                tau.as_ptr(),
+                t_a_dot.as_mut_ptr(),
+            )
+        };
+        assert_eq!(scode, 0);
+        let step = paper::f32::platform::step(&psi, &rates, &tau).unwrap();
+        worst = worst.max(rel(&t_a_dot, &step));
         let p = paper::f32::platform::dynamics(&psi, &rates);
         worst = worst
             .max(rel(&q, &p.q))
