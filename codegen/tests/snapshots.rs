@@ -103,3 +103,39 @@ fn a_missing_out_dir_is_its_own_error() {
         .unwrap_err();
     assert!(matches!(e, wmr_codegen::Error::NoOutDir), "{e}");
 }
+
+#[test]
+fn the_f32_variant_is_generated_deterministically_beside_the_f64_module() {
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/../vehicles/paper.toml");
+    let generate = |k: u32| {
+        let out = std::env::temp_dir().join(format!("wmr-codegen-f32-{}-{k}", std::process::id()));
+        std::fs::create_dir_all(&out).unwrap();
+        let mut m = wmr_codegen::Config::new()
+            .rerun_if_changed(false)
+            .vehicle(paper)
+            .f32(true)
+            .c(true)
+            .out_dir(&out)
+            .generate()
+            .unwrap();
+        let files = ["paper.rs", "paper.h", "paper.c"]
+            .map(|f| std::fs::read(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}")));
+        std::fs::remove_dir_all(&out).unwrap();
+        (m.remove(0), files)
+    };
+    let (a, files_a) = generate(0);
+    let (_, files_b) = generate(1);
+    assert!(files_a == files_b, "two runs differ");
+    // The f64 module is unchanged, the f32 one follows it with the same functions.
+    let plain = wmr_codegen::emit_file(paper).unwrap();
+    assert!(a.source.starts_with(plain.source.trim_end_matches('\n')));
+    let f32_part = &a.source[a.source.find("pub mod f32 {").expect("a module f32")..];
+    for f in [
+        "pub fn inertia_and_c_rates(",
+        "pub fn dynamics(",
+        "pub fn step(",
+    ] {
+        assert!(f32_part.contains(f), "{f}");
+    }
+    assert!(f32_part.contains("psi: &[f32; 4]") && !f32_part.contains("f64;"));
+}
