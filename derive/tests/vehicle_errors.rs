@@ -149,6 +149,36 @@ fn each_rule_names_its_field_and_line() {
             Some("steer_rate_limit = -2.0"),
         ),
         (
+            broken("height = 0.2", "height = -0.2"),
+            "platform.height",
+            ">= 0",
+            Some("height = -0.2"),
+        ),
+        (
+            broken("height = 0.15", "height = -1e-3"),
+            "unit[0].link.height",
+            ">= 0",
+            Some("height = -1e-3"),
+        ),
+        (
+            broken("friction = 0.6", "friction = 0.0"),
+            "unit[0].friction",
+            "must be > 0",
+            Some("friction = 0.0"),
+        ),
+        (
+            broken("drive_torque_limit = 2.0", "drive_torque_limit = -2.0"),
+            "unit[0].drive_torque_limit",
+            "must be > 0",
+            Some("drive_torque_limit = -2.0"),
+        ),
+        (
+            broken("steer_torque_limit = 1.0", "steer_torque_limit = inf"),
+            "unit[0].steer_torque_limit",
+            "finite",
+            Some("steer_torque_limit = inf"),
+        ),
+        (
             broken("steer_damping = 0.0", "steer_rate_limit = nan"),
             "unit[0].steer_rate_limit",
             "finite",
@@ -168,6 +198,27 @@ fn each_rule_names_its_field_and_line() {
             );
         }
     }
+}
+
+#[test]
+fn traction_keys_are_read_and_their_absence_named() {
+    // docs/model.md §7: heights 0.2 m (platform) and 0.15 m (links), mu 0.6, 2.0 / 1.0 N m.
+    let v = parse(PAPER).unwrap();
+    assert_eq!(v.platform.height, Some(0.2));
+    assert!(v.units.iter().all(|u| u.link.height == Some(0.15)
+        && u.friction == Some(0.6)
+        && u.drive_torque_limit == Some(2.0)
+        && u.steer_torque_limit == Some(1.0)));
+    assert_eq!(v.missing_traction_key(), None);
+    assert_eq!(v.torque_limits()[..2], [Some(2.0), Some(1.0)]);
+    let v = parse(&broken("# Mass-centre height above the ground, m (docs/model.md §12).\nheight = 0.2\n", "")).unwrap();
+    assert_eq!(v.missing_traction_key().as_deref(), Some("platform.height"));
+    let text = PAPER.replacen("friction = 0.6\n", "", 2);
+    let v = parse(&text).unwrap();
+    assert_eq!(v.missing_traction_key().as_deref(), Some("unit[0].friction"));
+    let v = parse(&PAPER.replace("drive_torque_limit = 2.0\n", "")).unwrap();
+    assert!(v.units.iter().all(|u| u.drive_torque_limit.is_none()));
+    assert_eq!(v.missing_traction_key(), None);
 }
 
 #[test]

@@ -14,7 +14,7 @@ const SINGULAR_SET_RATIO: f64 = 1e-9;
 /// Configurations sampled when testing whether an independent set is singular everywhere.
 const SINGULAR_SET_SAMPLES: usize = 16;
 /// The largest magnitude of any number in a vehicle file: no length (m), mass (kg), inertia
-/// (kg m^2), damping (N m s) or rate limit (rad/s) of a wheeled vehicle comes near it, and
+/// (kg m^2), damping (N m s), rate limit (rad/s) or torque limit (N m) of a wheeled vehicle comes near it, and
 /// beyond it products in the derivation can overflow.
 const LARGEST: f64 = 1e6;
 /// The most wheel units of a vehicle file.
@@ -82,6 +82,16 @@ impl Ctx<'_> {
             return self.err(field, Some(x.span()), format!("must be >= 0, got {v}"));
         }
         Ok(v)
+    }
+
+    fn optional_non_negative(
+        &self,
+        field: &str,
+        x: &Option<Num>,
+    ) -> Result<Option<f64>, VehicleError> {
+        x.as_ref()
+            .map(|v| self.non_negative(field, &Some(v.clone())))
+            .transpose()
     }
 
     fn optional_positive(&self, field: &str, x: &Option<Num>) -> Result<Option<f64>, VehicleError> {
@@ -196,6 +206,7 @@ pub fn validate(
         mass: cx.positive("platform.mass", &p.mass)?,
         mass_centre: cx.pair("platform.mass_centre", &p.mass_centre)?,
         inertia: cx.inertia("platform.inertia", &p.inertia)?,
+        height: cx.optional_non_negative("platform.height", &p.height)?,
     };
     let raw_units = raw.units.get_ref();
     if raw_units.len() < 2 {
@@ -291,11 +302,13 @@ fn unit(cx: &Ctx, i: usize, u: &RawUnit) -> Result<WheelUnit, VehicleError> {
         mass,
         mass_centre,
         inertia,
+        height,
     } = &u.link;
     let link = Link {
         mass: cx.positive(&f("link.mass"), mass)?,
         mass_centre: cx.pair(&f("link.mass_centre"), mass_centre)?,
         inertia: cx.inertia(&f("link.inertia"), inertia)?,
+        height: cx.optional_non_negative(&f("link.height"), height)?,
     };
     let wheel = Wheel {
         mass: cx.positive(&f("wheel.mass"), &u.wheel.mass)?,
@@ -334,6 +347,11 @@ fn unit(cx: &Ctx, i: usize, u: &RawUnit) -> Result<WheelUnit, VehicleError> {
         steer_damping: cx.non_negative(&f("steer_damping"), &u.steer_damping)?,
         drive_rate_limit: cx.optional_positive(&f("drive_rate_limit"), &u.drive_rate_limit)?,
         steer_rate_limit: cx.optional_positive(&f("steer_rate_limit"), &u.steer_rate_limit)?,
+        friction: cx.optional_positive(&f("friction"), &u.friction)?,
+        drive_torque_limit: cx
+            .optional_positive(&f("drive_torque_limit"), &u.drive_torque_limit)?,
+        steer_torque_limit: cx
+            .optional_positive(&f("steer_torque_limit"), &u.steer_torque_limit)?,
     })
 }
 

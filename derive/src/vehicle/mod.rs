@@ -23,6 +23,8 @@ pub struct Platform {
     pub mass_centre: [f64; 2],
     /// I_0 about the mass centre, B axes, kg m^2.
     pub inertia: [[f64; 3]; 3],
+    /// Height of the mass centre above the ground, m (docs/model.md §12); `None` when not given.
+    pub height: Option<f64>,
 }
 
 /// A steering link: mass, mass centre `A_i + s_u u_i + s_e e_i`, inertia in axes (u_i, e_i, k).
@@ -34,6 +36,8 @@ pub struct Link {
     pub mass_centre: [f64; 2],
     /// I_s about the mass centre, axes (u_i, e_i, k), kg m^2.
     pub inertia: [[f64; 3]; 3],
+    /// Height of the mass centre above the ground, m (docs/model.md §12); `None` when not given.
+    pub height: Option<f64>,
 }
 
 /// An axisymmetric wheel: mass and inertias about its centre O_i.
@@ -70,6 +74,12 @@ pub struct WheelUnit {
     pub drive_rate_limit: Option<f64>,
     /// Largest steering rate |psi_dot_i| a controller may command, rad/s; `None` when unlimited.
     pub steer_rate_limit: Option<f64>,
+    /// Friction coefficient mu_i of the wheel on the ground (docs/model.md §12); `None` when not given.
+    pub friction: Option<f64>,
+    /// Largest drive torque |x_drive_i| of the motor, N m (docs/model.md §12); `None` when unlimited.
+    pub drive_torque_limit: Option<f64>,
+    /// Largest steering torque |x_steer_i| of the motor, N m (docs/model.md §12); `None` when unlimited.
+    pub steer_torque_limit: Option<f64>,
 }
 
 /// A validated vehicle.
@@ -91,6 +101,32 @@ impl Vehicle {
     /// Number of wheel units n.
     pub fn n(&self) -> usize {
         self.units.len()
+    }
+
+    /// The first key that contact-force and normal-load analysis (docs/model.md §12) needs and
+    /// this vehicle lacks, as its field path (`platform.height`, `unit[2].friction`, ...).
+    pub fn missing_traction_key(&self) -> Option<String> {
+        if self.platform.height.is_none() {
+            return Some("platform.height".into());
+        }
+        self.units.iter().enumerate().find_map(|(i, u)| {
+            if u.link.height.is_none() {
+                Some(format!("unit[{i}].link.height"))
+            } else if u.friction.is_none() {
+                Some(format!("unit[{i}].friction"))
+            } else {
+                None
+            }
+        })
+    }
+
+    /// The motor torque limits in canonical joint order (drive, steer, unit by unit), N m;
+    /// `None` for a motor without one (docs/model.md §12).
+    pub fn torque_limits(&self) -> Vec<Option<f64>> {
+        self.units
+            .iter()
+            .flat_map(|u| [u.drive_torque_limit, u.steer_torque_limit])
+            .collect()
     }
 
     /// The runtime joint layout of this vehicle.

@@ -23,6 +23,8 @@ pub struct RawPlatform {
     pub mass: Num,
     pub mass_centre: Spanned<Vec<Num>>,
     pub inertia: Spanned<Vec<Vec<Num>>>,
+    #[serde(default)]
+    pub height: Option<Num>,
 }
 
 #[derive(Deserialize)]
@@ -40,6 +42,12 @@ pub struct RawUnit {
     pub drive_rate_limit: Option<Num>,
     #[serde(default)]
     pub steer_rate_limit: Option<Num>,
+    #[serde(default)]
+    pub friction: Option<Num>,
+    #[serde(default)]
+    pub drive_torque_limit: Option<Num>,
+    #[serde(default)]
+    pub steer_torque_limit: Option<Num>,
     pub link: RawLink,
     pub wheel: RawWheel,
 }
@@ -50,6 +58,8 @@ pub struct RawLink {
     pub mass: Num,
     pub mass_centre: Spanned<Vec<Num>>,
     pub inertia: Spanned<Vec<Vec<Num>>>,
+    #[serde(default)]
+    pub height: Option<Num>,
 }
 
 #[derive(Deserialize)]
