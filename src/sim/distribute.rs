@@ -13,6 +13,10 @@ pub enum Distribution {
     MinimumNorm,
     /// x = W B^T (B W B^T)^-1 tau with one weight per motor, canonical order (see [`weighted`]).
     Weighted(Vec<f64>),
+    /// The split that minimises the largest friction utilisation within the motor limits
+    /// (docs/model.md §12); [`split`](Self::split) gives its starting point, the minimum-norm
+    /// split, and the contact pass along the path (`sim::loads`) replaces it.
+    Traction,
 }
 
 impl Distribution {
@@ -23,7 +27,7 @@ impl Distribution {
         tau: &Vector3<f64>,
     ) -> Result<DVector<f64>, DistributionError> {
         match self {
-            Distribution::MinimumNorm => minimum_norm(b, tau),
+            Distribution::MinimumNorm | Distribution::Traction => minimum_norm(b, tau),
             Distribution::Weighted(w) => weighted(b, w, tau),
         }
     }

@@ -145,6 +145,14 @@ pub enum SetupError {
         /// The vehicle's name.
         vehicle: String,
     },
+    /// Traction analysis was asked for on a vehicle that cannot have it (docs/model.md §12).
+    Contact(super::contact::ContactSetupError),
+}
+
+impl From<super::contact::ContactSetupError> for SetupError {
+    fn from(e: super::contact::ContactSetupError) -> Self {
+        SetupError::Contact(e)
+    }
 }
 
 impl From<SteeringError> for SetupError {
@@ -181,6 +189,7 @@ impl fmt::Display for SetupError {
                 "vehicle `{vehicle}` names no independent set: joint coordinates do not exist; \
                  use --coordinates platform or auto"
             ),
+            SetupError::Contact(e) => e.fmt(f),
         }
     }
 }

@@ -3,18 +3,21 @@
 //! stability, and the CSV, JSON and plot outputs. Everything runs over
 //! `&dyn wmr_model::Model`, so either backend drives it.
 
+pub mod contact;
 pub mod coordinates;
 pub mod distribute;
 pub mod dynamics;
 pub mod error;
 pub mod integrate;
 pub mod kinematics;
+pub mod loads;
 pub mod manoeuvre;
 pub mod output;
 pub mod plot;
 pub mod run;
 pub mod stability;
 pub mod state;
+pub mod traction;
 
 pub use error::{DistributionError, SetupError, SimError, SteeringError, Stop};
 pub use manoeuvre::Manoeuvre;

@@ -184,6 +184,9 @@ pub struct Simulation {
     pub stability_halt: Option<Stop>,
     /// Wall time of the linearisations, s.
     pub stability_seconds: f64,
+    /// Contact forces, normal loads and utilisation (docs/model.md §12), where the vehicle
+    /// file has the keys they need.
+    pub contact: Option<super::loads::ContactRun>,
 }
 
 impl Simulation {
@@ -570,6 +573,7 @@ pub fn simulate(
         psi0: manoeuvre.initial_steering(vehicle)?,
         times: sample_times(manoeuvre.duration, opts.dt),
     };
+    let contact_model = super::loads::model_for(vehicle, &opts.distribution)?;
     let start = Instant::now();
     let (states, ik_stats, ik_stop) = match opts.coordinates {
         CoordinateChoice::Platform => inverse_path(&setup, progress),
@@ -598,7 +602,10 @@ pub fn simulate(
             }
         }
     };
-    let (samples, sample_stop) = path_samples(&setup, &states);
+    let (mut samples, sample_stop) = path_samples(&setup, &states);
+    let contact = contact_model.map(|m| {
+        super::loads::analyse(&m, vehicle, manoeuvre, &opts.distribution, &mut samples)
+    });
     let ik_seconds = start.elapsed().as_secs_f64();
     let closed_loop = Drive::ComputedTorque {
         kp: opts.kp,
@@ -628,5 +635,6 @@ pub fn simulate(
         stability,
         stability_halt,
         stability_seconds: start.elapsed().as_secs_f64(),
+        contact,
     })
 }

@@ -1,0 +1,356 @@
+//! The traction-aware load distribution (docs/model.md §12): among all joint torques x with
+//! `Q^T x = tau_P` (the same set as `B x = tau`) and `|x_j| <= limit_j`, the one that
+//! minimises the largest friction utilisation, as a second-order cone program over the
+//! null-space coordinates z of `x = x_mn + N z`, solved by Clarabel.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
+    SupportedConeT,
+};
+use nalgebra::DMatrix;
+
+use super::contact::{contacts, peak_utilisation, UnitContact};
+use super::distribute::null_space_of;
+
+/// Tolerances of the cone solver (gap and feasibility, absolute and relative): 1e-10.
+const TOLERANCE: f64 = 1e-10;
+
+/// What the traction split found at one sample (docs/model.md §12).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Outcome {
+    /// The optimum lowers the peak utilisation below that of the minimum-norm split.
+    Improved,
+    /// The minimum-norm split is kept: the optimum does not beat it.
+    MinimumNorm,
+    /// No split meets the motor limits: this one exceeds them least.
+    Infeasible {
+        /// The motor exceeding its limit most, canonical joint index.
+        motor: usize,
+        /// By how much, N m.
+        excess: f64,
+    },
+    /// The cone solver did not reach its tolerances: the minimum-norm split is kept.
+    NotSolved,
+}
+
+/// One sample's traction split.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TractionSplit {
+    /// The joint torques, canonical order, N m.
+    pub x: Vec<f64>,
+    /// What was found.
+    pub outcome: Outcome,
+    /// Primal minus dual objective of the last cone program solved (0 when none was).
+    pub gap: f64,
+}
+
+/// The joint-rate map Q (docs/model.md §10), 2n x 3, canonical order, from the steering angles.
+pub fn q_matrix(units: &[wmr_derive::vehicle::WheelUnit], psi: &[f64]) -> DMatrix<f64> {
+    let mut q = DMatrix::zeros(2 * units.len(), 3);
+    for (i, (u, &psi)) in units.iter().zip(psi).enumerate() {
+        let (s, c) = psi.sin_cos();
+        let [ax, ay] = u.axis;
+        // r theta_dot = u . (v + w k x a), d psi_dot = e . (v + w k x a) - d w.
+        let row_u = [ax * s - ay * c, c, s];
+        let row_e = [ax * c + ay * s, -s, c];
+        for k in 0..3 {
+            q[(2 * i, k)] = row_u[k] / u.radius;
+            q[(2 * i + 1, k)] = row_e[k] / u.trail;
+        }
+        q[(2 * i + 1, 0)] -= 1.0;
+    }
+    q
+}
+
+/// A dense problem `A y + s = b`, s in the cones, kept with every entry stored so that
+/// the next sample can overwrite its data in the same solver.
+struct Problem {
+    rows: Vec<Vec<f64>>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+}
+
+impl Problem {
+    fn csc(&self, columns: usize) -> CscMatrix<f64> {
+        let m = self.rows.len();
+        let colptr = (0..=columns).map(|c| c * m).collect();
+        let rowval = (0..columns).flat_map(|_| 0..m).collect();
+        let nzval = (0..columns)
+            .flat_map(|c| self.rows.iter().map(move |r| r[c]))
+            .collect();
+        CscMatrix::new(m, columns, colptr, rowval, nzval)
+    }
+
+    /// The box rows of `|x_mn_j + N_j z| <= limit_j + t` (t in the last column when `with_t`).
+    fn limit_rows(&mut self, x_mn: &[f64], null: &DMatrix<f64>, limits: &[f64], t_column: bool) {
+        let k = null.ncols();
+        for (j, &limit) in limits.iter().enumerate() {
+            if !limit.is_finite() {
+                continue;
+            }
+            for sign in [1.0, -1.0] {
+                let mut row = vec![0.0; k + 1];
+                for c in 0..k {
+                    row[c] = sign * null[(j, c)];
+                }
+                row[k] = if t_column { -1.0 } else { 0.0 };
+                self.rows.push(row);
+                self.b.push(limit - sign * x_mn[j]);
+            }
+        }
+        let count = self.rows.len() - self.cones_rows();
+        if count > 0 {
+            self.cones.push(SupportedConeT::NonnegativeConeT(count));
+        }
+    }
+
+    fn cones_rows(&self) -> usize {
+        self.cones
+            .iter()
+            .map(|c| match c {
+                SupportedConeT::NonnegativeConeT(d) | SupportedConeT::SecondOrderConeT(d) => *d,
+                _ => 0,
+            })
+            .sum()
+    }
+}
+
+/// The traction split of one sample after another: a Clarabel solver kept between samples
+/// whose data are overwritten while the problem's shape stays (Clarabel updates data in
+/// place, reusing its symbolic factorisation; an interior-point method has no primal-dual
+/// warm start).
+pub struct Traction {
+    limits: Vec<f64>,
+    solver: Option<(Vec<bool>, DefaultSolver<f64>)>,
+}
+
+fn settings() -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .input_sparse_dropzeros(false)
+        .tol_gap_abs(TOLERANCE)
+        .tol_gap_rel(TOLERANCE)
+        .tol_feas(TOLERANCE)
+        .max_iter(100)
+        .build()
+        .expect("valid solver settings")
+}
+
+/// A fresh solver of `min t` (the last variable) subject to the problem.
+fn new_solver(p: &Problem, columns: usize) -> Option<DefaultSolver<f64>> {
+    let mut q = vec![0.0; columns];
+    q[columns - 1] = 1.0;
+    let zero = CscMatrix::zeros((columns, columns));
+    DefaultSolver::new(&zero, &q, &p.csc(columns), &p.b, &p.cones, settings()).ok()
+}
+
+/// z and the duality gap of a solved program, `None` where it was not solved to tolerance.
+fn solution(solver: &DefaultSolver<f64>) -> (Option<Vec<f64>>, SolverStatus, f64) {
+    let s = &solver.solution;
+    let gap = s.obj_val - s.obj_val_dual;
+    let z = (s.status == SolverStatus::Solved).then(|| s.x.clone());
+    (z, s.status, gap)
+}
+
+impl Traction {
+    /// A traction split for motors with these limits (canonical order; `None` = unlimited).
+    pub fn new(limits: &[Option<f64>]) -> Self {
+        Traction {
+            limits: limits
+                .iter()
+                .map(|l| l.unwrap_or(f64::INFINITY))
+                .collect(),
+            solver: None,
+        }
+    }
+
+    /// The motor limits, N m (infinite where none).
+    pub fn limits(&self) -> &[f64] {
+        &self.limits
+    }
+
+    /// The utilisation problem: `min s` with `|F_i(x)| / (mu_i N_i) <= s` for each wheel on
+    /// the ground and the box rows; variables (z, s).
+    fn utilisation_problem(
+        units: &[UnitContact],
+        x_mn: &[f64],
+        null: &DMatrix<f64>,
+        limits: &[f64],
+    ) -> Problem {
+        let k = null.ncols();
+        let mut p = Problem {
+            rows: Vec::new(),
+            b: Vec::new(),
+            cones: Vec::new(),
+        };
+        let base = contacts(units, x_mn);
+        for (i, (u, c)) in units.iter().zip(&base).enumerate() {
+            if u.normal <= 0.0 {
+                continue;
+            }
+            let scale = 1.0 / (u.mu * u.normal);
+            let mut s_row = vec![0.0; k + 1];
+            s_row[k] = -1.0;
+            p.rows.push(s_row);
+            p.b.push(0.0);
+            for (joint, gain, f0) in [
+                (2 * i, 1.0 / u.radius, c.f_long),
+                (2 * i + 1, 1.0 / u.trail, c.f_lat),
+            ] {
+                let mut row = vec![0.0; k + 1];
+                for col in 0..k {
+                    row[col] = -scale * gain * null[(joint, col)];
+                }
+                p.rows.push(row);
+                p.b.push(scale * f0);
+            }
+            p.cones.push(SupportedConeT::SecondOrderConeT(3));
+        }
+        p.limit_rows(x_mn, null, limits, false);
+        p
+    }
+
+    /// Solves a utilisation problem, in the kept solver where its shape allows.
+    fn solve_utilisation(
+        &mut self,
+        units: &[UnitContact],
+        x_mn: &[f64],
+        null: &DMatrix<f64>,
+        limits: &[f64],
+        keep: bool,
+    ) -> (Option<Vec<f64>>, SolverStatus, f64) {
+        let p = Self::utilisation_problem(units, x_mn, null, limits);
+        let columns = null.ncols() + 1;
+        let shape: Vec<bool> = units.iter().map(|u| u.normal > 0.0).collect();
+        if keep {
+            if let Some((kept, solver)) = &mut self.solver {
+                if *kept == shape
+                    && solver.update_A(&p.csc(columns)).is_ok()
+                    && solver.update_b(&p.b).is_ok()
+                {
+                    solver.solve();
+                    return solution(solver);
+                }
+            }
+        }
+        let Some(mut solver) = new_solver(&p, columns) else {
+            return (None, SolverStatus::Unsolved, 0.0);
+        };
+        solver.solve();
+        let out = solution(&solver);
+        if keep {
+            self.solver = Some((shape, solver));
+        }
+        out
+    }
+
+    /// The smallest t such that some x has `|x_j| <= limit_j + t` (a linear program).
+    fn least_excess(x_mn: &[f64], null: &DMatrix<f64>, limits: &[f64]) -> Option<f64> {
+        let mut p = Problem {
+            rows: Vec::new(),
+            b: Vec::new(),
+            cones: Vec::new(),
+        };
+        p.limit_rows(x_mn, null, limits, true);
+        let columns = null.ncols() + 1;
+        let mut solver = new_solver(&p, columns)?;
+        solver.solve();
+        let (y, _, _) = solution(&solver);
+        y.map(|y| y[columns - 1])
+    }
+
+    /// The traction split of one sample (docs/model.md §12): `units` from
+    /// [`ContactModel::units`](super::contact::ContactModel::units), `q` the joint-rate map
+    /// (B = Q^T), `x_mn` the minimum-norm split.
+    pub fn split(&mut self, units: &[UnitContact], q: &DMatrix<f64>, x_mn: &[f64]) -> TractionSplit {
+        let null = match null_space_of(&q.transpose()) {
+            Ok(n) => n,
+            Err(_) => {
+                return TractionSplit {
+                    x: x_mn.to_vec(),
+                    outcome: Outcome::NotSolved,
+                    gap: 0.0,
+                }
+            }
+        };
+        let limits = self.limits.clone();
+        let within = |x: &[f64]| x.iter().zip(&limits).all(|(v, l)| v.abs() <= *l);
+        let mn_within = within(x_mn);
+        let (z, status, gap) = self.solve_utilisation(units, x_mn, &null, &limits, true);
+        let compose = |z: &[f64], scale: f64| -> Vec<f64> {
+            let zv = nalgebra::DVector::from_column_slice(&z[..null.ncols()]) * scale;
+            let nz = &null * zv;
+            x_mn.iter().zip(nz.iter()).map(|(a, b)| a + b).collect()
+        };
+        match z {
+            Some(z) => {
+                let mut x = compose(&z, 1.0);
+                if mn_within && !within(&x) {
+                    // The segment from x_mn (within limits) to the optimum is: step back
+                    // to the largest fraction of z that keeps every motor within its limit.
+                    let fraction = x
+                        .iter()
+                        .zip(x_mn)
+                        .zip(&limits)
+                        .filter(|((v, _), l)| v.abs() > **l)
+                        .map(|((v, m), l)| (l * v.signum() - m) / (v - m))
+                        .fold(1.0, f64::min);
+                    x = compose(&z, fraction.clamp(0.0, 1.0));
+                }
+                let better = peak_utilisation(&contacts(units, &x))
+                    < peak_utilisation(&contacts(units, x_mn));
+                if mn_within && !better {
+                    return TractionSplit {
+                        x: x_mn.to_vec(),
+                        outcome: Outcome::MinimumNorm,
+                        gap,
+                    };
+                }
+                let outcome = if mn_within || within(&x) {
+                    Outcome::Improved
+                } else {
+                    self.infeasible_outcome(&x)
+                };
+                TractionSplit { x, outcome, gap }
+            }
+            None if status == SolverStatus::PrimalInfeasible => {
+                // No split meets the limits: the least excess t, then the best utilisation
+                // within limits widened by t (and by the solver's tolerance).
+                let x = Self::least_excess(x_mn, &null, &limits)
+                    .and_then(|t| {
+                        let wider: Vec<f64> = limits
+                            .iter()
+                            .map(|l| l + t.max(0.0) * (1.0 + 1e-6) + 1e-9)
+                            .collect();
+                        let (z, _, _) = self.solve_utilisation(units, x_mn, &null, &wider, false);
+                        z.map(|z| compose(&z, 1.0))
+                    })
+                    .unwrap_or_else(|| x_mn.to_vec());
+                let outcome = self.infeasible_outcome(&x);
+                TractionSplit { x, outcome, gap }
+            }
+            None => TractionSplit {
+                x: x_mn.to_vec(),
+                outcome: if mn_within {
+                    Outcome::NotSolved
+                } else {
+                    self.infeasible_outcome(x_mn)
+                },
+                gap,
+            },
+        }
+    }
+
+    /// The motor exceeding its limit most in x, and by how much.
+    fn infeasible_outcome(&self, x: &[f64]) -> Outcome {
+        let (motor, excess) = x
+            .iter()
+            .zip(&self.limits)
+            .map(|(v, l)| v.abs() - l)
+            .enumerate()
+            .fold((0, f64::NEG_INFINITY), |a, (j, e)| if e > a.1 { (j, e) } else { a });
+        Outcome::Infeasible { motor, excess }
+    }
+}
