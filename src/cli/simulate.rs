@@ -8,6 +8,7 @@ use std::time::Instant;
 use wmr::backend::{self, Backend};
 use wmr::reference::Reference;
 use wmr::sim::coordinates::CoordinateChoice;
+use wmr::sim::distribute::Distribution;
 use wmr::sim::integrate::Integrator;
 use wmr::sim::{output, plot, simulate, Manoeuvre, Options};
 use wmr::view;
@@ -51,6 +52,9 @@ pub struct Args {
     /// J_b stays well conditioned along the path; docs/model.md §10).
     #[arg(long, value_enum, default_value_t = Options::default().coordinates)]
     pub coordinates: CoordinateChoice,
+    /// How the generalized forces are split over the 2n motors (docs/model.md §6, §12).
+    #[arg(long, value_enum, default_value = "minimum-norm")]
+    pub distribution: DistributionChoice,
     /// Write the CSV and JSON only, no plots.
     #[arg(long)]
     pub no_plots: bool,
@@ -60,6 +64,34 @@ pub struct Args {
     /// Write no report page (report.html).
     #[arg(long)]
     pub no_report: bool,
+}
+
+/// The load distributions of the command line (docs/model.md §6, §12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DistributionChoice {
+    /// x = B^+ tau, as the paper (38).
+    MinimumNorm,
+    /// Each motor loaded in proportion to its torque limit (1 N m where none is given).
+    Weighted,
+    /// The largest friction utilisation minimised within the motor limits.
+    Traction,
+}
+
+impl DistributionChoice {
+    /// The distribution for a vehicle: weights s_j^2 from the torque limits (§6).
+    fn distribution(self, vehicle: &wmr_derive::Vehicle) -> Distribution {
+        match self {
+            DistributionChoice::MinimumNorm => Distribution::MinimumNorm,
+            DistributionChoice::Weighted => Distribution::Weighted(
+                vehicle
+                    .torque_limits()
+                    .iter()
+                    .map(|l| l.unwrap_or(1.0).powi(2))
+                    .collect(),
+            ),
+            DistributionChoice::Traction => Distribution::Traction,
+        }
+    }
 }
 
 /// A progress line on a terminal's standard error, for runs longer than a second.
@@ -135,6 +167,7 @@ pub fn run(args: Args) -> Result<(), String> {
         integrator: args.integrator,
         step: args.step,
         coordinates: args.coordinates,
+        distribution: args.distribution.distribution(&vehicle),
         ..Options::default()
     };
     let out = args.out.clone().unwrap_or_else(|| {
@@ -211,6 +244,11 @@ pub fn run(args: Args) -> Result<(), String> {
     let out = staging.commit().map_err(|e| e.to_string())?;
     for p in &written {
         println!("{}", out.join(p.file_name().unwrap_or_default()).display());
+    }
+    if let Some(t) = &summary.traction {
+        for line in wmr::sim::contact_output::report_lines(t) {
+            eprintln!("{line}");
+        }
     }
     let c = &summary.closed_loop;
     let o = &summary.open_loop;

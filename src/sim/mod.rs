@@ -4,6 +4,7 @@
 //! `&dyn wmr_model::Model`, so either backend drives it.
 
 pub mod contact;
+pub mod contact_output;
 pub mod coordinates;
 pub mod distribute;
 pub mod dynamics;
@@ -18,6 +19,7 @@ pub mod run;
 pub mod stability;
 pub mod state;
 pub mod traction;
+pub mod traction_plot;
 
 pub use error::{DistributionError, SetupError, SimError, SteeringError, Stop};
 pub use manoeuvre::Manoeuvre;

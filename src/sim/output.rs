@@ -116,7 +116,11 @@ pub fn csv_header_in(n: usize, coordinates: Coordinates) -> Vec<String> {
 /// columns are empty after a run stopped.
 pub fn csv(sim: &Simulation) -> String {
     let n = sim.units;
-    let mut out = csv_header_in(n, sim.coordinates).join(",");
+    let mut header = csv_header_in(n, sim.coordinates);
+    if sim.contact.is_some() {
+        header.extend(super::contact_output::header(n));
+    }
+    let mut out = header.join(",");
     out.push('\n');
     let closed = sim.closed.differences(&sim.samples);
     let open = sim.open.differences(&sim.samples);
@@ -140,6 +144,9 @@ pub fn csv(sim: &Simulation) -> String {
         row.extend(cell(sim.closed.angles.get(k)));
         row.extend(cell(closed.get(k)));
         row.extend(cell(open.get(k)));
+        if let Some(c) = &sim.contact {
+            row.extend(super::contact_output::cells(&c.contacts[k]));
+        }
         let _ = writeln!(out, "{}", row.join(","));
     }
     out
@@ -330,6 +337,9 @@ pub struct Summary {
     /// Wall times of the phases and of the whole command, s.
     #[serde(serialize_with = "figures::map")]
     pub run_time_s: BTreeMap<String, f64>,
+    /// Contact figures (docs/model.md §12), where the vehicle file has their keys.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub traction: Option<super::contact_output::TractionSummary>,
 }
 
 /// The summary of a simulation.
@@ -408,6 +418,10 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
             actuators: actuator_names.zip(actuators).collect(),
         },
         run_time_s: times,
+        traction: sim
+            .contact
+            .as_ref()
+            .map(|c| super::contact_output::summary(sim, c)),
     }
 }
 

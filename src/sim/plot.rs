@@ -522,10 +522,13 @@ pub fn write_plots(sim: &Simulation, dir: &Path) -> Result<Vec<PathBuf>, PlotErr
         "Figure 5. Manoeuvre `{}`, vehicle `{}`: forward dynamics driven by the inverse-dynamics torques",
         sim.manoeuvre.name, sim.vehicle
     );
-    let figures = [
+    let mut figures = vec![
         ("figure4", title4, figure4(sim), 2usize, (1600u32, 2000u32)),
         ("figure5", title5, figure5(sim), 2, (1600, 650)),
     ];
+    if let Some((title, panels)) = super::traction_plot::figure(sim) {
+        figures.push(("traction", title, panels, 2, (1600, 1300)));
+    }
     let mut written = Vec::new();
     for (name, title, panels, cols, size) in figures {
         let png = dir.join(format!("{name}.png"));
