@@ -211,11 +211,18 @@ fn traction_keys_are_read_and_their_absence_named() {
         && u.steer_torque_limit == Some(1.0)));
     assert_eq!(v.missing_traction_key(), None);
     assert_eq!(v.torque_limits()[..2], [Some(2.0), Some(1.0)]);
-    let v = parse(&broken("# Mass-centre height above the ground, m (docs/model.md §12).\nheight = 0.2\n", "")).unwrap();
+    let v = parse(&broken(
+        "# Mass-centre height above the ground, m (docs/model.md §12).\nheight = 0.2\n",
+        "",
+    ))
+    .unwrap();
     assert_eq!(v.missing_traction_key().as_deref(), Some("platform.height"));
     let text = PAPER.replacen("friction = 0.6\n", "", 2);
     let v = parse(&text).unwrap();
-    assert_eq!(v.missing_traction_key().as_deref(), Some("unit[0].friction"));
+    assert_eq!(
+        v.missing_traction_key().as_deref(),
+        Some("unit[0].friction")
+    );
     let v = parse(&PAPER.replace("drive_torque_limit = 2.0\n", "")).unwrap();
     assert!(v.units.iter().all(|u| u.drive_torque_limit.is_none()));
     assert_eq!(v.missing_traction_key(), None);

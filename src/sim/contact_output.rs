@@ -141,9 +141,10 @@ fn peaks(
 ) -> SplitPeaks {
     let n = limits.len() / 2;
     let best = |values: &mut dyn Iterator<Item = f64>| {
-        values
-            .zip(times)
-            .fold((f64::NEG_INFINITY, 0.0), |a, (v, &t)| if v > a.0 { (v, t) } else { a })
+        values.zip(times).fold(
+            (f64::NEG_INFINITY, 0.0),
+            |a, (v, &t)| if v > a.0 { (v, t) } else { a },
+        )
     };
     let peak_utilisation = (0..n)
         .map(|i| {
@@ -154,7 +155,14 @@ fn peaks(
     let peak_torque = (0..2 * n)
         .map(|j| {
             let (torque, t_s) = best(&mut splits.iter().map(|x| x[j].abs()));
-            (motor_name(j), MotorPeak { torque, t_s, limit: limits[j] })
+            (
+                motor_name(j),
+                MotorPeak {
+                    torque,
+                    t_s,
+                    limit: limits[j],
+                },
+            )
         })
         .collect();
     SplitPeaks {
@@ -164,7 +172,10 @@ fn peaks(
 }
 
 /// Groups findings by motor or unit.
-fn occurrences(findings: &[Noted], pick: impl Fn(&Finding) -> Option<(String, f64, bool)>) -> Vec<Occurrences> {
+fn occurrences(
+    findings: &[Noted],
+    pick: impl Fn(&Finding) -> Option<(String, f64, bool)>,
+) -> Vec<Occurrences> {
     let mut out: BTreeMap<String, Occurrences> = BTreeMap::new();
     for f in findings {
         let Some((name, amount, larger_is_worse)) = pick(&f.finding) else {
@@ -207,7 +218,9 @@ pub fn summary(sim: &Simulation, run: &ContactRun) -> TractionSummary {
             _ => None,
         }),
         lift_off: occurrences(&run.findings, |f| match *f {
-            Finding::LiftOff { unit, normal } => Some((format!("unit_{}", unit + 1), normal, false)),
+            Finding::LiftOff { unit, normal } => {
+                Some((format!("unit_{}", unit + 1), normal, false))
+            }
             _ => None,
         }),
         unsolved_samples: run

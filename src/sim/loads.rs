@@ -82,10 +82,7 @@ pub fn model_for(
 }
 
 /// The motors of x beyond their limits.
-fn exceedances<'a>(
-    x: &'a [f64],
-    limits: &'a [Option<f64>],
-) -> impl Iterator<Item = Finding> + 'a {
+fn exceedances<'a>(x: &'a [f64], limits: &'a [Option<f64>]) -> impl Iterator<Item = Finding> + 'a {
     x.iter()
         .zip(limits)
         .enumerate()
@@ -141,7 +138,13 @@ pub fn analyse(
         };
         for (unit, u) in units.iter().enumerate() {
             if u.normal <= 0.0 {
-                note(&mut run, Finding::LiftOff { unit, normal: u.normal });
+                note(
+                    &mut run,
+                    Finding::LiftOff {
+                        unit,
+                        normal: u.normal,
+                    },
+                );
             }
         }
         if let Some((x, c)) = &mut run.minimum_norm {

@@ -5,8 +5,7 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
-    SupportedConeT,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use nalgebra::DMatrix;
 
@@ -158,10 +157,7 @@ impl Traction {
     /// A traction split for motors with these limits (canonical order; `None` = unlimited).
     pub fn new(limits: &[Option<f64>]) -> Self {
         Traction {
-            limits: limits
-                .iter()
-                .map(|l| l.unwrap_or(f64::INFINITY))
-                .collect(),
+            limits: limits.iter().map(|l| l.unwrap_or(f64::INFINITY)).collect(),
             solver: None,
         }
     }
@@ -264,7 +260,12 @@ impl Traction {
     /// The traction split of one sample (docs/model.md §12): `units` from
     /// [`ContactModel::units`](super::contact::ContactModel::units), `q` the joint-rate map
     /// (B = Q^T), `x_mn` the minimum-norm split.
-    pub fn split(&mut self, units: &[UnitContact], q: &DMatrix<f64>, x_mn: &[f64]) -> TractionSplit {
+    pub fn split(
+        &mut self,
+        units: &[UnitContact],
+        q: &DMatrix<f64>,
+        x_mn: &[f64],
+    ) -> TractionSplit {
         let null = match null_space_of(&q.transpose()) {
             Ok(n) => n,
             Err(_) => {
@@ -350,7 +351,10 @@ impl Traction {
             .zip(&self.limits)
             .map(|(v, l)| v.abs() - l)
             .enumerate()
-            .fold((0, f64::NEG_INFINITY), |a, (j, e)| if e > a.1 { (j, e) } else { a });
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |a, (j, e)| if e > a.1 { (j, e) } else { a },
+            );
         Outcome::Infeasible { motor, excess }
     }
 }

@@ -8,7 +8,13 @@ use super::plot::{Panel, Series};
 use super::run::Simulation;
 
 /// A panel over the manoeuvre's duration with a reference line.
-fn panel(sim: &Simulation, title: String, y_label: &str, series: Vec<Series>, line: (f64, String)) -> Panel {
+fn panel(
+    sim: &Simulation,
+    title: String,
+    y_label: &str,
+    series: Vec<Series>,
+    line: (f64, String),
+) -> Panel {
     Panel {
         title,
         y_label: y_label.into(),
@@ -43,10 +49,22 @@ fn torques(sim: &Simulation, limits: &[Option<f64>], kind: usize) -> Vec<Series>
         .map(|i| {
             let j = 2 * i + kind;
             let scale = limits[j].unwrap_or(1.0);
-            let peak = sim.samples.iter().map(|s| s.split[j].abs()).fold(0.0, f64::max);
+            let peak = sim
+                .samples
+                .iter()
+                .map(|s| s.split[j].abs())
+                .fold(0.0, f64::max);
             Series {
-                label: format!("{} {} (peak {peak:.2} N m)", ["drive", "steer"][kind], i + 1),
-                points: sim.samples.iter().map(|s| (s.t, s.split[j].abs() / scale)).collect(),
+                label: format!(
+                    "{} {} (peak {peak:.2} N m)",
+                    ["drive", "steer"][kind],
+                    i + 1
+                ),
+                points: sim
+                    .samples
+                    .iter()
+                    .map(|s| (s.t, s.split[j].abs() / scale))
+                    .collect(),
             }
         })
         .collect()
