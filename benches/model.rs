@@ -297,9 +297,57 @@ fn carrier6(c: &mut Criterion) {
     vehicle_benches!(c, carrier6, 6, 0x5eed_0006);
 }
 
+/// The traction split of one sample (docs/model.md §12) along the accelerating turn, samples
+/// in order as a run takes them, the solver kept between samples: the generated platform
+/// dynamics (Q, I_P, C_P t_a), tau_P, the minimum-norm split, the contact maps and normal
+/// loads, and the cone program.
+fn traction(c: &mut Criterion) {
+    use wmr::sim::contact::ContactModel;
+    use wmr::sim::distribute::minimum_norm;
+    use wmr::sim::traction::Traction;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let vehicle = Vehicle::from_file(root.join("vehicles/paper.toml")).expect("paper.toml");
+    let manoeuvre = wmr::sim::Manoeuvre::from_file(root.join("manoeuvres/accelerating_turn.toml"))
+        .expect("accelerating_turn.toml");
+    let model = wmr_generated::model("paper").expect("the generated paper model");
+    let opts = wmr::sim::Options {
+        dt: 0.01,
+        stability_interval: 1e9,
+        ..wmr::sim::Options::default()
+    };
+    let sim = wmr::sim::simulate(model.as_ref(), &vehicle, &manoeuvre, &opts, &mut |_, _| {})
+        .expect("the accelerating turn runs");
+    let samples: Vec<([f64; 4], [f64; 3], [f64; 3])> = sim
+        .samples
+        .iter()
+        .map(|s| {
+            let psi = std::array::from_fn(|i| s.angles[4 + i]);
+            (psi, manoeuvre.twist(s.t), manoeuvre.twist_dot(s.t))
+        })
+        .collect();
+    let contact = ContactModel::new(&vehicle).expect("the paper vehicle has the traction keys");
+    let mut split = Traction::new(&vehicle.torque_limits());
+    let mut group = c.benchmark_group("paper/traction_split");
+    group.bench_function("generated", |b| {
+        let mut cycle = Cycle::new(&samples);
+        b.iter(|| {
+            let (psi, t_a, t_a_dot) = cycle.next();
+            let d = wmr_generated::paper::platform::dynamics(black_box(psi), black_box(t_a));
+            let tau = d.inertia * Vector3::from(*t_a_dot) - d.c_rates;
+            let q = nalgebra::DMatrix::from_column_slice(8, 3, d.q.as_slice());
+            let x_mn = minimum_norm(&q.transpose(), &tau).expect("Q has full rank");
+            let units = contact
+                .units(psi, t_a, t_a_dot)
+                .expect("wheel centres spread");
+            split.split(&units, &q, x_mn.as_slice())
+        })
+    });
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     config = config();
-    targets = paper, carrier6
+    targets = paper, carrier6, traction
 }
 criterion_main!(benches);

@@ -441,7 +441,8 @@ fn traction_split_meets_its_targets_on_every_bundled_manoeuvre() {
     for m in bundled_manoeuvres() {
         let sim = run(&v, &m, Distribution::Traction);
         let contact = sim.contact.as_ref().unwrap();
-        let (mn_x, mn_c) = contact.minimum_norm.as_ref().unwrap();
+        let mn = contact.minimum_norm.as_ref().unwrap();
+        let (mn_x, mn_c) = (&mn.splits, &mn.contacts);
         let tau_scale = sim
             .samples
             .iter()
@@ -511,7 +512,7 @@ fn the_accelerating_turn_slips_with_the_minimum_norm_split_and_not_with_traction
         c.iter().map(|c| peak_utilisation(c)).fold(0.0, f64::max)
     };
     let (mn, ours) = (
-        peak(&contact.minimum_norm.as_ref().unwrap().1),
+        peak(&contact.minimum_norm.as_ref().unwrap().contacts),
         peak(&contact.contacts),
     );
     println!("accelerating turn: peak util minimum-norm {mn:.4}, traction {ours:.4}");
@@ -687,7 +688,7 @@ fn samples_beyond_the_motor_limits_are_reported_and_the_run_goes_on() {
     let sim = run(&v, &manoeuvre("accelerating_turn"), Distribution::Traction);
     assert!(sim.failure().is_none());
     let contact = sim.contact.as_ref().unwrap();
-    let (mn_x, _) = contact.minimum_norm.as_ref().unwrap();
+    let mn_x = &contact.minimum_norm.as_ref().unwrap().splits;
     let limits: Vec<f64> = v.torque_limits().iter().map(|l| l.unwrap()).collect();
     let excess = |x: &[f64]| {
         x.iter()

@@ -280,7 +280,8 @@ impl ContactModel {
             aat += col * col.transpose();
         }
         let eig = aat.symmetric_eigenvalues();
-        if !(eig.min() > COLLINEAR_RATIO * eig.max()) {
+        let spread = eig.min() > COLLINEAR_RATIO * eig.max();
+        if !spread {
             return None;
         }
         let y = aat.cholesky()?.solve(&rhs);

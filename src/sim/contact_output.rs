@@ -23,8 +23,7 @@ fn figure<S: serde::Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
 
 /// The name of a motor, canonical joint index: `tau_drive_i` or `tau_steer_i`.
 pub fn motor_name(j: usize) -> String {
-    let kind = if j % 2 == 0 { "drive" } else { "steer" };
-    format!("tau_{kind}_{}", j / 2 + 1)
+    format!("tau_{}_{}", ["drive", "steer"][j % 2], j / 2 + 1)
 }
 
 /// The name of a distribution on the command line and in the summary.
@@ -201,9 +200,9 @@ fn occurrences(
 pub fn summary(sim: &Simulation, run: &ContactRun) -> TractionSummary {
     let times: Vec<f64> = sim.samples.iter().map(|s| s.t).collect();
     let splits: Vec<&[f64]> = sim.samples.iter().map(|s| s.split.as_slice()).collect();
-    let minimum_norm = run.minimum_norm.as_ref().map(|(x, c)| {
-        let x: Vec<&[f64]> = x.iter().map(Vec::as_slice).collect();
-        peaks(&times, &x, c, &run.limits)
+    let minimum_norm = run.minimum_norm.as_ref().map(|mn| {
+        let x: Vec<&[f64]> = mn.splits.iter().map(Vec::as_slice).collect();
+        peaks(&times, &x, &mn.contacts, &run.limits)
     });
     TractionSummary {
         distribution: distribution_name(&sim.options.distribution).into(),

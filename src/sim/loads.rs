@@ -51,13 +51,22 @@ pub struct Noted {
     pub finding: Finding,
 }
 
+/// The minimum-norm split along a traction run, for comparison.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MinimumNormRun {
+    /// Per sample: the joint torques, canonical order, N m.
+    pub splits: Vec<Vec<f64>>,
+    /// Per sample, per unit: their contacts.
+    pub contacts: Vec<Vec<Contact>>,
+}
+
 /// Contact figures along a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactRun {
     /// Per sample, per unit: the contact of the distribution in use.
     pub contacts: Vec<Vec<Contact>>,
     /// For the traction split: the minimum-norm splits and their contacts, for comparison.
-    pub minimum_norm: Option<(Vec<Vec<f64>>, Vec<Vec<Contact>>)>,
+    pub minimum_norm: Option<MinimumNormRun>,
     /// Motor limits, canonical order (`None` = unlimited), N m.
     pub limits: Vec<Option<f64>>,
     /// Findings, in time order.
@@ -110,7 +119,7 @@ pub fn analyse(
     let mut solver = Traction::new(&limits);
     let mut run = ContactRun {
         contacts: Vec::with_capacity(samples.len()),
-        minimum_norm: traction.then(|| (Vec::new(), Vec::new())),
+        minimum_norm: traction.then(MinimumNormRun::default),
         limits: limits.clone(),
         findings: Vec::new(),
         max_gap: 0.0,
@@ -130,9 +139,9 @@ pub fn analyse(
                 util: f64::INFINITY,
             };
             run.contacts.push(vec![undetermined; n]);
-            if let Some((x, c)) = &mut run.minimum_norm {
-                x.push(s.split.clone());
-                c.push(vec![undetermined; n]);
+            if let Some(mn) = &mut run.minimum_norm {
+                mn.splits.push(s.split.clone());
+                mn.contacts.push(vec![undetermined; n]);
             }
             continue;
         };
@@ -147,9 +156,9 @@ pub fn analyse(
                 );
             }
         }
-        if let Some((x, c)) = &mut run.minimum_norm {
-            x.push(s.split.clone());
-            c.push(contacts(&units, &s.split));
+        if let Some(mn) = &mut run.minimum_norm {
+            mn.splits.push(s.split.clone());
+            mn.contacts.push(contacts(&units, &s.split));
             let q = q_matrix(&vehicle.units, psi);
             let split = solver.split(&units, &q, &s.split);
             run.max_gap = run.max_gap.max(split.gap.abs());

@@ -124,11 +124,16 @@ pub struct Traction {
     solver: Option<(Vec<bool>, DefaultSolver<f64>)>,
 }
 
-fn settings() -> DefaultSettings<f64> {
+/// Clarabel's settings: tolerances 1e-10, data updates allowed (no presolve, explicit
+/// zeros kept); iterative refinement of the KKT solves only when `refine` (it costs about a
+/// third of the solve time, and the plain solves reach the tolerances at some 99 % of the
+/// samples of the bundled manoeuvres).
+fn settings(refine: bool) -> DefaultSettings<f64> {
     DefaultSettingsBuilder::default()
         .verbose(false)
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
+        .iterative_refinement_enable(refine)
         .tol_gap_abs(TOLERANCE)
         .tol_gap_rel(TOLERANCE)
         .tol_feas(TOLERANCE)
@@ -137,12 +142,26 @@ fn settings() -> DefaultSettings<f64> {
         .expect("valid solver settings")
 }
 
+/// Solves; where the plain solve stops short of the tolerances (and the program is not
+/// infeasible), solves again with iterative refinement.
+fn solve_refined(solver: &mut DefaultSolver<f64>) {
+    solver.solve();
+    let status = solver.solution.status;
+    if status != SolverStatus::Solved && status != SolverStatus::PrimalInfeasible {
+        if solver.update_settings(settings(true)).is_ok() {
+            solver.solve();
+        }
+        // Refinement is a mutable setting: switching it back cannot fail.
+        let _ = solver.update_settings(settings(false));
+    }
+}
+
 /// A fresh solver of `min t` (the last variable) subject to the problem.
 fn new_solver(p: &Problem, columns: usize) -> Option<DefaultSolver<f64>> {
     let mut q = vec![0.0; columns];
     q[columns - 1] = 1.0;
     let zero = CscMatrix::zeros((columns, columns));
-    DefaultSolver::new(&zero, &q, &p.csc(columns), &p.b, &p.cones, settings()).ok()
+    DefaultSolver::new(&zero, &q, &p.csc(columns), &p.b, &p.cones, settings(false)).ok()
 }
 
 /// z and the duality gap of a solved program, `None` where it was not solved to tolerance.
@@ -226,7 +245,7 @@ impl Traction {
                     && solver.update_A(&p.csc(columns)).is_ok()
                     && solver.update_b(&p.b).is_ok()
                 {
-                    solver.solve();
+                    solve_refined(solver);
                     return solution(solver);
                 }
             }
@@ -234,7 +253,7 @@ impl Traction {
         let Some(mut solver) = new_solver(&p, columns) else {
             return (None, SolverStatus::Unsolved, 0.0);
         };
-        solver.solve();
+        solve_refined(&mut solver);
         let out = solution(&solver);
         if keep {
             self.solver = Some((shape, solver));
@@ -252,7 +271,7 @@ impl Traction {
         p.limit_rows(x_mn, null, limits, true);
         let columns = null.ncols() + 1;
         let mut solver = new_solver(&p, columns)?;
-        solver.solve();
+        solve_refined(&mut solver);
         let (y, _, _) = solution(&solver);
         y.map(|y| y[columns - 1])
     }

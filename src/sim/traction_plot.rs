@@ -76,12 +76,12 @@ pub fn figure(sim: &Simulation) -> Option<(String, Vec<Panel>)> {
     let name = distribution_name(&sim.options.distribution);
     let slip = || (1.0, "util = 1 (slip)".to_string());
     let mut panels = Vec::new();
-    if let Some((_, mn)) = &run.minimum_norm {
+    if let Some(mn) = &run.minimum_norm {
         panels.push(panel(
             sim,
             "Friction utilisation |F_i| / (mu N_i), minimum-norm split".into(),
             "utilisation",
-            utilisation(sim, mn),
+            utilisation(sim, &mn.contacts),
             slip(),
         ));
     }
