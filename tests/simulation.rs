@@ -510,7 +510,10 @@ fn the_command_writes_its_files() {
     }
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
     let mut lines = csv.lines();
-    assert_eq!(lines.next().unwrap(), csv_header(4).join(","));
+    // The paper vehicle has the traction keys: the contact columns follow (docs/model.md §12).
+    let mut header = csv_header(4);
+    header.extend(wmr::sim::contact_output::header(4));
+    assert_eq!(lines.next().unwrap(), header.join(","));
     assert_eq!(
         csv_header(4).len(),
         1 + 3 + 8 + 8 + 1 + 3 + 3 + 8 + 8 + 8 + 8

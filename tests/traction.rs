@@ -825,3 +825,48 @@ fn the_csv_has_a_number_in_every_contact_cell() {
         }
     }
 }
+
+/// A fresh empty folder under the target directory for one test's files.
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn the_command_reports_infeasible_samples_and_exits_0() {
+    let dir = scratch("traction_cli");
+    let text = std::fs::read_to_string(root().join("vehicles/paper.toml")).unwrap();
+    let file = dir.join("weak.toml");
+    std::fs::write(&file, text.replace("drive_torque_limit = 2.0", "drive_torque_limit = 0.1")).unwrap();
+    let out = dir.join("out");
+    let turn = root().join("manoeuvres/accelerating_turn.toml");
+    let run = |vehicle: &Path, distribution: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_wmr"))
+            .args(["simulate", vehicle.to_str().unwrap(), "--backend", "reference"])
+            .args(["--manoeuvre", turn.to_str().unwrap(), "--distribution", distribution])
+            .args(["--out", out.to_str().unwrap(), "--no-animation", "--no-report"])
+            .output()
+            .unwrap()
+    };
+    let o = run(&file, "traction");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("no split meets the motor limits"), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["traction"]["distribution"], "traction");
+    assert!(!summary["traction"]["infeasible"].as_array().unwrap().is_empty());
+    assert!(summary["traction"]["minimum_norm"]["peak_utilisation"]["unit_1"]["value"].is_number());
+    for f in ["traction.png", "traction.svg"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    // A vehicle file without friction coefficients: the key is named, nothing is written.
+    let bare = dir.join("bare.toml");
+    std::fs::write(&bare, text.replace("friction = 0.6\n", "")).unwrap();
+    let o = run(&bare, "traction");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(stderr.contains("`unit[0].friction`"), "{stderr}");
+}

@@ -81,7 +81,8 @@ impl Problem {
         CscMatrix::new(m, columns, colptr, rowval, nzval)
     }
 
-    /// The box rows of `|x_mn_j + N_j z| <= limit_j + t` (t in the last column when `with_t`).
+    /// The box rows of `|x_mn_j + N_j z| <= limit_j (+ t)`, one nonnegative cone; t is the
+    /// last variable when `t_column`, else that column is 0.
     fn limit_rows(&mut self, x_mn: &[f64], null: &DMatrix<f64>, limits: &[f64], t_column: bool) {
         let k = null.ncols();
         for (j, &limit) in limits.iter().enumerate() {
@@ -104,6 +105,7 @@ impl Problem {
         }
     }
 
+    /// The rows the cones so far cover.
     fn cones_rows(&self) -> usize {
         self.cones
             .iter()
