@@ -839,25 +839,50 @@ fn the_command_reports_infeasible_samples_and_exits_0() {
     let dir = scratch("traction_cli");
     let text = std::fs::read_to_string(root().join("vehicles/paper.toml")).unwrap();
     let file = dir.join("weak.toml");
-    std::fs::write(&file, text.replace("drive_torque_limit = 2.0", "drive_torque_limit = 0.1")).unwrap();
+    std::fs::write(
+        &file,
+        text.replace("drive_torque_limit = 2.0", "drive_torque_limit = 0.1"),
+    )
+    .unwrap();
     let out = dir.join("out");
     let turn = root().join("manoeuvres/accelerating_turn.toml");
     let run = |vehicle: &Path, distribution: &str| {
         std::process::Command::new(env!("CARGO_BIN_EXE_wmr"))
-            .args(["simulate", vehicle.to_str().unwrap(), "--backend", "reference"])
-            .args(["--manoeuvre", turn.to_str().unwrap(), "--distribution", distribution])
-            .args(["--out", out.to_str().unwrap(), "--no-animation", "--no-report"])
+            .args([
+                "simulate",
+                vehicle.to_str().unwrap(),
+                "--backend",
+                "reference",
+            ])
+            .args([
+                "--manoeuvre",
+                turn.to_str().unwrap(),
+                "--distribution",
+                distribution,
+            ])
+            .args([
+                "--out",
+                out.to_str().unwrap(),
+                "--no-animation",
+                "--no-report",
+            ])
             .output()
             .unwrap()
     };
     let o = run(&file, "traction");
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
-    assert!(stderr.contains("no split meets the motor limits"), "{stderr}");
+    assert!(
+        stderr.contains("no split meets the motor limits"),
+        "{stderr}"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["traction"]["distribution"], "traction");
-    assert!(!summary["traction"]["infeasible"].as_array().unwrap().is_empty());
+    assert!(!summary["traction"]["infeasible"]
+        .as_array()
+        .unwrap()
+        .is_empty());
     assert!(summary["traction"]["minimum_norm"]["peak_utilisation"]["unit_1"]["value"].is_number());
     for f in ["traction.png", "traction.svg"] {
         assert!(out.join(f).is_file(), "{f}");
