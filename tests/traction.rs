@@ -14,7 +14,7 @@ use wmr::sim::contact::{contacts, peak_utilisation, ContactModel, ContactSetupEr
 use wmr::sim::coordinates::Coordinates;
 use wmr::sim::distribute::{b_matrix, minimum_norm, null_space_of, Distribution};
 use wmr::sim::loads::Finding;
-use wmr::sim::traction::{q_matrix, Traction};
+use wmr::sim::traction::Traction;
 use wmr::sim::{output, simulate, Manoeuvre, Options, SetupError, Simulation};
 use wmr_derive::Vehicle;
 
@@ -624,8 +624,8 @@ fn traction_split_is_optimal_against_a_fine_search_for_the_tricycle() {
         {
             continue;
         }
-        let q = q_matrix(&v.units, &psi);
-        let split = traction.split(&units, &q, x_mn.as_slice());
+        let q = &s.q;
+        let split = traction.split(&units, q, x_mn.as_slice());
         if split.x.iter().zip(&limits).any(|(x, l)| x.abs() > l - 1e-6) {
             continue; // a motor at its limit: the stationarity test below does not apply
         }
@@ -887,6 +887,16 @@ fn the_command_reports_infeasible_samples_and_exits_0() {
     for f in ["traction.png", "traction.svg"] {
         assert!(out.join(f).is_file(), "{f}");
     }
+    // The weighted split (docs/model.md §6, weights = limit^2): the drive motors at 0.1 N m
+    // get 1/100 the share of the steering motors' 1 N m, so they exceed their limits.
+    let o = run(&file, "weighted");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("weighted split: tau_drive_"), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["traction"]["distribution"], "weighted");
+    assert!(summary["traction"].get("minimum_norm").is_none());
     // A vehicle file without friction coefficients: the key is named, nothing is written.
     let bare = dir.join("bare.toml");
     std::fs::write(&bare, text.replace("friction = 0.6\n", "")).unwrap();

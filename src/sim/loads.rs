@@ -5,12 +5,13 @@
 use std::time::Instant;
 
 use wmr_derive::Vehicle;
+use wmr_model::{Model, PlatformTerms};
 
 use super::contact::{contacts, Contact, ContactModel, ContactSetupError};
 use super::distribute::Distribution;
 use super::manoeuvre::Manoeuvre;
 use super::run::Sample;
-use super::traction::{q_matrix, Outcome, Traction};
+use super::traction::{Outcome, Traction, TractionSplit};
 
 /// What a sample showed (docs/model.md §12).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,8 +105,10 @@ fn exceedances<'a>(x: &'a [f64], limits: &'a [Option<f64>]) -> impl Iterator<Ite
 }
 
 /// Contacts along the samples; for [`Distribution::Traction`] the samples' splits (the
-/// minimum-norm ones on entry) are replaced by the traction split.
+/// minimum-norm ones on entry) are replaced by the traction split, with Q (docs/model.md
+/// §10) from the model that ran the simulation.
 pub fn analyse(
+    dynamics: &dyn Model,
     model: &ContactModel,
     vehicle: &Vehicle,
     manoeuvre: &Manoeuvre,
@@ -117,6 +120,7 @@ pub fn analyse(
     let limits = vehicle.torque_limits();
     let traction = *distribution == Distribution::Traction;
     let mut solver = Traction::new(&limits);
+    let mut terms = PlatformTerms::new(n);
     let mut run = ContactRun {
         contacts: Vec::with_capacity(samples.len()),
         minimum_norm: traction.then(MinimumNormRun::default),
@@ -159,8 +163,14 @@ pub fn analyse(
         if let Some(mn) = &mut run.minimum_norm {
             mn.splits.push(s.split.clone());
             mn.contacts.push(contacts(&units, &s.split));
-            let q = q_matrix(&vehicle.units, psi);
-            let split = solver.split(&units, &q, &s.split);
+            let split = match dynamics.platform_dynamics(psi, &manoeuvre.twist(t), &mut terms) {
+                Ok(()) => solver.split(&units, &terms.q, &s.split),
+                Err(_) => TractionSplit {
+                    x: s.split.clone(),
+                    outcome: Outcome::NotSolved,
+                    gap: 0.0,
+                },
+            };
             run.max_gap = run.max_gap.max(split.gap.abs());
             match split.outcome {
                 Outcome::Infeasible { motor, excess } => {

@@ -603,8 +603,16 @@ pub fn simulate(
         }
     };
     let (mut samples, sample_stop) = path_samples(&setup, &states);
-    let contact = contact_model
-        .map(|m| super::loads::analyse(&m, vehicle, manoeuvre, &opts.distribution, &mut samples));
+    let contact = contact_model.map(|m| {
+        super::loads::analyse(
+            model,
+            &m,
+            vehicle,
+            manoeuvre,
+            &opts.distribution,
+            &mut samples,
+        )
+    });
     let ik_seconds = start.elapsed().as_secs_f64();
     let closed_loop = Drive::ComputedTorque {
         kp: opts.kp,

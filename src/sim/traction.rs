@@ -44,24 +44,6 @@ pub struct TractionSplit {
     pub gap: f64,
 }
 
-/// The joint-rate map Q (docs/model.md §10), 2n x 3, canonical order, from the steering angles.
-pub fn q_matrix(units: &[wmr_derive::vehicle::WheelUnit], psi: &[f64]) -> DMatrix<f64> {
-    let mut q = DMatrix::zeros(2 * units.len(), 3);
-    for (i, (u, &psi)) in units.iter().zip(psi).enumerate() {
-        let (s, c) = psi.sin_cos();
-        let [ax, ay] = u.axis;
-        // r theta_dot = u . (v + w k x a), d psi_dot = e . (v + w k x a) - d w.
-        let row_u = [ax * s - ay * c, c, s];
-        let row_e = [ax * c + ay * s, -s, c];
-        for k in 0..3 {
-            q[(2 * i, k)] = row_u[k] / u.radius;
-            q[(2 * i + 1, k)] = row_e[k] / u.trail;
-        }
-        q[(2 * i + 1, 0)] -= 1.0;
-    }
-    q
-}
-
 /// A dense problem `A y + s = b`, s in the cones, kept with every entry stored so that
 /// the next sample can overwrite its data in the same solver.
 struct Problem {
@@ -279,8 +261,8 @@ impl Traction {
     }
 
     /// The traction split of one sample (docs/model.md §12): `units` from
-    /// [`ContactModel::units`](super::contact::ContactModel::units), `q` the joint-rate map
-    /// (B = Q^T), `x_mn` the minimum-norm split.
+    /// [`ContactModel::units`](super::contact::ContactModel::units), `q` the joint-rate map Q
+    /// of docs/model.md §10 (B = Q^T) from the model, `x_mn` the minimum-norm split.
     pub fn split(
         &mut self,
         units: &[UnitContact],
