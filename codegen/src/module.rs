@@ -457,6 +457,11 @@ fn joint_methods() -> TokenStream {
                 Ok(())
             }
 
+            fn tp(&self, psi: &[f64], _scratch: &mut ::wmr_model::DynamicsTerms) -> Result<::wmr_model::nalgebra::Matrix3<f64>, ModelError> {
+                let psi = angles(&self.layout, psi, &[0.0; 3])?;
+                Ok(tp(&psi)?)
+            }
+
             fn path_terms(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::PathTerms) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, rates)?;
                 if !out.fits(UNITS) {

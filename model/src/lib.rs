@@ -33,6 +33,7 @@ pub use joint::{Joint, JointKind};
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
 pub use solve::ldlt_solve3;
+pub use trig::sin_cos;
 
 #[cfg(feature = "std")]
 /// A kinematic and dynamic model of one vehicle (eq. 10-32), evaluated at a state.
@@ -62,6 +63,17 @@ pub trait Model {
         rates: &[f64; 3],
         out: &mut DynamicsTerms,
     ) -> Result<(), ModelError>;
+
+    /// Tp (13) alone, as [`dynamics`](Self::dynamics) gives it: models without a cheaper path
+    /// evaluate `dynamics` at zero rates into `scratch`, generated models ignore it.
+    fn tp(
+        &self,
+        psi: &[f64],
+        scratch: &mut DynamicsTerms,
+    ) -> Result<nalgebra::Matrix3<f64>, ModelError> {
+        self.dynamics(psi, &[0.0; 3], scratch)?;
+        Ok(scratch.tp)
+    }
 
     /// What inverse dynamics (16, 32) needs at a path point: G, Tp, Tp_dot, I, C theta_dot_a.
     fn path_terms(

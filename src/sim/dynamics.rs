@@ -22,14 +22,42 @@ pub struct PathPoint {
     pub tau: [f64; 3],
 }
 
-/// The damping coefficients of every joint (canonical order, docs/model.md §5), one per joint.
-fn per_joint(layout: &Layout, damping: &[f64]) -> Vec<f64> {
-    assert_eq!(
-        damping.len(),
-        layout.joints(),
-        "one damping coefficient per joint"
-    );
-    damping.to_vec()
+/// The viscous damping of every joint (canonical order, docs/model.md §5), and whether any
+/// is non-zero: an undamped vehicle skips the dissipation terms, which are then exactly zero.
+struct Damping {
+    per_joint: Vec<f64>,
+    any: bool,
+}
+
+impl Damping {
+    /// One coefficient per joint.
+    fn new(layout: &Layout, damping: &[f64]) -> Self {
+        assert_eq!(
+            damping.len(),
+            layout.joints(),
+            "one damping coefficient per joint"
+        );
+        Damping {
+            per_joint: damping.to_vec(),
+            any: damping.iter().any(|&d| d != 0.0),
+        }
+    }
+
+    /// delta = -E^T D E theta_dot_a (32, 33) from G and the joint rates E theta_dot_a.
+    fn joints(&self, layout: &Layout, g: &DMatrix<f64>, joint_rates: &[f64]) -> Vector3<f64> {
+        if !self.any {
+            return Vector3::zeros();
+        }
+        layout.dissipation(g, &self.per_joint, joint_rates)
+    }
+
+    /// delta_P = -Q^T D Q t_a (docs/model.md §10) from Q and the joint rates Q t_a.
+    fn platform(&self, q: &DMatrix<f64>, joint_rates: &[f64]) -> Vector3<f64> {
+        if !self.any {
+            return Vector3::zeros();
+        }
+        platform_dissipation(q, &self.per_joint, joint_rates)
+    }
 }
 
 /// -Q^T D Q t_a (docs/model.md §10): the dissipation in platform coordinates, with
@@ -57,7 +85,7 @@ pub(super) fn platform_joint_rates(q: &DMatrix<f64>, twist: &[f64; 3], out: &mut
 pub struct InverseDynamics<'a> {
     model: &'a dyn Model,
     coordinates: Coordinates,
-    damping: Vec<f64>,
+    damping: Damping,
     terms: DynamicsTerms,
     path: PathTerms,
     platform: PlatformTerms,
@@ -76,7 +104,7 @@ impl<'a> InverseDynamics<'a> {
         InverseDynamics {
             model,
             coordinates,
-            damping: per_joint(layout, damping),
+            damping: Damping::new(layout, damping),
             terms: DynamicsTerms::new(layout.units()),
             path: PathTerms::new(layout.units()),
             platform: PlatformTerms::new(layout.units()),
@@ -106,16 +134,15 @@ impl<'a> InverseDynamics<'a> {
         twist_dot: &[f64; 3],
         psi: &[f64],
     ) -> Result<PathPoint, SimError> {
-        self.model.dynamics(psi, &[0.0; 3], &mut self.terms)?;
-        let r = solve_tp(&self.terms.tp, &Vector3::from(*twist))?;
+        let tp = self.model.tp(psi, &mut self.terms)?;
+        let r = solve_tp(&tp, &Vector3::from(*twist))?;
         let rates = [r[0], r[1], r[2]];
         self.model.path_terms(psi, &rates, &mut self.path)?;
         let p = &self.path;
         let a = solve_tp(&p.tp, &(Vector3::from(*twist_dot) - p.tp_dot * r))?;
         let layout = self.model.layout();
         layout.joint_rates(&p.g, &rates, &mut self.joint_rates);
-        let delta = layout.dissipation(&p.g, &self.damping, &self.joint_rates);
-        let tau = p.inertia * a - p.c_rates - delta;
+        let tau = p.inertia * a - p.c_rates - self.damping.joints(layout, &p.g, &self.joint_rates);
         Ok(PathPoint {
             rates,
             accelerations: [a[0], a[1], a[2]],
@@ -133,7 +160,7 @@ impl<'a> InverseDynamics<'a> {
             .platform_dynamics(psi, twist, &mut self.platform)?;
         let p = &self.platform;
         platform_joint_rates(&p.q, twist, &mut self.joint_rates);
-        let delta = platform_dissipation(&p.q, &self.damping, &self.joint_rates);
+        let delta = self.damping.platform(&p.q, &self.joint_rates);
         let tau = p.inertia * Vector3::from(*twist_dot) - p.c_rates - delta;
         Ok(PathPoint {
             rates: *twist,
@@ -177,7 +204,7 @@ impl<'a> InverseDynamics<'a> {
 pub struct ForwardStep<'a> {
     model: &'a dyn Model,
     coordinates: Coordinates,
-    damping: Vec<f64>,
+    damping: Damping,
     terms: DynamicsTerms,
     platform: PlatformTerms,
     joint_rates: Vec<f64>,
@@ -195,7 +222,7 @@ impl<'a> ForwardStep<'a> {
         ForwardStep {
             model,
             coordinates,
-            damping: per_joint(layout, damping),
+            damping: Damping::new(layout, damping),
             terms: DynamicsTerms::new(layout.units()),
             platform: PlatformTerms::new(layout.units()),
             joint_rates: vec![0.0; layout.joints()],
@@ -225,11 +252,9 @@ impl<'a> ForwardStep<'a> {
     pub fn accelerations(&self, tau: &Vector3<f64>) -> Result<Vector3<f64>, SimError> {
         match self.coordinates {
             Coordinates::Joints => {
-                let delta = self.model.layout().dissipation(
-                    &self.terms.g,
-                    &self.damping,
-                    &self.joint_rates,
-                );
+                let delta =
+                    self.damping
+                        .joints(self.model.layout(), &self.terms.g, &self.joint_rates);
                 let chol = self
                     .terms
                     .inertia
@@ -239,7 +264,7 @@ impl<'a> ForwardStep<'a> {
             }
             Coordinates::Platform => {
                 let p = &self.platform;
-                let delta = platform_dissipation(&p.q, &self.damping, &self.joint_rates);
+                let delta = self.damping.platform(&p.q, &self.joint_rates);
                 ldlt_solve3(&p.inertia, &(p.c_rates + tau + delta))
                     .ok_or(SimError::NotPositiveDefinite { what: "I_P (28)" })
             }

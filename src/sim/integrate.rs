@@ -279,6 +279,18 @@ pub fn dopri5<S: System + ?Sized>(
         }
         {
             let [k1, k2, k3, k4, k5, k6, k7] = &mut k;
+            // Slices of length n: the loops below then index without bounds checks.
+            let (k1, k2, k3, k4, k5, k6, k7) = (
+                &mut k1[..n],
+                &mut k2[..n],
+                &mut k3[..n],
+                &mut k4[..n],
+                &mut k5[..n],
+                &mut k6[..n],
+                &mut k7[..n],
+            );
+            let (y, y_stage, y_new, err) =
+                (&y[..n], &mut y_stage[..n], &mut y_new[..n], &mut err[..n]);
             for i in 0..n {
                 y_stage[i] = y[i] + h * A21 * k1[i];
             }
@@ -327,7 +339,17 @@ pub fn dopri5<S: System + ?Sized>(
             // Dense output coefficients on [t, t_new].
             {
                 let [k1, _, k3, k4, k5, k6, k7] = &k;
+                let (k1, k3, k4, k5, k6, k7) =
+                    (&k1[..n], &k3[..n], &k4[..n], &k5[..n], &k6[..n], &k7[..n]);
                 let [r1, r2, r3, r4, r5] = &mut rc;
+                let (r1, r2, r3, r4, r5) = (
+                    &mut r1[..n],
+                    &mut r2[..n],
+                    &mut r3[..n],
+                    &mut r4[..n],
+                    &mut r5[..n],
+                );
+                let (y, y_new) = (&y[..n], &y_new[..n]);
                 for i in 0..n {
                     let dy = y_new[i] - y[i];
                     let bspl = h * k1[i] - dy;
