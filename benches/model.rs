@@ -247,16 +247,15 @@ macro_rules! vehicle_benches {
         });
         group.finish();
 
-        // The generated code's inlined sin_cos against the library's, one call per unit.
+        // The generated code's lane-wise sin_cos of all n angles against the library's,
+        // one call per unit.
         let mut group = $c.benchmark_group(format!("{name}/sin_cos"));
         group.bench_function("generated", |b| {
             let mut cycle = Cycle::new(&states);
             b.iter(|| {
                 let s = cycle.next();
-                let psi = black_box(&s.psi);
-                let sc: [(f64, f64); $n] =
-                    std::array::from_fn(|k| wmr_model::__private::sin_cos(psi[k]));
-                sc
+                let psi: [f64; $n] = *black_box(&s.psi);
+                wmr_model::__private::sin_cos_array(psi)
             })
         });
         group.bench_function("std", |b| {

@@ -54,13 +54,19 @@ impl<'a> Emitter<'a> {
         }
         angles.sort_unstable();
         angles.dedup();
-        for s in angles {
-            let k = s + 1;
-            let (sn, cs) = (format_ident!("s{}", k), format_ident!("c{}", k));
-            let idx = Literal::usize_unsuffixed(s);
-            out.extend(quote! { let (#sn, #cs) = sin_cos(psi[#idx]); });
-            self.ops.sin_cos += 1;
-        }
+        self.ops.sin_cos += angles.len();
+        let sines = angles.iter().map(|s| format_ident!("s{}", s + 1));
+        let cosines = angles.iter().map(|s| format_ident!("c{}", s + 1));
+        let idx = angles.iter().map(|&s| Literal::usize_unsuffixed(s));
+        // Several angles go through one lane-wise call, which evaluates them together.
+        out.extend(match angles.len() {
+            0 => quote! {},
+            1 => quote! { let (#(#sines)*, #(#cosines)*) = sin_cos(#(psi[#idx])*); },
+            _ => quote! {
+                let ([#(#sines),*], [#(#cosines),*]) =
+                    ::wmr_model::__private::sin_cos_array([#(psi[#idx]),*]);
+            },
+        });
         let lets: Vec<Id> = self.plan.lets.iter().copied().collect();
         for id in lets {
             if let Some(gd) = self.plan.guards.iter().find(|gd| gd.recip == id).copied() {
@@ -437,6 +443,21 @@ mod tests {
             "let (s1 , c1) = sin_cos (psi [0]) ; out (2.0 - 3.0 * s1 * c1) ;"
         );
         assert_eq!(counted, ops(1, 2, 0, 1));
+    }
+
+    #[test]
+    fn several_angles_share_one_lane_wise_call() {
+        let (mut g, psi, _) = graph();
+        let other = g.symbol("psi_2");
+        let (s, c) = (g.sin(psi), g.cos(other));
+        let root = g.mul(s, c);
+        let (code, counted) = emit(&g, &[root], &[]);
+        assert_eq!(
+            code,
+            "let ([s1 , s3] , [c1 , c3]) = :: wmr_model :: __private :: sin_cos_array ([psi [0] , psi [2]]) ; \
+             out (s1 * c3) ;"
+        );
+        assert_eq!(counted, ops(0, 1, 0, 2));
     }
 
     #[test]

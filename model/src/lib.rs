@@ -108,7 +108,7 @@ pub mod __private {
     #[cfg(feature = "std")]
     use crate::{Layout, ModelError};
 
-    pub use crate::trig::sin_cos;
+    pub use crate::trig::{sin_cos, sin_cos_array};
 
     /// The square root of a non-negative finite number, without `std` (the error path of
     /// the generated pivot check reports its scale): the exponent halved, then Newton steps.

@@ -1,12 +1,15 @@
-//! sin and cos of one angle in one inlined call, for the generated code.
+//! sin and cos of one angle, or of an array of angles, inlined, for the generated code.
 //!
 //! The standard library's `sin_cos` is an out-of-line libm call; the generated
-//! functions evaluate several angles, and inlining lets them overlap. The
-//! argument is reduced by the nearest multiple of pi/2 (Cody and Waite, with
-//! pi/2 split in three parts, exact for |x| < 2^20 pi/2), then minimax
-//! polynomials of degree 13 (sine) and 14 (cosine) on [-pi/4, pi/4] give the
-//! result within about one unit in the last place. Arguments of magnitude
-//! 1e5 or more, and NaN, go to the standard library.
+//! functions evaluate several angles, and inlining lets them overlap: the lanes of
+//! [`sin_cos_array`] are computed together in vector registers. The argument is
+//! reduced by the nearest multiple of pi/2 (Cody and Waite, with pi/2 split in three
+//! parts, exact for |x| < 2^20 pi/2) into a head and a tail, then minimax
+//! polynomials of degree 13 (sine) and 14 (cosine) on [-pi/4, pi/4] with a first-order
+//! correction for the tail give the result within one unit in the last place of the
+//! correctly rounded value (tested against double-double arithmetic; next to a zero
+//! of sin or cos the error is about 1e-27 absolute). Arguments of magnitude 1e5 or
+//! more, and NaN, go to the standard library.
 
 // The constants are written with the digits they are published with; each
 // rounds to the double it stands for.
@@ -54,65 +57,251 @@ fn large(x: f64) -> (f64, f64) {
     sin_cos((x - n * TAU_HI) - n * TAU_LO)
 }
 
-/// (sin x, cos x), within about one ulp of the correctly rounded values.
+/// (sin x, cos x), within about one ulp of the correctly rounded values: the one-lane
+/// [`sin_cos_array`].
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    // NaN fails the comparison and goes to the library too.
-    let reducible = x.abs() < 1e5;
+    let ([s], [c]) = sin_cos_array([x]);
+    (s, c)
+}
+
+/// (sin x_i, cos x_i) of every lane: the same reduction and polynomials on each lane with
+/// the quadrant applied by bit selection, not branches, so that the compiler evaluates
+/// the lanes together in vector registers. Lanes of magnitude 1e5 or more, and NaN, take
+/// one cold path for the whole array.
+#[inline(always)]
+pub fn sin_cos_array<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+    // NaN fails the comparison and goes to the cold path too.
+    let reducible = x.iter().fold(true, |all, v| all & (v.abs() < 1e5));
     if !reducible {
-        return large(x);
+        return lanes_with_large(x);
     }
-    let k = (x * core::f64::consts::FRAC_2_PI + ROUNDER) - ROUNDER;
-    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
-    let z = r * r;
-    let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    let c =
-        w + (((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))));
-    match (k as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
+    let mut sin = [0.0; N];
+    let mut cos = [0.0; N];
+    for i in 0..N {
+        let x = x[i];
+        // t = 1.5 * 2^52 + k: its low mantissa bits are k mod 4 (2^51 + k in binary).
+        let t = x * core::f64::consts::FRAC_2_PI + ROUNDER;
+        let quadrant = t.to_bits();
+        let k = t - ROUNDER;
+        // r = y0 + y1 = x - k pi/2: k * PIO2_1 and k * PIO2_2 are exact, the rounding of
+        // the second subtraction is kept, and the third part joins it in the tail y1.
+        let a = x - k * PIO2_1;
+        let w = k * PIO2_2;
+        let b = a - w;
+        let tail = ((a - b) - w) - k * PIO2_3;
+        let y0 = b + tail;
+        let y1 = (b - y0) + tail;
+        // sin and cos of y0 + y1 to first order in y1 (Sun's fdlibm kernels).
+        let z = y0 * y0;
+        let v = z * y0;
+        let sr = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+        let s = y0 - ((z * (0.5 * y1 - v * sr) - y1) - v * S1);
+        let cr = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+        let hz = 0.5 * z;
+        let w = 1.0 - hz;
+        let c = w + (((1.0 - w) - hz) + (z * cr - y0 * y1));
+        // Odd quadrants swap sine and cosine; the sine is negated in quadrants 2 and 3,
+        // the cosine in 1 and 2.
+        let swap = 0u64.wrapping_sub(quadrant & 1);
+        let (sb, cb) = (s.to_bits(), c.to_bits());
+        let sin_bits = (cb & swap) | (sb & !swap);
+        let cos_bits = (sb & swap) | (cb & !swap);
+        sin[i] = f64::from_bits(sin_bits ^ ((quadrant & 2) << 62));
+        cos[i] = f64::from_bits(cos_bits ^ ((quadrant.wrapping_add(1) & 2) << 62));
     }
+    (sin, cos)
+}
+
+/// [`sin_cos_array`] lane by lane when some lane is 1e5 or more in magnitude, or NaN.
+#[cold]
+#[inline(never)]
+fn lanes_with_large<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+    let mut sin = [0.0; N];
+    let mut cos = [0.0; N];
+    for i in 0..N {
+        (sin[i], cos[i]) = if x[i].abs() < 1e5 {
+            sin_cos(x[i])
+        } else {
+            large(x[i])
+        };
+    }
+    (sin, cos)
 }
 
 #[cfg(test)]
 mod tests {
-    use super::sin_cos;
+    use super::{sin_cos, sin_cos_array};
 
-    /// Error in units of the last place of the library's value (at least the ulp of 1e-300).
-    fn ulps(a: f64, b: f64) -> f64 {
-        let ulp = (b.abs().max(1e-300) * f64::EPSILON).max(f64::MIN_POSITIVE);
-        (a - b).abs() / ulp
+    /// A double-double number hi + lo, |lo| <= ulp(hi) / 2: about 106 bits.
+    #[derive(Clone, Copy)]
+    pub(super) struct Dd(pub f64, pub f64);
+
+    /// a + b exactly, as a rounded sum and its error (Knuth).
+    fn two_sum(a: f64, b: f64) -> Dd {
+        let s = a + b;
+        let bb = s - a;
+        Dd(s, (a - (s - bb)) + (b - bb))
+    }
+
+    /// a * b exactly, as a rounded product and its error (Dekker's splitting).
+    fn two_prod(a: f64, b: f64) -> Dd {
+        let split = |v: f64| {
+            let c = 134_217_729.0 * v;
+            let hi = c - (c - v);
+            (hi, v - hi)
+        };
+        let p = a * b;
+        let ((ah, al), (bh, bl)) = (split(a), split(b));
+        Dd(p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+    }
+
+    fn norm(hi: f64, lo: f64) -> Dd {
+        let s = hi + lo;
+        Dd(s, lo - (s - hi))
+    }
+
+    fn add(a: Dd, b: Dd) -> Dd {
+        let Dd(s, e) = two_sum(a.0, b.0);
+        let Dd(t, f) = two_sum(a.1, b.1);
+        let Dd(s, e) = norm(s, e + t);
+        norm(s, e + f)
+    }
+
+    fn mul(a: Dd, b: Dd) -> Dd {
+        let Dd(p, e) = two_prod(a.0, b.0);
+        norm(p, e + (a.0 * b.1 + a.1 * b.0))
+    }
+
+    fn div_f64(a: Dd, b: f64) -> Dd {
+        let q1 = a.0 / b;
+        let r = add(a, neg(two_prod(q1, b)));
+        norm(q1, r.0 / b)
+    }
+
+    fn neg(a: Dd) -> Dd {
+        Dd(-a.0, -a.1)
+    }
+
+    /// pi / 2 as four doubles (the halves of pi's four-double expansion, checked
+    /// against pi to 80 digits by Machin's formula: the remainder is 3e-66).
+    const PIO2: [f64; 4] = [
+        1.570_796_326_794_896_558e0,
+        6.123_233_995_736_766_036e-17,
+        -1.497_384_904_859_169_833e-33,
+        5.562_271_104_316_826_41e-50,
+    ];
+
+    /// (sin x, cos x) in double-double: x less k pi/2 by exact products, then Taylor
+    /// series of 20 terms on |r| <= pi/4 (the last term is below 1e-50).
+    pub(super) fn reference(x: f64) -> (Dd, Dd) {
+        let k = (x / PIO2[0]).round();
+        // x - k * PIO2[0] is exact (Sterbenz), the rest is accumulated in double-double.
+        let p0 = two_prod(k, PIO2[0]);
+        let mut r = two_sum(x, -p0.0);
+        r = add(r, Dd(-p0.1, 0.0));
+        for part in &PIO2[1..] {
+            r = add(r, neg(two_prod(k, *part)));
+        }
+        let r2 = mul(r, r);
+        let (mut sin, mut cos) = (Dd(0.0, 0.0), Dd(0.0, 0.0));
+        let (mut s_term, mut c_term) = (r, Dd(1.0, 0.0));
+        for j in 0..20 {
+            sin = add(sin, s_term);
+            cos = add(cos, c_term);
+            let n = 2.0 * j as f64;
+            s_term = neg(div_f64(mul(s_term, r2), (n + 2.0) * (n + 3.0)));
+            c_term = neg(div_f64(mul(c_term, r2), (n + 1.0) * (n + 2.0)));
+        }
+        match (k as i64).rem_euclid(4) {
+            0 => (sin, cos),
+            1 => (cos, neg(sin)),
+            2 => (neg(sin), neg(cos)),
+            _ => (neg(cos), sin),
+        }
+    }
+
+    /// |a - exact| in units of the last place of the correctly rounded value exact.0.
+    pub(super) fn ulps(a: f64, exact: Dd) -> f64 {
+        let ulp = f64::from_bits(exact.0.abs().to_bits() + 1) - exact.0.abs();
+        ((a - exact.0) - exact.1).abs() / ulp
     }
 
     #[test]
-    fn agrees_with_the_library_to_about_one_ulp() {
+    fn within_one_ulp_of_the_correctly_rounded_values() {
         let mut worst: f64 = 0.0;
         let mut x = -12_000.0f64;
-        // A dense sweep, plus the quadrant boundaries, where reduction matters most.
+        // A dense sweep over three scales (step 0.0123..., 0.0000123..., 1.23e-9...).
         while x < 12_000.0 {
             for v in [x, x * 1e-3, x * 1e-7] {
                 let (s, c) = sin_cos(v);
-                let (s0, c0) = v.sin_cos();
-                // Near zeros of sin or cos the relative error is measured against 1.
-                worst = worst.max(ulps(s, s0).min((s - s0).abs() / f64::EPSILON));
-                worst = worst.max(ulps(c, c0).min((c - c0).abs() / f64::EPSILON));
+                let (rs, rc) = reference(v);
+                worst = worst.max(ulps(s, rs)).max(ulps(c, rc));
             }
             x += 0.012_345_678_9;
         }
-        for k in -1000..1000 {
-            let v = k as f64 * core::f64::consts::FRAC_PI_2;
-            let (s, c) = sin_cos(v);
-            let (s0, c0) = v.sin_cos();
-            worst = worst
-                .max((s - s0).abs() / f64::EPSILON)
-                .max((c - c0).abs() / f64::EPSILON);
+        println!("worst error {worst:.3} ulp");
+        // Within one ulp of the correctly rounded value: the rounding of the result
+        // itself (half an ulp) plus the polynomials' and the reduction's error.
+        assert!(worst <= 1.0, "{worst} ulp");
+    }
+
+    #[test]
+    fn near_multiples_of_pi_over_2_the_error_is_absolute() {
+        // Next to a zero of sin or cos the result is tiny and the reduction's absolute
+        // error (the three-part pi/2, about k * 1e-36) is what is left: within one ulp
+        // of 1 in absolute terms there, within one ulp relative on the other output.
+        let mut worst_abs: f64 = 0.0;
+        let mut worst_rel: f64 = 0.0;
+        for k in -8000..8000 {
+            for v in [
+                k as f64 * core::f64::consts::FRAC_PI_2,
+                (k as f64 + 0.5) * core::f64::consts::FRAC_PI_2,
+            ] {
+                let (s, c) = sin_cos(v);
+                let (rs, rc) = reference(v);
+                for (y, r) in [(s, rs), (c, rc)] {
+                    if r.0.abs() < 0.5 {
+                        worst_abs = worst_abs.max(((y - r.0) - r.1).abs() / f64::EPSILON);
+                    } else {
+                        worst_rel = worst_rel.max(ulps(y, r));
+                    }
+                }
+            }
         }
-        println!("worst error {worst:.2} ulp");
-        assert!(worst <= 2.0, "{worst} ulp");
+        println!("worst {worst_abs:.3e} eps absolute near zeros, {worst_rel:.3} ulp elsewhere");
+        assert!(
+            worst_abs <= 1.0 && worst_rel <= 1.0,
+            "{worst_abs}, {worst_rel}"
+        );
+    }
+
+    #[test]
+    fn lanes_are_bit_for_bit_the_scalar_results() {
+        let mut x = -40.0f64;
+        let mut lanes = [0.0; 4];
+        let mut i = 0;
+        while x < 40.0 {
+            lanes[i % 4] = x;
+            i += 1;
+            if i % 4 == 0 {
+                let (s, c) = sin_cos_array(lanes);
+                for (l, v) in lanes.iter().enumerate() {
+                    let (s1, c1) = sin_cos(*v);
+                    assert_eq!(s[l].to_bits(), s1.to_bits(), "sin {v}");
+                    assert_eq!(c[l].to_bits(), c1.to_bits(), "cos {v}");
+                }
+            }
+            x += 0.001_234_567;
+        }
+        // A large or NaN lane leaves the others as they are.
+        let lanes = [0.3, 2e5, f64::NAN, -7.0];
+        let (s, c) = sin_cos_array(lanes);
+        for (l, v) in lanes.iter().enumerate() {
+            let (s1, c1) = sin_cos(*v);
+            assert!(s[l].to_bits() == s1.to_bits() || (s[l].is_nan() && s1.is_nan()));
+            assert!(c[l].to_bits() == c1.to_bits() || (c[l].is_nan() && c1.is_nan()));
+        }
     }
 
     #[test]
