@@ -3,13 +3,15 @@
 //! The root crate holds what sits on top of the generated models: the numeric
 //! reference path (`reference`), the choice of backend (`backend`), the
 //! simulator (`sim`), pictures of a run (`view`), the kinematics a
-//! controller calls every cycle and slip-robust odometry (`controller`), and
-//! the command-line program's subcommands (`cli`).
+//! controller calls every cycle and slip-robust odometry (`controller`), order-keeping
+//! parallel evaluation of many inputs (`parallel`), and the command-line program's
+//! subcommands (`cli`).
 
 #![warn(missing_docs)]
 
 pub mod backend;
 pub mod controller;
+pub mod parallel;
 pub mod reference;
 pub mod sim;
 pub mod view;

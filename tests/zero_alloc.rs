@@ -128,6 +128,7 @@ macro_rules! exercise {
                         dyn_model.evaluate(psi, rates, &mut eval).is_ok(),
                         dyn_model.dynamics(psi, rates, &mut terms).is_ok(),
                         dyn_model.path_terms(psi, rates, &mut path).is_ok(),
+                        dyn_model.tp(psi, &mut terms).is_ok(),
                         black_box(gen::platform::step(psi, rates, rates)).is_some(),
                         dyn_model
                             .platform_evaluate(psi, rates, &mut platform_eval)
@@ -210,5 +211,36 @@ fn the_controller_functions_allocate_nothing_per_call() {
         println!("{name}: controller calls on {STATES} states, {allocations} allocations");
         assert!(ok > STATES / 2);
         assert_eq!(allocations, 0, "{name}: {allocations} allocations");
+    }
+}
+
+#[test]
+fn the_simulators_right_hand_side_allocates_nothing() {
+    use wmr::sim::coordinates::Coordinates;
+    use wmr::sim::dynamics::{Drive, ForwardDynamics};
+    use wmr::sim::integrate::System;
+    use wmr::sim::Manoeuvre;
+    let vehicle = wmr::backend::vehicle("paper").unwrap();
+    let model = wmr_generated::paper::ClosedForm::new();
+    let manoeuvre = Manoeuvre::paper();
+    let psi0 = manoeuvre.initial_steering(&vehicle).unwrap();
+    let damping = wmr::sim::damping(&vehicle);
+    for coordinates in [Coordinates::Joints, Coordinates::Platform] {
+        let drive = Drive::ComputedTorque { kp: 25.0, kd: 10.0 };
+        let mut sys =
+            ForwardDynamics::in_coordinates(coordinates, &model, &damping, &manoeuvre, drive);
+        let y = sys.initial_state(manoeuvre.pose, &psi0).unwrap();
+        let mut dy = vec![0.0; sys.dim()];
+        let mut ok = 0usize;
+        // Every stage of the integrator is one call: 1,000 calls over the manoeuvre.
+        let allocations = count(|| {
+            for k in 0..1000 {
+                let t = k as f64 * 0.06;
+                ok += usize::from(sys.rhs(t, black_box(&y), &mut dy).is_ok());
+                black_box(&dy);
+            }
+        });
+        assert_eq!(ok, 1000, "{coordinates:?}: every call succeeds");
+        assert_eq!(allocations, 0, "{coordinates:?}: {allocations} allocations");
     }
 }

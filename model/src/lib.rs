@@ -41,7 +41,8 @@ pub use trig::sin_cos;
 /// `psi` holds the n steering angles in unit order, `rates` the independent
 /// joint rates `theta_dot_a`. Implementations check lengths and finiteness and
 /// return [`ModelError`] rather than NaN for singular or ill-conditioned states.
-pub trait Model {
+/// A model is read-only while it evaluates, so one model serves several threads (`Sync`).
+pub trait Model: Sync {
     /// The vehicle's name (the vehicle file's stem).
     fn name(&self) -> &str;
 

@@ -15,6 +15,9 @@
 // rounds to the double it stands for.
 #![allow(clippy::excessive_precision)]
 
+use bytemuck::cast;
+use wide::{f64x2, u64x2};
+
 /// pi/2 in three parts: the first two have trailing zero bits, so k * part is exact.
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
 const PIO2_2: f64 = 6.077_100_506_303_965_976_6e-11;
@@ -65,10 +68,9 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (s, c)
 }
 
-/// (sin x_i, cos x_i) of every lane: the same reduction and polynomials on each lane with
-/// the quadrant applied by bit selection, not branches, so that the compiler evaluates
-/// the lanes together in vector registers. Lanes of magnitude 1e5 or more, and NaN, take
-/// one cold path for the whole array.
+/// (sin x_i, cos x_i) of every lane: pairs of lanes go through [`pair`] in two-lane
+/// vector registers, an odd last lane with a zero beside it. Lanes of magnitude 1e5 or
+/// more, and NaN, take one cold path for the whole array.
 #[inline(always)]
 pub fn sin_cos_array<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     // NaN fails the comparison and goes to the cold path too.
@@ -78,39 +80,54 @@ pub fn sin_cos_array<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     }
     let mut sin = [0.0; N];
     let mut cos = [0.0; N];
-    for i in 0..N {
-        let x = x[i];
-        // t = 1.5 * 2^52 + k: its low mantissa bits are k mod 4 (2^51 + k in binary).
-        let t = x * core::f64::consts::FRAC_2_PI + ROUNDER;
-        let quadrant = t.to_bits();
-        let k = t - ROUNDER;
-        // r = y0 + y1 = x - k pi/2: k * PIO2_1 and k * PIO2_2 are exact, the rounding of
-        // the second subtraction is kept, and the third part joins it in the tail y1.
-        let a = x - k * PIO2_1;
-        let w = k * PIO2_2;
-        let b = a - w;
-        let tail = ((a - b) - w) - k * PIO2_3;
-        let y0 = b + tail;
-        let y1 = (b - y0) + tail;
-        // sin and cos of y0 + y1 to first order in y1 (Sun's fdlibm kernels).
-        let z = y0 * y0;
-        let v = z * y0;
-        let sr = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
-        let s = y0 - ((z * (0.5 * y1 - v * sr) - y1) - v * S1);
-        let cr = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-        let hz = 0.5 * z;
-        let w = 1.0 - hz;
-        let c = w + (((1.0 - w) - hz) + (z * cr - y0 * y1));
-        // Odd quadrants swap sine and cosine; the sine is negated in quadrants 2 and 3,
-        // the cosine in 1 and 2.
-        let swap = 0u64.wrapping_sub(quadrant & 1);
-        let (sb, cb) = (s.to_bits(), c.to_bits());
-        let sin_bits = (cb & swap) | (sb & !swap);
-        let cos_bits = (sb & swap) | (cb & !swap);
-        sin[i] = f64::from_bits(sin_bits ^ ((quadrant & 2) << 62));
-        cos[i] = f64::from_bits(cos_bits ^ ((quadrant.wrapping_add(1) & 2) << 62));
+    let mut i = 0;
+    while i < N {
+        let both = i + 1 < N;
+        let (s, c) = pair(f64x2::new([x[i], if both { x[i + 1] } else { 0.0 }]));
+        let (s, c) = (s.to_array(), c.to_array());
+        (sin[i], cos[i]) = (s[0], c[0]);
+        if both {
+            (sin[i + 1], cos[i + 1]) = (s[1], c[1]);
+        }
+        i += 2;
     }
     (sin, cos)
+}
+
+/// (sin x, cos x) of two reducible lanes (|x| < 1e5): the reduction, the polynomials and
+/// the quadrant, by selection of bits rather than branches.
+#[inline(always)]
+fn pair(x: f64x2) -> (f64x2, f64x2) {
+    let c = f64x2::splat;
+    // t = 1.5 * 2^52 + k: its low mantissa bits are k mod 4 (2^51 + k in binary).
+    let t = x * c(core::f64::consts::FRAC_2_PI) + c(ROUNDER);
+    let k = t - c(ROUNDER);
+    // r = y0 + y1 = x - k pi/2: k * PIO2_1 and k * PIO2_2 are exact, the rounding of
+    // the second subtraction is kept, and the third part joins it in the tail y1.
+    let a = x - k * c(PIO2_1);
+    let w = k * c(PIO2_2);
+    let b = a - w;
+    let tail = ((a - b) - w) - k * c(PIO2_3);
+    let y0 = b + tail;
+    let y1 = (b - y0) + tail;
+    // sin and cos of y0 + y1 to first order in y1 (Sun's fdlibm kernels).
+    let z = y0 * y0;
+    let v = z * y0;
+    let sr = c(S2) + z * (c(S3) + z * (c(S4) + z * (c(S5) + z * c(S6))));
+    let s = y0 - ((z * (c(0.5) * y1 - v * sr) - y1) - v * c(S1));
+    let cr = z * (c(C1) + z * (c(C2) + z * (c(C3) + z * (c(C4) + z * (c(C5) + z * c(C6))))));
+    let hz = c(0.5) * z;
+    let w = c(1.0) - hz;
+    let co = w + (((c(1.0) - w) - hz) + (z * cr - y0 * y1));
+    // Odd quadrants swap sine and cosine; the sine is negated in quadrants 2 and 3,
+    // the cosine in 1 and 2.
+    let quadrant: u64x2 = cast(t);
+    let (sb, cb): (u64x2, u64x2) = (cast(s), cast(co));
+    let swap = u64x2::splat(0) - (quadrant & u64x2::splat(1));
+    let diff = (sb ^ cb) & swap;
+    let sin_sign = (quadrant & u64x2::splat(2)) << 62;
+    let cos_sign = ((quadrant + u64x2::splat(1)) & u64x2::splat(2)) << 62;
+    (cast(sb ^ diff ^ sin_sign), cast(cb ^ diff ^ cos_sign))
 }
 
 /// [`sin_cos_array`] lane by lane when some lane is 1e5 or more in magnitude, or NaN.

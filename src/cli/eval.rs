@@ -8,12 +8,15 @@
 //! docs/model.md §10. Every output line carries `"line"`, the 1-based input line; a
 //! blank line is answered with an error.
 
+use std::num::NonZeroUsize;
+
 use nalgebra::{DMatrix, Dim, Matrix, RawStorage};
 use serde::Serialize;
 use serde_json::Value;
 use wmr_model::{Evaluation, Model, ModelError, PlatformEvaluation};
 
 use wmr::backend::{load, Backend};
+use wmr::parallel::available_threads;
 use wmr::reference::kinematics::condition_number;
 use wmr::reference::COND_LIMIT;
 
@@ -45,6 +48,10 @@ pub struct Args {
     /// platform twist t_a (docs/model.md §10).
     #[arg(long, value_enum, default_value_t = Coordinates::Joints)]
     pub coordinates: Coordinates,
+    /// Threads that answer lines arriving together (default: every core); the output
+    /// is the same, in the same order, with any number.
+    #[arg(long)]
+    pub threads: Option<NonZeroUsize>,
 }
 
 /// The generalized speeds of `wmr eval` (docs/model.md §3, §10).
@@ -303,17 +310,19 @@ fn evaluate_line(
 /// Runs `wmr eval`: JSON lines in on standard input, one JSON object per line out.
 pub fn run(args: Args) -> Result<(), String> {
     let model = load(&args.vehicle, args.backend).map_err(|e| e.to_string())?;
-    let mut out = Evaluation::new(model.layout().units());
-    let mut platform = PlatformEvaluation::new(model.layout().units());
-    super::stream::json_lines(
-        |number, text| {
-            let json = match args.coordinates {
-                Coordinates::Joints => evaluate_line(model.as_ref(), number, text, &mut out)
-                    .map(|o| serde_json::to_string(&o)),
-                Coordinates::Platform => {
-                    evaluate_platform_line(model.as_ref(), number, text, &mut platform)
-                        .map(|o| serde_json::to_string(&o))
+    let model = model.as_ref();
+    let units = model.layout().units();
+    let coordinates = args.coordinates;
+    super::stream::json_lines_parallel(
+        args.threads.unwrap_or_else(available_threads),
+        || (Evaluation::new(units), PlatformEvaluation::new(units)),
+        |(out, platform), number, text| {
+            let json = match coordinates {
+                Coordinates::Joints => {
+                    evaluate_line(model, number, text, out).map(|o| serde_json::to_string(&o))
                 }
+                Coordinates::Platform => evaluate_platform_line(model, number, text, platform)
+                    .map(|o| serde_json::to_string(&o)),
             }?;
             json.map_err(|e| format!("cannot write JSON: {e}"))
         },

@@ -1,8 +1,13 @@
 //! The JSON-lines loop of `wmr eval` and `wmr odometry` (docs/model.md §9, §11): exactly one
-//! output line per input line, in order, each flushed at once; a line that is not UTF-8,
+//! output line per input line, in order, flushed as soon as answered; a line that is not UTF-8,
 //! blank, or refused by the command is answered with `{"line": k, "error": "..."}`.
+//! Lines that arrive together are answered together, on several threads where the
+//! answers are independent, and written in order.
 
 use std::io::{self, BufRead, Write};
+use std::num::NonZeroUsize;
+
+use wmr::parallel::map_in_order;
 
 use serde::Serialize;
 
@@ -22,6 +27,25 @@ fn error_line(number: usize, message: &str) -> String {
     .unwrap_or_else(|_| format!("{{\"line\": {number}, \"error\": \"cannot write the error\"}}"))
 }
 
+/// The most lines answered together: every complete line already read, up to this.
+const BATCH: usize = 4096;
+
+/// The answer to input line `number` (its bytes with the newline): `answer(number, text)`
+/// for a trimmed, non-blank UTF-8 line, else an error line worded by `message`.
+fn answer_line(
+    number: usize,
+    bytes: &[u8],
+    answer: impl FnOnce(usize, &str) -> Result<String, String>,
+    message: impl Fn(usize, &str) -> String,
+) -> String {
+    let result = match std::str::from_utf8(bytes) {
+        Err(e) => Err(format!("not UTF-8 text: {e}")),
+        Ok(t) if t.trim().is_empty() => Err("blank line".to_string()),
+        Ok(t) => answer(number, t.trim()),
+    };
+    result.unwrap_or_else(|e| error_line(number, &message(number, &e)))
+}
+
 /// Answers every line of standard input on standard output: `answer(number, text)` gives
 /// the JSON of a trimmed, non-blank line or why it has none; `message(number, text)` words
 /// an error (e.g. with the line number in front). A read or write error ends the stream
@@ -30,29 +54,72 @@ pub fn json_lines(
     mut answer: impl FnMut(usize, &str) -> Result<String, String>,
     message: impl Fn(usize, &str) -> String,
 ) -> Result<(), String> {
+    batches(|first, lines| {
+        lines
+            .iter()
+            .enumerate()
+            .map(|(k, bytes)| answer_line(first + k, bytes, &mut answer, &message))
+            .collect()
+    })
+}
+
+/// [`json_lines`] for answers that depend on their line alone, on up to `threads` threads:
+/// the lines already read are answered together (each thread with a state of its own from
+/// `init`, e.g. evaluation buffers) and written in input order, so the output is the
+/// serial one byte for byte. A line typed on its own is still answered at once.
+pub fn json_lines_parallel<S>(
+    threads: NonZeroUsize,
+    init: impl Fn() -> S + Sync,
+    answer: impl Fn(&mut S, usize, &str) -> Result<String, String> + Sync,
+    message: impl Fn(usize, &str) -> String + Sync,
+) -> Result<(), String> {
+    batches(|first, lines| {
+        let numbered: Vec<(usize, &[u8])> = lines
+            .iter()
+            .enumerate()
+            .map(|(k, b)| (first + k, b.as_slice()))
+            .collect();
+        map_in_order(&numbered, threads, &init, |state, &(number, bytes)| {
+            answer_line(number, bytes, |n, t| answer(state, n, t), &message)
+        })
+    })
+}
+
+/// The loop of both: reads one line (waiting for it), then every further complete line
+/// already buffered (up to [`BATCH`]); `answer(first_number, lines)` gives one output line
+/// per input line; writes them and flushes; until the end of the input.
+fn batches(mut answer: impl FnMut(usize, &[Vec<u8>]) -> Vec<String>) -> Result<(), String> {
     let stdin = io::stdin();
-    let mut input = stdin.lock();
+    let mut input = io::BufReader::with_capacity(1 << 16, stdin.lock());
     let stdout = io::stdout();
     let mut output = io::BufWriter::new(stdout.lock());
-    let mut buf = Vec::new();
+    let mut lines: Vec<Vec<u8>> = Vec::new();
     let mut number = 0usize;
     loop {
-        buf.clear();
-        let read = input
-            .read_until(b'\n', &mut buf)
-            .map_err(|e| format!("cannot read standard input: {e}"))?;
-        if read == 0 {
+        lines.clear();
+        loop {
+            let mut buf = Vec::new();
+            let read = input
+                .read_until(b'\n', &mut buf)
+                .map_err(|e| format!("cannot read standard input: {e}"))?;
+            if read == 0 {
+                break;
+            }
+            lines.push(buf);
+            // Only a complete line in the buffer can be read without waiting.
+            if lines.len() == BATCH || !input.buffer().contains(&b'\n') {
+                break;
+            }
+        }
+        if lines.is_empty() {
             return Ok(());
         }
-        number += 1;
-        let result = match std::str::from_utf8(&buf) {
-            Err(e) => Err(format!("not UTF-8 text: {e}")),
-            Ok(t) if t.trim().is_empty() => Err("blank line".to_string()),
-            Ok(t) => answer(number, t.trim()),
-        };
-        let line = result.unwrap_or_else(|e| error_line(number, &message(number, &e)));
-        writeln!(output, "{line}")
-            .and_then(|()| output.flush())
+        for line in answer(number + 1, &lines) {
+            writeln!(output, "{line}").map_err(|e| format!("cannot write standard output: {e}"))?;
+        }
+        output
+            .flush()
             .map_err(|e| format!("cannot write standard output: {e}"))?;
+        number += lines.len();
     }
 }

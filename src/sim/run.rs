@@ -53,6 +53,9 @@ pub struct Options {
     pub distribution: Distribution,
     /// Which generalized speeds to use (docs/model.md §10).
     pub coordinates: CoordinateChoice,
+    /// Run the closed-loop, open-loop and stability passes on threads of their own; the
+    /// results are the same as in turn.
+    pub parallel: bool,
 }
 
 impl Options {
@@ -91,6 +94,7 @@ impl Default for Options {
             stability_interval: 1.0,
             distribution: Distribution::MinimumNorm,
             coordinates: CoordinateChoice::Auto,
+            parallel: true,
         }
     }
 }
@@ -541,6 +545,59 @@ fn linearisations(
     (out, None)
 }
 
+/// The passes that only read the path: the closed-loop and open-loop runs and the
+/// linearisations with their wall time. With `opts.parallel` each runs on a scoped thread
+/// and sends its progress to the calling thread, which reports it; otherwise in turn.
+fn passes(
+    setup: &Setup,
+    samples: &[Sample],
+    closed_loop: Drive,
+    progress: &mut dyn FnMut(&str, f64),
+) -> (
+    ForwardRun,
+    ForwardRun,
+    (Vec<Linearisation>, Option<Stop>),
+    f64,
+) {
+    let stability = |progress: &mut dyn FnMut(&str, f64)| {
+        let start = Instant::now();
+        let result = linearisations(setup, samples, progress);
+        (result, start.elapsed().as_secs_f64())
+    };
+    if !setup.opts.parallel {
+        let closed = forward_run(setup, samples, closed_loop, "closed loop", progress);
+        let open = forward_run(setup, samples, Drive::OpenLoop, "open loop", progress);
+        let (lin, seconds) = stability(progress);
+        return (closed, open, lin, seconds);
+    }
+    std::thread::scope(|scope| {
+        let (tx, rx) = std::sync::mpsc::channel::<(String, f64)>();
+        let reporter = |tx: std::sync::mpsc::Sender<(String, f64)>| {
+            move |phase: &str, fraction: f64| {
+                // The receiver outlives every pass; a failed send cannot happen.
+                let _ = tx.send((phase.to_string(), fraction));
+            }
+        };
+        let run = |drive: Drive, phase: &'static str| {
+            let mut report = reporter(tx.clone());
+            scope.spawn(move || forward_run(setup, samples, drive, phase, &mut report))
+        };
+        let closed = run(closed_loop, "closed loop");
+        let open = run(Drive::OpenLoop, "open loop");
+        let mut report = reporter(tx);
+        let lin = scope.spawn(move || stability(&mut report));
+        for (phase, fraction) in rx {
+            progress(&phase, fraction);
+        }
+        let join = |h: std::thread::ScopedJoinHandle<'_, ForwardRun>| {
+            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+        };
+        let (closed, open) = (join(closed), join(open));
+        let (lin, seconds) = lin.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+        (closed, open, lin, seconds)
+    })
+}
+
 /// Runs a manoeuvre on a model: IK, ID and split at every sample, then forward dynamics
 /// closed loop and open loop, then the linearised growth rate; `progress(phase, fraction)`
 /// is told how far each phase is.
@@ -604,10 +661,8 @@ pub fn simulate(
         kp: opts.kp,
         kd: opts.kd,
     };
-    let closed = forward_run(&setup, &samples, closed_loop, "closed loop", progress);
-    let open = forward_run(&setup, &samples, Drive::OpenLoop, "open loop", progress);
-    let start = Instant::now();
-    let (stability, stability_halt) = linearisations(&setup, &samples, progress);
+    let (closed, open, (stability, stability_halt), stability_seconds) =
+        passes(&setup, &samples, closed_loop, progress);
     Ok(Simulation {
         coordinates: setup.coordinates,
         vehicle: vehicle.name.clone(),
@@ -627,6 +682,6 @@ pub fn simulate(
         open,
         stability,
         stability_halt,
-        stability_seconds: start.elapsed().as_secs_f64(),
+        stability_seconds,
     })
 }
