@@ -60,6 +60,10 @@ pub struct Args {
     /// Write no report page (report.html).
     #[arg(long)]
     pub no_report: bool,
+    /// Run the closed-loop, open-loop and stability passes in turn rather than on
+    /// threads of their own (the results are the same).
+    #[arg(long)]
+    pub serial: bool,
 }
 
 /// A progress line on a terminal's standard error, for runs longer than a second.
@@ -135,6 +139,7 @@ pub fn run(args: Args) -> Result<(), String> {
         integrator: args.integrator,
         step: args.step,
         coordinates: args.coordinates,
+        parallel: !args.serial,
         ..Options::default()
     };
     let out = args.out.clone().unwrap_or_else(|| {

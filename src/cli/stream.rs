@@ -55,11 +55,12 @@ pub fn json_lines(
     message: impl Fn(usize, &str) -> String,
 ) -> Result<(), String> {
     batches(|first, lines| {
-        lines
-            .iter()
-            .enumerate()
-            .map(|(k, bytes)| answer_line(first + k, bytes, &mut answer, &message))
-            .collect()
+        let mut text = String::new();
+        for (k, bytes) in lines.iter().enumerate() {
+            text.push_str(&answer_line(first + k, bytes, &mut answer, &message));
+            text.push('\n');
+        }
+        vec![text]
     })
 }
 
@@ -74,20 +75,28 @@ pub fn json_lines_parallel<S>(
     message: impl Fn(usize, &str) -> String + Sync,
 ) -> Result<(), String> {
     batches(|first, lines| {
-        let numbered: Vec<(usize, &[u8])> = lines
-            .iter()
+        // One contiguous run of lines per thread, answered into one text.
+        let per_thread = lines.len().div_ceil(threads.get());
+        let runs: Vec<(usize, &[Vec<u8>])> = lines
+            .chunks(per_thread)
             .enumerate()
-            .map(|(k, b)| (first + k, b.as_slice()))
+            .map(|(k, run)| (first + k * per_thread, run))
             .collect();
-        map_in_order(&numbered, threads, &init, |state, &(number, bytes)| {
-            answer_line(number, bytes, |n, t| answer(state, n, t), &message)
+        map_in_order(&runs, threads, &init, |state, &(number, run)| {
+            let mut text = String::new();
+            for (k, bytes) in run.iter().enumerate() {
+                let n = number + k;
+                text.push_str(&answer_line(n, bytes, |n, t| answer(state, n, t), &message));
+                text.push('\n');
+            }
+            text
         })
     })
 }
 
 /// The loop of both: reads one line (waiting for it), then every further complete line
-/// already buffered (up to [`BATCH`]); `answer(first_number, lines)` gives one output line
-/// per input line; writes them and flushes; until the end of the input.
+/// already buffered (up to [`BATCH`]); `answer(first_number, lines)` gives the output of
+/// those lines as texts of whole lines; writes them and flushes; until the end of the input.
 fn batches(mut answer: impl FnMut(usize, &[Vec<u8>]) -> Vec<String>) -> Result<(), String> {
     let stdin = io::stdin();
     let mut input = io::BufReader::with_capacity(1 << 16, stdin.lock());
@@ -114,8 +123,10 @@ fn batches(mut answer: impl FnMut(usize, &[Vec<u8>]) -> Vec<String>) -> Result<(
         if lines.is_empty() {
             return Ok(());
         }
-        for line in answer(number + 1, &lines) {
-            writeln!(output, "{line}").map_err(|e| format!("cannot write standard output: {e}"))?;
+        for text in answer(number + 1, &lines) {
+            output
+                .write_all(text.as_bytes())
+                .map_err(|e| format!("cannot write standard output: {e}"))?;
         }
         output
             .flush()
