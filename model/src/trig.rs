@@ -203,7 +203,7 @@ mod tests {
     /// pi / 2 as four doubles (the halves of pi's four-double expansion, checked
     /// against pi to 80 digits by Machin's formula: the remainder is 3e-66).
     const PIO2: [f64; 4] = [
-        1.570_796_326_794_896_558e0,
+        core::f64::consts::FRAC_PI_2,
         6.123_233_995_736_766_036e-17,
         -1.497_384_904_859_169_833e-33,
         5.562_271_104_316_826_41e-50,
