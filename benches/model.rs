@@ -212,6 +212,36 @@ macro_rules! vehicle_benches {
         });
         group.finish();
 
+        // Four states per call (`batch`): the batches are the states taken four at a time.
+        let batches: Vec<([[f64; $n]; 4], [[f64; 3]; 4], [[f64; 3]; 4])> = states
+            .chunks_exact(4)
+            .map(|q| {
+                (
+                    std::array::from_fn(|l| q[l].psi),
+                    std::array::from_fn(|l| q[l].rates),
+                    std::array::from_fn(|l| [q[l].tau[0], q[l].tau[1], q[l].tau[2]]),
+                )
+            })
+            .collect();
+        let mut group = $c.benchmark_group(format!("{name}/batch4_dynamics_step"));
+        group.bench_function("generated", |b| {
+            let mut cycle = Cycle::new(&batches);
+            b.iter(|| {
+                let (psi, rates, tau) = cycle.next();
+                gen::batch::dynamics_step(black_box(psi), black_box(rates), black_box(tau))
+            })
+        });
+        group.finish();
+        let mut group = $c.benchmark_group(format!("{name}/batch4_dynamics"));
+        group.bench_function("generated", |b| {
+            let mut cycle = Cycle::new(&batches);
+            b.iter(|| {
+                let (psi, rates, _) = cycle.next();
+                gen::batch::dynamics(black_box(psi), black_box(rates))
+            })
+        });
+        group.finish();
+
         // Platform coordinates (docs/model.md §10): the rates are read as t_a; no P_a to invert.
         let mut group = $c.benchmark_group(format!("{name}/platform_dynamics_step"));
         group.bench_function("generated", |b| {

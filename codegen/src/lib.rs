@@ -17,6 +17,7 @@
 // Every public item carries a doc comment; the lint flags any that does not.
 #![warn(missing_docs)]
 
+mod batch;
 mod emit;
 mod module;
 mod ops;

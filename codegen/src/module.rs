@@ -8,6 +8,7 @@ use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 use wmr_derive::vehicle::JointKind;
 use wmr_derive::Vehicle;
 
+use crate::batch;
 use crate::emit::Emitter;
 use crate::ops::Ops;
 use crate::plan::{Guard, Plan};
@@ -246,6 +247,34 @@ fn return_type(spec: &Spec, body: &Body) -> (TokenStream, TokenStream, TokenStre
     } else {
         (item, ty, val)
     }
+}
+
+/// The batch module (four states per call) from the scalar `dynamics` spec.
+fn batch_module(
+    d: &Derivation,
+    guard: &[Guard; 1],
+    units: usize,
+) -> Result<TokenStream, FunctionError> {
+    let spec = specs(d)
+        .into_iter()
+        .find(|s| s.name == "dynamics")
+        .expect("a dynamics spec");
+    let body = body(&spec, Source::joints(d, guard))?;
+    let outputs: Vec<batch::Output> = spec
+        .outputs
+        .iter()
+        .zip(&body.values)
+        .map(|((field, _, m), value)| batch::Output {
+            field,
+            rows: m.rows(),
+            cols: m.cols(),
+            value,
+        })
+        .collect();
+    batch::module(units, &body.statements, &outputs).map_err(|reason| FunctionError {
+        function: "batch::dynamics",
+        reason,
+    })
 }
 
 /// One spec as items: its return struct (if any) and the documented function.
@@ -520,6 +549,7 @@ pub fn module(
             items.extend(tokens);
             stats.push(s);
         }
+        items.extend(batch_module(d, &guard, v.n())?);
     }
     let model = model_impl(v.n(), d.is_some());
     let cfg = match std_feature {

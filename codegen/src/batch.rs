@@ -1,0 +1,174 @@
+//! The batch module of a vehicle: `dynamics` of four states at once, one state per lane
+//! of `f64x4` vectors, from the statements of the scalar `dynamics` (11, 13, 28).
+//!
+//! The scalar statements are kept as they are (every operation is lane-wise and in the
+//! same order, so each lane is bit for bit the scalar result) except for two kinds: the
+//! sin_cos prologue takes the four-lane sin_cos, and a pivot check becomes a lane mask;
+//! a lane that fails it is answered by the scalar function, which reports the error.
+
+use proc_macro2::{Literal, TokenStream};
+use quote::quote;
+use syn::{Block, Expr, Pat, Stmt, UnOp};
+
+/// The statements with the checks as masks and the four-lane sin_cos; `None` if a
+/// statement has a form the scalar emitter does not make.
+fn lane_statements(statements: &TokenStream) -> Result<TokenStream, String> {
+    let block: Block = syn::parse2(quote! { { #statements } }).map_err(|e| e.to_string())?;
+    let mut out = TokenStream::new();
+    for stmt in block.stmts {
+        match &stmt {
+            Stmt::Local(local) => {
+                let init = local.init.as_ref().map(|i| &*i.expr);
+                match (&local.pat, init) {
+                    (Pat::Ident(p), Some(Expr::Binary(b))) if p.ident == "well_conditioned" => {
+                        let (l, r) = (&b.left, &b.right);
+                        out.extend(quote! { regular = regular & (#l).cmp_gt(#r); });
+                    }
+                    (Pat::Tuple(t), Some(Expr::Call(call))) if is_call(call, "sin_cos") => {
+                        let (s, c) = (&t.elems[0], &t.elems[1]);
+                        let arg = &call.args[0];
+                        out.extend(quote! { let ([#s], [#c]) = sin_cos_x4([#arg]); });
+                    }
+                    (pat, Some(Expr::Call(call))) if is_call(call, "sin_cos_array") => {
+                        let args = &call.args;
+                        out.extend(quote! { let #pat = sin_cos_x4(#args); });
+                    }
+                    _ => out.extend(quote! { #stmt }),
+                }
+            }
+            // The early return of a failed check: the mask holds it.
+            Stmt::Expr(Expr::If(i), _) if is_not_well_conditioned(&i.cond) => {}
+            _ => out.extend(quote! { #stmt }),
+        }
+    }
+    Ok(out)
+}
+
+/// Whether a call's function path ends in `name`.
+fn is_call(call: &syn::ExprCall, name: &str) -> bool {
+    matches!(&*call.func, Expr::Path(p) if p.path.segments.last().is_some_and(|s| s.ident == name))
+}
+
+/// Whether `cond` is `!well_conditioned`.
+fn is_not_well_conditioned(cond: &Expr) -> bool {
+    matches!(cond, Expr::Unary(u) if matches!(u.op, UnOp::Not(_))
+        && matches!(&*u.expr, Expr::Path(p) if p.path.is_ident("well_conditioned")))
+}
+
+/// One output of the batch function: its field, rows, columns and value tokens.
+pub struct Output<'a> {
+    /// The field of `DynamicsTerms`.
+    pub field: &'a str,
+    /// Rows.
+    pub rows: usize,
+    /// Columns.
+    pub cols: usize,
+    /// The value (a `SMatrix::from_array_storage` of the lane expressions).
+    pub value: &'a TokenStream,
+}
+
+/// `pub mod batch` for a vehicle of `units` units from the scalar `dynamics` statements
+/// and outputs.
+pub fn module(
+    units: usize,
+    statements: &TokenStream,
+    outputs: &[Output],
+) -> Result<TokenStream, String> {
+    let body = lane_statements(statements)?;
+    let nn = Literal::usize_unsuffixed(units);
+    let names: Vec<_> = outputs
+        .iter()
+        .map(|o| quote::format_ident!("{}", o.field))
+        .collect();
+    let lets = outputs.iter().zip(&names).map(|(o, name)| {
+        let (r, c) = (
+            Literal::usize_unsuffixed(o.rows),
+            Literal::usize_unsuffixed(o.cols),
+        );
+        let value = o.value;
+        quote! { let #name: SMatrix<f64x4, #r, #c> = #value; }
+    });
+    Ok(quote! {
+        /// Four states at once (sampling-based control, Monte Carlo over initial states):
+        /// each function gives, state by state, bit for bit what the scalar one gives.
+        pub mod batch {
+            use super::{DynamicsTerms, Singular, SINGULAR_RATIO_SQ};
+            use ::wmr_model::__private::{f64x4, sin_cos_x4, CmpGt};
+            use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
+
+            /// The states of one batch.
+            pub const LANES: usize = 4;
+
+            /// [`super::dynamics`] of four states (G, Tp, I and C theta_dot_a; 11, 13, 28),
+            /// evaluated together, one state per vector lane.
+            #[inline]
+            pub fn dynamics(
+                psi: &[[f64; #nn]; LANES],
+                rates: &[[f64; 3]; LANES],
+            ) -> [Result<DynamicsTerms, Singular>; LANES] {
+                let (psi_lanes, rates_lanes) = (psi, rates);
+                let psi: [f64x4; #nn] = core::array::from_fn(|i| {
+                    f64x4::new([psi_lanes[0][i], psi_lanes[1][i], psi_lanes[2][i], psi_lanes[3][i]])
+                });
+                let rates: [f64x4; 3] = core::array::from_fn(|i| {
+                    f64x4::new([rates_lanes[0][i], rates_lanes[1][i], rates_lanes[2][i], rates_lanes[3][i]])
+                });
+                // All lanes regular until a check fails (all bits set: the mask's "true").
+                let mut regular = f64x4::splat(f64::from_bits(u64::MAX));
+                #body
+                #(#lets)*
+                let regular = regular.move_mask();
+                core::array::from_fn(|lane| {
+                    if regular & (1 << lane) == 0 {
+                        return super::dynamics(&psi_lanes[lane], &rates_lanes[lane]);
+                    }
+                    Ok(DynamicsTerms { #( #names: #names.map(|x| x.to_array()[lane]), )* })
+                })
+            }
+
+            /// The forward-dynamics steps (33) of four states: theta_ddot_a = I^-1 (C
+            /// theta_dot_a + tau) by LDL^T; `None` where J_b is singular or ill-conditioned
+            /// or I is not positive definite.
+            #[inline]
+            pub fn dynamics_step(
+                psi: &[[f64; #nn]; LANES],
+                rates: &[[f64; 3]; LANES],
+                tau: &[[f64; 3]; LANES],
+            ) -> [Option<SMatrix<f64, 3, 1>>; LANES] {
+                let terms = dynamics(psi, rates);
+                core::array::from_fn(|lane| {
+                    let d = terms[lane].as_ref().ok()?;
+                    ::wmr_model::ldlt_solve3(&d.inertia, &(d.c_rates + SMatrix::from(tau[lane])))
+                })
+            }
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checks_become_masks_and_sin_cos_takes_four_lanes() {
+        let statements = quote! {
+            let ([s1, s2], [c1, c2]) = ::wmr_model::__private::sin_cos_array([psi[0], psi[1]]);
+            let (s3, c3) = sin_cos(psi[2]);
+            let t1 = s1 * c2 - s3;
+            let well_conditioned = t1 * t1 > SINGULAR_RATIO_SQ * c1;
+            if !well_conditioned {
+                return Err(Singular { what: "x", pivot: t1, scale: c1 });
+            }
+            let t2 = 1.0 / t1;
+        };
+        let got = lane_statements(&statements).unwrap().to_string();
+        let want = quote! {
+            let ([s1, s2], [c1, c2]) = sin_cos_x4([psi[0], psi[1]]);
+            let ([s3], [c3]) = sin_cos_x4([psi[2]]);
+            let t1 = s1 * c2 - s3;
+            regular = regular & (t1 * t1).cmp_gt(SINGULAR_RATIO_SQ * c1);
+            let t2 = 1.0 / t1;
+        };
+        assert_eq!(got, want.to_string());
+    }
+}
