@@ -1,17 +1,17 @@
-//! The batch module of a vehicle: `dynamics` of four states at once, one state per lane
-//! of `f64x4` vectors, from the statements of the scalar `dynamics` (11, 13, 28).
+//! The batch module of a vehicle: `dynamics` of four states at once, two pairs of states
+//! with one state per lane of `f64x2` vectors (a vector register without target flags), from the statements of the scalar `dynamics` (11, 13, 28).
 //!
 //! The scalar statements are kept as they are (every operation is lane-wise and in the
 //! same order, so each lane is bit for bit the scalar result) except for two kinds: the
-//! sin_cos prologue takes the four-lane sin_cos, and a pivot check becomes a lane mask;
+//! sin_cos prologue takes the lane-wise sin_cos, and a pivot check becomes a lane mask;
 //! a lane that fails it is answered by the scalar function, which reports the error.
 
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 use syn::{Block, Expr, Pat, Stmt, UnOp};
 
-/// The statements with the checks as masks and the four-lane sin_cos; `None` if a
-/// statement has a form the scalar emitter does not make.
+/// The statements with the checks as masks and the lane-wise sin_cos (the others as they
+/// are); an error if they do not parse.
 fn lane_statements(statements: &TokenStream) -> Result<TokenStream, String> {
     let block: Block = syn::parse2(quote! { { #statements } }).map_err(|e| e.to_string())?;
     let mut out = TokenStream::new();
@@ -22,16 +22,16 @@ fn lane_statements(statements: &TokenStream) -> Result<TokenStream, String> {
                 match (&local.pat, init) {
                     (Pat::Ident(p), Some(Expr::Binary(b))) if p.ident == "well_conditioned" => {
                         let (l, r) = (&b.left, &b.right);
-                        out.extend(quote! { regular = regular & (#l).cmp_gt(#r); });
+                        out.extend(quote! { regular &= (#l).cmp_gt(#r); });
                     }
                     (Pat::Tuple(t), Some(Expr::Call(call))) if is_call(call, "sin_cos") => {
                         let (s, c) = (&t.elems[0], &t.elems[1]);
                         let arg = &call.args[0];
-                        out.extend(quote! { let ([#s], [#c]) = sin_cos_x4([#arg]); });
+                        out.extend(quote! { let ([#s], [#c]) = sin_cos_x2([#arg]); });
                     }
                     (pat, Some(Expr::Call(call))) if is_call(call, "sin_cos_array") => {
                         let args = &call.args;
-                        out.extend(quote! { let #pat = sin_cos_x4(#args); });
+                        out.extend(quote! { let #pat = sin_cos_x2(#args); });
                     }
                     _ => out.extend(quote! { #stmt }),
                 }
@@ -86,44 +86,62 @@ pub fn module(
             Literal::usize_unsuffixed(o.cols),
         );
         let value = o.value;
-        quote! { let #name: SMatrix<f64x4, #r, #c> = #value; }
+        quote! { let #name: SMatrix<f64x2, #r, #c> = #value; }
+    });
+    // Each lane's result written out (no closure: the terms are built in place).
+    let lanes = (0..2usize).map(|lane| {
+        let (l, bit) = (
+            Literal::usize_unsuffixed(lane),
+            Literal::i32_unsuffixed(1 << lane),
+        );
+        quote! {
+            if regular & #bit == 0 {
+                super::dynamics(&psi_lanes[#l], &rates_lanes[#l])
+            } else {
+                Ok(DynamicsTerms { #( #names: #names.map(|x| x.to_array()[#l]), )* })
+            }
+        }
     });
     Ok(quote! {
         /// Four states at once (sampling-based control, Monte Carlo over initial states):
         /// each function gives, state by state, bit for bit what the scalar one gives.
         pub mod batch {
             use super::{DynamicsTerms, Singular, SINGULAR_RATIO_SQ};
-            use ::wmr_model::__private::{f64x4, sin_cos_x4, CmpGt};
+            use ::wmr_model::__private::{f64x2, sin_cos_x2, CmpGt};
             use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
 
             /// The states of one batch.
             pub const LANES: usize = 4;
 
             /// [`super::dynamics`] of four states (G, Tp, I and C theta_dot_a; 11, 13, 28),
-            /// evaluated together, one state per vector lane.
+            /// evaluated two by two, one state per vector lane.
             #[inline]
             pub fn dynamics(
                 psi: &[[f64; #nn]; LANES],
                 rates: &[[f64; 3]; LANES],
             ) -> [Result<DynamicsTerms, Singular>; LANES] {
+                let [a, b] = pair(&[psi[0], psi[1]], &[rates[0], rates[1]]);
+                let [c, d] = pair(&[psi[2], psi[3]], &[rates[2], rates[3]]);
+                [a, b, c, d]
+            }
+
+            /// [`super::dynamics`] of two states, one per lane.
+            #[inline(always)]
+            fn pair(
+                psi: &[[f64; #nn]; 2],
+                rates: &[[f64; 3]; 2],
+            ) -> [Result<DynamicsTerms, Singular>; 2] {
                 let (psi_lanes, rates_lanes) = (psi, rates);
-                let psi: [f64x4; #nn] = core::array::from_fn(|i| {
-                    f64x4::new([psi_lanes[0][i], psi_lanes[1][i], psi_lanes[2][i], psi_lanes[3][i]])
-                });
-                let rates: [f64x4; 3] = core::array::from_fn(|i| {
-                    f64x4::new([rates_lanes[0][i], rates_lanes[1][i], rates_lanes[2][i], rates_lanes[3][i]])
-                });
-                // All lanes regular until a check fails (all bits set: the mask's "true").
-                let mut regular = f64x4::splat(f64::from_bits(u64::MAX));
+                let psi: [f64x2; #nn] =
+                    core::array::from_fn(|i| f64x2::new([psi_lanes[0][i], psi_lanes[1][i]]));
+                let rates: [f64x2; 3] =
+                    core::array::from_fn(|i| f64x2::new([rates_lanes[0][i], rates_lanes[1][i]]));
+                // Both lanes regular until a check fails (all bits set: the mask's "true").
+                let mut regular = f64x2::splat(f64::from_bits(u64::MAX));
                 #body
                 #(#lets)*
                 let regular = regular.move_mask();
-                core::array::from_fn(|lane| {
-                    if regular & (1 << lane) == 0 {
-                        return super::dynamics(&psi_lanes[lane], &rates_lanes[lane]);
-                    }
-                    Ok(DynamicsTerms { #( #names: #names.map(|x| x.to_array()[lane]), )* })
-                })
+                [#(#lanes),*]
             }
 
             /// The forward-dynamics steps (33) of four states: theta_ddot_a = I^-1 (C
@@ -163,10 +181,10 @@ mod tests {
         };
         let got = lane_statements(&statements).unwrap().to_string();
         let want = quote! {
-            let ([s1, s2], [c1, c2]) = sin_cos_x4([psi[0], psi[1]]);
-            let ([s3], [c3]) = sin_cos_x4([psi[2]]);
+            let ([s1, s2], [c1, c2]) = sin_cos_x2([psi[0], psi[1]]);
+            let ([s3], [c3]) = sin_cos_x2([psi[2]]);
             let t1 = s1 * c2 - s3;
-            regular = regular & (t1 * t1).cmp_gt(SINGULAR_RATIO_SQ * c1);
+            regular &= (t1 * t1).cmp_gt(SINGULAR_RATIO_SQ * c1);
             let t2 = 1.0 / t1;
         };
         assert_eq!(got, want.to_string());

@@ -109,8 +109,8 @@ pub mod __private {
     #[cfg(feature = "std")]
     use crate::{Layout, ModelError};
 
-    pub use crate::trig::{sin_cos, sin_cos_array, sin_cos_x4};
-    pub use wide::{f64x4, CmpGt};
+    pub use crate::trig::{sin_cos, sin_cos_array, sin_cos_x2};
+    pub use wide::{f64x2, CmpGt};
 
     /// The square root of a non-negative finite number, without `std` (the error path of
     /// the generated pivot check reports its scale): the exponent halved, then Newton steps.

@@ -16,7 +16,7 @@
 #![allow(clippy::excessive_precision)]
 
 use bytemuck::cast;
-use wide::{f64x2, f64x4, u64x2};
+use wide::{f64x2, u64x2};
 
 /// pi/2 in three parts: the first two have trailing zero bits, so k * part is exact.
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
@@ -130,15 +130,24 @@ fn pair(x: f64x2) -> (f64x2, f64x2) {
     (cast(sb ^ diff ^ sin_sign), cast(cb ^ diff ^ cos_sign))
 }
 
-/// (sin x_i, cos x_i) of arrays of four lanes, one lane per state of a batch: each lane
-/// bit for bit what [`sin_cos`] gives.
+/// (sin x_i, cos x_i) of two-lane vectors, one lane per state of a batch: each lane bit
+/// for bit what [`sin_cos`] gives.
 #[inline(always)]
-pub fn sin_cos_x4<const M: usize>(x: [f64x4; M]) -> ([f64x4; M], [f64x4; M]) {
-    let mut sin = [f64x4::ZERO; M];
-    let mut cos = [f64x4::ZERO; M];
+pub fn sin_cos_x2<const M: usize>(x: [f64x2; M]) -> ([f64x2; M], [f64x2; M]) {
+    let mut sin = [f64x2::ZERO; M];
+    let mut cos = [f64x2::ZERO; M];
+    // NaN fails the comparison and goes lane by lane too.
+    let reducible = x.iter().fold(true, |all, v| {
+        let [a, b] = v.to_array();
+        all & (a.abs() < 1e5) & (b.abs() < 1e5)
+    });
     for i in 0..M {
-        let (s, c) = sin_cos_array(x[i].to_array());
-        (sin[i], cos[i]) = (f64x4::new(s), f64x4::new(c));
+        (sin[i], cos[i]) = if reducible {
+            pair(x[i])
+        } else {
+            let (s, c) = lanes_with_large(x[i].to_array());
+            (f64x2::new(s), f64x2::new(c))
+        };
     }
     (sin, cos)
 }
