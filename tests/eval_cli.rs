@@ -27,12 +27,11 @@ fn wmr(args: &[&str], input: &str) -> (bool, Vec<String>, String) {
         .stderr(Stdio::piped())
         .spawn()
         .expect("run wmr");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .expect("write stdin");
+    // A program that refuses its arguments may exit before it reads: a closed pipe then.
+    match child.stdin.take().unwrap().write_all(input.as_bytes()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+        other => other.expect("write stdin"),
+    }
     let out = child.wait_with_output().expect("wait for wmr");
     let stdout = String::from_utf8(out.stdout).expect("stdout is UTF-8");
     (
