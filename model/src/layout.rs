@@ -117,12 +117,13 @@ impl Layout {
     /// All joint rates E theta_dot_a (section 5), canonical order, written into `out` (2n).
     #[inline]
     pub fn joint_rates(&self, g: &DMatrix<f64>, rates: &[f64; 3], out: &mut [f64]) {
+        // G's three columns as slices (column-major storage): one bounds check per entry.
+        let (c0, rest) = g.as_slice().split_at(g.nrows());
+        let (c1, c2) = rest.split_at(g.nrows());
         for (o, s) in out.iter_mut().zip(&self.sources) {
             *o = match *s {
                 RateSource::Independent(k) => rates[k],
-                RateSource::Dependent(r) => {
-                    g[(r, 0)] * rates[0] + g[(r, 1)] * rates[1] + g[(r, 2)] * rates[2]
-                }
+                RateSource::Dependent(r) => c0[r] * rates[0] + c1[r] * rates[1] + c2[r] * rates[2],
             };
         }
     }

@@ -33,7 +33,7 @@ pub use joint::{Joint, JointKind};
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
 pub use solve::ldlt_solve3;
-pub use trig::sin_cos;
+pub use trig::{sin_cos, sin_cos_array};
 
 #[cfg(feature = "std")]
 /// A kinematic and dynamic model of one vehicle (eq. 10-32), evaluated at a state.

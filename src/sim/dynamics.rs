@@ -5,7 +5,7 @@ use wmr_model::{ldlt_solve3, DynamicsTerms, Layout, Model, PathTerms, PlatformTe
 
 use super::coordinates::Coordinates;
 use super::integrate::System;
-use super::kinematics::{pose_rates, solve_tp};
+use super::kinematics::{pose_rates_of_two, solve_tp};
 use super::manoeuvre::Manoeuvre;
 use super::state::StateLayout;
 use super::SimError;
@@ -429,9 +429,6 @@ impl System for ForwardDynamics<'_> {
         let point = self
             .inverse
             .solve(&twist, &self.manoeuvre.twist_dot(t), self.path.psi(ik))?;
-        self.path
-            .pose_mut(dik)
-            .copy_from_slice(&pose_rates(&twist, self.path.pose(ik)[2]));
         self.path.set_joint_rates(dik, self.inverse.joint_rates());
         // The forward run.
         let rates = self.run.speeds(fd);
@@ -439,9 +436,11 @@ impl System for ForwardDynamics<'_> {
         let acc = self.forward.accelerations(&Vector3::from(point.tau))?
             + Vector3::from(self.correction(fd, ik, &rates, &point));
         let ta = self.forward.twist(&rates);
-        self.run
-            .pose_mut(dfd)
-            .copy_from_slice(&pose_rates(&ta, self.run.pose(fd)[2]));
+        // Both poses' rates (17, 18), with one sin_cos call for the two headings.
+        let [path_pose, run_pose] =
+            pose_rates_of_two([&twist, &ta], [self.path.pose(ik)[2], self.run.pose(fd)[2]]);
+        self.path.pose_mut(dik).copy_from_slice(&path_pose);
+        self.run.pose_mut(dfd).copy_from_slice(&run_pose);
         self.run.set_joint_rates(dfd, self.forward.joint_rates());
         self.run.speeds_mut(dfd).copy_from_slice(acc.as_slice());
         Ok(())

@@ -46,6 +46,20 @@ pub fn solve_tp(tp: &Matrix3<f64>, b: &Vector3<f64>) -> Result<Vector3<f64>, Sin
 /// The pose rates (17, 18): `[X_dot, Y_dot, beta_dot]` from t_a = [w, v_Cx, v_Cy] and beta.
 pub fn pose_rates(twist: &[f64; 3], beta: f64) -> [f64; 3] {
     let (s, c) = wmr_model::sin_cos(beta);
+    rotated(twist, s, c)
+}
+
+/// The pose rates (17, 18) of two poses at once, their sines and cosines taken together.
+pub fn pose_rates_of_two(twists: [&[f64; 3]; 2], betas: [f64; 2]) -> [[f64; 3]; 2] {
+    let (s, c) = wmr_model::sin_cos_array(betas);
+    [
+        rotated(twists[0], s[0], c[0]),
+        rotated(twists[1], s[1], c[1]),
+    ]
+}
+
+/// `[X_dot, Y_dot, beta_dot]` from t_a and (sin beta, cos beta).
+fn rotated(twist: &[f64; 3], s: f64, c: f64) -> [f64; 3] {
     [
         twist[1] * c - twist[2] * s,
         twist[1] * s + twist[2] * c,
