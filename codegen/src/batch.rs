@@ -80,25 +80,55 @@ pub fn module(
         .iter()
         .map(|o| quote::format_ident!("{}", o.field))
         .collect();
-    let lets = outputs.iter().zip(&names).map(|(o, name)| {
+    let lets: Vec<TokenStream> = outputs
+        .iter()
+        .zip(&names)
+        .map(|(o, name)| {
+            let (r, c) = (
+                Literal::usize_unsuffixed(o.rows),
+                Literal::usize_unsuffixed(o.cols),
+            );
+            let value = o.value;
+            quote! { let #name: SMatrix<f64x2, #r, #c> = #value; }
+        })
+        .collect();
+    let types = outputs.iter().map(|o| {
         let (r, c) = (
             Literal::usize_unsuffixed(o.rows),
             Literal::usize_unsuffixed(o.cols),
         );
-        let value = o.value;
-        quote! { let #name: SMatrix<f64x2, #r, #c> = #value; }
+        quote! { SMatrix<f64x2, #r, #c> }
     });
-    // Each lane's result written out (no closure: the terms are built in place).
-    let lanes = (0..2usize).map(|lane| {
-        let (l, bit) = (
-            Literal::usize_unsuffixed(lane),
-            Literal::i32_unsuffixed(1 << lane),
-        );
+    let position = |field: &str| {
+        let k = outputs
+            .iter()
+            .position(|o| o.field == field)
+            .ok_or_else(|| format!("dynamics has no output {field}"))?;
+        Ok::<_, String>(syn::Index::from(k + 1))
+    };
+    let (inertia, c_rates) = (position("inertia")?, position("c_rates")?);
+    // Each lane's result written out (no closure: the results are built in place).
+    let bit = |lane: usize| Literal::i32_unsuffixed(1 << lane);
+    let fields: Vec<syn::Index> = (1..=outputs.len()).map(syn::Index::from).collect();
+    let terms = (0..2usize).map(|lane| {
+        let (l, bit) = (Literal::usize_unsuffixed(lane), bit(lane));
         quote! {
-            if regular & #bit == 0 {
-                super::dynamics(&psi_lanes[#l], &rates_lanes[#l])
+            if t.0 & #bit == 0 {
+                super::dynamics(&psi[#l], &rates[#l])
             } else {
-                Ok(DynamicsTerms { #( #names: #names.map(|x| x.to_array()[#l]), )* })
+                Ok(DynamicsTerms { #( #names: t.#fields.map(|x| x.to_array()[#l]), )* })
+            }
+        }
+    });
+    let steps = (0..2usize).map(|lane| {
+        let (l, bit) = (Literal::usize_unsuffixed(lane), bit(lane));
+        quote! {
+            if t.0 & #bit == 0 {
+                None
+            } else {
+                let inertia = t.#inertia.map(|x| x.to_array()[#l]);
+                let c_rates = t.#c_rates.map(|x| x.to_array()[#l]);
+                ::wmr_model::ldlt_solve3(&inertia, &(c_rates + SMatrix::from(tau[#l])))
             }
         }
     });
@@ -125,25 +155,6 @@ pub fn module(
                 [a, b, c, d]
             }
 
-            /// [`super::dynamics`] of two states, one per lane.
-            #[inline(always)]
-            fn pair(
-                psi: &[[f64; #nn]; 2],
-                rates: &[[f64; 3]; 2],
-            ) -> [Result<DynamicsTerms, Singular>; 2] {
-                let (psi_lanes, rates_lanes) = (psi, rates);
-                let psi: [f64x2; #nn] =
-                    core::array::from_fn(|i| f64x2::new([psi_lanes[0][i], psi_lanes[1][i]]));
-                let rates: [f64x2; 3] =
-                    core::array::from_fn(|i| f64x2::new([rates_lanes[0][i], rates_lanes[1][i]]));
-                // Both lanes regular until a check fails (all bits set: the mask's "true").
-                let mut regular = f64x2::splat(f64::from_bits(u64::MAX));
-                #body
-                #(#lets)*
-                let regular = regular.move_mask();
-                [#(#lanes),*]
-            }
-
             /// The forward-dynamics steps (33) of four states: theta_ddot_a = I^-1 (C
             /// theta_dot_a + tau) by LDL^T; `None` where J_b is singular or ill-conditioned
             /// or I is not positive definite.
@@ -153,11 +164,46 @@ pub fn module(
                 rates: &[[f64; 3]; LANES],
                 tau: &[[f64; 3]; LANES],
             ) -> [Option<SMatrix<f64, 3, 1>>; LANES] {
-                let terms = dynamics(psi, rates);
-                core::array::from_fn(|lane| {
-                    let d = terms[lane].as_ref().ok()?;
-                    ::wmr_model::ldlt_solve3(&d.inertia, &(d.c_rates + SMatrix::from(tau[lane])))
-                })
+                let [a, b] = step_pair(&[psi[0], psi[1]], &[rates[0], rates[1]], &[tau[0], tau[1]]);
+                let [c, d] = step_pair(&[psi[2], psi[3]], &[rates[2], rates[3]], &[tau[2], tau[3]]);
+                [a, b, c, d]
+            }
+
+            /// [`super::dynamics`] of two states.
+            #[inline(always)]
+            fn pair(
+                psi: &[[f64; #nn]; 2],
+                rates: &[[f64; 3]; 2],
+            ) -> [Result<DynamicsTerms, Singular>; 2] {
+                let t = lanes(psi, rates);
+                [#(#terms),*]
+            }
+
+            /// The dynamics steps of two states: only I and C theta_dot_a are taken out.
+            #[inline(always)]
+            fn step_pair(
+                psi: &[[f64; #nn]; 2],
+                rates: &[[f64; 3]; 2],
+                tau: &[[f64; 3]; 2],
+            ) -> [Option<SMatrix<f64, 3, 1>>; 2] {
+                let t = lanes(psi, rates);
+                [#(#steps),*]
+            }
+
+            /// The terms of two states, one per lane, and the regular lanes (bit l of the
+            /// mask: lane l passed every check).
+            #[inline(always)]
+            fn lanes(psi: &[[f64; #nn]; 2], rates: &[[f64; 3]; 2]) -> (i32, #(#types),*) {
+                let (psi_lanes, rates_lanes) = (psi, rates);
+                let psi: [f64x2; #nn] =
+                    core::array::from_fn(|i| f64x2::new([psi_lanes[0][i], psi_lanes[1][i]]));
+                let rates: [f64x2; 3] =
+                    core::array::from_fn(|i| f64x2::new([rates_lanes[0][i], rates_lanes[1][i]]));
+                // Both lanes regular until a check fails (all bits set: the mask's "true").
+                let mut regular = f64x2::splat(f64::from_bits(u64::MAX));
+                #body
+                #(#lets)*
+                (regular.move_mask(), #(#names),*)
             }
         }
     })
