@@ -253,6 +253,36 @@ macro_rules! vehicle_benches {
         });
         group.finish();
 
+        // Four states per call (`batch`): the batches are the states taken four at a time.
+        let batches: Vec<([[f64; $n]; 4], [[f64; 3]; 4], [[f64; 3]; 4])> = states
+            .chunks_exact(4)
+            .map(|q| {
+                (
+                    std::array::from_fn(|l| q[l].psi),
+                    std::array::from_fn(|l| q[l].rates),
+                    std::array::from_fn(|l| [q[l].tau[0], q[l].tau[1], q[l].tau[2]]),
+                )
+            })
+            .collect();
+        let mut group = $c.benchmark_group(format!("{name}/batch4_dynamics_step"));
+        group.bench_function("generated", |b| {
+            let mut cycle = Cycle::new(&batches);
+            b.iter(|| {
+                let (psi, rates, tau) = cycle.next();
+                gen::batch::dynamics_step(black_box(psi), black_box(rates), black_box(tau))
+            })
+        });
+        group.finish();
+        let mut group = $c.benchmark_group(format!("{name}/batch4_dynamics"));
+        group.bench_function("generated", |b| {
+            let mut cycle = Cycle::new(&batches);
+            b.iter(|| {
+                let (psi, rates, _) = cycle.next();
+                gen::batch::dynamics(black_box(psi), black_box(rates))
+            })
+        });
+        group.finish();
+
         // Platform coordinates (docs/model.md §10): the rates are read as t_a; no P_a to invert.
         let mut group = $c.benchmark_group(format!("{name}/platform_dynamics_step"));
         group.bench_function("generated", |b| {
@@ -288,16 +318,15 @@ macro_rules! vehicle_benches {
         });
         group.finish();
 
-        // The generated code's inlined sin_cos against the library's, one call per unit.
+        // The generated code's lane-wise sin_cos of all n angles against the library's,
+        // one call per unit.
         let mut group = $c.benchmark_group(format!("{name}/sin_cos"));
         group.bench_function("generated", |b| {
             let mut cycle = Cycle::new(&states);
             b.iter(|| {
                 let s = cycle.next();
-                let psi = black_box(&s.psi);
-                let sc: [(f64, f64); $n] =
-                    std::array::from_fn(|k| wmr_model::__private::sin_cos(psi[k]));
-                sc
+                let psi: [f64; $n] = *black_box(&s.psi);
+                wmr_model::__private::sin_cos_array(psi)
             })
         });
         group.bench_function("std", |b| {

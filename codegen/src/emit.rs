@@ -419,6 +419,21 @@ mod tests {
     }
 
     #[test]
+    fn several_angles_share_one_lane_wise_call() {
+        let (mut g, psi, _) = graph();
+        let other = g.symbol("psi_2");
+        let (s, c) = (g.sin(psi), g.cos(other));
+        let root = g.mul(s, c);
+        let (code, counted) = emit(&g, &[root], &[]);
+        assert_eq!(
+            code,
+            "let ([s1 , s3] , [c1 , c3]) = :: wmr_model :: __private :: sin_cos_array ([psi [0] , psi [2]]) ; \
+             out (s1 * c3) ;"
+        );
+        assert_eq!(counted, ops(0, 1, 0, 2));
+    }
+
+    #[test]
     fn a_guarded_division_is_checked_before_it_is_made() {
         let (mut g, psi, rate) = graph();
         let pivot = g.sub(psi, rate);

@@ -18,6 +18,7 @@
 // Every public item carries a doc comment; the lint flags any that does not.
 #![warn(missing_docs)]
 
+mod batch;
 mod c;
 mod emit;
 mod module;

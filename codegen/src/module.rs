@@ -8,6 +8,7 @@ use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 use wmr_derive::vehicle::JointKind;
 use wmr_derive::Vehicle;
 
+use crate::batch;
 use crate::emit::Emitter;
 use crate::ops::Ops;
 use crate::plan::{Guard, Plan};
@@ -265,6 +266,34 @@ fn return_type(spec: &Spec, body: &Body) -> (TokenStream, TokenStream, TokenStre
     }
 }
 
+/// The batch module (four states per call) from the scalar `dynamics` spec.
+fn batch_module(
+    d: &Derivation,
+    guard: &[Guard; 1],
+    units: usize,
+) -> Result<TokenStream, FunctionError> {
+    let spec = specs(d)
+        .into_iter()
+        .find(|s| s.name == "dynamics")
+        .expect("a dynamics spec");
+    let body = body(&spec, Source::joints(d, guard), RUST_F64)?;
+    let outputs: Vec<batch::Output> = spec
+        .outputs
+        .iter()
+        .zip(&body.values)
+        .map(|((field, _, m), value)| batch::Output {
+            field,
+            rows: m.rows(),
+            cols: m.cols(),
+            value,
+        })
+        .collect();
+    batch::module(units, &body.statements, &outputs).map_err(|reason| FunctionError {
+        function: "batch::dynamics",
+        reason,
+    })
+}
+
 /// One spec as items: its return struct (if any) and the documented function.
 pub(crate) fn function(
     spec: &Spec,
@@ -479,6 +508,11 @@ fn joint_methods() -> TokenStream {
                 Ok(())
             }
 
+            fn tp(&self, psi: &[f64], _scratch: &mut ::wmr_model::DynamicsTerms) -> Result<::wmr_model::nalgebra::Matrix3<f64>, ModelError> {
+                let psi = angles(&self.layout, psi, &[0.0; 3])?;
+                Ok(tp(&psi)?)
+            }
+
             fn path_terms(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::PathTerms) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, rates)?;
                 if !out.fits(UNITS) {
@@ -538,6 +572,7 @@ pub fn module(
             items.extend(tokens);
             stats.push(s);
         }
+        items.extend(batch_module(d, &guard, v.n())?);
     }
     let model = model_impl(v.n(), d.is_some());
     let cfg = match std_feature {

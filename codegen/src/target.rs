@@ -116,13 +116,18 @@ impl Printer for Rust {
     }
 
     fn sin_cos(&self, angles: &[usize]) -> TokenStream {
-        let mut out = TokenStream::new();
-        for &s in angles {
-            let (sn, cs) = (format_ident!("s{}", s + 1), format_ident!("c{}", s + 1));
-            let idx = Literal::usize_unsuffixed(s);
-            out.extend(quote! { let (#sn, #cs) = sin_cos(psi[#idx]); });
+        let sines = angles.iter().map(|s| format_ident!("s{}", s + 1));
+        let cosines = angles.iter().map(|s| format_ident!("c{}", s + 1));
+        let idx = angles.iter().map(|&s| Literal::usize_unsuffixed(s));
+        match (self.0, angles.len()) {
+            (_, 0) => TokenStream::new(),
+            // Several f64 angles go through one lane-wise call, which evaluates them together.
+            (Precision::F64, n) if n > 1 => quote! {
+                let ([#(#sines),*], [#(#cosines),*]) =
+                    ::wmr_model::__private::sin_cos_array([#(psi[#idx]),*]);
+            },
+            _ => quote! { #(let (#sines, #cosines) = sin_cos(psi[#idx]);)* },
         }
-        out
     }
 
     fn let_(&self, name: &str, value: TokenStream) -> TokenStream {

@@ -34,6 +34,7 @@ pub use joint::{Joint, JointKind};
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
 pub use solve::{ldlt_solve3, Real};
+pub use trig::{sin_cos, sin_cos_array};
 
 #[cfg(feature = "std")]
 /// A kinematic and dynamic model of one vehicle (eq. 10-32), evaluated at a state.
@@ -41,7 +42,8 @@ pub use solve::{ldlt_solve3, Real};
 /// `psi` holds the n steering angles in unit order, `rates` the independent
 /// joint rates `theta_dot_a`. Implementations check lengths and finiteness and
 /// return [`ModelError`] rather than NaN for singular or ill-conditioned states.
-pub trait Model {
+/// A model is read-only while it evaluates, so one model serves several threads (`Sync`).
+pub trait Model: Sync {
     /// The vehicle's name (the vehicle file's stem).
     fn name(&self) -> &str;
 
@@ -63,6 +65,17 @@ pub trait Model {
         rates: &[f64; 3],
         out: &mut DynamicsTerms,
     ) -> Result<(), ModelError>;
+
+    /// Tp (13) alone, as [`dynamics`](Self::dynamics) gives it: models without a cheaper path
+    /// evaluate `dynamics` at zero rates into `scratch`, generated models ignore it.
+    fn tp(
+        &self,
+        psi: &[f64],
+        scratch: &mut DynamicsTerms,
+    ) -> Result<nalgebra::Matrix3<f64>, ModelError> {
+        self.dynamics(psi, &[0.0; 3], scratch)?;
+        Ok(scratch.tp)
+    }
 
     /// What inverse dynamics (16, 32) needs at a path point: G, Tp, Tp_dot, I, C theta_dot_a.
     fn path_terms(
@@ -97,8 +110,9 @@ pub mod __private {
     #[cfg(feature = "std")]
     use crate::{Layout, ModelError};
 
-    pub use crate::trig::sin_cos;
+    pub use crate::trig::{sin_cos, sin_cos_array, sin_cos_x2};
     pub use crate::trig_f32::sin_cos_f32;
+    pub use wide::{f64x2, CmpGt};
 
     /// The square root of a non-negative finite number, without `std` (the error path of
     /// the generated pivot check reports its scale): the exponent halved, then Newton steps.

@@ -64,6 +64,10 @@ pub struct Args {
     /// Write no report page (report.html).
     #[arg(long)]
     pub no_report: bool,
+    /// Run the closed-loop, open-loop and stability passes in turn rather than on
+    /// threads of their own (the results are the same).
+    #[arg(long)]
+    pub serial: bool,
 }
 
 /// The load distributions of the command line (docs/model.md §6, §12).
@@ -168,6 +172,7 @@ pub fn run(args: Args) -> Result<(), String> {
         step: args.step,
         coordinates: args.coordinates,
         distribution: args.distribution.distribution(&vehicle),
+        parallel: !args.serial,
         ..Options::default()
     };
     let out = args.out.clone().unwrap_or_else(|| {

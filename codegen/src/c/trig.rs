@@ -4,9 +4,10 @@
 
 /// `sin_cos` (double) and `sin_cos_f32` (float), as C99 text.
 pub const SIN_COS: &str = r#"/* sin and cos of one angle, as wmr_model's sin_cos: x less the nearest multiple k of pi/2
- * (pi/2 in three parts, exact for |x| < 2^20 pi/2), then minimax polynomials of degree 13
- * (sine) and 14 (cosine) on [-pi/4, pi/4], within about one ulp; |x| >= 1e5 and NaN go
- * to <math.h>. */
+ * (pi/2 in three parts, exact for |x| < 2^20 pi/2) with the reduction's rounding error
+ * kept as a tail y1, then minimax polynomials of degree 13 (sine) and 14 (cosine) on
+ * [-pi/4, pi/4] corrected by the tail, within one ulp; |x| >= 1e5 and NaN go to
+ * <math.h>. */
 static inline void sin_cos(double x, double *s, double *c)
 {
     if (!(fabs(x) < 1e5)) {
@@ -15,18 +16,24 @@ static inline void sin_cos(double x, double *s, double *c)
         return;
     }
     const double k = (x * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
-    const double r = ((x - k * 1.57079632673412561417) - k * 6.0771005063039659766e-11)
-        - k * 2.0222662487111664558e-21;
-    const double z = r * r;
-    const double sn = r + r * z * (-1.66666666666666324348e-1 + z * (8.33333333332248946124e-3
-        + z * (-1.98412698298579493134e-4 + z * (2.75573137070700676789e-6
-        + z * (-2.50507602534068634195e-8 + z * 1.58969099521155010221e-10)))));
+    const double a = x - k * 1.57079632673412561417;
+    const double w = k * 6.0771005063039659766e-11;
+    const double b = a - w;
+    const double tail = ((a - b) - w) - k * 2.0222662487111664558e-21;
+    const double y0 = b + tail;
+    const double y1 = (b - y0) + tail;
+    const double z = y0 * y0;
+    const double v = z * y0;
+    const double sr = 8.33333333332248946124e-3 + z * (-1.98412698298579493134e-4
+        + z * (2.75573137070700676789e-6 + z * (-2.50507602534068634195e-8
+        + z * 1.58969099521155010221e-10)));
+    const double sn = y0 - ((z * (0.5 * y1 - v * sr) - y1) - v * -1.66666666666666324348e-1);
+    const double cr = z * (4.16666666666666019037e-2 + z * (-1.38888888888741095749e-3
+        + z * (2.48015872894767294178e-5 + z * (-2.75573143513906633035e-7
+        + z * (2.08757232129817482790e-9 + z * -1.13596475577881948265e-11)))));
     const double hz = 0.5 * z;
-    const double w = 1.0 - hz;
-    const double cs = w + (((1.0 - w) - hz) + z * z * (4.16666666666666019037e-2
-        + z * (-1.38888888888741095749e-3 + z * (2.48015872894767294178e-5
-        + z * (-2.75573143513906633035e-7 + z * (2.08757232129817482790e-9
-        + z * -1.13596475577881948265e-11))))));
+    const double h = 1.0 - hz;
+    const double cs = h + (((1.0 - h) - hz) + (z * cr - y0 * y1));
     switch ((int)k & 3) {
     case 0: *s = sn; *c = cs; break;
     case 1: *s = cs; *c = -sn; break;
