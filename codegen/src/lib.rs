@@ -18,6 +18,7 @@
 #![warn(missing_docs)]
 
 mod emit;
+mod jacobian;
 mod module;
 mod ops;
 mod plan;

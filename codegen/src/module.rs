@@ -9,6 +9,7 @@ use wmr_derive::vehicle::JointKind;
 use wmr_derive::Vehicle;
 
 use crate::emit::Emitter;
+use crate::jacobian;
 use crate::ops::Ops;
 use crate::plan::{Guard, Plan};
 
@@ -22,18 +23,18 @@ pub struct FunctionStats {
 }
 
 /// What a function returns: one matrix, a tuple, or a struct of named matrices.
-enum Ret {
+pub(crate) enum Ret {
     One,
     Tuple,
     Struct(&'static str, &'static str),
 }
 
-struct Spec {
-    name: &'static str,
-    doc: &'static str,
-    rates: bool,
-    outputs: Vec<(&'static str, &'static str, Mat)>,
-    ret: Ret,
+pub(crate) struct Spec {
+    pub(crate) name: &'static str,
+    pub(crate) doc: &'static str,
+    pub(crate) rates: bool,
+    pub(crate) outputs: Vec<(&'static str, &'static str, Mat)>,
+    pub(crate) ret: Ret,
 }
 
 /// A function with one matrix output.
@@ -351,6 +352,8 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
     } else {
         no_joint_methods()
     };
+    let jacobian_methods = jacobian::model_methods(joints);
+    let jacobian_helpers = jacobian::model_helpers();
     quote! {
         /// This vehicle's closed-form model, as a [`wmr_model::Model`].
         #[derive(Debug, Clone)]
@@ -380,6 +383,8 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
             Ok(a)
         }
 
+        #jacobian_helpers
+
         impl ::wmr_model::Model for ClosedForm {
             fn name(&self) -> &str {
                 NAME
@@ -390,6 +395,8 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
             }
 
             #joint_methods
+
+            #jacobian_methods
 
             fn platform_evaluate(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformEvaluation) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, twist)?;
@@ -515,6 +522,12 @@ pub fn module(
             items.extend(tokens);
             stats.push(s);
         }
+        if let (Some(m), Some(set)) = (&p.joint_map, v.independent) {
+            let (tokens, s) = function(&jacobian::joint_spec(p, m), Source::platform(p), v.n())?;
+            items.extend(tokens);
+            stats.push(s);
+            items.extend(jacobian::combine(Some(set.map(|j| j.unit))));
+        }
     }
     let model = model_impl(v.n(), d.is_some());
     let cfg = match std_feature {
@@ -611,6 +624,7 @@ fn platform_specs(p: &PlatformDerivation) -> Vec<Spec> {
             ],
             ret: Ret::Struct("Evaluation", "Every platform-coordinate matrix at one state (docs/model.md §10)."),
         },
+        jacobian::platform_spec(p),
     ]
 }
 
@@ -629,6 +643,7 @@ fn platform_module(
         stats.push(s);
     }
     items.extend(platform_step(v));
+    items.extend(jacobian::combine(None));
     let tokens = quote! {
         /// Platform coordinates (docs/model.md §10): the generalized speeds are the platform twist
         /// t_a = [w, v_Cx, v_Cy] in B components; every function is defined at every state.

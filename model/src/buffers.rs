@@ -217,3 +217,39 @@ impl PlatformTerms {
         self.q.shape() == (2 * units, 3)
     }
 }
+
+/// The forward dynamics and its Jacobians at one state (docs/model.md §13), in joint or
+/// platform coordinates: qdd (theta_ddot_a or t_a_dot) and its derivatives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DynamicsJacobian {
+    /// qdd = I^-1 (C rates + tau + delta) (33).
+    pub qdd: Vector3<f64>,
+    /// dqdd/dpsi, 3 x n.
+    pub dqdd_dpsi: DMatrix<f64>,
+    /// dqdd/drates.
+    pub dqdd_drates: Matrix3<f64>,
+    /// dqdd/dtau = I^-1.
+    pub dqdd_dtau: Matrix3<f64>,
+}
+
+impl DynamicsJacobian {
+    /// Zeroed buffers for a vehicle of n wheel units.
+    pub fn new(units: usize) -> Self {
+        DynamicsJacobian {
+            qdd: Vector3::zeros(),
+            dqdd_dpsi: DMatrix::zeros(3, units),
+            dqdd_drates: Matrix3::zeros(),
+            dqdd_dtau: Matrix3::zeros(),
+        }
+    }
+
+    /// The number of wheel units these buffers are sized for.
+    pub fn units(&self) -> usize {
+        self.dqdd_dpsi.ncols()
+    }
+
+    /// True when the buffers have the shape a vehicle of n units needs.
+    pub fn fits(&self, units: usize) -> bool {
+        self.dqdd_dpsi.shape() == (3, units)
+    }
+}

@@ -19,6 +19,7 @@
 #[cfg(feature = "std")]
 mod buffers;
 mod error;
+mod jacobian;
 mod joint;
 #[cfg(feature = "std")]
 mod layout;
@@ -26,13 +27,16 @@ mod solve;
 mod trig;
 
 #[cfg(feature = "std")]
-pub use buffers::{DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation, PlatformTerms};
+pub use buffers::{DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation, PlatformTerms};
 pub use error::{ModelError, Singular, SINGULAR_RATIO};
 pub use joint::{Joint, JointKind};
 #[cfg(feature = "std")]
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
-pub use solve::ldlt_solve3;
+pub use jacobian::{
+    forward_jacobian, joint_jacobian, ForwardJacobian, JacobianInputs, JointMapInputs,
+};
+pub use solve::{ldlt_solve3, Ldlt3};
 
 #[cfg(feature = "std")]
 /// A kinematic and dynamic model of one vehicle (eq. 10-32), evaluated at a state.
@@ -87,6 +91,27 @@ pub trait Model {
         psi: &[f64],
         twist: &[f64; 3],
         out: &mut PlatformTerms,
+    ) -> Result<(), ModelError>;
+
+    /// The forward dynamics theta_ddot_a = I^-1 (C theta_dot_a + tau + delta) (33) with the
+    /// vehicle's damping, and its Jacobians with respect to psi, theta_dot_a and tau
+    /// (docs/model.md §13).
+    fn dynamics_jacobian(
+        &self,
+        psi: &[f64],
+        rates: &[f64; 3],
+        tau: &[f64; 3],
+        out: &mut DynamicsJacobian,
+    ) -> Result<(), ModelError>;
+
+    /// The same in platform coordinates (docs/model.md §10, §13): t_a_dot and its
+    /// Jacobians with respect to psi, t_a and tau_P. Fails only on bad input.
+    fn platform_dynamics_jacobian(
+        &self,
+        psi: &[f64],
+        twist: &[f64; 3],
+        tau: &[f64; 3],
+        out: &mut DynamicsJacobian,
     ) -> Result<(), ModelError>;
 }
 

@@ -13,6 +13,7 @@
 
 pub mod geometry;
 pub mod inertia;
+pub mod jacobian;
 pub mod kinematics;
 pub mod platform;
 pub mod rates;
@@ -23,7 +24,7 @@ use nalgebra::DMatrix;
 use wmr_derive::Vehicle;
 use wmr_model::__private::check_state;
 use wmr_model::{
-    DynamicsTerms, Evaluation, Layout, Model, ModelError, PathTerms, PlatformEvaluation,
+    DynamicsJacobian, DynamicsTerms, Evaluation, Layout, Model, ModelError, PathTerms, PlatformEvaluation,
     PlatformTerms,
 };
 
@@ -210,6 +211,57 @@ impl Model for Reference {
         out.q = s.q;
         out.inertia = s.inertia;
         out.c_rates = s.c_rates;
+        Ok(())
+    }
+
+    fn dynamics_jacobian(
+        &self,
+        psi: &[f64],
+        rates: &[f64; 3],
+        tau: &[f64; 3],
+        out: &mut DynamicsJacobian,
+    ) -> Result<(), ModelError> {
+        self.jacobian_checks(psi, rates, tau, out)?;
+        if self.layout.independent().is_none() {
+            return Err(ModelError::NoIndependentSet);
+        }
+        // The same conditioning limit as every other joint-coordinate result of the reference.
+        state::check_conditioning(&self.jacobians(psi).1)?;
+        jacobian::dynamics_jacobian(&self.vehicle, &self.split, psi, rates, tau, true, out)
+    }
+
+    fn platform_dynamics_jacobian(
+        &self,
+        psi: &[f64],
+        twist: &[f64; 3],
+        tau: &[f64; 3],
+        out: &mut DynamicsJacobian,
+    ) -> Result<(), ModelError> {
+        self.jacobian_checks(psi, twist, tau, out)?;
+        jacobian::dynamics_jacobian(&self.vehicle, &self.split, psi, twist, tau, false, out)
+    }
+}
+
+impl Reference {
+    /// The input checks of the Jacobians (docs/model.md §13): lengths, finiteness, buffer shape.
+    fn jacobian_checks(
+        &self,
+        psi: &[f64],
+        rates: &[f64; 3],
+        tau: &[f64; 3],
+        out: &DynamicsJacobian,
+    ) -> Result<(), ModelError> {
+        check_state(&self.layout, psi, rates)?;
+        if let Some(index) = tau.iter().position(|x| !x.is_finite()) {
+            return Err(ModelError::NonFinite { what: "tau", index });
+        }
+        if !out.fits(self.layout.units()) {
+            return Err(ModelError::Length {
+                what: "dynamics Jacobian buffer (units)",
+                expected: self.layout.units(),
+                got: out.units(),
+            });
+        }
         Ok(())
     }
 }

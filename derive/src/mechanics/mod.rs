@@ -8,6 +8,7 @@
 //! independent rates, whose determinant vanishes exactly where J_b is singular.
 
 mod inertia;
+pub mod jacobian;
 mod kinematics;
 mod platform;
 pub(crate) mod rows;
@@ -16,6 +17,7 @@ mod twists;
 use crate::expr::{Graph, Id, Mat, TimeDerivative};
 use crate::vehicle::Vehicle;
 
+pub use jacobian::{DynamicsDerivatives, JointMap};
 pub use kinematics::Pivot;
 pub use platform::{derive_platform, PlatformDerivation};
 

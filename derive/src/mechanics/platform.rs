@@ -6,6 +6,7 @@
 use wmr_model::JointKind;
 
 use super::inertia::{GeneralizedInertia, Speeds};
+use super::jacobian::{DynamicsDerivatives, JointMap};
 use super::kinematics::{rates_of_twist, Trig};
 use super::rows::unit_row;
 use super::twists::{stacked_twist, twist_map_rate};
@@ -35,6 +36,11 @@ pub struct PlatformDerivation {
     pub c: Mat,
     /// C_P t_a (28), 3 x 1.
     pub c_rates: Mat,
+    /// The partial derivatives of I_P and C_P t_a - Q^T D Q t_a (docs/model.md §13).
+    pub derivatives: DynamicsDerivatives,
+    /// P_a and its derivatives, the chain rule to the joint coordinates of the vehicle's
+    /// independent set (docs/model.md §13); `None` without one.
+    pub joint_map: Option<JointMap>,
 }
 
 /// Derives the platform-coordinate matrices of docs/model.md §10 for a vehicle.
@@ -66,6 +72,24 @@ pub fn derive_platform(v: &Vehicle) -> PlatformDerivation {
         e_map: &z_map,
     };
     let gi = GeneralizedInertia::new(&mut g, v, &speeds, &mut d);
+    // Joint rates in canonical order: theta_dot_i, psi_dot_i = Omega_i - w (docs/model.md §10).
+    let joint_rates: Vec<Id> = roll
+        .iter()
+        .zip(&omega)
+        .flat_map(|(&r, &o)| [r, g.sub(o, rates[0])])
+        .collect();
+    let joint_map = v
+        .independent
+        .map(|set| super::jacobian::joint_map(&mut g, &psi, rates, &q, set));
+    let derivatives = super::jacobian::derivatives(
+        &mut g,
+        v,
+        &psi,
+        rates,
+        &gi.inertia,
+        &gi.c_rates,
+        &joint_rates,
+    );
     PlatformDerivation {
         psi,
         rates,
@@ -76,6 +100,8 @@ pub fn derive_platform(v: &Vehicle) -> PlatformDerivation {
         inertia: gi.inertia,
         c: gi.c,
         c_rates: gi.c_rates,
+        derivatives,
+        joint_map,
         graph: g,
     }
 }

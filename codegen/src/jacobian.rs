@@ -1,0 +1,164 @@
+//! The Jacobians of the forward dynamics (docs/model.md §13) in a generated module: the
+//! spec of the closed-form terms, the function that combines them with one LDL^T
+//! factorisation of I, and the `Model` methods over it.
+
+use proc_macro2::{Literal, TokenStream};
+use quote::quote;
+use wmr_derive::expr::Mat;
+use wmr_derive::mechanics::{JointMap, PlatformDerivation};
+
+use crate::module::{Ret, Spec};
+
+/// The outputs of the platform forward-dynamics Jacobian terms (docs/model.md §13).
+fn platform_outputs(p: &PlatformDerivation) -> Vec<(&'static str, &'static str, Mat)> {
+    let d = &p.derivatives;
+    vec![
+        ("inertia", "I_P (28).", p.inertia.clone()),
+        ("force", "f = C_P t_a - Q^T D Q t_a (docs/model.md §10).", d.force.clone()),
+        ("inertia_d_psi", "Column k: dI_P/dpsi_k as its upper entries 00, 01, 02, 11, 12, 22.", d.inertia_d_psi.clone()),
+        ("force_d_psi", "df/dpsi.", d.force_d_psi.clone()),
+        ("force_d_rates", "df/dt_a.", d.force_d_rates.clone()),
+    ]
+}
+
+/// `platform::jacobian_terms`: I_P, f and their partial derivatives, sharing every temporary.
+pub(crate) fn platform_spec(p: &PlatformDerivation) -> Spec {
+    Spec {
+        name: "jacobian_terms",
+        doc: "What the Jacobians of the platform forward dynamics need (docs/model.md §13): I_P, f = C_P t_a - Q^T D Q t_a with the vehicle's damping, dI_P/dpsi (upper entries), df/dpsi and df/dt_a, sharing every temporary.",
+        rates: true,
+        outputs: platform_outputs(p),
+        ret: Ret::Struct("JacobianTerms", "The closed-form terms of the platform forward-dynamics Jacobians at one state (docs/model.md §13)."),
+    }
+}
+
+/// `jacobian_terms` of the joint coordinates: the platform terms at t_a and P_a with its
+/// derivatives (the chain rule of docs/model.md §13), all over (psi, t_a), sharing every temporary.
+pub(crate) fn joint_spec(p: &PlatformDerivation, m: &JointMap) -> Spec {
+    let mut outputs = platform_outputs(p);
+    outputs.extend([
+        ("pa", "P_a: theta_dot_a = P_a t_a.", m.pa.clone()),
+        ("pa_d", "Row r: d(P_a row r)/dpsi of the unit of independent joint r.", m.pa_d.clone()),
+        ("turning", "h = P_a_dot t_a.", m.turning.clone()),
+        ("turning_d_rates", "dh/dt_a.", m.turning_d_rates.clone()),
+        ("turning_d_psi", "dh/dpsi at fixed t_a.", m.turning_d_psi.clone()),
+    ]);
+    Spec {
+        name: "jacobian_terms",
+        doc: "What the Jacobians of the joint-coordinate forward dynamics need (docs/model.md §13), over psi and the platform twist `rates` = t_a = Tp theta_dot_a: the platform terms (I_P, f, dI_P/dpsi, df/dpsi, df/dt_a) and P_a, dP_a/dpsi, h = P_a_dot t_a, dh/dt_a, dh/dpsi, sharing every temporary.",
+        rates: true,
+        outputs,
+        ret: Ret::Struct("JacobianTerms", "The closed-form terms of the joint-coordinate forward-dynamics Jacobians at one state (docs/model.md §13)."),
+    }
+}
+
+/// `dynamics_jacobian(psi, rates, tau)` over `jacobian_terms`: in platform coordinates
+/// (`units` = `None`), or in joint coordinates with the units of the independent joints.
+pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
+    let inputs = quote! {
+        let inputs = ::wmr_model::JacobianInputs {
+            inertia: &t.inertia,
+            force: &t.force,
+            inertia_d_psi: &t.inertia_d_psi,
+            force_d_psi: &t.force_d_psi,
+            force_d_rates: &t.force_d_rates,
+        };
+    };
+    match units {
+        None => quote! {
+            /// t_a_dot = I_P^-1 (C_P t_a + tau_P - Q^T D Q t_a) and its Jacobians with respect to
+            /// psi, t_a and tau_P (docs/model.md §10, §13), from `jacobian_terms` and one LDL^T
+            /// factorisation of I_P. `None` only where I_P is not positive definite or a result
+            /// overflows, which no valid vehicle reaches with moderate finite inputs.
+            #[inline]
+            pub fn dynamics_jacobian(psi: &[f64; UNITS_P], rates: &[f64; 3], tau: &[f64; 3]) -> Option<::wmr_model::ForwardJacobian<UNITS_P>> {
+                let t = jacobian_terms(psi, rates);
+                #inputs
+                ::wmr_model::forward_jacobian(&inputs, tau)
+            }
+        },
+        Some(units) => {
+            let units = units.map(Literal::usize_unsuffixed);
+            quote! {
+                /// theta_ddot_a = I^-1 (C theta_dot_a + tau + delta) (33) and its Jacobians with
+                /// respect to psi, theta_dot_a and tau (docs/model.md §13): the platform Jacobians at
+                /// t_a = Tp theta_dot_a and tau_P = P_a^T tau (one LDL^T factorisation of I_P), then
+                /// the chain rule through P_a. `Singular` where J_b is; `NonFinite` where a result
+                /// overflows.
+                #[inline]
+                pub fn dynamics_jacobian(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3]) -> Result<::wmr_model::ForwardJacobian<UNITS>, ModelError> {
+                    let tp = tp(psi)?;
+                    let twist = tp * SMatrix::<f64, 3, 1>::new(rates[0], rates[1], rates[2]);
+                    let t = jacobian_terms(psi, &[twist[0], twist[1], twist[2]]);
+                    #inputs
+                    let tau_p = t.pa.transpose() * SMatrix::<f64, 3, 1>::new(tau[0], tau[1], tau[2]);
+                    let overflow = ModelError::NonFinite { what: "result", index: 0 };
+                    let platform = ::wmr_model::forward_jacobian(&inputs, &[tau_p[0], tau_p[1], tau_p[2]]).ok_or(overflow.clone())?;
+                    let map = ::wmr_model::JointMapInputs {
+                        tp: &tp,
+                        twist: &twist,
+                        pa: &t.pa,
+                        pa_d: &t.pa_d,
+                        units: [#(#units),*],
+                        turning: &t.turning,
+                        turning_d_rates: &t.turning_d_rates,
+                        turning_d_psi: &t.turning_d_psi,
+                    };
+                    ::wmr_model::joint_jacobian(&platform, &map, tau).ok_or(overflow)
+                }
+            }
+        }
+    }
+}
+
+/// The `Model` methods `dynamics_jacobian` and `platform_dynamics_jacobian` of `ClosedForm`.
+pub(crate) fn model_methods(joints: bool) -> TokenStream {
+    let joint = if joints {
+        quote! {
+            let j = dynamics_jacobian(&psi, rates, tau)?;
+            copy_jacobian(&j, out);
+            Ok(())
+        }
+    } else {
+        quote! {
+            let _ = (psi, out);
+            Err(ModelError::NoIndependentSet)
+        }
+    };
+    quote! {
+        fn dynamics_jacobian(&self, psi: &[f64], rates: &[f64; 3], tau: &[f64; 3], out: &mut ::wmr_model::DynamicsJacobian) -> Result<(), ModelError> {
+            let psi = jacobian_state(&self.layout, psi, rates, tau, out)?;
+            #joint
+        }
+
+        fn platform_dynamics_jacobian(&self, psi: &[f64], twist: &[f64; 3], tau: &[f64; 3], out: &mut ::wmr_model::DynamicsJacobian) -> Result<(), ModelError> {
+            let psi = jacobian_state(&self.layout, psi, twist, tau, out)?;
+            let j = platform::dynamics_jacobian(&psi, twist, tau).ok_or(ModelError::NonFinite { what: "result", index: 0 })?;
+            copy_jacobian(&j, out);
+            Ok(())
+        }
+    }
+}
+
+/// The helpers of the `Model` methods: the input checks and the copy into the buffer.
+pub(crate) fn model_helpers() -> TokenStream {
+    quote! {
+        fn jacobian_state(layout: &Layout, psi: &[f64], rates: &[f64; 3], tau: &[f64; 3], out: &::wmr_model::DynamicsJacobian) -> Result<[f64; UNITS], ModelError> {
+            let psi = angles(layout, psi, rates)?;
+            if let Some(index) = tau.iter().position(|x| !x.is_finite()) {
+                return Err(ModelError::NonFinite { what: "tau", index });
+            }
+            if !out.fits(UNITS) {
+                return Err(ModelError::Length { what: "dynamics Jacobian buffer (units)", expected: UNITS, got: out.units() });
+            }
+            Ok(psi)
+        }
+
+        fn copy_jacobian(j: &::wmr_model::ForwardJacobian<UNITS>, out: &mut ::wmr_model::DynamicsJacobian) {
+            out.qdd = j.qdd;
+            out.dqdd_dpsi.copy_from(&j.dqdd_dpsi);
+            out.dqdd_drates = j.dqdd_drates;
+            out.dqdd_dtau = j.dqdd_dtau;
+        }
+    }
+}

@@ -1,0 +1,164 @@
+//! The Jacobians of the forward dynamics (docs/model.md §13) from the closed-form partial
+//! derivatives of I and f = C rates + delta: with one LDL^T factorisation of I,
+//! `qdd = I^-1 (f + tau)`, `dqdd/dz = I^-1 (df/dz - (dI/dz) qdd)` and `dqdd/dtau = I^-1`.
+
+use nalgebra::{Matrix3, SMatrix, Vector3};
+
+use crate::solve::Ldlt3;
+
+/// The forward dynamics and its Jacobians at one state (docs/model.md §13), n steering angles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForwardJacobian<const N: usize> {
+    /// qdd = I^-1 (C rates + tau + delta) (33).
+    pub qdd: Vector3<f64>,
+    /// dqdd/dpsi (3 x n).
+    pub dqdd_dpsi: SMatrix<f64, 3, N>,
+    /// dqdd/drates (3 x 3).
+    pub dqdd_drates: Matrix3<f64>,
+    /// dqdd/dtau = I^-1 (3 x 3).
+    pub dqdd_dtau: Matrix3<f64>,
+}
+
+/// The closed-form terms the Jacobians are built from (docs/model.md §13).
+#[derive(Debug, Clone, Copy)]
+pub struct JacobianInputs<'a, const N: usize> {
+    /// I (28).
+    pub inertia: &'a Matrix3<f64>,
+    /// f = C rates + delta (28, 32).
+    pub force: &'a Vector3<f64>,
+    /// Column k: dI/dpsi_k as its upper entries 00, 01, 02, 11, 12, 22.
+    pub inertia_d_psi: &'a SMatrix<f64, 6, N>,
+    /// df/dpsi.
+    pub force_d_psi: &'a SMatrix<f64, 3, N>,
+    /// df/drates.
+    pub force_d_rates: &'a Matrix3<f64>,
+}
+
+/// qdd and its Jacobians from the closed-form terms and tau (docs/model.md §13); `None`
+/// where I is not positive definite or a result is not finite.
+pub fn forward_jacobian<const N: usize>(
+    terms: &JacobianInputs<'_, N>,
+    tau: &[f64; 3],
+) -> Option<ForwardJacobian<N>> {
+    let ldlt = Ldlt3::new(terms.inertia)?;
+    let qdd = ldlt.solve(&(terms.force + Vector3::from(*tau)));
+    let mut dqdd_dpsi = SMatrix::<f64, 3, N>::zeros();
+    for k in 0..N {
+        let d = terms.inertia_d_psi.column(k);
+        // (dI/dpsi_k) qdd from the six upper entries of the symmetric derivative.
+        let di_qdd = Vector3::new(
+            d[0] * qdd[0] + d[1] * qdd[1] + d[2] * qdd[2],
+            d[1] * qdd[0] + d[3] * qdd[1] + d[4] * qdd[2],
+            d[2] * qdd[0] + d[4] * qdd[1] + d[5] * qdd[2],
+        );
+        let rhs = terms.force_d_psi.column(k) - di_qdd;
+        dqdd_dpsi.set_column(k, &ldlt.solve(&rhs));
+    }
+    let mut dqdd_drates = Matrix3::zeros();
+    for k in 0..3 {
+        dqdd_drates.set_column(k, &ldlt.solve(&terms.force_d_rates.column(k).into_owned()));
+    }
+    let out = ForwardJacobian {
+        qdd,
+        dqdd_dpsi,
+        dqdd_drates,
+        dqdd_dtau: ldlt.inverse(),
+    };
+    let finite = out.qdd.iter().all(|x| x.is_finite())
+        && out.dqdd_dpsi.iter().all(|x| x.is_finite())
+        && out.dqdd_drates.iter().all(|x| x.is_finite());
+    finite.then_some(out)
+}
+
+/// P_a and its derivatives at one state (docs/model.md §13): the chain rule from platform
+/// to joint coordinates, theta_dot_a = P_a t_a.
+#[derive(Debug, Clone, Copy)]
+pub struct JointMapInputs<'a, const N: usize> {
+    /// Tp = P_a^-1 (13).
+    pub tp: &'a Matrix3<f64>,
+    /// t_a = Tp theta_dot_a.
+    pub twist: &'a Vector3<f64>,
+    /// P_a.
+    pub pa: &'a Matrix3<f64>,
+    /// Row r: d(P_a row r)/dpsi_u, u = `units[r]`.
+    pub pa_d: &'a Matrix3<f64>,
+    /// The unit of each independent joint.
+    pub units: [usize; 3],
+    /// h = P_a_dot t_a.
+    pub turning: &'a Vector3<f64>,
+    /// dh/dt_a.
+    pub turning_d_rates: &'a Matrix3<f64>,
+    /// dh/dpsi at fixed t_a.
+    pub turning_d_psi: &'a SMatrix<f64, 3, N>,
+}
+
+/// The joint-coordinate Jacobians from the platform ones (docs/model.md §13), `platform`
+/// taken at (psi, t_a = Tp theta_dot_a, tau_P = P_a^T tau): theta_ddot_a = P_a t_a_dot + h,
+/// so with A = P_a dF/dt_a + dh/dt_a and dt_a/dpsi_k = -Tp (dP_a/dpsi_k) t_a,
+///
+/// - d/dtheta_dot_a = A Tp, d/dtau = P_a I_P^-1 P_a^T,
+/// - d/dpsi_k = (dP_a/dpsi_k) F + P_a (dF/dpsi_k + I_P^-1 (dP_a/dpsi_k)^T tau)
+///   + A dt_a/dpsi_k + dh/dpsi_k.
+pub fn joint_jacobian<const N: usize>(
+    platform: &ForwardJacobian<N>,
+    map: &JointMapInputs<'_, N>,
+    tau: &[f64; 3],
+) -> Option<ForwardJacobian<N>> {
+    let pa = map.pa;
+    let qdd = pa * platform.qdd + map.turning;
+    let a = pa * platform.dqdd_drates + map.turning_d_rates;
+    let dqdd_drates = a * map.tp;
+    let pa_inv_i = pa * platform.dqdd_dtau;
+    let dqdd_dtau = pa_inv_i * pa.transpose();
+    let mut dqdd_dpsi = pa * platform.dqdd_dpsi + map.turning_d_psi;
+    for (r, &k) in map.units.iter().enumerate() {
+        // Row r of dP_a/dpsi_k is the only one of unit k's rows that is not zero.
+        let row = map.pa_d.row(r).transpose();
+        let mut p = Vector3::zeros();
+        p[r] = row.dot(map.twist);
+        let mut force = Vector3::zeros();
+        force[r] = row.dot(&platform.qdd);
+        let col = force + pa_inv_i * (row * tau[r]) - a * (map.tp * p);
+        let sum = dqdd_dpsi.column(k) + col;
+        dqdd_dpsi.set_column(k, &sum);
+    }
+    let out = ForwardJacobian {
+        qdd,
+        dqdd_dpsi,
+        dqdd_drates,
+        dqdd_dtau,
+    };
+    let finite = out.qdd.iter().all(|x| x.is_finite())
+        && out.dqdd_dpsi.iter().all(|x| x.is_finite())
+        && out.dqdd_drates.iter().all(|x| x.is_finite())
+        && out.dqdd_dtau.iter().all(|x| x.is_finite());
+    finite.then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_constant_inertia_gives_the_solved_force_derivatives() {
+        // I constant (dI/dpsi = 0) and f = F psi + R rates: dqdd/dpsi = I^-1 F, dqdd/drates = I^-1 R.
+        let inertia = Matrix3::new(2.0, 0.3, 0.1, 0.3, 1.5, -0.2, 0.1, -0.2, 1.0);
+        let force = Vector3::new(0.5, -1.0, 2.0);
+        let f_psi = SMatrix::<f64, 3, 2>::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0);
+        let f_rates = Matrix3::new(1.0, 0.0, 2.0, 0.0, 3.0, 0.0, 1.0, 1.0, 1.0);
+        let zero = SMatrix::<f64, 6, 2>::zeros();
+        let terms = JacobianInputs {
+            inertia: &inertia,
+            force: &force,
+            inertia_d_psi: &zero,
+            force_d_psi: &f_psi,
+            force_d_rates: &f_rates,
+        };
+        let j = forward_jacobian(&terms, &[1.0, 0.0, -1.0]).unwrap();
+        let inv = inertia.try_inverse().unwrap();
+        assert!((j.qdd - inv * (force + Vector3::new(1.0, 0.0, -1.0))).amax() < 1e-14);
+        assert!((j.dqdd_dpsi - inv * f_psi).amax() < 1e-14);
+        assert!((j.dqdd_drates - inv * f_rates).amax() < 1e-14);
+        assert!((j.dqdd_dtau - inv).amax() < 1e-14);
+    }
+}

@@ -1,0 +1,193 @@
+//! The Jacobians of the forward dynamics (docs/model.md §13): the generated closed form
+//! against the dual-number reference on 10,000 seeded states per bundled vehicle and
+//! coordinate system, and against central differences of the generated dynamics.
+
+mod common;
+
+use common::{rel_diff, rng, vehicles, Worst, COND_SKIP, STATES};
+use rand::Rng;
+use wmr::reference::Reference;
+use wmr_model::{DynamicsJacobian, Model, ModelError};
+
+/// A random generalized force, uniform in [-10, 10] per entry.
+fn random_tau(r: &mut rand::rngs::StdRng) -> [f64; 3] {
+    [0, 1, 2].map(|_| r.gen_range(-10.0..=10.0))
+}
+
+/// The worst relative difference over the four blocks (each relative to its own largest entry).
+fn block_diff(a: &DynamicsJacobian, b: &DynamicsJacobian) -> f64 {
+    [
+        rel_diff(a.qdd.as_slice(), b.qdd.as_slice()),
+        rel_diff(a.dqdd_dpsi.as_slice(), b.dqdd_dpsi.as_slice()),
+        rel_diff(a.dqdd_drates.as_slice(), b.dqdd_drates.as_slice()),
+        rel_diff(a.dqdd_dtau.as_slice(), b.dqdd_dtau.as_slice()),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max)
+}
+
+/// Generated against reference at `STATES` seeded states, in either coordinate system.
+fn generated_matches_reference(platform: bool) {
+    for v in vehicles() {
+        let generated = wmr_generated::model(&v.name).expect("bundled");
+        let reference = Reference::new(&v);
+        let n = v.n();
+        let (mut a, mut b) = (DynamicsJacobian::new(n), DynamicsJacobian::new(n));
+        let mut r = rng(&v.name, 13 + u64::from(platform));
+        let mut worst = Worst::default();
+        let (mut compared, mut skipped) = (0, 0);
+        for _ in 0..STATES {
+            let (psi, rates) = common::random_state(&mut r, n);
+            let tau = random_tau(&mut r);
+            let tolerance = if platform {
+                // Platform coordinates have no singular state: a few hundred roundings.
+                generated.platform_dynamics_jacobian(&psi, &rates, &tau, &mut a).unwrap();
+                reference.platform_dynamics_jacobian(&psi, &rates, &tau, &mut b).unwrap();
+                1e-10
+            } else {
+                let cond = reference.cond_jb(&psi);
+                if cond > COND_SKIP {
+                    skipped += 1;
+                    continue;
+                }
+                match generated.dynamics_jacobian(&psi, &rates, &tau, &mut a) {
+                    Ok(()) => {}
+                    Err(ModelError::Singular(_)) => {
+                        skipped += 1;
+                        continue;
+                    }
+                    Err(e) => panic!("{}: {e} at {psi:?}", v.name),
+                }
+                reference.dynamics_jacobian(&psi, &rates, &tau, &mut b).unwrap();
+                // Derivatives near a singular joint set lose about cond^2 (docs/model.md §13).
+                1e-10 * (cond / 1e3).powi(2).max(1.0)
+            };
+            compared += 1;
+            let d = block_diff(&a, &b);
+            worst.see(d / tolerance, || format!("{d:.2e} at psi {psi:?}, rates {rates:?}"));
+        }
+        println!(
+            "{} ({}): {compared} states, {skipped} skipped, worst difference / tolerance {:.2e}: {}",
+            v.name,
+            if platform { "platform" } else { "joints" },
+            worst.value,
+            worst.at
+        );
+        assert!(compared > STATES / 2, "{}: too few states compared", v.name);
+        assert!(worst.value <= 1.0, "{}: {}", v.name, worst.at);
+    }
+}
+
+#[test]
+fn generated_jacobians_match_the_reference_in_platform_coordinates() {
+    generated_matches_reference(true);
+}
+
+#[test]
+fn generated_jacobians_match_the_reference_in_joint_coordinates() {
+    generated_matches_reference(false);
+}
+
+/// Central differences of the generated qdd with one Richardson step, steps h and h/2 with
+/// `h = 1e-3 max(1, |z|)` per input: truncation O(h^4) ~ 1e-12 and round-off
+/// ~ 1e-16 / 1e-3 = 1e-13 relative, far below 1e-6 even where J_b nears cond 1e3.
+fn central_differences(model: &dyn Model, platform: bool, psi: &[f64], rates: &[f64; 3], tau: &[f64; 3]) -> DynamicsJacobian {
+    let n = psi.len();
+    let mut out = DynamicsJacobian::new(n);
+    let mut buf = DynamicsJacobian::new(n);
+    let qdd = |z: &[f64], buf: &mut DynamicsJacobian| {
+        let (p, r, t) = (&z[..n], [z[n], z[n + 1], z[n + 2]], [z[n + 3], z[n + 4], z[n + 5]]);
+        if platform {
+            model.platform_dynamics_jacobian(p, &r, &t, buf).unwrap();
+        } else {
+            model.dynamics_jacobian(p, &r, &t, buf).unwrap();
+        }
+        buf.qdd
+    };
+    let z0: Vec<f64> = psi.iter().chain(rates).chain(tau).copied().collect();
+    out.qdd = qdd(&z0, &mut buf);
+    for j in 0..n + 6 {
+        let mut central = |h: f64| {
+            let mut z = z0.clone();
+            z[j] = z0[j] + h;
+            let plus = qdd(&z, &mut buf);
+            z[j] = z0[j] - h;
+            let minus = qdd(&z, &mut buf);
+            (plus - minus) / (2.0 * h)
+        };
+        let h = 1e-3 * z0[j].abs().max(1.0);
+        let (coarse, fine) = (central(h), central(h / 2.0));
+        let col = (fine * 4.0 - coarse) / 3.0;
+        match j {
+            j if j < n => out.dqdd_dpsi.set_column(j, &col),
+            j if j < n + 3 => out.dqdd_drates.set_column(j - n, &col),
+            j => out.dqdd_dtau.set_column(j - n - 3, &col),
+        }
+    }
+    out
+}
+
+#[test]
+fn generated_jacobians_match_central_differences() {
+    const STATES_FD: usize = 1_000;
+    for v in vehicles() {
+        let model = wmr_generated::model(&v.name).expect("bundled");
+        let reference = Reference::new(&v);
+        let n = v.n();
+        let mut a = DynamicsJacobian::new(n);
+        for platform in [true, false] {
+            let mut r = rng(&v.name, 17 + u64::from(platform));
+            let mut worst = Worst::default();
+            let mut compared = 0;
+            while compared < STATES_FD {
+                let (psi, rates) = common::random_state(&mut r, n);
+                let tau = random_tau(&mut r);
+                // Joint coordinates where J_b is well conditioned (cond < 1e3): the differences
+                // themselves lose accuracy like cond^2 nearer a singular set.
+                if !platform && reference.cond_jb(&psi) > 1e3 {
+                    continue;
+                }
+                if platform {
+                    model.platform_dynamics_jacobian(&psi, &rates, &tau, &mut a).unwrap();
+                } else {
+                    model.dynamics_jacobian(&psi, &rates, &tau, &mut a).unwrap();
+                }
+                let fd = central_differences(model.as_ref(), platform, &psi, &rates, &tau);
+                compared += 1;
+                let d = block_diff(&a, &fd);
+                worst.see(d, || format!("at psi {psi:?}, rates {rates:?}"));
+            }
+            println!(
+                "{} ({}): worst relative difference to central differences {:.2e} {}",
+                v.name,
+                if platform { "platform" } else { "joints" },
+                worst.value,
+                worst.at
+            );
+            assert!(worst.value <= 1e-6, "{}: {:.2e} {}", v.name, worst.value, worst.at);
+        }
+    }
+}
+
+#[test]
+fn bad_input_and_singular_states_are_error_values() {
+    let v = common::paper();
+    let model = wmr_generated::model(&v.name).unwrap();
+    let reference = Reference::new(&v);
+    let mut out = DynamicsJacobian::new(4);
+    for m in [model.as_ref(), &reference as &dyn Model] {
+        let e = m.dynamics_jacobian(&[0.0; 4], &[1.0; 3], &[f64::NAN, 0.0, 0.0], &mut out);
+        assert_eq!(e, Err(ModelError::NonFinite { what: "tau", index: 0 }));
+        let e = m.platform_dynamics_jacobian(&[0.0; 3], &[1.0; 3], &[0.0; 3], &mut out);
+        assert!(matches!(e, Err(ModelError::Length { what: "psi", .. })), "{e:?}");
+        let mut small = DynamicsJacobian::new(3);
+        let e = m.dynamics_jacobian(&[0.0; 4], &[1.0; 3], &[0.0; 3], &mut small);
+        assert!(matches!(e, Err(ModelError::Length { .. })), "{e:?}");
+        // Every wheel turned across (psi = pi/2): J_b is singular for the paper's set (docs/model.md §10).
+        let across = [std::f64::consts::FRAC_PI_2; 4];
+        let e = m.dynamics_jacobian(&across, &[1.0; 3], &[0.0; 3], &mut out);
+        assert!(matches!(e, Err(ModelError::Singular(_) | ModelError::IllConditioned { .. })), "{e:?}");
+        m.platform_dynamics_jacobian(&across, &[1.0; 3], &[0.0; 3], &mut out).unwrap();
+        assert!(out.qdd.iter().all(|x| x.is_finite()));
+    }
+}
