@@ -142,6 +142,46 @@ fn pair<const N: usize, R>(
     group.finish();
 }
 
+/// Central differences of the generated forward dynamics over z = (psi, rates, tau), step
+/// `1e-6 max(1, |z_j|)` per input: qdd and the three blocks, for scale against the closed form.
+fn central_differences<const N: usize>(
+    psi: &[f64; N],
+    rates: &[f64; 3],
+    tau: &[f64; 3],
+    qdd: impl Fn(&[f64; N], &[f64; 3], &[f64; 3]) -> Option<Vector3<f64>>,
+) -> Option<(Vector3<f64>, [Vector3<f64>; 16])> {
+    let mut z = [0.0; 16];
+    z[..N].copy_from_slice(psi);
+    z[N..N + 3].copy_from_slice(rates);
+    z[N + 3..N + 6].copy_from_slice(tau);
+    let at = |z: &[f64; 16]| {
+        let p: [f64; N] = std::array::from_fn(|i| z[i]);
+        qdd(
+            &p,
+            &[z[N], z[N + 1], z[N + 2]],
+            &[z[N + 3], z[N + 4], z[N + 5]],
+        )
+    };
+    let centre = at(&z)?;
+    let mut cols = [Vector3::zeros(); 16];
+    for (j, col) in cols.iter_mut().enumerate().take(N + 6) {
+        let x = z[j];
+        let h = 1e-6 * x.abs().max(1.0);
+        z[j] = x + h;
+        let plus = at(&z)?;
+        z[j] = x - h;
+        let minus = at(&z)?;
+        z[j] = x;
+        *col = (plus - minus) / (2.0 * h);
+    }
+    Some((centre, cols))
+}
+
+/// The generated dynamics step's solve (wmr-model's LDL^T).
+fn solve_ldlt(inertia: &Matrix3<f64>, rhs: &Vector3<f64>) -> Option<Vector3<f64>> {
+    wmr_model::ldlt_solve3(inertia, rhs)
+}
+
 /// Benchmarks one bundled vehicle: `$m` is its generated module, `$n` its number of units.
 macro_rules! vehicle_benches {
     ($c:expr, $m:ident, $n:literal, $seed:expr) => {{
@@ -232,6 +272,49 @@ macro_rules! vehicle_benches {
                 reference
                     .platform_state(black_box(&s.psi), black_box(&s.rates))
                     .map(|p| solve3(p.inertia, p.c_rates + black_box(s.tau)))
+            })
+        });
+        group.finish();
+
+        // The forward dynamics and its Jacobians (docs/model.md §13), joint coordinates.
+        let mut group = $c.benchmark_group(format!("{name}/dynamics_jacobian"));
+        let tau3 = |s: &State<$n>| [s.tau[0], s.tau[1], s.tau[2]];
+        group.bench_function("generated", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                gen::dynamics_jacobian(black_box(&s.psi), black_box(&s.rates), black_box(&tau3(s)))
+            })
+        });
+        let mut jacobian = wmr_model::DynamicsJacobian::new($n);
+        group.bench_function("reference", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                reference
+                    .dynamics_jacobian(
+                        black_box(&s.psi),
+                        black_box(&s.rates),
+                        black_box(&tau3(s)),
+                        &mut jacobian,
+                    )
+                    .map(|()| jacobian.qdd)
+            })
+        });
+        group.bench_function("finite_difference", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                central_differences::<$n>(
+                    black_box(&s.psi),
+                    black_box(&s.rates),
+                    black_box(&tau3(s)),
+                    |p, r, t| {
+                        gen::dynamics(p, r)
+                            .ok()
+                            .and_then(|d| solve_ldlt(&d.inertia, &(d.c_rates + Vector3::from(*t))))
+                    },
+                )
             })
         });
         group.finish();

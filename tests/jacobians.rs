@@ -41,8 +41,12 @@ fn generated_matches_reference(platform: bool) {
             let tau = random_tau(&mut r);
             let tolerance = if platform {
                 // Platform coordinates have no singular state: a few hundred roundings.
-                generated.platform_dynamics_jacobian(&psi, &rates, &tau, &mut a).unwrap();
-                reference.platform_dynamics_jacobian(&psi, &rates, &tau, &mut b).unwrap();
+                generated
+                    .platform_dynamics_jacobian(&psi, &rates, &tau, &mut a)
+                    .unwrap();
+                reference
+                    .platform_dynamics_jacobian(&psi, &rates, &tau, &mut b)
+                    .unwrap();
                 1e-10
             } else {
                 let cond = reference.cond_jb(&psi);
@@ -58,13 +62,17 @@ fn generated_matches_reference(platform: bool) {
                     }
                     Err(e) => panic!("{}: {e} at {psi:?}", v.name),
                 }
-                reference.dynamics_jacobian(&psi, &rates, &tau, &mut b).unwrap();
+                reference
+                    .dynamics_jacobian(&psi, &rates, &tau, &mut b)
+                    .unwrap();
                 // Derivatives near a singular joint set lose about cond^2 (docs/model.md §13).
                 1e-10 * (cond / 1e3).powi(2).max(1.0)
             };
             compared += 1;
             let d = block_diff(&a, &b);
-            worst.see(d / tolerance, || format!("{d:.2e} at psi {psi:?}, rates {rates:?}"));
+            worst.see(d / tolerance, || {
+                format!("{d:.2e} at psi {psi:?}, rates {rates:?}")
+            });
         }
         println!(
             "{} ({}): {compared} states, {skipped} skipped, worst difference / tolerance {:.2e}: {}",
@@ -88,15 +96,27 @@ fn generated_jacobians_match_the_reference_in_joint_coordinates() {
     generated_matches_reference(false);
 }
 
-/// Central differences of the generated qdd with one Richardson step, steps h and h/2 with
-/// `h = 1e-3 max(1, |z|)` per input: truncation O(h^4) ~ 1e-12 and round-off
-/// ~ 1e-16 / 1e-3 = 1e-13 relative, far below 1e-6 even where J_b nears cond 1e3.
-fn central_differences(model: &dyn Model, platform: bool, psi: &[f64], rates: &[f64; 3], tau: &[f64; 3]) -> DynamicsJacobian {
+/// Central differences of the generated qdd, the step chosen per input: steps
+/// `h_k = 1e-2 4^-k max(1, |z|)`, k = 0..7, each with one Richardson step (h, h/2), and the
+/// estimate kept that differs least from the next finer one. Large steps lose to truncation
+/// near a singular joint set (the higher derivatives grow like powers of cond(J_b)), small
+/// ones to round-off (~1e-16 / h); the least-changing estimate sits between the two.
+fn central_differences(
+    model: &dyn Model,
+    platform: bool,
+    psi: &[f64],
+    rates: &[f64; 3],
+    tau: &[f64; 3],
+) -> DynamicsJacobian {
     let n = psi.len();
     let mut out = DynamicsJacobian::new(n);
     let mut buf = DynamicsJacobian::new(n);
     let qdd = |z: &[f64], buf: &mut DynamicsJacobian| {
-        let (p, r, t) = (&z[..n], [z[n], z[n + 1], z[n + 2]], [z[n + 3], z[n + 4], z[n + 5]]);
+        let (p, r, t) = (
+            &z[..n],
+            [z[n], z[n + 1], z[n + 2]],
+            [z[n + 3], z[n + 4], z[n + 5]],
+        );
         if platform {
             model.platform_dynamics_jacobian(p, &r, &t, buf).unwrap();
         } else {
@@ -115,9 +135,20 @@ fn central_differences(model: &dyn Model, platform: bool, psi: &[f64], rates: &[
             let minus = qdd(&z, &mut buf);
             (plus - minus) / (2.0 * h)
         };
-        let h = 1e-3 * z0[j].abs().max(1.0);
-        let (coarse, fine) = (central(h), central(h / 2.0));
-        let col = (fine * 4.0 - coarse) / 3.0;
+        let scale = z0[j].abs().max(1.0);
+        let estimates: Vec<nalgebra::Vector3<f64>> = (0..8)
+            .map(|k| {
+                let h = 1e-2 * 0.25f64.powi(k) * scale;
+                (central(h / 2.0) * 4.0 - central(h)) / 3.0
+            })
+            .collect();
+        let best = (0..7)
+            .min_by(|&a, &b| {
+                let change = |k: usize| (estimates[k] - estimates[k + 1]).amax();
+                change(a).total_cmp(&change(b))
+            })
+            .expect("seven pairs");
+        let col = estimates[best + 1];
         match j {
             j if j < n => out.dqdd_dpsi.set_column(j, &col),
             j if j < n + 3 => out.dqdd_drates.set_column(j - n, &col),
@@ -148,7 +179,9 @@ fn generated_jacobians_match_central_differences() {
                     continue;
                 }
                 if platform {
-                    model.platform_dynamics_jacobian(&psi, &rates, &tau, &mut a).unwrap();
+                    model
+                        .platform_dynamics_jacobian(&psi, &rates, &tau, &mut a)
+                        .unwrap();
                 } else {
                     model.dynamics_jacobian(&psi, &rates, &tau, &mut a).unwrap();
                 }
@@ -164,7 +197,13 @@ fn generated_jacobians_match_central_differences() {
                 worst.value,
                 worst.at
             );
-            assert!(worst.value <= 1e-6, "{}: {:.2e} {}", v.name, worst.value, worst.at);
+            assert!(
+                worst.value <= 1e-6,
+                "{}: {:.2e} {}",
+                v.name,
+                worst.value,
+                worst.at
+            );
         }
     }
 }
@@ -177,17 +216,33 @@ fn bad_input_and_singular_states_are_error_values() {
     let mut out = DynamicsJacobian::new(4);
     for m in [model.as_ref(), &reference as &dyn Model] {
         let e = m.dynamics_jacobian(&[0.0; 4], &[1.0; 3], &[f64::NAN, 0.0, 0.0], &mut out);
-        assert_eq!(e, Err(ModelError::NonFinite { what: "tau", index: 0 }));
+        assert_eq!(
+            e,
+            Err(ModelError::NonFinite {
+                what: "tau",
+                index: 0
+            })
+        );
         let e = m.platform_dynamics_jacobian(&[0.0; 3], &[1.0; 3], &[0.0; 3], &mut out);
-        assert!(matches!(e, Err(ModelError::Length { what: "psi", .. })), "{e:?}");
+        assert!(
+            matches!(e, Err(ModelError::Length { what: "psi", .. })),
+            "{e:?}"
+        );
         let mut small = DynamicsJacobian::new(3);
         let e = m.dynamics_jacobian(&[0.0; 4], &[1.0; 3], &[0.0; 3], &mut small);
         assert!(matches!(e, Err(ModelError::Length { .. })), "{e:?}");
         // Every wheel turned across (psi = pi/2): J_b is singular for the paper's set (docs/model.md §10).
         let across = [std::f64::consts::FRAC_PI_2; 4];
         let e = m.dynamics_jacobian(&across, &[1.0; 3], &[0.0; 3], &mut out);
-        assert!(matches!(e, Err(ModelError::Singular(_) | ModelError::IllConditioned { .. })), "{e:?}");
-        m.platform_dynamics_jacobian(&across, &[1.0; 3], &[0.0; 3], &mut out).unwrap();
+        assert!(
+            matches!(
+                e,
+                Err(ModelError::Singular(_) | ModelError::IllConditioned { .. })
+            ),
+            "{e:?}"
+        );
+        m.platform_dynamics_jacobian(&across, &[1.0; 3], &[0.0; 3], &mut out)
+            .unwrap();
         assert!(out.qdd.iter().all(|x| x.is_finite()));
     }
 }

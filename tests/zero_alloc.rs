@@ -90,6 +90,7 @@ macro_rules! exercise {
         let mut path = PathTerms::new(N);
         let mut platform_eval = PlatformEvaluation::new(N);
         let mut platform_terms = PlatformTerms::new(N);
+        let mut jacobian = wmr_model::DynamicsJacobian::new(N);
         let mut ok = 0usize;
         let mut calls = 0usize;
         let allocations = count(|| {
@@ -108,7 +109,16 @@ macro_rules! exercise {
                     black_box(gen::platform::c_rates(psi, rates));
                     black_box(gen::platform::dynamics(psi, rates));
                     black_box(gen::platform::evaluate_all(psi, rates));
+                    black_box(gen::platform::jacobian_terms(psi, rates));
                     let results = [
+                        black_box(gen::dynamics_jacobian(psi, rates, rates)).is_ok(),
+                        black_box(gen::platform::dynamics_jacobian(psi, rates, rates)).is_some(),
+                        dyn_model
+                            .dynamics_jacobian(psi, rates, rates, &mut jacobian)
+                            .is_ok(),
+                        dyn_model
+                            .platform_dynamics_jacobian(psi, rates, rates, &mut jacobian)
+                            .is_ok(),
                         black_box(gen::g(psi)).is_ok(),
                         black_box(gen::h(psi)).is_ok(),
                         black_box(gen::tp(psi)).is_ok(),
@@ -138,7 +148,14 @@ macro_rules! exercise {
                     ];
                     calls += results.len() + 2;
                     ok += results.iter().filter(|r| **r).count() + 2;
-                    black_box((&eval, &terms, &path, &platform_eval, &platform_terms));
+                    black_box((
+                        &eval,
+                        &terms,
+                        &path,
+                        &platform_eval,
+                        &platform_terms,
+                        &jacobian,
+                    ));
                 }
             }
         });

@@ -14,8 +14,16 @@ fn platform_outputs(p: &PlatformDerivation) -> Vec<(&'static str, &'static str, 
     let d = &p.derivatives;
     vec![
         ("inertia", "I_P (28).", p.inertia.clone()),
-        ("force", "f = C_P t_a - Q^T D Q t_a (docs/model.md §10).", d.force.clone()),
-        ("inertia_d_psi", "Column k: dI_P/dpsi_k as its upper entries 00, 01, 02, 11, 12, 22.", d.inertia_d_psi.clone()),
+        (
+            "force",
+            "f = C_P t_a - Q^T D Q t_a (docs/model.md §10).",
+            d.force.clone(),
+        ),
+        (
+            "inertia_d_psi",
+            "Column k: dI_P/dpsi_k as its upper entries 00, 01, 02, 11, 12, 22.",
+            d.inertia_d_psi.clone(),
+        ),
         ("force_d_psi", "df/dpsi.", d.force_d_psi.clone()),
         ("force_d_rates", "df/dt_a.", d.force_d_rates.clone()),
     ]
@@ -38,10 +46,18 @@ pub(crate) fn joint_spec(p: &PlatformDerivation, m: &JointMap) -> Spec {
     let mut outputs = platform_outputs(p);
     outputs.extend([
         ("pa", "P_a: theta_dot_a = P_a t_a.", m.pa.clone()),
-        ("pa_d", "Row r: d(P_a row r)/dpsi of the unit of independent joint r.", m.pa_d.clone()),
+        (
+            "pa_d",
+            "Row r: d(P_a row r)/dpsi of the unit of independent joint r.",
+            m.pa_d.clone(),
+        ),
         ("turning", "h = P_a_dot t_a.", m.turning.clone()),
         ("turning_d_rates", "dh/dt_a.", m.turning_d_rates.clone()),
-        ("turning_d_psi", "dh/dpsi at fixed t_a.", m.turning_d_psi.clone()),
+        (
+            "turning_d_psi",
+            "dh/dpsi at fixed t_a.",
+            m.turning_d_psi.clone(),
+        ),
     ]);
     Spec {
         name: "jacobian_terms",

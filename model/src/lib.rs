@@ -27,15 +27,17 @@ mod solve;
 mod trig;
 
 #[cfg(feature = "std")]
-pub use buffers::{DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation, PlatformTerms};
+pub use buffers::{
+    DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation, PlatformTerms,
+};
 pub use error::{ModelError, Singular, SINGULAR_RATIO};
+pub use jacobian::{
+    forward_jacobian, joint_jacobian, ForwardJacobian, JacobianInputs, JointMapInputs,
+};
 pub use joint::{Joint, JointKind};
 #[cfg(feature = "std")]
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
-pub use jacobian::{
-    forward_jacobian, joint_jacobian, ForwardJacobian, JacobianInputs, JointMapInputs,
-};
 pub use solve::{ldlt_solve3, Ldlt3};
 
 #[cfg(feature = "std")]

@@ -27,8 +27,8 @@ fn solve<D: DualNum<f64> + Copy>(a: &DMatrix<D>, b: &DMatrix<D>) -> Option<DMatr
     let n = a.nrows();
     let (mut a, mut x) = (a.clone(), b.clone());
     for col in 0..n {
-        let pivot = (col..n)
-            .max_by(|&i, &j| a[(i, col)].re().abs().total_cmp(&a[(j, col)].re().abs()))?;
+        let pivot =
+            (col..n).max_by(|&i, &j| a[(i, col)].re().abs().total_cmp(&a[(j, col)].re().abs()))?;
         if a[(pivot, col)].re() == 0.0 {
             return None;
         }
@@ -86,7 +86,11 @@ fn speeds_map<D: DualNum<f64> + Copy>(
 /// R_z(angle) J R_z(angle)^T for a constant inertia J given in the rotated axes (docs/model.md §5).
 fn rotated<D: DualNum<f64> + Copy>(angle: D, j: &[[f64; 3]; 3]) -> [[D; 3]; 3] {
     let (s, c) = angle.sin_cos();
-    let r = [[c, -s, D::zero()], [s, c, D::zero()], [D::zero(), D::zero(), D::one()]];
+    let r = [
+        [c, -s, D::zero()],
+        [s, c, D::zero()],
+        [D::zero(), D::zero(), D::one()],
+    ];
     let mut out = [[D::zero(); 3]; 3];
     for (a, row) in out.iter_mut().enumerate() {
         for (b, x) in row.iter_mut().enumerate() {
@@ -230,11 +234,13 @@ pub fn dynamics_jacobian(
             .collect();
         let rates_d = [z[n], z[n + 1], z[n + 2]];
         let tau_d = [z[n + 3], z[n + 4], z[n + 5]];
-        let qdd = forward(vehicle, split, &z[..n], &rates_d, &tau_d, joints)
-            .ok_or(singular.clone())?;
+        let qdd =
+            forward(vehicle, split, &z[..n], &rates_d, &tau_d, joints).ok_or(singular.clone())?;
         for (a, v) in qdd.iter().enumerate() {
             out.qdd[a] = v.re;
-            let eps = v.eps.unwrap_generic(nalgebra::Const::<LANES>, nalgebra::Const::<1>);
+            let eps = v
+                .eps
+                .unwrap_generic(nalgebra::Const::<LANES>, nalgebra::Const::<1>);
             for l in 0..LANES.min(inputs.len() - first) {
                 jac[(a, first + l)] = eps[l];
             }

@@ -24,8 +24,8 @@ use nalgebra::DMatrix;
 use wmr_derive::Vehicle;
 use wmr_model::__private::check_state;
 use wmr_model::{
-    DynamicsJacobian, DynamicsTerms, Evaluation, Layout, Model, ModelError, PathTerms, PlatformEvaluation,
-    PlatformTerms,
+    DynamicsJacobian, DynamicsTerms, Evaluation, Layout, Model, ModelError, PathTerms,
+    PlatformEvaluation, PlatformTerms,
 };
 
 pub use rates::Split;
