@@ -97,19 +97,15 @@ pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
             let units = units.map(Literal::usize_unsuffixed);
             quote! {
                 /// theta_ddot_a = I^-1 (C theta_dot_a + tau + delta) (33) and its Jacobians with
-                /// respect to psi, theta_dot_a and tau (docs/model.md §13): the platform Jacobians at
-                /// t_a = Tp theta_dot_a and tau_P = P_a^T tau (one LDL^T factorisation of I_P), then
-                /// the chain rule through P_a. `Singular` where J_b is; `NonFinite` where a result
-                /// overflows.
+                /// respect to psi, theta_dot_a and tau (docs/model.md §13): the platform terms at
+                /// t_a = Tp theta_dot_a, one LDL^T factorisation of I_P and the chain rule through
+                /// P_a. `Singular` where J_b is; `NonFinite` where a result overflows.
                 #[inline]
                 pub fn dynamics_jacobian(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3]) -> Result<::wmr_model::ForwardJacobian<UNITS>, ModelError> {
                     let tp = tp(psi)?;
                     let twist = tp * SMatrix::<f64, 3, 1>::new(rates[0], rates[1], rates[2]);
                     let t = jacobian_terms(psi, &[twist[0], twist[1], twist[2]]);
                     #inputs
-                    let tau_p = t.pa.transpose() * SMatrix::<f64, 3, 1>::new(tau[0], tau[1], tau[2]);
-                    let overflow = ModelError::NonFinite { what: "result", index: 0 };
-                    let platform = ::wmr_model::forward_jacobian(&inputs, &[tau_p[0], tau_p[1], tau_p[2]]).ok_or(overflow.clone())?;
                     let map = ::wmr_model::JointMapInputs {
                         tp: &tp,
                         twist: &twist,
@@ -120,7 +116,7 @@ pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
                         turning_d_rates: &t.turning_d_rates,
                         turning_d_psi: &t.turning_d_psi,
                     };
-                    ::wmr_model::joint_jacobian(&platform, &map, tau).ok_or(overflow)
+                    ::wmr_model::joint_jacobian(&inputs, &map, tau).ok_or(ModelError::NonFinite { what: "result", index: 0 })
                 }
             }
         }

@@ -92,33 +92,62 @@ pub struct JointMapInputs<'a, const N: usize> {
     pub turning_d_psi: &'a SMatrix<f64, 3, N>,
 }
 
-/// The joint-coordinate Jacobians from the platform ones (docs/model.md §13), `platform`
-/// taken at (psi, t_a = Tp theta_dot_a, tau_P = P_a^T tau): theta_ddot_a = P_a t_a_dot + h,
-/// so with A = P_a dF/dt_a + dh/dt_a and dt_a/dpsi_k = -Tp (dP_a/dpsi_k) t_a,
+/// The joint-coordinate forward dynamics and its Jacobians from the platform terms
+/// (docs/model.md §13), `terms` taken at (psi, t_a = Tp theta_dot_a). With
+/// t_a_dot = I_P^-1 (f + P_a^T tau), theta_ddot_a = P_a t_a_dot + h, and the rows
+/// x_r^T = (P_a I_P^-1)_r (three solves, x_r = I_P^-1 P_a^T e_r):
 ///
-/// - d/dtheta_dot_a = A Tp, d/dtau = P_a I_P^-1 P_a^T,
-/// - d/dpsi_k = (dP_a/dpsi_k) F + P_a (dF/dpsi_k + I_P^-1 (dP_a/dpsi_k)^T tau)
-///   + A dt_a/dpsi_k + dh/dpsi_k.
+/// - d/dtau = P_a I_P^-1 P_a^T (= I^-1),
+/// - d/dtheta_dot_a = A Tp with A = P_a I_P^-1 df/dt_a + dh/dt_a,
+/// - d/dpsi_k = P_a I_P^-1 (df/dpsi_k - (dI_P/dpsi_k) t_a_dot + (dP_a/dpsi_k)^T tau)
+///   + (dP_a/dpsi_k) t_a_dot + dh/dpsi_k + A dt_a/dpsi_k, dt_a/dpsi_k = -Tp (dP_a/dpsi_k) t_a.
+///
+/// Only row r of dP_a/dpsi_k is non-zero, for the independent joints r of unit k; and
+/// A Tp e_r is column r of d/dtheta_dot_a.
 pub fn joint_jacobian<const N: usize>(
-    platform: &ForwardJacobian<N>,
+    terms: &JacobianInputs<'_, N>,
     map: &JointMapInputs<'_, N>,
     tau: &[f64; 3],
 ) -> Option<ForwardJacobian<N>> {
+    let ldlt = Ldlt3::new(terms.inertia)?;
     let pa = map.pa;
-    let qdd = pa * platform.qdd + map.turning;
-    let a = pa * platform.dqdd_drates + map.turning_d_rates;
+    let tau = Vector3::from(*tau);
+    let t_dot = ldlt.solve(&(terms.force + pa.tr_mul(&tau)));
+    let x: [Vector3<f64>; 3] = core::array::from_fn(|r| ldlt.solve(&pa.row(r).transpose()));
+    // P_a I_P^-1 v.
+    let back = |v: &Vector3<f64>| Vector3::new(x[0].dot(v), x[1].dot(v), x[2].dot(v));
+    let mut dqdd_dtau = Matrix3::zeros();
+    for i in 0..3 {
+        for j in i..3 {
+            let v = pa.row(i).transpose().dot(&x[j]);
+            dqdd_dtau[(i, j)] = v;
+            dqdd_dtau[(j, i)] = v;
+        }
+    }
+    let qdd = pa * t_dot + map.turning;
+    let mut a = Matrix3::zeros();
+    for k in 0..3 {
+        let col = back(&terms.force_d_rates.column(k).into_owned()) + map.turning_d_rates.column(k);
+        a.set_column(k, &col);
+    }
     let dqdd_drates = a * map.tp;
-    let pa_inv_i = pa * platform.dqdd_dtau;
-    let dqdd_dtau = pa_inv_i * pa.transpose();
-    let mut dqdd_dpsi = pa * platform.dqdd_dpsi + map.turning_d_psi;
+    let mut dqdd_dpsi = SMatrix::<f64, 3, N>::zeros();
+    for k in 0..N {
+        let d = terms.inertia_d_psi.column(k);
+        // (dI_P/dpsi_k) t_a_dot from the six upper entries of the symmetric derivative.
+        let di = Vector3::new(
+            d[0] * t_dot[0] + d[1] * t_dot[1] + d[2] * t_dot[2],
+            d[1] * t_dot[0] + d[3] * t_dot[1] + d[4] * t_dot[2],
+            d[2] * t_dot[0] + d[4] * t_dot[1] + d[5] * t_dot[2],
+        );
+        let rhs = terms.force_d_psi.column(k) - di;
+        let col = back(&rhs) + map.turning_d_psi.column(k);
+        dqdd_dpsi.set_column(k, &col);
+    }
     for (r, &k) in map.units.iter().enumerate() {
-        // Row r of dP_a/dpsi_k is the only one of unit k's rows that is not zero.
         let row = map.pa_d.row(r).transpose();
-        let mut p = Vector3::zeros();
-        p[r] = row.dot(map.twist);
-        let mut force = Vector3::zeros();
-        force[r] = row.dot(&platform.qdd);
-        let col = force + pa_inv_i * (row * tau[r]) - a * (map.tp * p);
+        let mut col = back(&(row * tau[r])) - dqdd_drates.column(r) * row.dot(map.twist);
+        col[r] += row.dot(&t_dot);
         let sum = dqdd_dpsi.column(k) + col;
         dqdd_dpsi.set_column(k, &sum);
     }

@@ -5,13 +5,15 @@
 //! `C_rates` and `cond_Jb`, or `{"error": "..."}` when the line cannot be
 //! evaluated; the stream goes on either way. With `--coordinates platform` the rates
 //! are t_a = [w, v_Cx, v_Cy] and the output holds Q, T, T_dot, I, C, C_rates of
-//! docs/model.md §10. Every output line carries `"line"`, the 1-based input line; a
+//! docs/model.md §10. With `--jacobians` the line may carry `"tau": [3 numbers]` (default
+//! 0) and the output adds qdd, dqdd_dpsi, dqdd_drates, dqdd_dtau (docs/model.md §13).
+//! Every output line carries `"line"`, the 1-based input line; a
 //! blank line is answered with an error.
 
 use nalgebra::{DMatrix, Dim, Matrix, RawStorage};
 use serde::Serialize;
 use serde_json::Value;
-use wmr_model::{Evaluation, Model, ModelError, PlatformEvaluation};
+use wmr_model::{DynamicsJacobian, Evaluation, Model, ModelError, PlatformEvaluation};
 
 use wmr::backend::{load, Backend};
 use wmr::reference::kinematics::condition_number;
@@ -45,6 +47,49 @@ pub struct Args {
     /// platform twist t_a (docs/model.md §10).
     #[arg(long, value_enum, default_value_t = Coordinates::Joints)]
     pub coordinates: Coordinates,
+    /// Also the forward dynamics and its Jacobians (docs/model.md §13): qdd, dqdd_dpsi,
+    /// dqdd_drates, dqdd_dtau at the line's "tau" (3 numbers, default 0).
+    #[arg(long)]
+    pub jacobians: bool,
+}
+
+/// The keys `--jacobians` adds (docs/model.md §13).
+#[derive(Serialize)]
+struct JacobianOutput {
+    qdd: Vec<f64>,
+    dqdd_dpsi: Vec<Vec<f64>>,
+    dqdd_drates: Vec<Vec<f64>>,
+    dqdd_dtau: Vec<Vec<f64>>,
+}
+
+/// The forward dynamics and its Jacobians of one state (docs/model.md §13), either coordinate system.
+fn jacobians(
+    model: &dyn Model,
+    coordinates: Coordinates,
+    state: &LineState,
+    out: &mut DynamicsJacobian,
+) -> Result<JacobianOutput, String> {
+    let result = match coordinates {
+        Coordinates::Joints => model.dynamics_jacobian(&state.psi, &state.rates, &state.tau, out),
+        Coordinates::Platform => {
+            model.platform_dynamics_jacobian(&state.psi, &state.rates, &state.tau, out)
+        }
+    };
+    result.map_err(|e| match e {
+        ModelError::Singular(_) | ModelError::IllConditioned { .. } => {
+            format!("singular or ill-conditioned state: {e}")
+        }
+        ModelError::NonFinite { what: "result", .. } => {
+            format!("the Jacobians overflowed ({e}): the rates or tau are too large")
+        }
+        other => other.to_string(),
+    })?;
+    Ok(JacobianOutput {
+        qdd: out.qdd.iter().copied().collect(),
+        dqdd_dpsi: rows(&out.dqdd_dpsi),
+        dqdd_drates: rows(&out.dqdd_drates),
+        dqdd_dtau: rows(&out.dqdd_dtau),
+    })
 }
 
 /// The generalized speeds of `wmr eval` (docs/model.md §3, §10).
@@ -72,6 +117,8 @@ struct PlatformOutput {
     c: Vec<Vec<f64>>,
     #[serde(rename = "C_rates")]
     c_rates: Vec<f64>,
+    #[serde(flatten)]
+    jacobians: Option<JacobianOutput>,
 }
 
 /// One output line (docs/model.md §9), keys in the contract's order.
@@ -102,6 +149,8 @@ struct Output {
     c_rates: Vec<f64>,
     #[serde(rename = "cond_Jb")]
     cond_jb: f64,
+    #[serde(flatten)]
+    jacobians: Option<JacobianOutput>,
 }
 
 /// A matrix as an array of rows.
@@ -169,8 +218,15 @@ pub fn parse_error(e: &serde_json::Error, line: &str) -> String {
     format!("not valid JSON: {msg}")
 }
 
-/// The steering angles and rates of one input line; `rates_are` says what the rates mean.
-fn parse_state(line: &str, units: usize, rates_are: &str) -> Result<(Vec<f64>, [f64; 3]), String> {
+/// One input line: steering angles, rates and the generalized force (0 when not given).
+struct LineState {
+    psi: Vec<f64>,
+    rates: [f64; 3],
+    tau: [f64; 3],
+}
+
+/// The state of one input line; `rates_are` says what the rates mean.
+fn parse_state(line: &str, units: usize, rates_are: &str) -> Result<LineState, String> {
     let value: Value = serde_json::from_str(line).map_err(|e| parse_error(&e, line))?;
     let obj = value.as_object().ok_or_else(|| {
         format!(
@@ -185,7 +241,18 @@ fn parse_state(line: &str, units: usize, rates_are: &str) -> Result<(Vec<f64>, [
         "one steering angle per wheel unit, in unit order",
     )?;
     let rates = numbers(obj, "rates", 3, rates_are)?;
-    Ok((psi, [rates[0], rates[1], rates[2]]))
+    let tau = match obj.get("tau") {
+        Some(_) => {
+            let t = numbers(obj, "tau", 3, "the generalized force (docs/model.md §13)")?;
+            [t[0], t[1], t[2]]
+        }
+        None => [0.0; 3],
+    };
+    Ok(LineState {
+        psi,
+        rates: [rates[0], rates[1], rates[2]],
+        tau,
+    })
 }
 
 /// The output of one input line in platform coordinates, or why there is none.
@@ -194,10 +261,12 @@ fn evaluate_platform_line(
     number: usize,
     line: &str,
     out: &mut PlatformEvaluation,
+    jacobian: Option<&mut DynamicsJacobian>,
 ) -> Result<PlatformOutput, String> {
-    let (psi, twist) = parse_state(line, model.layout().units(), "t_a = [w, v_Cx, v_Cy]")?;
+    let state = parse_state(line, model.layout().units(), "t_a = [w, v_Cx, v_Cy]")?;
+    let (psi, twist) = (&state.psi, &state.rates);
     model
-        .platform_evaluate(&psi, &twist, out)
+        .platform_evaluate(psi, twist, out)
         .map_err(|e| match e {
             ModelError::NonFinite { what, .. } if what != "psi" && what != "rates" => {
                 format!("the evaluation overflowed ({e}): the rates are too large")
@@ -218,7 +287,11 @@ fn evaluate_platform_line(
             "the evaluation overflowed (non-finite results): the rates are too large".into(),
         );
     }
+    let jacobians = jacobian
+        .map(|j| jacobians(model, Coordinates::Platform, &state, j))
+        .transpose()?;
     Ok(PlatformOutput {
+        jacobians,
         line: number,
         q: rows(&out.q),
         t: rows(&out.t),
@@ -235,6 +308,7 @@ fn evaluate_line(
     number: usize,
     line: &str,
     out: &mut Evaluation,
+    jacobian: Option<&mut DynamicsJacobian>,
 ) -> Result<Output, String> {
     let Some(set) = model.layout().independent() else {
         return Err(format!(
@@ -244,8 +318,8 @@ fn evaluate_line(
     };
     let independent: Vec<String> = set.iter().map(|j| j.to_string()).collect();
     let rates_are = format!("theta_dot_a = [{}]", independent.join(", "));
-    let (psi, rates) = parse_state(line, model.layout().units(), &rates_are)?;
-    model.evaluate(&psi, &rates, out).map_err(|e| match e {
+    let state = parse_state(line, model.layout().units(), &rates_are)?;
+    model.evaluate(&state.psi, &state.rates, out).map_err(|e| match e {
         ModelError::Singular(_) | ModelError::IllConditioned { .. } => {
             format!("singular or ill-conditioned state: {e}")
         }
@@ -283,7 +357,11 @@ fn evaluate_line(
             "the evaluation overflowed (non-finite results): the rates are too large".into(),
         );
     }
+    let jacobians = jacobian
+        .map(|j| jacobians(model, Coordinates::Joints, &state, j))
+        .transpose()?;
     Ok(Output {
+        jacobians,
         line: number,
         j_a: rows(&out.j_a),
         j_b: rows(&out.j_b),
@@ -305,13 +383,18 @@ pub fn run(args: Args) -> Result<(), String> {
     let model = load(&args.vehicle, args.backend).map_err(|e| e.to_string())?;
     let mut out = Evaluation::new(model.layout().units());
     let mut platform = PlatformEvaluation::new(model.layout().units());
+    let mut jacobian = DynamicsJacobian::new(model.layout().units());
     super::stream::json_lines(
         |number, text| {
             let json = match args.coordinates {
-                Coordinates::Joints => evaluate_line(model.as_ref(), number, text, &mut out)
-                    .map(|o| serde_json::to_string(&o)),
+                Coordinates::Joints => {
+                    let j = args.jacobians.then_some(&mut jacobian);
+                    evaluate_line(model.as_ref(), number, text, &mut out, j)
+                        .map(|o| serde_json::to_string(&o))
+                }
                 Coordinates::Platform => {
-                    evaluate_platform_line(model.as_ref(), number, text, &mut platform)
+                    let j = args.jacobians.then_some(&mut jacobian);
+                    evaluate_platform_line(model.as_ref(), number, text, &mut platform, j)
                         .map(|o| serde_json::to_string(&o))
                 }
             }?;
