@@ -350,3 +350,80 @@ fn platform_coordinates_answer_every_state_on_both_backends() {
         }
     }
 }
+
+/// `--jacobians` (docs/model.md §13): the four keys against the library's own values on both
+/// backends and in both coordinate systems; tau defaults to 0; a bad tau is that line's error.
+#[test]
+fn eval_jacobians_match_the_library() {
+    let v = paper();
+    let reference = Reference::new(&v);
+    let mut rng = rng("paper", 31);
+    let mut states = vec![];
+    while states.len() < 20 {
+        let (psi, rates) = random_state(&mut rng, 4);
+        if reference.cond_jb(&psi) < 1e3 {
+            states.push((psi, rates));
+        }
+    }
+    let taus = |k: usize| [0.5 * k as f64, -1.0, 2.0];
+    let mut input = String::new();
+    for (k, (psi, rates)) in states.iter().enumerate() {
+        // Every other line without "tau": the default 0.
+        let tau = if k % 2 == 0 {
+            format!(", \"tau\": {:?}", taus(k))
+        } else {
+            String::new()
+        };
+        input.push_str(&format!(
+            "{{\"psi\": {psi:?}, \"rates\": {rates:?}{tau}}}\n"
+        ));
+    }
+    input.push_str("{\"psi\": [0, 0, 0, 0], \"rates\": [1, 1, 1], \"tau\": [1, 2]}\n");
+    for backend in ["generated", "reference"] {
+        for platform in [false, true] {
+            let mut args = vec!["eval", "paper", "--jacobians", "--backend", backend];
+            if platform {
+                args.extend(["--coordinates", "platform"]);
+            }
+            let (ok, lines, err) = wmr(&args, &input);
+            assert!(ok, "{err}");
+            assert_eq!(lines.len(), states.len() + 1);
+            let mut expected = wmr_model::DynamicsJacobian::new(4);
+            for (k, (psi, rates)) in states.iter().enumerate() {
+                let out: Value = serde_json::from_str(&lines[k]).unwrap();
+                let tau = if k % 2 == 0 { taus(k) } else { [0.0; 3] };
+                if platform {
+                    reference.platform_dynamics_jacobian(psi, rates, &tau, &mut expected)
+                } else {
+                    reference.dynamics_jacobian(psi, rates, &tau, &mut expected)
+                }
+                .unwrap();
+                let pairs: [(&str, usize, usize, Vec<f64>); 4] = [
+                    ("dqdd_dpsi", 3, 4, row_major(&expected.dqdd_dpsi)),
+                    ("dqdd_drates", 3, 3, row_major(&expected.dqdd_drates)),
+                    ("dqdd_dtau", 3, 3, row_major(&expected.dqdd_dtau)),
+                    ("qdd", 1, 3, expected.qdd.iter().copied().collect()),
+                ];
+                for (key, r, c, want) in pairs {
+                    let got = if key == "qdd" {
+                        out[key]
+                            .as_array()
+                            .unwrap()
+                            .iter()
+                            .map(|x| x.as_f64().unwrap())
+                            .collect()
+                    } else {
+                        matrix(&out, key, r, c)
+                    };
+                    // The generated closed form agrees with the reference to ~1e-10 at
+                    // cond(J_b) < 1e3 (tests/jacobians.rs); the printing adds an ulp.
+                    let d = rel_diff(&got, &want);
+                    assert!(d < 1e-9, "{backend} {platform} {key}: {d:e}");
+                }
+            }
+            let last: Value = serde_json::from_str(lines.last().unwrap()).unwrap();
+            let e = last["error"].as_str().unwrap();
+            assert!(e.contains("\"tau\" has 2 numbers, expected 3"), "{e}");
+        }
+    }
+}

@@ -319,15 +319,17 @@ fn evaluate_line(
     let independent: Vec<String> = set.iter().map(|j| j.to_string()).collect();
     let rates_are = format!("theta_dot_a = [{}]", independent.join(", "));
     let state = parse_state(line, model.layout().units(), &rates_are)?;
-    model.evaluate(&state.psi, &state.rates, out).map_err(|e| match e {
-        ModelError::Singular(_) | ModelError::IllConditioned { .. } => {
-            format!("singular or ill-conditioned state: {e}")
-        }
-        ModelError::NonFinite { what, .. } if what != "psi" && what != "rates" => {
-            format!("the evaluation overflowed ({e}): the rates are too large")
-        }
-        other => other.to_string(),
-    })?;
+    model
+        .evaluate(&state.psi, &state.rates, out)
+        .map_err(|e| match e {
+            ModelError::Singular(_) | ModelError::IllConditioned { .. } => {
+                format!("singular or ill-conditioned state: {e}")
+            }
+            ModelError::NonFinite { what, .. } if what != "psi" && what != "rates" => {
+                format!("the evaluation overflowed ({e}): the rates are too large")
+            }
+            other => other.to_string(),
+        })?;
     let cond_jb = condition_number(&out.j_b);
     if cond_jb.is_nan() || cond_jb > COND_LIMIT {
         return Err(format!(
