@@ -9,6 +9,7 @@ pub mod dynamics;
 pub mod error;
 pub mod integrate;
 pub mod kinematics;
+pub mod linear;
 pub mod manoeuvre;
 pub mod output;
 pub mod plot;

@@ -2,14 +2,17 @@
 //!
 //! With tau = tau_ID(t) held as a function of time, the forward dynamics in the
 //! reduced state `z = (psi_1..psi_n, theta_dot_a)` (pose and wheel angles are cyclic:
-//! they do not enter (33)) is linearised by central differences of z_dot at a path
-//! point; the largest real part of the Jacobian's eigenvalues is the local growth rate.
+//! they do not enter (33)) is linearised at a path point by the closed-form Jacobians
+//! (docs/model.md §13, `linear::reduced_jacobian`); the largest real part of the
+//! Jacobian's eigenvalues is the local growth rate. `numeric_jacobian` is the same by
+//! central differences of z_dot, kept to check it.
 
 use nalgebra::{Complex, DMatrix, Vector3};
 use wmr_model::{JointKind, Model};
 
 use super::coordinates::Coordinates;
 use super::dynamics::{ForwardStep, InverseDynamics};
+use super::linear::reduced_jacobian;
 use super::manoeuvre::Manoeuvre;
 use super::SimError;
 
@@ -27,10 +30,9 @@ pub struct Linearisation {
     pub growth_rate: f64,
 }
 
-/// Linearises the open-loop forward dynamics (33) about the path point at time t with steering psi.
-///
-/// Central differences with steps `1e-6 max(1, |z_j|)`: truncation error O(h^2) ~ 1e-12
-/// relative, round-off ~ 1e-16 / 1e-6 = 1e-10 relative, far below the growth rates sought.
+/// Linearises the open-loop forward dynamics (33) about the path point at time t with steering
+/// psi, from the closed-form Jacobians (docs/model.md §13) with the model's own damping
+/// (`damping`, the vehicle's, enters the inverse dynamics of the path point).
 pub fn linearise(
     coordinates: Coordinates,
     model: &dyn Model,
@@ -39,6 +41,22 @@ pub fn linearise(
     t: f64,
     psi: &[f64],
 ) -> Result<Linearisation, SimError> {
+    let mut inverse = InverseDynamics::in_coordinates(coordinates, model, damping);
+    let point = inverse.solve(&manoeuvre.twist(t), &manoeuvre.twist_dot(t), psi)?;
+    let jac = reduced_jacobian(coordinates, model, psi, &point.rates, &point.tau)?;
+    growth(t, jac)
+}
+
+/// d z_dot / d z at the path point by central differences, steps `1e-6 max(1, |z_j|)`:
+/// truncation error O(h^2) ~ 1e-12 relative, round-off ~ 1e-16 / 1e-6 = 1e-10 relative.
+pub fn numeric_jacobian(
+    coordinates: Coordinates,
+    model: &dyn Model,
+    damping: &[f64],
+    manoeuvre: &Manoeuvre,
+    t: f64,
+    psi: &[f64],
+) -> Result<DMatrix<f64>, SimError> {
     let n = psi.len();
     let mut inverse = InverseDynamics::in_coordinates(coordinates, model, damping);
     let point = inverse.solve(&manoeuvre.twist(t), &manoeuvre.twist_dot(t), psi)?;
@@ -74,6 +92,11 @@ pub fn linearise(
             jac[(i, j)] = (plus[i] - minus[i]) / (2.0 * h);
         }
     }
+    Ok(jac)
+}
+
+/// The eigenvalues of a linearisation at time t and their largest real part.
+pub fn growth(t: f64, jac: DMatrix<f64>) -> Result<Linearisation, SimError> {
     // A bounded Schur iteration: a Jacobian far outside the model's range (or not finite)
     // is an error value, not an endless loop.
     if jac.iter().any(|x| !x.is_finite()) {
