@@ -5,7 +5,7 @@
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 use wmr_derive::expr::Mat;
-use wmr_derive::mechanics::{JointMap, PlatformDerivation};
+use wmr_derive::mechanics::{JointJacobianDerivation, PlatformDerivation};
 
 use crate::module::{Ret, Spec};
 
@@ -40,11 +40,15 @@ pub(crate) fn platform_spec(p: &PlatformDerivation) -> Spec {
     }
 }
 
-/// `jacobian_terms` of the joint coordinates: the platform terms at t_a and P_a with its
-/// derivatives (the chain rule of docs/model.md §13), all over (psi, t_a), sharing every temporary.
-pub(crate) fn joint_spec(p: &PlatformDerivation, m: &JointMap) -> Spec {
+/// `jacobian_terms` of the joint coordinates: Tp, t_a = Tp theta_dot_a, the platform terms at
+/// t_a and P_a with its derivatives (the chain rule of docs/model.md §13), sharing every temporary.
+pub(crate) fn joint_spec(j: &JointJacobianDerivation) -> Spec {
+    let (p, m) = (&j.platform, &j.map);
+    let twist = Mat::column(&p.rates);
     let mut outputs = platform_outputs(p);
     outputs.extend([
+        ("tp", "Tp (13).", j.tp.clone()),
+        ("twist", "t_a = Tp theta_dot_a.", twist),
         ("pa", "P_a: theta_dot_a = P_a t_a.", m.pa.clone()),
         (
             "pa_d",
@@ -61,7 +65,7 @@ pub(crate) fn joint_spec(p: &PlatformDerivation, m: &JointMap) -> Spec {
     ]);
     Spec {
         name: "jacobian_terms",
-        doc: "What the Jacobians of the joint-coordinate forward dynamics need (docs/model.md §13), over psi and the platform twist `rates` = t_a = Tp theta_dot_a: the platform terms (I_P, f, dI_P/dpsi, df/dpsi, df/dt_a) and P_a, dP_a/dpsi, h = P_a_dot t_a, dh/dt_a, dh/dpsi, sharing every temporary.",
+        doc: "What the Jacobians of the joint-coordinate forward dynamics need (docs/model.md §13): Tp (13), t_a = Tp theta_dot_a, the platform terms at t_a (I_P, f, dI_P/dpsi, df/dpsi, df/dt_a) and P_a, dP_a/dpsi, h = P_a_dot t_a, dh/dt_a, dh/dpsi, sharing every temporary.",
         rates: true,
         outputs,
         ret: Ret::Struct("JacobianTerms", "The closed-form terms of the joint-coordinate forward-dynamics Jacobians at one state (docs/model.md §13)."),
@@ -102,13 +106,11 @@ pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
                 /// P_a. `Singular` where J_b is; `NonFinite` where a result overflows.
                 #[inline]
                 pub fn dynamics_jacobian(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3]) -> Result<::wmr_model::ForwardJacobian<UNITS>, ModelError> {
-                    let tp = tp(psi)?;
-                    let twist = tp * SMatrix::<f64, 3, 1>::new(rates[0], rates[1], rates[2]);
-                    let t = jacobian_terms(psi, &[twist[0], twist[1], twist[2]]);
+                    let t = jacobian_terms(psi, rates)?;
                     #inputs
                     let map = ::wmr_model::JointMapInputs {
-                        tp: &tp,
-                        twist: &twist,
+                        tp: &t.tp,
+                        twist: &t.twist,
                         pa: &t.pa,
                         pa_d: &t.pa_d,
                         units: [#(#units),*],

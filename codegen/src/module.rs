@@ -522,8 +522,21 @@ pub fn module(
             items.extend(tokens);
             stats.push(s);
         }
-        if let (Some(m), Some(set)) = (&p.joint_map, v.independent) {
-            let (tokens, s) = function(&jacobian::joint_spec(p, m), Source::platform(p), v.n())?;
+        if let (Some(j), Some(set)) = (
+            wmr_derive::mechanics::derive_joint_jacobian(v),
+            v.independent,
+        ) {
+            let guard = [Guard {
+                recip: j.pivot.recip,
+                pivot: j.pivot.det,
+                scale_sq: j.pivot.scale_sq,
+            }];
+            let src = Source {
+                graph: &j.platform.graph,
+                rates: &j.theta,
+                guards: &guard,
+            };
+            let (tokens, s) = function(&jacobian::joint_spec(&j), src, v.n())?;
             items.extend(tokens);
             stats.push(s);
             items.extend(jacobian::combine(Some(set.map(|j| j.unit))));

@@ -26,10 +26,13 @@ pub struct DynamicsDerivatives {
 }
 
 /// The partial derivative of every entry of m with respect to the symbol `sym`, the other
-/// inputs (and bound symbols without a definition in `sym`) held fixed.
-fn partial_of(g: &mut Graph, sym: Id, m: &Mat) -> Mat {
-    let one = g.one();
+/// inputs and the symbols `held` (the speeds, which may be bound to expressions in psi) fixed.
+fn partial_of(g: &mut Graph, sym: Id, m: &Mat, held: &[Id]) -> Mat {
+    let (zero, one) = (g.zero(), g.one());
     let mut d = TimeDerivative::new();
+    for &h in held {
+        d.rate(g, h, zero);
+    }
     d.rate(g, sym, one);
     m.derivative(g, &mut d)
 }
@@ -77,12 +80,12 @@ pub fn derivatives(
     let mut inertia_cols = vec![];
     let mut force_cols = vec![];
     for &p in psi {
-        inertia_cols.push(partial_of(g, p, &upper).entries().to_vec());
-        force_cols.push(partial_of(g, p, &force).entries().to_vec());
+        inertia_cols.push(partial_of(g, p, &upper, &rates).entries().to_vec());
+        force_cols.push(partial_of(g, p, &force, &rates).entries().to_vec());
     }
     let rate_cols: Vec<Vec<Id>> = rates
         .iter()
-        .map(|&r| partial_of(g, r, &force).entries().to_vec())
+        .map(|&r| partial_of(g, r, &force, &rates).entries().to_vec())
         .collect();
     DynamicsDerivatives {
         force,
@@ -117,7 +120,6 @@ pub fn joint_map(
     q: &Mat,
     independent: [wmr_model::Joint; 3],
 ) -> JointMap {
-    let one = g.one();
     let pa = Mat::from_rows(
         &independent
             .iter()
@@ -127,9 +129,7 @@ pub fn joint_map(
     let mut pa_d_rows = vec![];
     let mut turning = vec![];
     for (r, j) in independent.iter().enumerate() {
-        let mut d = TimeDerivative::new();
-        d.rate(g, psi[j.unit], one);
-        let row = pa.row(r).derivative(g, &mut d);
+        let row = partial_of(g, psi[j.unit], &pa.row(r), &rates);
         // h_r = (dP_a,r/dpsi_u . t_a) psi_dot_u, psi_dot_u = Q_steer(u) . t_a.
         let along: Vec<Id> = (0..3).map(|k| g.mul(row.get(0, k), rates[k])).collect();
         let along = g.sum(&along);
@@ -142,11 +142,11 @@ pub fn joint_map(
     let turning = Mat::column(&turning);
     let rate_cols: Vec<Vec<Id>> = rates
         .iter()
-        .map(|&s| partial_of(g, s, &turning).entries().to_vec())
+        .map(|&s| partial_of(g, s, &turning, &rates).entries().to_vec())
         .collect();
     let psi_cols: Vec<Vec<Id>> = psi
         .iter()
-        .map(|&s| partial_of(g, s, &turning).entries().to_vec())
+        .map(|&s| partial_of(g, s, &turning, &rates).entries().to_vec())
         .collect();
     JointMap {
         pa,

@@ -152,13 +152,13 @@ fn symbols(g: &mut Graph, v: &Selected) -> Symbols {
 }
 
 /// P_a (the rows of the independent joints in t_a), its pivot, and Tp = P_a^-1 (13).
-struct PlatformMap {
-    pivot: Pivot,
-    tp: Mat,
+pub(super) struct PlatformMap {
+    pub(super) pivot: Pivot,
+    pub(super) tp: Mat,
 }
 
 /// Tp (13) as adj(P_a) / det P_a, with the Hadamard scale of P_a for the run-time check.
-fn platform_map(g: &mut Graph, v: &Selected, trig: &[Trig]) -> PlatformMap {
+pub(super) fn platform_map(g: &mut Graph, v: &Selected, trig: &[Trig]) -> PlatformMap {
     // P_a: rows of the independent joints in t_a (Omega_i - w for a steer joint).
     let mut pa = [[g.zero(); 3]; 3];
     for (k, j) in v.independent.iter().enumerate() {

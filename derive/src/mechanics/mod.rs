@@ -19,7 +19,9 @@ use crate::vehicle::Vehicle;
 
 pub use jacobian::{DynamicsDerivatives, JointMap};
 pub use kinematics::Pivot;
-pub use platform::{derive_platform, PlatformDerivation};
+pub use platform::{
+    derive_joint_jacobian, derive_platform, JointJacobianDerivation, PlatformDerivation,
+};
 
 /// Every matrix of the model as expressions over `psi` and `theta_dot_a`.
 #[derive(Debug, Clone)]

@@ -6,7 +6,8 @@
 use wmr_model::JointKind;
 
 use super::inertia::{GeneralizedInertia, Speeds};
-use super::jacobian::{DynamicsDerivatives, JointMap};
+use super::jacobian::{joint_map, DynamicsDerivatives, JointMap};
+use super::kinematics::{platform_map, Pivot, Selected};
 use super::kinematics::{rates_of_twist, Trig};
 use super::rows::unit_row;
 use super::twists::{stacked_twist, twist_map_rate};
@@ -38,25 +39,90 @@ pub struct PlatformDerivation {
     pub c_rates: Mat,
     /// The partial derivatives of I_P and C_P t_a - Q^T D Q t_a (docs/model.md §13).
     pub derivatives: DynamicsDerivatives,
-    /// P_a and its derivatives, the chain rule to the joint coordinates of the vehicle's
-    /// independent set (docs/model.md §13); `None` without one.
-    pub joint_map: Option<JointMap>,
+}
+
+/// The platform terms over t_a = Tp theta_dot_a with P_a and its derivatives: everything the
+/// joint-coordinate Jacobians need (docs/model.md §13), in one graph over psi and theta_dot_a.
+#[derive(Debug, Clone)]
+pub struct JointJacobianDerivation {
+    /// The platform matrices, `rates` = t_a bound to Tp theta_dot_a; its graph holds the rest.
+    pub platform: PlatformDerivation,
+    /// The independent-rate symbols theta_dot_a.
+    pub theta: [Id; 3],
+    /// The one run-time pivot: det P_a, with its scale.
+    pub pivot: Pivot,
+    /// Tp (13).
+    pub tp: Mat,
+    /// P_a, dP_a/dpsi and h = P_a_dot t_a with its derivatives.
+    pub map: JointMap,
 }
 
 /// Derives the platform-coordinate matrices of docs/model.md §10 for a vehicle.
 pub fn derive_platform(v: &Vehicle) -> PlatformDerivation {
     let mut g = Graph::new();
-    let mut d = TimeDerivative::new();
-    let n = v.n();
-    let psi: Vec<Id> = (1..=n).map(|i| g.symbol(&format!("psi_{i}"))).collect();
+    let psi: Vec<Id> = (1..=v.n()).map(|i| g.symbol(&format!("psi_{i}"))).collect();
     let rates = [0, 1, 2].map(|k| g.symbol(&format!("rate_{k}")));
-    let trig: Vec<Trig> = psi
-        .iter()
+    let trig = trig_of(&mut g, &psi);
+    let (p, _) = platform_terms(g, v, psi, trig, rates);
+    p
+}
+
+/// Derives the terms of the joint-coordinate Jacobians (docs/model.md §13): the platform
+/// terms at t_a = Tp theta_dot_a and P_a with its derivatives; `None` without an independent set.
+pub fn derive_joint_jacobian(v: &Vehicle) -> Option<JointJacobianDerivation> {
+    let independent = v.independent?;
+    let mut g = Graph::new();
+    let psi: Vec<Id> = (1..=v.n()).map(|i| g.symbol(&format!("psi_{i}"))).collect();
+    let theta = [0, 1, 2].map(|k| g.symbol(&format!("rate_{k}")));
+    let trig = trig_of(&mut g, &psi);
+    let selected = Selected {
+        vehicle: v,
+        independent,
+    };
+    let map = platform_map(&mut g, &selected, &trig);
+    let names = ["w", "v_x", "v_y"];
+    let t_a = [0, 1, 2].map(|i| {
+        let terms: Vec<Id> = (0..3).map(|k| g.mul(map.tp.get(i, k), theta[k])).collect();
+        let e = g.sum(&terms);
+        g.bind(names[i], e)
+    });
+    let (mut platform, q) = platform_terms(g, v, psi, trig, t_a);
+    let joint_map = joint_map(&mut platform.graph, &platform.psi, t_a, &q, independent);
+    Some(JointJacobianDerivation {
+        platform,
+        theta,
+        pivot: map.pivot,
+        tp: map.tp,
+        map: joint_map,
+    })
+}
+
+/// cos psi_i and sin psi_i of every unit.
+fn trig_of(g: &mut Graph, psi: &[Id]) -> Vec<Trig> {
+    psi.iter()
         .map(|&p| Trig {
             c: g.cos(p),
             s: g.sin(p),
         })
-        .collect();
+        .collect()
+}
+
+/// The platform-coordinate matrices over the speeds `rates` = t_a (input symbols, or bound
+/// ones held fixed in the partial derivatives), and Q again for the caller.
+fn platform_terms(
+    mut g: Graph,
+    v: &Vehicle,
+    psi: Vec<Id>,
+    trig: Vec<Trig>,
+    rates: [Id; 3],
+) -> (PlatformDerivation, Mat) {
+    let mut d = TimeDerivative::new();
+    // The speeds are constant along the motion (a bound t_a too: its definition is not followed).
+    let zero = g.zero();
+    for &r in &rates {
+        d.rate(&g, r, zero);
+    }
+    let n = v.n();
     let (roll, omega) = unit_speeds(&mut g, &mut d, v, &trig, &psi, rates);
     let z_map = z_map(&mut g, v, &trig);
     let q = joint_rate_map(&mut g, &z_map, n);
@@ -78,9 +144,6 @@ pub fn derive_platform(v: &Vehicle) -> PlatformDerivation {
         .zip(&omega)
         .flat_map(|(&r, &o)| [r, g.sub(o, rates[0])])
         .collect();
-    let joint_map = v
-        .independent
-        .map(|set| super::jacobian::joint_map(&mut g, &psi, rates, &q, set));
     let derivatives = super::jacobian::derivatives(
         &mut g,
         v,
@@ -90,10 +153,10 @@ pub fn derive_platform(v: &Vehicle) -> PlatformDerivation {
         &gi.c_rates,
         &joint_rates,
     );
-    PlatformDerivation {
+    let p = PlatformDerivation {
         psi,
         rates,
-        q,
+        q: q.clone(),
         q_dot,
         t,
         t_dot,
@@ -101,9 +164,9 @@ pub fn derive_platform(v: &Vehicle) -> PlatformDerivation {
         c: gi.c,
         c_rates: gi.c_rates,
         derivatives,
-        joint_map,
         graph: g,
-    }
+    };
+    (p, q)
 }
 
 /// Per unit theta_dot_i and Omega_i from t_a (bound symbols), with their rates along the
