@@ -60,6 +60,25 @@ fn module(n: usize) -> Module {
     wmr_codegen::emit_vehicle(&vehicle, &text).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Least-squares fit `ops(n) = a + b n + c n^2` over `SIZES`, and the share of the quadratic
+/// part `c n^2` in the ops at the largest size (negative: growth slowing down).
+fn quadratic_fit(ops: &[f64]) -> (nalgebra::Vector3<f64>, f64) {
+    let mut normal = nalgebra::Matrix3::<f64>::zeros();
+    let mut rhs = nalgebra::Vector3::<f64>::zeros();
+    for (k, &n) in SIZES.iter().enumerate() {
+        let n = n as f64;
+        let basis = nalgebra::Vector3::new(1.0, n, n * n);
+        normal += basis * basis.transpose();
+        rhs += basis * ops[k];
+    }
+    let fit = normal
+        .lu()
+        .solve(&rhs)
+        .expect("five distinct sizes determine a quadratic");
+    let n_max = *SIZES.last().unwrap() as f64;
+    (fit, fit[2] * n_max * n_max / ops[ops.len() - 1])
+}
+
 /// The total op count of a named function.
 fn total(functions: &[FunctionStats], name: &str) -> usize {
     functions
@@ -118,21 +137,8 @@ fn fused_dynamics_grows_at_most_linearly() {
         .map(|k| (ops[k] - ops[k - 1]) / (SIZES[k] - SIZES[k - 1]) as f64)
         .collect();
     println!("dynamics: ops added per unit between consecutive sizes: {increments:?}");
-    let mut normal = nalgebra::Matrix3::<f64>::zeros();
-    let mut rhs = nalgebra::Vector3::<f64>::zeros();
-    for (k, &n) in SIZES.iter().enumerate() {
-        let n = n as f64;
-        let basis = nalgebra::Vector3::new(1.0, n, n * n);
-        normal += basis * basis.transpose();
-        rhs += basis * ops[k];
-    }
-    let fit = normal
-        .lu()
-        .solve(&rhs)
-        .expect("five distinct sizes determine a quadratic");
+    let (fit, quadratic_share) = quadratic_fit(&ops);
     let n_max = *SIZES.last().unwrap() as f64;
-    // A negative c (growth slowing down) is fine; only a positive one would be super-linear.
-    let quadratic_share = fit[2] * n_max * n_max / ops[ops.len() - 1];
     println!(
         "dynamics: fit {:.1} + {:.1} n + {:.2} n^2; quadratic part at {n_max} units {:.1} %",
         fit[0],
@@ -159,4 +165,37 @@ fn paper_inertia_and_c_rates_fits_its_budget() {
         ops <= 455,
         "paper's inertia_and_c_rates takes {ops} operations, more than 455 (measured 447)"
     );
+}
+
+#[test]
+fn the_jacobian_terms_grow_at_most_linearly_and_fit_their_budget() {
+    // Each unit's share of I_P and f depends on its own psi_i alone (docs/model.md §15), so
+    // the n derivative columns cost about a constant per unit: linear growth, like dynamics.
+    let modules: Vec<Module> = SIZES.iter().map(|&n| module(n)).collect();
+    for name in ["jacobian_terms", "platform::jacobian_terms"] {
+        let ops: Vec<f64> = modules
+            .iter()
+            .map(|m| total(&m.functions, name) as f64)
+            .collect();
+        let (fit, share) = quadratic_fit(&ops);
+        println!(
+            "{name}: {ops:?}, fit {:.1} + {:.1} n + {:.2} n^2",
+            fit[0], fit[1], fit[2]
+        );
+        assert!(
+            share <= 0.05,
+            "{name}: the quadratic part is {:.1} %",
+            100.0 * share
+        );
+    }
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml");
+    let m = wmr_codegen::emit_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    // Measured 996 and 757; a margin of about 2 % as for inertia_and_c_rates.
+    for (name, budget) in [("jacobian_terms", 1015), ("platform::jacobian_terms", 772)] {
+        let ops = total(&m.functions, name);
+        assert!(
+            ops <= budget,
+            "paper's {name} takes {ops} operations, more than {budget}"
+        );
+    }
 }
