@@ -2,7 +2,8 @@
 //! `wmr-codegen`: one module per vehicle (`paper`, ...) with its closed-form
 //! functions (`j_a`, `j_b`, `g`, `h`, `tp`, `tp_dot`, `t`, `t_dot`,
 //! `generalized_inertia`, `c_matrix`, `c_rates`, `inertia_and_c_rates`,
-//! `dynamics`, `path_terms`, `evaluate_all`), its constants and a
+//! `dynamics`, `path_terms`, `evaluate_all`, and the Jacobians of the forward dynamics
+//! `jacobian_terms`, `dynamics_jacobian`), its constants and a
 //! `ClosedForm` type implementing [`wmr_model::Model`].
 //!
 //! ```
