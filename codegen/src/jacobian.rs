@@ -1,6 +1,6 @@
 //! The Jacobians of the forward dynamics (docs/model.md §13) in a generated module: the
-//! spec of the closed-form terms, the function that combines them with one LDL^T
-//! factorisation of I, and the `Model` methods over it.
+//! spec of the closed-form terms, the function that combines them with I^-1 computed
+//! once, and the `Model` methods over it.
 
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
@@ -87,8 +87,8 @@ pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
     match units {
         None => quote! {
             /// t_a_dot = I_P^-1 (C_P t_a + tau_P - Q^T D Q t_a) and its Jacobians with respect to
-            /// psi, t_a and tau_P (docs/model.md §10, §13), from `jacobian_terms` and one LDL^T
-            /// factorisation of I_P. `None` only where I_P is not positive definite or a result
+            /// psi, t_a and tau_P (docs/model.md §10, §13), from `jacobian_terms` and I_P^-1 computed
+            /// once (cofactors). `None` only where I_P is not positive definite or a result
             /// overflows, which no valid vehicle reaches with moderate finite inputs.
             #[inline]
             pub fn dynamics_jacobian(psi: &[f64; UNITS_P], rates: &[f64; 3], tau: &[f64; 3]) -> Option<::wmr_model::ForwardJacobian<UNITS_P>> {
@@ -102,8 +102,8 @@ pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
             quote! {
                 /// theta_ddot_a = I^-1 (C theta_dot_a + tau + delta) (33) and its Jacobians with
                 /// respect to psi, theta_dot_a and tau (docs/model.md §13): the platform terms at
-                /// t_a = Tp theta_dot_a, one LDL^T factorisation of I_P and the chain rule through
-                /// P_a. `Singular` where J_b is; `NonFinite` where a result overflows.
+                /// t_a = Tp theta_dot_a, I_P^-1 computed once (cofactors) and the chain rule
+                /// through P_a. `Singular` where J_b is; `NonFinite` where a result overflows.
                 #[inline]
                 pub fn dynamics_jacobian(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3]) -> Result<::wmr_model::ForwardJacobian<UNITS>, ModelError> {
                     let t = jacobian_terms(psi, rates)?;

@@ -1,10 +1,9 @@
 //! The Jacobians of the forward dynamics (docs/model.md §13) from the closed-form partial
-//! derivatives of I and f = C rates + delta: with one LDL^T factorisation of I,
-//! `qdd = I^-1 (f + tau)`, `dqdd/dz = I^-1 (df/dz - (dI/dz) qdd)` and `dqdd/dtau = I^-1`.
+//! derivatives of I and f = C rates + delta: with I^-1 once (by cofactors: I is a
+//! well-conditioned SPD 3x3), `qdd = I^-1 (f + tau)`, `dqdd/dz = I^-1 (df/dz - (dI/dz) qdd)`
+//! and `dqdd/dtau = I^-1`.
 
 use nalgebra::{Matrix3, SMatrix, Vector3};
-
-use crate::solve::Ldlt3;
 
 /// The forward dynamics and its Jacobians at one state (docs/model.md §13), n steering angles.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,8 +39,8 @@ pub fn forward_jacobian<const N: usize>(
     terms: &JacobianInputs<'_, N>,
     tau: &[f64; 3],
 ) -> Option<ForwardJacobian<N>> {
-    let ldlt = Ldlt3::new(terms.inertia)?;
-    let qdd = ldlt.solve(&(terms.force + Vector3::from(*tau)));
+    let inv = spd_inverse(terms.inertia)?;
+    let qdd = inv * (terms.force + Vector3::from(*tau));
     let mut dqdd_dpsi = SMatrix::<f64, 3, N>::zeros();
     for k in 0..N {
         let d = terms.inertia_d_psi.column(k);
@@ -51,18 +50,14 @@ pub fn forward_jacobian<const N: usize>(
             d[1] * qdd[0] + d[3] * qdd[1] + d[4] * qdd[2],
             d[2] * qdd[0] + d[4] * qdd[1] + d[5] * qdd[2],
         );
-        let rhs = terms.force_d_psi.column(k) - di_qdd;
-        dqdd_dpsi.set_column(k, &ldlt.solve(&rhs));
+        dqdd_dpsi.set_column(k, &(inv * (terms.force_d_psi.column(k) - di_qdd)));
     }
-    let mut dqdd_drates = Matrix3::zeros();
-    for k in 0..3 {
-        dqdd_drates.set_column(k, &ldlt.solve(&terms.force_d_rates.column(k).into_owned()));
-    }
+    let dqdd_drates = inv * terms.force_d_rates;
     let out = ForwardJacobian {
         qdd,
         dqdd_dpsi,
         dqdd_drates,
-        dqdd_dtau: ldlt.inverse(),
+        dqdd_dtau: inv,
     };
     let finite = out.qdd.iter().all(|x| x.is_finite())
         && out.dqdd_dpsi.iter().all(|x| x.is_finite())
@@ -95,7 +90,7 @@ pub struct JointMapInputs<'a, const N: usize> {
 /// The joint-coordinate forward dynamics and its Jacobians from the platform terms
 /// (docs/model.md §13), `terms` taken at (psi, t_a = Tp theta_dot_a). With
 /// t_a_dot = I_P^-1 (f + P_a^T tau), theta_ddot_a = P_a t_a_dot + h, and the rows
-/// x_r^T = (P_a I_P^-1)_r (three solves, x_r = I_P^-1 P_a^T e_r):
+/// M = P_a I_P^-1 (I_P^-1 by cofactors, I_P being a well-conditioned SPD 3x3):
 ///
 /// - d/dtau = P_a I_P^-1 P_a^T (= I^-1),
 /// - d/dtheta_dot_a = A Tp with A = P_a I_P^-1 df/dt_a + dh/dt_a,
@@ -109,17 +104,17 @@ pub fn joint_jacobian<const N: usize>(
     map: &JointMapInputs<'_, N>,
     tau: &[f64; 3],
 ) -> Option<ForwardJacobian<N>> {
-    let ldlt = Ldlt3::new(terms.inertia)?;
+    let inv = spd_inverse(terms.inertia)?;
     let pa = map.pa;
     let tau = Vector3::from(*tau);
-    let t_dot = ldlt.solve(&(terms.force + pa.tr_mul(&tau)));
-    let x: [Vector3<f64>; 3] = core::array::from_fn(|r| ldlt.solve(&pa.row(r).transpose()));
-    // P_a I_P^-1 v.
-    let back = |v: &Vector3<f64>| Vector3::new(x[0].dot(v), x[1].dot(v), x[2].dot(v));
+    let t_dot = inv * (terms.force + pa.tr_mul(&tau));
+    // M = P_a I_P^-1: the rows x_r^T; P_a I_P^-1 v = M v.
+    let m = pa * inv;
+    let back = |v: &Vector3<f64>| m * v;
     let mut dqdd_dtau = Matrix3::zeros();
     for i in 0..3 {
         for j in i..3 {
-            let v = pa.row(i).transpose().dot(&x[j]);
+            let v = m.row(i).dot(&pa.row(j));
             dqdd_dtau[(i, j)] = v;
             dqdd_dtau[(j, i)] = v;
         }
@@ -164,9 +159,48 @@ pub fn joint_jacobian<const N: usize>(
     finite.then_some(out)
 }
 
+/// The inverse of a symmetric 3x3 matrix by cofactors; `None` unless it is positive definite
+/// (Sylvester: the leading minors a00, a00 a11 - a01^2 and det positive) and the inverse finite.
+fn spd_inverse(a: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let c00 = a[(1, 1)] * a[(2, 2)] - a[(1, 2)] * a[(1, 2)];
+    let c01 = a[(0, 2)] * a[(1, 2)] - a[(0, 1)] * a[(2, 2)];
+    let c02 = a[(0, 1)] * a[(1, 2)] - a[(0, 2)] * a[(1, 1)];
+    let c11 = a[(0, 0)] * a[(2, 2)] - a[(0, 2)] * a[(0, 2)];
+    let c12 = a[(0, 1)] * a[(0, 2)] - a[(0, 0)] * a[(1, 2)];
+    let c22 = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(0, 1)];
+    let det = a[(0, 0)] * c00 + a[(0, 1)] * c01 + a[(0, 2)] * c02;
+    let positive = a[(0, 0)] > 0.0 && c22 > 0.0 && det > 0.0 && det.is_finite();
+    if !positive {
+        return None;
+    }
+    let r = 1.0 / det;
+    let inv = Matrix3::new(
+        c00 * r,
+        c01 * r,
+        c02 * r,
+        c01 * r,
+        c11 * r,
+        c12 * r,
+        c02 * r,
+        c12 * r,
+        c22 * r,
+    );
+    inv.iter().all(|x| x.is_finite()).then_some(inv)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_cofactor_inverse_inverts_spd_matrices_and_refuses_others() {
+        let a = Matrix3::new(4.0, 1.0, -0.5, 1.0, 3.0, 0.2, -0.5, 0.2, 2.0);
+        // A few roundings of O(cond(A) eps) for a well-conditioned A.
+        assert!((a * spd_inverse(&a).unwrap() - Matrix3::identity()).amax() < 1e-15);
+        let indefinite = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        assert!(spd_inverse(&indefinite).is_none());
+        assert!(spd_inverse(&Matrix3::zeros()).is_none());
+    }
 
     #[test]
     fn a_constant_inertia_gives_the_solved_force_derivatives() {

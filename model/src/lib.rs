@@ -38,7 +38,7 @@ pub use joint::{Joint, JointKind};
 #[cfg(feature = "std")]
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
-pub use solve::{ldlt_solve3, Ldlt3};
+pub use solve::ldlt_solve3;
 
 #[cfg(feature = "std")]
 /// A kinematic and dynamic model of one vehicle (eq. 10-32), evaluated at a state.
