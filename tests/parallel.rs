@@ -22,6 +22,9 @@ fn without_times(mut sim: Simulation) -> Simulation {
     sim.closed.seconds = 0.0;
     sim.open.seconds = 0.0;
     sim.stability_seconds = 0.0;
+    if let Some(contact) = sim.contact.as_mut() {
+        contact.seconds = 0.0;
+    }
     sim.options.parallel = false;
     sim
 }

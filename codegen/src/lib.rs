@@ -21,6 +21,7 @@
 mod batch;
 mod c;
 mod emit;
+mod jacobian;
 mod module;
 mod ops;
 mod plan;

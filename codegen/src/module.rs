@@ -10,6 +10,7 @@ use wmr_derive::Vehicle;
 
 use crate::batch;
 use crate::emit::Emitter;
+use crate::jacobian;
 use crate::ops::Ops;
 use crate::plan::{Guard, Plan};
 use crate::target::{Precision, Printer, Rust};
@@ -402,6 +403,8 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
     } else {
         no_joint_methods()
     };
+    let jacobian_methods = jacobian::model_methods(joints);
+    let jacobian_helpers = jacobian::model_helpers();
     quote! {
         /// This vehicle's closed-form model, as a [`wmr_model::Model`].
         #[derive(Debug, Clone)]
@@ -431,6 +434,8 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
             Ok(a)
         }
 
+        #jacobian_helpers
+
         impl ::wmr_model::Model for ClosedForm {
             fn name(&self) -> &str {
                 NAME
@@ -441,6 +446,8 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
             }
 
             #joint_methods
+
+            #jacobian_methods
 
             fn platform_evaluate(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformEvaluation) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, twist)?;
@@ -573,6 +580,12 @@ pub fn module(
             stats.push(s);
         }
         items.extend(batch_module(d, &guard, v.n())?);
+        if let (Some(terms), Some(set)) = (jacobian::JointTerms::new(v), v.independent) {
+            let (tokens, s) = function(&terms.spec(), terms.source(), v.n(), RUST_F64)?;
+            items.extend(tokens);
+            stats.push(s);
+            items.extend(jacobian::combine(Some(set.map(|j| j.unit))));
+        }
     }
     let model = model_impl(v.n(), d.is_some());
     let cfg = match std_feature {
@@ -673,6 +686,7 @@ pub(crate) fn platform_specs(p: &PlatformDerivation) -> Vec<Spec> {
             ],
             ret: Ret::Struct("Evaluation", "Every platform-coordinate matrix at one state (docs/model.md §10)."),
         },
+        jacobian::platform_spec(p),
     ]
 }
 
@@ -691,6 +705,7 @@ fn platform_module(
         stats.push(s);
     }
     items.extend(platform_step(v, RUST_F64));
+    items.extend(jacobian::combine(None));
     let tokens = quote! {
         /// Platform coordinates (docs/model.md §10): the generalized speeds are the platform twist
         /// t_a = [w, v_Cx, v_Cy] in B components; every function is defined at every state.

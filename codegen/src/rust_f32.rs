@@ -7,6 +7,7 @@ use quote::quote;
 use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 use wmr_derive::Vehicle;
 
+use crate::jacobian::JointTerms;
 use crate::module::{function, platform_specs, platform_step, specs, FunctionError, Source};
 use crate::plan::Guard;
 use crate::target::{Precision, Rust};
@@ -28,6 +29,9 @@ pub fn module(
         }];
         for spec in specs(d) {
             items.extend(function(&spec, Source::joints(d, &guard), v.n(), RUST_F32)?.0);
+        }
+        if let Some(terms) = JointTerms::new(v) {
+            items.extend(function(&terms.spec(), terms.source(), v.n(), RUST_F32)?.0);
         }
     }
     let mut platform = TokenStream::new();

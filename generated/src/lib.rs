@@ -2,7 +2,8 @@
 //! `wmr-codegen`: one module per vehicle (`paper`, ...) with its closed-form
 //! functions (`j_a`, `j_b`, `g`, `h`, `tp`, `tp_dot`, `t`, `t_dot`,
 //! `generalized_inertia`, `c_matrix`, `c_rates`, `inertia_and_c_rates`,
-//! `dynamics`, `path_terms`, `evaluate_all`), its constants, a
+//! `dynamics`, `path_terms`, `evaluate_all`, and the Jacobians of the forward dynamics
+//! `jacobian_terms`, `dynamics_jacobian`), its constants, a
 //! `ClosedForm` type implementing [`wmr_model::Model`], the platform-coordinate
 //! functions in `platform`, and every function again in f32 in `f32`
 //! (`paper::f32::dynamics`, `paper::f32::platform::step`, docs/model.md §14).

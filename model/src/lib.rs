@@ -19,6 +19,7 @@
 #[cfg(feature = "std")]
 mod buffers;
 mod error;
+mod jacobian;
 mod joint;
 #[cfg(feature = "std")]
 mod layout;
@@ -27,8 +28,13 @@ mod trig;
 mod trig_f32;
 
 #[cfg(feature = "std")]
-pub use buffers::{DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation, PlatformTerms};
+pub use buffers::{
+    DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation, PlatformTerms,
+};
 pub use error::{ModelError, Singular, SINGULAR_RATIO, SINGULAR_RATIO_F32};
+pub use jacobian::{
+    forward_jacobian, joint_jacobian, ForwardJacobian, JacobianInputs, JointMapInputs,
+};
 pub use joint::{Joint, JointKind};
 #[cfg(feature = "std")]
 pub use layout::{Layout, RateSource};
@@ -101,6 +107,27 @@ pub trait Model: Sync {
         psi: &[f64],
         twist: &[f64; 3],
         out: &mut PlatformTerms,
+    ) -> Result<(), ModelError>;
+
+    /// The forward dynamics theta_ddot_a = I^-1 (C theta_dot_a + tau + delta) (33) with the
+    /// vehicle's damping, and its Jacobians with respect to psi, theta_dot_a and tau
+    /// (docs/model.md §13).
+    fn dynamics_jacobian(
+        &self,
+        psi: &[f64],
+        rates: &[f64; 3],
+        tau: &[f64; 3],
+        out: &mut DynamicsJacobian,
+    ) -> Result<(), ModelError>;
+
+    /// The same in platform coordinates (docs/model.md §10, §13): t_a_dot and its
+    /// Jacobians with respect to psi, t_a and tau_P. Fails only on bad input.
+    fn platform_dynamics_jacobian(
+        &self,
+        psi: &[f64],
+        twist: &[f64; 3],
+        tau: &[f64; 3],
+        out: &mut DynamicsJacobian,
     ) -> Result<(), ModelError>;
 }
 

@@ -11,6 +11,7 @@ pub mod dynamics;
 pub mod error;
 pub mod integrate;
 pub mod kinematics;
+pub mod linear;
 pub mod loads;
 pub mod manoeuvre;
 pub mod output;

@@ -16,6 +16,7 @@ use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 use wmr_derive::Vehicle;
 
 use crate::emit::Emitter;
+use crate::jacobian::JointTerms;
 use crate::module::{
     plan, platform_specs, specs, FunctionError, FunctionStats, Source, Spec, SINGULAR_WHAT,
 };
@@ -166,10 +167,18 @@ fn functions(
             scale_sq: d.pivot.scale_sq,
         }]
     });
+    let joint_terms = JointTerms::new(v);
     for t in [C(Precision::F64), C(Precision::F32)] {
         if let (Some(d), Some(guard)) = (d, guard.as_ref()) {
             for spec in specs(d) {
                 let (f, s) = function(&v.name, &spec, Source::joints(d, guard), v.n(), false, t)?;
+                out.push(f);
+                if t.0 == Precision::F64 {
+                    stats.push(s);
+                }
+            }
+            if let Some(terms) = &joint_terms {
+                let (f, s) = function(&v.name, &terms.spec(), terms.source(), v.n(), false, t)?;
                 out.push(f);
                 if t.0 == Precision::F64 {
                     stats.push(s);
