@@ -39,6 +39,8 @@ pub struct Panel {
     pub reference: Option<(f64, String)>,
     /// The time axis, s.
     pub t_range: (f64, f64),
+    /// Values the y axis shows whatever the curves (so that panels side by side can share a scale).
+    pub y_include: Option<(f64, f64)>,
 }
 
 const COLOURS: [RGBColor; 10] = [
@@ -128,7 +130,13 @@ fn range(panel: &Panel) -> (f64, f64, f64, f64) {
         .series
         .iter()
         .flat_map(|s| s.points.iter().copied())
-        .chain(panel.reference.iter().map(|r| (f64::NAN, r.0)));
+        .chain(panel.reference.iter().map(|r| (f64::NAN, r.0)))
+        .chain(
+            panel
+                .y_include
+                .iter()
+                .flat_map(|&(lo, hi)| [(f64::NAN, lo), (f64::NAN, hi)]),
+        );
     for (px, py) in values {
         if px.is_finite() {
             x = (x.0.min(px), x.1.max(px));
@@ -348,6 +356,7 @@ fn time_panel(sim: &Simulation, title: &str, y_label: &str, series: Vec<Series>)
         log: false,
         reference: None,
         t_range: (0.0, sim.manoeuvre.duration),
+        y_include: None,
     }
 }
 
@@ -478,6 +487,7 @@ pub fn figure5(sim: &Simulation) -> Vec<Panel> {
             log: true,
             reference,
             t_range: (0.0, sim.manoeuvre.duration),
+            y_include: None,
         };
     vec![
         diff_panel(

@@ -22,6 +22,7 @@ fn panel(
         log: false,
         reference: Some(line),
         t_range: (0.0, sim.manoeuvre.duration),
+        y_include: None,
     }
 }
 
@@ -92,6 +93,19 @@ pub fn figure(sim: &Simulation) -> Option<(String, Vec<Panel>)> {
         utilisation(sim, &run.contacts),
         slip(),
     ));
+    // The utilisation panels share one scale, so that the two splits compare at a glance.
+    let finite = panels
+        .iter()
+        .flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1)))
+        .filter(|u| u.is_finite());
+    let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), u| {
+        (lo.min(u), hi.max(u))
+    });
+    if lo <= hi {
+        for p in &mut panels {
+            p.y_include = Some((lo, hi));
+        }
+    }
     let limited = |kind: usize| run.limits.iter().skip(kind).step_by(2).all(Option::is_some);
     for (kind, what) in [(0, "Drive"), (1, "Steering")] {
         let mut p = panel(
