@@ -2,25 +2,15 @@
 //! Rust module's op counts, and every bundled vehicle compiling warning-free with the
 //! system C compiler, several vehicles in one folder and one program.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::{vehicle, vehicle_files};
+use std::path::Path;
 use std::process::Command;
-
-const VEHICLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../vehicles");
-
-fn vehicle_files() -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(VEHICLES)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    assert!(files.len() >= 3, "the bundled vehicles are found");
-    files
-}
 
 #[test]
 fn emitted_c_of_the_paper_vehicle() {
-    let m = wmr_codegen::emit_c_file(Path::new(VEHICLES).join("paper.toml")).unwrap();
+    let m = wmr_codegen::emit_c_file(vehicle("paper")).unwrap();
     println!(
         "paper.h: {} bytes, {} lines; paper.c: {} bytes, {} lines",
         m.header.len(),

@@ -1,19 +1,9 @@
 //! The generated source of every bundled vehicle, reviewed as snapshots, and
 //! generation is deterministic.
 
-use std::path::PathBuf;
+mod common;
 
-fn vehicle_files() -> Vec<PathBuf> {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../vehicles");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    assert!(files.len() >= 3, "the bundled vehicles are found");
-    files
-}
+use common::{vehicle, vehicle_files};
 
 #[test]
 fn generated_source_of_every_bundled_vehicle() {
@@ -38,10 +28,10 @@ fn generation_is_deterministic() {
 fn config_writes_modules_and_index() {
     let out = std::env::temp_dir().join(format!("wmr-codegen-test-{}", std::process::id()));
     std::fs::create_dir_all(&out).unwrap();
-    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/../vehicles/paper.toml");
+    let paper = vehicle("paper");
     let modules = wmr_codegen::Config::new()
         .rerun_if_changed(false)
-        .vehicle(paper)
+        .vehicle(&paper)
         .out_dir(&out)
         .generate()
         .unwrap();
@@ -95,10 +85,10 @@ fn a_missing_out_dir_is_its_own_error() {
     if std::env::var_os("OUT_DIR").is_some() {
         return;
     }
-    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/../vehicles/paper.toml");
+    let paper = vehicle("paper");
     let e = wmr_codegen::Config::new()
         .rerun_if_changed(false)
-        .vehicle(paper)
+        .vehicle(&paper)
         .generate()
         .unwrap_err();
     assert!(matches!(e, wmr_codegen::Error::NoOutDir), "{e}");
@@ -106,13 +96,13 @@ fn a_missing_out_dir_is_its_own_error() {
 
 #[test]
 fn the_f32_variant_is_generated_deterministically_beside_the_f64_module() {
-    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/../vehicles/paper.toml");
+    let paper = vehicle("paper");
     let generate = |k: u32| {
         let out = std::env::temp_dir().join(format!("wmr-codegen-f32-{}-{k}", std::process::id()));
         std::fs::create_dir_all(&out).unwrap();
         let mut m = wmr_codegen::Config::new()
             .rerun_if_changed(false)
-            .vehicle(paper)
+            .vehicle(&paper)
             .f32(true)
             .c(true)
             .out_dir(&out)
@@ -127,7 +117,7 @@ fn the_f32_variant_is_generated_deterministically_beside_the_f64_module() {
     let (_, files_b) = generate(1);
     assert!(files_a == files_b, "two runs differ");
     // The f64 module is unchanged, the f32 one follows it with the same functions.
-    let plain = wmr_codegen::emit_file(paper).unwrap();
+    let plain = wmr_codegen::emit_file(&paper).unwrap();
     assert!(a.source.starts_with(plain.source.trim_end_matches('\n')));
     let f32_part = &a.source[a.source.find("pub mod f32 {").expect("a module f32")..];
     for f in [

@@ -39,6 +39,54 @@ fn state<const N: usize>(rng: &mut StdRng) -> ([f64; N], [f64; 3]) {
     )
 }
 
+/// Calls the C function `c::$f` on the input arrays and on fresh zeroed buffers of `BUF`
+/// entries, one for each output named; binds the buffers by those names and the return
+/// code as `$code`.
+macro_rules! c_call {
+    ($code:ident = $f:ident($($input:expr),+ => $($output:ident),+)) => {
+        $(let mut $output = [0.0; BUF];)+
+        let $code = unsafe { c::$f($($input.as_ptr(),)+ $($output.as_mut_ptr()),+) };
+    };
+}
+
+/// The worst relative difference ([`rel`]) of the C buffers named against the fields of the
+/// same names of a Rust result.
+macro_rules! worst {
+    ($rust:ident; $($field:ident),+) => {
+        [$(rel(&$field, &$rust.$field)),+].into_iter().fold(0.0f64, f64::max)
+    };
+}
+
+/// The C `evaluate_all` (`c::$f`) against the Rust one at one state: `Some(worst relative
+/// difference)` of its eleven outputs, `None` where both report the state singular; a
+/// verdict of only one side fails the test.
+macro_rules! evaluate_all {
+    ($f:ident => $($rust:ident)::+($psi:ident, $rates:ident)) => {{
+        c_call!(code = $f($psi, $rates =>
+            j_a, j_b, g, h, tp, tp_dot, t, t_dot, inertia, c, c_rates));
+        match $($rust)::+(&$psi, &$rates) {
+            Ok(e) => {
+                assert_eq!(code, 0, "singular in C only at {:?}", $psi);
+                Some(worst!(e; j_a, j_b, g, h, tp, tp_dot, t, t_dot, inertia, c, c_rates))
+            }
+            Err(_) => {
+                assert_eq!(code, c::WMR_SINGULAR, "singular in Rust only at {:?}", $psi);
+                None
+            }
+        }
+    }};
+}
+
+/// The relative difference of the C platform step (`c::$f`) against the Rust one at one
+/// state and torques; both must accept it (I_P is positive definite at every finite state).
+macro_rules! step {
+    ($f:ident => $($rust:ident)::+($psi:ident, $rates:ident, $tau:ident)) => {{
+        c_call!(code = $f($psi, $rates, $tau => t_a_dot));
+        assert_eq!(code, 0, "I_P is positive definite at every finite state");
+        rel(&t_a_dot, &$($rust)::+(&$psi, &$rates, &$tau).unwrap())
+    }};
+}
+
 // The bound: both compute every output by the same sequence of IEEE operations (the C is
 // compiled with -ffp-contract=off, as the build script does), so they should agree bit for
 // bit; 1e-13 relative leaves room for a compiler that evaluates a libm call differently.
@@ -50,99 +98,24 @@ fn double_functions_match_the_rust_module() {
     let (mut worst, mut singular) = (0.0f64, 0);
     for _ in 0..STATES {
         let (psi, rates) = state::<4>(&mut rng);
-        let (mut j_a, mut j_b, mut g, mut h) = ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
-        let (mut tp, mut tp_dot, mut t, mut t_dot) =
-            ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
-        let (mut inertia, mut cm, mut c_rates) = ([0.0; BUF], [0.0; BUF], [0.0; BUF]);
-        let code = unsafe {
-            c::wmr_paper_evaluate_all(
-                psi.as_ptr(),
-                rates.as_ptr(),
-                j_a.as_mut_ptr(),
-                j_b.as_mut_ptr(),
-                g.as_mut_ptr(),
-                h.as_mut_ptr(),
-                tp.as_mut_ptr(),
-                tp_dot.as_mut_ptr(),
-                t.as_mut_ptr(),
-                t_dot.as_mut_ptr(),
-                inertia.as_mut_ptr(),
-                cm.as_mut_ptr(),
-                c_rates.as_mut_ptr(),
-            )
-        };
-        let Ok(e) = paper::evaluate_all(&psi, &rates) else {
-            assert_eq!(code, c::WMR_SINGULAR, "Singular in Rust only at {psi:?}");
+        let Some(r) = evaluate_all!(wmr_paper_evaluate_all => paper::evaluate_all(psi, rates))
+        else {
             singular += 1;
             continue;
         };
-        assert_eq!(code, 0, "singular in C only at {psi:?}");
-        for r in [
-            rel(&j_a, &e.j_a),
-            rel(&j_b, &e.j_b),
-            rel(&g, &e.g),
-            rel(&h, &e.h),
-            rel(&tp, &e.tp),
-            rel(&tp_dot, &e.tp_dot),
-            rel(&t, &e.t),
-            rel(&t_dot, &e.t_dot),
-            rel(&inertia, &e.inertia),
-            rel(&cm, &e.c),
-            rel(&c_rates, &e.c_rates),
-        ] {
-            worst = worst.max(r);
-        }
-        let (mut i2, mut cr2) = ([0.0; BUF], [0.0; BUF]);
-        let code = unsafe {
-            c::wmr_paper_inertia_and_c_rates(
-                psi.as_ptr(),
-                rates.as_ptr(),
-                i2.as_mut_ptr(),
-                cr2.as_mut_ptr(),
-            )
-        };
+        worst = worst.max(r);
+        c_call!(code = wmr_paper_inertia_and_c_rates(psi, rates => inertia, c_rates));
         assert_eq!(code, 0);
         let (i, cr) = paper::inertia_and_c_rates(&psi, &rates).unwrap();
-        worst = worst.max(rel(&i2, &i)).max(rel(&cr2, &cr));
-        let (mut q, mut pt, mut pt_dot) = ([0.0; BUF], [0.0; BUF], [0.0; BUF]);
-        let (mut pi, mut pc, mut pcr) = ([0.0; BUF], [0.0; BUF], [0.0; BUF]);
-        let code = unsafe {
-            c::wmr_paper_platform_evaluate_all(
-                psi.as_ptr(),
-                rates.as_ptr(),
-                q.as_mut_ptr(),
-                pt.as_mut_ptr(),
-                pt_dot.as_mut_ptr(),
-                pi.as_mut_ptr(),
-                pc.as_mut_ptr(),
-                pcr.as_mut_ptr(),
-            )
-        };
+        worst = worst.max(rel(&inertia, &i)).max(rel(&c_rates, &cr));
+        c_call!(code = wmr_paper_platform_evaluate_all(psi, rates =>
+            q, t, t_dot, inertia, c, c_rates));
         assert_eq!(code, 0, "platform functions never fail");
         let tau: [f64; 3] = std::array::from_fn(|_| rng.gen_range(-10.0..10.0));
-        let mut t_a_dot = [0.0; BUF];
-        let code = unsafe {
-            c::wmr_paper_platform_step(
-                psi.as_ptr(),
-                rates.as_ptr(),
-                tau.as_ptr(),
-                t_a_dot.as_mut_ptr(),
-            )
-        };
-        assert_eq!(code, 0, "I_P is positive definite at every finite state");
-        let step = paper::platform::step(&psi, &rates, &tau).unwrap();
-        worst = worst.max(rel(&t_a_dot, &step));
+        let r = step!(wmr_paper_platform_step => paper::platform::step(psi, rates, tau));
+        worst = worst.max(r);
         let p = paper::platform::evaluate_all(&psi, &rates);
-        for r in [
-            rel(&q, &p.q),
-            rel(&pt, &p.t),
-            rel(&pt_dot, &p.t_dot),
-            rel(&pi, &p.inertia),
-            rel(&pc, &p.c),
-            rel(&pcr, &p.c_rates),
-        ] {
-            worst = worst.max(r);
-        }
+        worst = worst.max(worst!(p; q, t, t_dot, inertia, c, c_rates));
     }
     println!("paper, double: {STATES} states ({singular} singular in both), worst relative difference {worst:.2e}");
     assert!(singular < STATES / 10);
@@ -155,59 +128,13 @@ fn six_units_match_too() {
     let mut worst = 0.0f64;
     for _ in 0..STATES {
         let (psi, rates) = state::<6>(&mut rng);
-        let (mut j_a, mut j_b, mut g, mut h) = ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
-        let (mut tp, mut tp_dot, mut t, mut t_dot) =
-            ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
-        let (mut inertia, mut cm, mut c_rates) = ([0.0; BUF], [0.0; BUF], [0.0; BUF]);
-        let code = unsafe {
-            c::wmr_carrier6_evaluate_all(
-                psi.as_ptr(),
-                rates.as_ptr(),
-                j_a.as_mut_ptr(),
-                j_b.as_mut_ptr(),
-                g.as_mut_ptr(),
-                h.as_mut_ptr(),
-                tp.as_mut_ptr(),
-                tp_dot.as_mut_ptr(),
-                t.as_mut_ptr(),
-                t_dot.as_mut_ptr(),
-                inertia.as_mut_ptr(),
-                cm.as_mut_ptr(),
-                c_rates.as_mut_ptr(),
-            )
-        };
         let tau: [f64; 3] = std::array::from_fn(|_| rng.gen_range(-10.0..10.0));
-        let mut t_a_dot = [0.0; BUF];
-        let scode = unsafe {
-            c::wmr_carrier6_platform_step(
-                psi.as_ptr(),
-                rates.as_ptr(),
-                tau.as_ptr(),
-                t_a_dot.as_mut_ptr(),
-            )
-        };
-        assert_eq!(scode, 0);
         // carrier6's joints are damped: the step's damping term is compared too.
-        let step = carrier6::platform::step(&psi, &rates, &tau).unwrap();
-        worst = worst.max(rel(&t_a_dot, &step));
-        let Ok(e) = carrier6::evaluate_all(&psi, &rates) else {
-            assert_eq!(code, c::WMR_SINGULAR);
-            continue;
-        };
-        assert_eq!(code, 0);
-        for r in [
-            rel(&j_a, &e.j_a),
-            rel(&j_b, &e.j_b),
-            rel(&g, &e.g),
-            rel(&h, &e.h),
-            rel(&tp, &e.tp),
-            rel(&tp_dot, &e.tp_dot),
-            rel(&t, &e.t),
-            rel(&t_dot, &e.t_dot),
-            rel(&inertia, &e.inertia),
-            rel(&cm, &e.c),
-            rel(&c_rates, &e.c_rates),
-        ] {
+        let r = step!(wmr_carrier6_platform_step => carrier6::platform::step(psi, rates, tau));
+        worst = worst.max(r);
+        if let Some(r) =
+            evaluate_all!(wmr_carrier6_evaluate_all => carrier6::evaluate_all(psi, rates))
+        {
             worst = worst.max(r);
         }
     }
@@ -223,57 +150,20 @@ fn float_functions_match_the_rust_f32_module() {
     for _ in 0..STATES {
         let (psi, rates) = state::<4>(&mut rng);
         let (psi, rates) = (psi.map(|x| x as f32), rates.map(|x| x as f32));
-        let (mut g, mut tp, mut inertia, mut c_rates) =
-            ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
-        let code = unsafe {
-            c::wmr_paper_dynamics_f32(
-                psi.as_ptr(),
-                rates.as_ptr(),
-                g.as_mut_ptr(),
-                tp.as_mut_ptr(),
-                inertia.as_mut_ptr(),
-                c_rates.as_mut_ptr(),
-            )
-        };
-        let (mut q, mut pi, mut pcr) = ([0.0f32; BUF], [0.0f32; BUF], [0.0f32; BUF]);
-        let pcode = unsafe {
-            c::wmr_paper_platform_dynamics_f32(
-                psi.as_ptr(),
-                rates.as_ptr(),
-                q.as_mut_ptr(),
-                pi.as_mut_ptr(),
-                pcr.as_mut_ptr(),
-            )
-        };
-        assert_eq!(pcode, 0);
         let tau: [f32; 3] = std::array::from_fn(|_| rng.gen_range(-10.0..10.0));
-        let mut t_a_dot = [0.0f32; BUF];
-        let scode = unsafe {
-            c::wmr_paper_platform_step_f32(
-                psi.as_ptr(),
-                rates.as_ptr(),
-                tau.as_ptr(),
-                t_a_dot.as_mut_ptr(),
-            )
-        };
-        assert_eq!(scode, 0);
-        let step = paper::f32::platform::step(&psi, &rates, &tau).unwrap();
-        worst = worst.max(rel(&t_a_dot, &step));
+        let r = step!(wmr_paper_platform_step_f32 => paper::f32::platform::step(psi, rates, tau));
+        worst = worst.max(r);
+        c_call!(code = wmr_paper_platform_dynamics_f32(psi, rates => q, inertia, c_rates));
+        assert_eq!(code, 0);
         let p = paper::f32::platform::dynamics(&psi, &rates);
-        worst = worst
-            .max(rel(&q, &p.q))
-            .max(rel(&pi, &p.inertia))
-            .max(rel(&pcr, &p.c_rates));
+        worst = worst.max(worst!(p; q, inertia, c_rates));
+        c_call!(code = wmr_paper_dynamics_f32(psi, rates => g, tp, inertia, c_rates));
         let Ok(d) = paper::f32::dynamics(&psi, &rates) else {
             assert_eq!(code, c::WMR_SINGULAR);
             continue;
         };
         assert_eq!(code, 0);
-        worst = worst
-            .max(rel(&g, &d.g))
-            .max(rel(&tp, &d.tp))
-            .max(rel(&inertia, &d.inertia))
-            .max(rel(&c_rates, &d.c_rates));
+        worst = worst.max(worst!(d; g, tp, inertia, c_rates));
         checked += 1;
     }
     println!("paper, float: {checked} states, worst relative difference {worst:.2e}");
@@ -319,15 +209,7 @@ fn singular_states_are_a_return_code_where_rust_returns_singular() {
         let root = 0.5 * (lo + hi);
         for offset in [0.0, 1e-14, 1e-12, 1e-9, 1e-6, 1e-3] {
             psi[2] = root + offset;
-            let (mut i, mut cr) = ([0.0; BUF], [0.0; BUF]);
-            let code = unsafe {
-                c::wmr_paper_inertia_and_c_rates(
-                    psi.as_ptr(),
-                    rates.as_ptr(),
-                    i.as_mut_ptr(),
-                    cr.as_mut_ptr(),
-                )
-            };
+            c_call!(code = wmr_paper_inertia_and_c_rates(psi, rates => i, cr));
             match paper::inertia_and_c_rates(&psi, &rates) {
                 Ok((ri, rcr)) => {
                     assert_eq!(code, 0);
@@ -348,15 +230,7 @@ fn singular_states_are_a_return_code_where_rust_returns_singular() {
         "{roots} roots, {reported} reported"
     );
     // NaN input: the return code, not NaN.
-    let (mut i, mut cr) = ([0.0; BUF], [0.0; BUF]);
     let nan = [f64::NAN, 0.0, 0.0, 0.0];
-    let code = unsafe {
-        c::wmr_paper_inertia_and_c_rates(
-            nan.as_ptr(),
-            [1.0; 3].as_ptr(),
-            i.as_mut_ptr(),
-            cr.as_mut_ptr(),
-        )
-    };
+    c_call!(code = wmr_paper_inertia_and_c_rates(nan, [1.0f64; 3] => i, cr));
     assert_eq!(code, c::WMR_SINGULAR);
 }
