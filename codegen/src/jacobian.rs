@@ -144,7 +144,12 @@ pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
                 /// through P_a. `Singular` where J_b is; `NonFinite` where a result overflows.
                 #[inline]
                 pub fn dynamics_jacobian(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3]) -> Result<::wmr_model::ForwardJacobian<UNITS>, ModelError> {
-                    let t = jacobian_terms(psi, rates)?;
+                    // Borrowed in place: moving the terms out of the `Result` would copy them.
+                    let t = jacobian_terms(psi, rates);
+                    let t = match &t {
+                        Ok(t) => t,
+                        Err(e) => return Err(ModelError::from(*e)),
+                    };
                     #inputs
                     let map = ::wmr_model::JointMapInputs {
                         tp: &t.tp,

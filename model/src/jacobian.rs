@@ -3,7 +3,7 @@
 //! well-conditioned SPD 3x3), `qdd = I^-1 (f + tau)`, `dqdd/dz = I^-1 (df/dz - (dI/dz) qdd)`
 //! and `dqdd/dtau = I^-1`.
 
-use nalgebra::{Matrix3, SMatrix, Vector3};
+use nalgebra::{ArrayStorage, Matrix3, SMatrix, Vector3};
 
 /// The forward dynamics and its Jacobians at one state (docs/model.md §13), n steering angles.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,34 +35,26 @@ pub struct JacobianInputs<'a, const N: usize> {
 
 /// qdd and its Jacobians from the closed-form terms and tau (docs/model.md §13); `None`
 /// where I is not positive definite or a result is not finite.
+#[inline]
 pub fn forward_jacobian<const N: usize>(
     terms: &JacobianInputs<'_, N>,
     tau: &[f64; 3],
 ) -> Option<ForwardJacobian<N>> {
     let inv = spd_inverse(terms.inertia)?;
-    let qdd = inv * (terms.force + Vector3::from(*tau));
-    let mut dqdd_dpsi = SMatrix::<f64, 3, N>::zeros();
-    for k in 0..N {
-        let d = terms.inertia_d_psi.column(k);
-        // (dI/dpsi_k) qdd from the six upper entries of the symmetric derivative.
-        let di_qdd = Vector3::new(
-            d[0] * qdd[0] + d[1] * qdd[1] + d[2] * qdd[2],
-            d[1] * qdd[0] + d[3] * qdd[1] + d[4] * qdd[2],
-            d[2] * qdd[0] + d[4] * qdd[1] + d[5] * qdd[2],
-        );
-        dqdd_dpsi.set_column(k, &(inv * (terms.force_d_psi.column(k) - di_qdd)));
+    let f = &terms.force.data.0[0];
+    let qdd = sym_mul(&inv, &[f[0] + tau[0], f[1] + tau[1], f[2] + tau[2]]);
+    let mut dqdd_dpsi = [[0.0; 3]; N];
+    let (d_i, d_f) = (&terms.inertia_d_psi.data.0, &terms.force_d_psi.data.0);
+    for ((col, d), fk) in dqdd_dpsi.iter_mut().zip(d_i).zip(d_f) {
+        *col = sym_mul(&inv, &sub3(fk, &sym_mul(d, &qdd)));
     }
-    let dqdd_drates = inv * terms.force_d_rates;
-    let out = ForwardJacobian {
-        qdd,
-        dqdd_dpsi,
-        dqdd_drates,
-        dqdd_dtau: inv,
-    };
-    let finite = out.qdd.iter().all(|x| x.is_finite())
-        && out.dqdd_dpsi.iter().all(|x| x.is_finite())
-        && out.dqdd_drates.iter().all(|x| x.is_finite());
-    finite.then_some(out)
+    let fr = &terms.force_d_rates.data.0;
+    let dqdd_drates = [
+        sym_mul(&inv, &fr[0]),
+        sym_mul(&inv, &fr[1]),
+        sym_mul(&inv, &fr[2]),
+    ];
+    finished(qdd, dqdd_dpsi, dqdd_drates, sym_full(&inv))
 }
 
 /// P_a and its derivatives at one state (docs/model.md §13): the chain rule from platform
@@ -92,100 +84,189 @@ pub struct JointMapInputs<'a, const N: usize> {
 /// t_a_dot = I_P^-1 (f + P_a^T tau), theta_ddot_a = P_a t_a_dot + h, and the rows
 /// M = P_a I_P^-1 (I_P^-1 by cofactors, I_P being a well-conditioned SPD 3x3):
 ///
-/// - d/dtau = P_a I_P^-1 P_a^T (= I^-1),
-/// - d/dtheta_dot_a = A Tp with A = P_a I_P^-1 df/dt_a + dh/dt_a,
-/// - d/dpsi_k = P_a I_P^-1 (df/dpsi_k - (dI_P/dpsi_k) t_a_dot + (dP_a/dpsi_k)^T tau)
+/// - d/dtau = M P_a^T (= I^-1, symmetric),
+/// - d/dtheta_dot_a = A Tp with A = M df/dt_a + dh/dt_a,
+/// - d/dpsi_k = M (df/dpsi_k - (dI_P/dpsi_k) t_a_dot + (dP_a/dpsi_k)^T tau)
 ///   + (dP_a/dpsi_k) t_a_dot + dh/dpsi_k + A dt_a/dpsi_k, dt_a/dpsi_k = -Tp (dP_a/dpsi_k) t_a.
 ///
 /// Only row r of dP_a/dpsi_k is non-zero, for the independent joints r of unit k; and
-/// A Tp e_r is column r of d/dtheta_dot_a.
+/// A Tp e_r is column r of d/dtheta_dot_a. One product by M per unit: the (dP_a/dpsi_k)^T tau
+/// terms join the unit's right-hand side before it.
+#[inline]
 pub fn joint_jacobian<const N: usize>(
     terms: &JacobianInputs<'_, N>,
     map: &JointMapInputs<'_, N>,
     tau: &[f64; 3],
 ) -> Option<ForwardJacobian<N>> {
     let inv = spd_inverse(terms.inertia)?;
-    let pa = map.pa;
-    let tau = Vector3::from(*tau);
-    let t_dot = inv * (terms.force + pa.tr_mul(&tau));
-    // M = P_a I_P^-1: the rows x_r^T; P_a I_P^-1 v = M v.
-    let m = pa * inv;
-    let back = |v: &Vector3<f64>| m * v;
-    let mut dqdd_dtau = Matrix3::zeros();
+    // Column-major storage: p[c][r] = P_a[(r, c)].
+    let p = &map.pa.data.0;
+    let f = &terms.force.data.0[0];
+    let u = add3(f, &[dot3(&p[0], tau), dot3(&p[1], tau), dot3(&p[2], tau)]);
+    let t_dot = sym_mul(&inv, &u);
+    // M = P_a I_P^-1 as columns: m[c] = P_a (column c of I_P^-1).
+    let m = [
+        mat_mul(p, &sym_col(&inv, 0)),
+        mat_mul(p, &sym_col(&inv, 1)),
+        mat_mul(p, &sym_col(&inv, 2)),
+    ];
+    let mut dqdd_dtau = [[0.0; 3]; 3];
     for i in 0..3 {
         for j in i..3 {
-            let v = m.row(i).dot(&pa.row(j));
-            dqdd_dtau[(i, j)] = v;
-            dqdd_dtau[(j, i)] = v;
+            let v = m[0][i] * p[0][j] + m[1][i] * p[1][j] + m[2][i] * p[2][j];
+            dqdd_dtau[j][i] = v;
+            dqdd_dtau[i][j] = v;
         }
     }
-    let qdd = pa * t_dot + map.turning;
-    let mut a = Matrix3::zeros();
-    for k in 0..3 {
-        let col = back(&terms.force_d_rates.column(k).into_owned()) + map.turning_d_rates.column(k);
-        a.set_column(k, &col);
+    let h = &map.turning.data.0[0];
+    let qdd = add3(&mat_mul(p, &t_dot), h);
+    let (fr, hr) = (&terms.force_d_rates.data.0, &map.turning_d_rates.data.0);
+    let a = [
+        add3(&mat_mul(&m, &fr[0]), &hr[0]),
+        add3(&mat_mul(&m, &fr[1]), &hr[1]),
+        add3(&mat_mul(&m, &fr[2]), &hr[2]),
+    ];
+    let tp = &map.tp.data.0;
+    let dqdd_drates = [
+        mat_mul(&a, &tp[0]),
+        mat_mul(&a, &tp[1]),
+        mat_mul(&a, &tp[2]),
+    ];
+    let (d_i, d_f) = (&terms.inertia_d_psi.data.0, &terms.force_d_psi.data.0);
+    let mut rhs = [[0.0; 3]; N];
+    for ((g, d), fk) in rhs.iter_mut().zip(d_i).zip(d_f) {
+        *g = sub3(fk, &sym_mul(d, &t_dot));
     }
-    let dqdd_drates = a * map.tp;
-    let mut dqdd_dpsi = SMatrix::<f64, 3, N>::zeros();
-    for k in 0..N {
-        let d = terms.inertia_d_psi.column(k);
-        // (dI_P/dpsi_k) t_a_dot from the six upper entries of the symmetric derivative.
-        let di = Vector3::new(
-            d[0] * t_dot[0] + d[1] * t_dot[1] + d[2] * t_dot[2],
-            d[1] * t_dot[0] + d[3] * t_dot[1] + d[4] * t_dot[2],
-            d[2] * t_dot[0] + d[4] * t_dot[1] + d[5] * t_dot[2],
-        );
-        let rhs = terms.force_d_psi.column(k) - di;
-        let col = back(&rhs) + map.turning_d_psi.column(k);
-        dqdd_dpsi.set_column(k, &col);
-    }
+    let pd = &map.pa_d.data.0;
+    let pd_row = |r: usize| [pd[0][r], pd[1][r], pd[2][r]];
     for (r, &k) in map.units.iter().enumerate() {
-        let row = map.pa_d.row(r).transpose();
-        let mut col = back(&(row * tau[r])) - dqdd_drates.column(r) * row.dot(map.twist);
-        col[r] += row.dot(&t_dot);
-        let sum = dqdd_dpsi.column(k) + col;
-        dqdd_dpsi.set_column(k, &sum);
+        let row = pd_row(r);
+        let g = &mut rhs[k];
+        for c in 0..3 {
+            g[c] += row[c] * tau[r];
+        }
     }
-    let out = ForwardJacobian {
-        qdd,
-        dqdd_dpsi,
-        dqdd_drates,
-        dqdd_dtau,
-    };
-    let finite = out.qdd.iter().all(|x| x.is_finite())
-        && out.dqdd_dpsi.iter().all(|x| x.is_finite())
-        && out.dqdd_drates.iter().all(|x| x.is_finite())
-        && out.dqdd_dtau.iter().all(|x| x.is_finite());
-    finite.then_some(out)
+    let hp = &map.turning_d_psi.data.0;
+    let mut dqdd_dpsi = [[0.0; 3]; N];
+    for ((col, g), hk) in dqdd_dpsi.iter_mut().zip(&rhs).zip(hp) {
+        *col = add3(&mat_mul(&m, g), hk);
+    }
+    let t_a = &map.twist.data.0[0];
+    for (r, &k) in map.units.iter().enumerate() {
+        let row = pd_row(r);
+        let along = dot3(&row, t_a);
+        let col = &mut dqdd_dpsi[k];
+        for c in 0..3 {
+            col[c] -= dqdd_drates[r][c] * along;
+        }
+        col[r] += dot3(&row, &t_dot);
+    }
+    finished(qdd, dqdd_dpsi, dqdd_drates, dqdd_dtau)
 }
 
-/// The inverse of a symmetric 3x3 matrix by cofactors; `None` unless it is positive definite
-/// (Sylvester: the leading minors a00, a00 a11 - a01^2 and det positive) and the inverse finite.
-fn spd_inverse(a: &Matrix3<f64>) -> Option<Matrix3<f64>> {
-    let c00 = a[(1, 1)] * a[(2, 2)] - a[(1, 2)] * a[(1, 2)];
-    let c01 = a[(0, 2)] * a[(1, 2)] - a[(0, 1)] * a[(2, 2)];
-    let c02 = a[(0, 1)] * a[(1, 2)] - a[(0, 2)] * a[(1, 1)];
-    let c11 = a[(0, 0)] * a[(2, 2)] - a[(0, 2)] * a[(0, 2)];
-    let c12 = a[(0, 1)] * a[(0, 2)] - a[(0, 0)] * a[(1, 2)];
-    let c22 = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(0, 1)];
-    let det = a[(0, 0)] * c00 + a[(0, 1)] * c01 + a[(0, 2)] * c02;
-    let positive = a[(0, 0)] > 0.0 && c22 > 0.0 && det > 0.0 && det.is_finite();
+/// The Jacobian from its blocks as columns; `None` unless every entry is finite (a
+/// branch-free test over all entries).
+#[inline]
+fn finished<const N: usize>(
+    qdd: [f64; 3],
+    dqdd_dpsi: [[f64; 3]; N],
+    dqdd_drates: [[f64; 3]; 3],
+    dqdd_dtau: [[f64; 3]; 3],
+) -> Option<ForwardJacobian<N>> {
+    let finite = |cols: &[[f64; 3]]| {
+        cols.iter()
+            .flatten()
+            .fold(true, |all, x| all & x.is_finite())
+    };
+    let all = finite(&[qdd]) & finite(&dqdd_dpsi) & finite(&dqdd_drates) & finite(&dqdd_dtau);
+    if !all {
+        return None;
+    }
+    Some(ForwardJacobian {
+        qdd: Vector3::from(qdd),
+        dqdd_dpsi: SMatrix::from_data(ArrayStorage(dqdd_dpsi)),
+        dqdd_drates: SMatrix::from_data(ArrayStorage(dqdd_drates)),
+        dqdd_dtau: SMatrix::from_data(ArrayStorage(dqdd_dtau)),
+    })
+}
+
+/// A symmetric 3x3 matrix by its upper entries 00, 01, 02, 11, 12, 22.
+type Sym3 = [f64; 6];
+
+/// S v for a symmetric S given by its upper entries.
+#[inline(always)]
+fn sym_mul(s: &Sym3, v: &[f64; 3]) -> [f64; 3] {
+    [
+        s[0] * v[0] + s[1] * v[1] + s[2] * v[2],
+        s[1] * v[0] + s[3] * v[1] + s[4] * v[2],
+        s[2] * v[0] + s[4] * v[1] + s[5] * v[2],
+    ]
+}
+
+/// Column c of a symmetric S.
+#[inline(always)]
+fn sym_col(s: &Sym3, c: usize) -> [f64; 3] {
+    match c {
+        0 => [s[0], s[1], s[2]],
+        1 => [s[1], s[3], s[4]],
+        _ => [s[2], s[4], s[5]],
+    }
+}
+
+/// The full column-major array of a symmetric S.
+#[inline(always)]
+fn sym_full(s: &Sym3) -> [[f64; 3]; 3] {
+    [sym_col(s, 0), sym_col(s, 1), sym_col(s, 2)]
+}
+
+/// A v for A given by its columns.
+#[inline(always)]
+fn mat_mul(a: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
+    let row = |r: usize| a[0][r] * v[0] + a[1][r] * v[1] + a[2][r] * v[2];
+    [row(0), row(1), row(2)]
+}
+
+/// a + b.
+#[inline(always)]
+fn add3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// a - b.
+#[inline(always)]
+fn sub3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// a . b.
+#[inline(always)]
+fn dot3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// The inverse of a symmetric 3x3 matrix by cofactors, as its upper entries; `None` unless it
+/// is positive definite (Sylvester: the leading minors a00, a00 a11 - a01^2 and det positive)
+/// and the inverse finite.
+#[inline]
+fn spd_inverse(a: &Matrix3<f64>) -> Option<Sym3> {
+    let a = &a.data.0;
+    let (a00, a01, a02, a11, a12, a22) = (a[0][0], a[1][0], a[2][0], a[1][1], a[2][1], a[2][2]);
+    let c00 = a11 * a22 - a12 * a12;
+    let c01 = a02 * a12 - a01 * a22;
+    let c02 = a01 * a12 - a02 * a11;
+    let c11 = a00 * a22 - a02 * a02;
+    let c12 = a01 * a02 - a00 * a12;
+    let c22 = a00 * a11 - a01 * a01;
+    let det = a00 * c00 + a01 * c01 + a02 * c02;
+    let positive = (a00 > 0.0) & (c22 > 0.0) & (det > 0.0) & det.is_finite();
     if !positive {
         return None;
     }
     let r = 1.0 / det;
-    let inv = Matrix3::new(
-        c00 * r,
-        c01 * r,
-        c02 * r,
-        c01 * r,
-        c11 * r,
-        c12 * r,
-        c02 * r,
-        c12 * r,
-        c22 * r,
-    );
-    inv.iter().all(|x| x.is_finite()).then_some(inv)
+    let inv = [c00 * r, c01 * r, c02 * r, c11 * r, c12 * r, c22 * r];
+    inv.iter()
+        .fold(true, |all, x| all & x.is_finite())
+        .then_some(inv)
 }
 
 #[cfg(test)]
@@ -196,7 +277,8 @@ mod tests {
     fn the_cofactor_inverse_inverts_spd_matrices_and_refuses_others() {
         let a = Matrix3::new(4.0, 1.0, -0.5, 1.0, 3.0, 0.2, -0.5, 0.2, 2.0);
         // A few roundings of O(cond(A) eps) for a well-conditioned A.
-        assert!((a * spd_inverse(&a).unwrap() - Matrix3::identity()).amax() < 1e-15);
+        let inv = Matrix3::from_data(ArrayStorage(sym_full(&spd_inverse(&a).unwrap())));
+        assert!((a * inv - Matrix3::identity()).amax() < 1e-15);
         let indefinite = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0);
         assert!(spd_inverse(&indefinite).is_none());
         assert!(spd_inverse(&Matrix3::zeros()).is_none());
