@@ -160,10 +160,11 @@ fn paper_inertia_and_c_rates_fits_its_budget() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml");
     let m = wmr_codegen::emit_file(&path).unwrap_or_else(|e| panic!("{e}"));
     let ops = total(&m.functions, "inertia_and_c_rates");
-    // Measured 447; a margin of about 2 % lets harmless reordering pass and shows a regression.
+    // Measured 423 (447 before sums shared their coefficients); a margin of about 2 % lets
+    // harmless reordering pass and shows a regression.
     assert!(
-        ops <= 455,
-        "paper's inertia_and_c_rates takes {ops} operations, more than 455 (measured 447)"
+        ops <= 431,
+        "paper's inertia_and_c_rates takes {ops} operations, more than 431 (measured 423)"
     );
 }
 
@@ -190,8 +191,8 @@ fn the_jacobian_terms_grow_at_most_linearly_and_fit_their_budget() {
     }
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml");
     let m = wmr_codegen::emit_file(&path).unwrap_or_else(|e| panic!("{e}"));
-    // Measured 996 and 757; a margin of about 2 % as for inertia_and_c_rates.
-    for (name, budget) in [("jacobian_terms", 1015), ("platform::jacobian_terms", 772)] {
+    // Measured 923 and 699; a margin of about 2 % as for inertia_and_c_rates.
+    for (name, budget) in [("jacobian_terms", 941), ("platform::jacobian_terms", 713)] {
         let ops = total(&m.functions, name);
         assert!(
             ops <= budget,

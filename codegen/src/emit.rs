@@ -185,17 +185,93 @@ impl<'a, P: Printer> Emitter<'a, P> {
         }
     }
 
-    /// `k * (t_1 + ... + t_m)` with k folded into the terms' coefficients.
+    /// `k * (t_1 + ... + t_m)` with k folded into the terms' coefficients; terms that share
+    /// a coefficient magnitude other than 1 are factored: `c a + c b - c d` is `c (a + b - d)`,
+    /// one multiplication instead of three.
     fn sum(&mut self, ts: &[Id], k: f64) -> P::Code {
+        let parts: Vec<Part<P::Code>> = ts.iter().map(|t| self.part(*t, k)).collect();
+        self.ops.add += ts.len() - 1;
+        // Group by magnitude (bitwise), in the order of each group's first term.
+        let mut groups: Vec<(u64, Vec<usize>)> = vec![];
+        for (i, part) in parts.iter().enumerate() {
+            let key = match part.rest {
+                Some(_) if part.magnitude != 1.0 => part.magnitude.to_bits(),
+                // Constants and unit coefficients stand alone.
+                _ => u64::MAX - i as u64,
+            };
+            match groups.iter_mut().find(|(g, _)| *g == key) {
+                Some((_, members)) => members.push(i),
+                None => groups.push((key, vec![i])),
+            }
+        }
+        let mut terms = Vec::with_capacity(groups.len());
+        for (_, members) in groups {
+            let term = if members.len() == 1 {
+                self.whole(&parts[members[0]])
+            } else {
+                self.factored(&parts, &members)
+            };
+            terms.push(term);
+        }
+        self.join(terms)
+    }
+
+    /// `c (r_1 + ... - r_m)` for parts that share the magnitude c; the sign comes out
+    /// when every part is negative.
+    fn factored(&mut self, parts: &[Part<P::Code>], members: &[usize]) -> Term<P::Code> {
+        let all_negative = members.iter().all(|&i| parts[i].negative);
+        let inner: Vec<Term<P::Code>> = members
+            .iter()
+            .map(|&i| {
+                let rest = parts[i].rest.clone().expect("only coefficients group");
+                if parts[i].negative != all_negative {
+                    Term::Minus(rest)
+                } else {
+                    Term::Plus(rest)
+                }
+            })
+            .collect();
+        let joined = self.join(inner);
+        let inner = self.p.paren(joined);
+        self.ops.mul += 1;
+        let t = self
+            .p
+            .binary(self.p.literal(parts[members[0]].magnitude), Op::Mul, inner);
+        if all_negative {
+            Term::Minus(t)
+        } else {
+            Term::Plus(t)
+        }
+    }
+
+    /// A part printed whole: `c * r`, `r` or the literal.
+    fn whole(&mut self, part: &Part<P::Code>) -> Term<P::Code> {
+        let t = match part.rest.clone() {
+            None => self.p.literal(part.magnitude),
+            Some(r) if part.magnitude == 1.0 => r,
+            Some(r) => {
+                self.ops.mul += 1;
+                self.p.binary(self.p.literal(part.magnitude), Op::Mul, r)
+            }
+        };
+        if part.negative {
+            Term::Minus(t)
+        } else {
+            Term::Plus(t)
+        }
+    }
+
+    /// Signed terms joined with `+` and `-`, positive ones first (the adds are counted by
+    /// the caller, except a leading negation).
+    fn join(&mut self, terms: Vec<Term<P::Code>>) -> P::Code {
         let mut plus = vec![];
         let mut minus = vec![];
-        for t in ts.iter() {
-            match self.term(*t, k) {
+        for t in terms {
+            match t {
                 Term::Plus(x) => plus.push(x),
                 Term::Minus(x) => minus.push(x),
             }
         }
-        self.ops.add += ts.len() - 1;
         let mut it = plus.into_iter();
         let mut acc = match it.next() {
             Some(first) => first,
@@ -247,52 +323,42 @@ impl<'a, P: Printer> Emitter<'a, P> {
         }
     }
 
-    /// `|k| * t` (or t where |k| = 1), with the sign of the term.
-    fn scaled(&mut self, t: P::Code, k: f64, negative: bool) -> Term<P::Code> {
-        let t = if k.abs() != 1.0 {
-            self.ops.mul += 1;
-            self.p.binary(self.p.literal(k.abs()), Op::Mul, t)
-        } else {
-            t
-        };
-        if negative ^ (k < 0.0) {
-            Term::Minus(t)
-        } else {
-            Term::Plus(t)
-        }
-    }
-
-    /// A term of a sum, times k, with its sign.
-    fn term(&mut self, id: Id, k: f64) -> Term<P::Code> {
+    /// A term of a sum, times k: its coefficient's magnitude, its sign and the rest.
+    fn part(&mut self, id: Id, k: f64) -> Part<P::Code> {
         if let Some(name) = self.names[id.index()].clone() {
             let negative = self.negated[id.index()];
             let n = self.p.name(&name);
-            return self.scaled(n, k, negative);
+            return Part::scaled(n, k, negative);
         }
         if let Some(&twin) = self.plan.twins.get(&id) {
             let t = self.factor(twin);
-            return self.scaled(t, k, true);
+            return Part::scaled(t, k, true);
         }
         match self.g.node(id).clone() {
-            Node::Product(fs) => self.signed_product(&fs, k),
+            Node::Product(fs) => self.product_part(&fs, k),
             Node::Const(bits) => {
                 let c = f64::from_bits(bits) * k;
-                let lit = self.p.literal(c.abs());
-                if c < 0.0 {
-                    Term::Minus(lit)
-                } else {
-                    Term::Plus(lit)
+                Part {
+                    magnitude: c.abs(),
+                    negative: c < 0.0,
+                    rest: None,
                 }
             }
             _ => {
                 let t = self.expr(id);
-                self.scaled(t, k, false)
+                Part::scaled(t, k, false)
             }
         }
     }
 
     /// A product's magnitude and sign; a single-use reciprocal factor becomes a division.
     fn signed_product(&mut self, fs: &[Id], k: f64) -> Term<P::Code> {
+        let part = self.product_part(fs, k);
+        self.whole(&part)
+    }
+
+    /// A product times k as a part: the constant apart from the other factors.
+    fn product_part(&mut self, fs: &[Id], k: f64) -> Part<P::Code> {
         let g = self.g;
         // k x y with x y a shared let: one multiplication.
         if let Some(base) = g
@@ -302,26 +368,20 @@ impl<'a, P: Printer> Emitter<'a, P> {
             if self.names[base.index()].is_some() {
                 let c = g.as_const(fs[0]).unwrap_or(1.0) * k;
                 let b = self.expr(*base);
-                return self.scaled(b, c, false);
+                return Part::scaled(b, c, false);
             }
         }
         let mut negative = k < 0.0;
+        let mut magnitude = k.abs();
         let mut num: Vec<P::Code> = vec![];
         let mut den: Vec<P::Code> = vec![];
-        // The scale joins the product's own constant, or stands as one.
-        let has_const = g.as_const(fs[0]).is_some() && self.names[fs[0].index()].is_none();
-        if !has_const && k.abs() != 1.0 {
-            num.push(self.p.literal(k.abs()));
-        }
         for &f in fs {
             if self.names[f.index()].is_none() {
                 match g.node(f).clone() {
                     Node::Const(bits) => {
                         let c = f64::from_bits(bits) * k.abs();
                         negative ^= c < 0.0;
-                        if c.abs() != 1.0 {
-                            num.push(self.p.literal(c.abs()));
-                        }
+                        magnitude = c.abs();
                         continue;
                     }
                     Node::Recip(x) => {
@@ -333,8 +393,11 @@ impl<'a, P: Printer> Emitter<'a, P> {
             }
             num.push(self.factor(f));
         }
-        if num.is_empty() {
-            num.push(self.p.literal(1.0));
+        // c / x keeps its constant as the dividend: it does not factor.
+        let keeps_constant = num.is_empty();
+        if keeps_constant {
+            num.push(self.p.literal(magnitude));
+            magnitude = 1.0;
         }
         self.ops.mul += num.len() - 1;
         self.ops.div += den.len();
@@ -345,10 +408,28 @@ impl<'a, P: Printer> Emitter<'a, P> {
         for x in den {
             acc = self.p.binary(acc, Op::Div, x);
         }
-        if negative {
-            Term::Minus(acc)
-        } else {
-            Term::Plus(acc)
+        Part {
+            magnitude,
+            negative,
+            rest: Some(acc),
+        }
+    }
+}
+
+/// A term of a sum taken apart: `magnitude * rest` with a sign; a constant has no rest.
+struct Part<C> {
+    magnitude: f64,
+    negative: bool,
+    rest: Option<C>,
+}
+
+impl<C> Part<C> {
+    /// `k t`, negated if `negative`.
+    fn scaled(t: C, k: f64, negative: bool) -> Self {
+        Part {
+            magnitude: k.abs(),
+            negative: negative ^ (k < 0.0),
+            rest: Some(t),
         }
     }
 }
@@ -455,6 +536,32 @@ mod tests {
         );
         // The two products of the check count; the error path's sqrt does not.
         assert_eq!(counted, ops(1, 4, 1, 0));
+    }
+
+    #[test]
+    fn terms_that_share_a_coefficient_share_its_multiplication() {
+        let (mut g, psi, rate) = graph();
+        let other = g.symbol("psi_2");
+        let (k, m, two) = (g.constant(0.4), g.constant(-0.4), g.constant(2.0));
+        let (a, b, c) = (g.mul(k, psi), g.mul(k, rate), g.mul(m, other));
+        let d = g.mul(two, psi);
+        let e = g.mul(psi, rate);
+        let root = g.sum(&[a, b, c, d, e]);
+        let (code, counted) = emit(&g, &[root], &[]);
+        // 0.4 psi_1 + 2 psi_1 collect into 2.4 psi_1 first; 0.4 rate, -0.4 psi_2 group.
+        assert_eq!(
+            code,
+            "out (0.4 * (rates [0] - psi [1]) + psi [0] * rates [0] + 2.4 * psi [0]) ;"
+        );
+        assert_eq!(counted, ops(3, 3, 0, 0));
+        // Negative members only: the sign comes out of the group.
+        let (mut g, psi, rate) = graph();
+        let m = g.constant(-3.0);
+        let (a, b) = (g.mul(m, psi), g.mul(m, rate));
+        let root = g.add(a, b);
+        let (code, counted) = emit(&g, &[root], &[]);
+        assert_eq!(code, "out (- 3.0 * (psi [0] + rates [0])) ;");
+        assert_eq!(counted, ops(2, 1, 0, 0));
     }
 
     #[test]
