@@ -78,6 +78,18 @@ fn solve3_inverse(inertia: Matrix3<f64>, rhs: Vector3<f64>) -> Vector3<f64> {
         .unwrap_or_else(Vector3::zeros)
 }
 
+/// The same solve by LDL^T (wmr-model's `ldlt_solve3`).
+#[inline]
+fn solve3_ldlt(inertia: Matrix3<f64>, rhs: Vector3<f64>) -> Vector3<f64> {
+    wmr_model::ldlt_solve3(&inertia, &rhs).unwrap_or_else(Vector3::zeros)
+}
+
+/// The same solve by cofactors over the determinant (wmr-model's `cofactor_solve3`).
+#[inline]
+fn solve3_cofactor(inertia: Matrix3<f64>, rhs: Vector3<f64>) -> Vector3<f64> {
+    wmr_model::cofactor_solve3(&inertia, &rhs).unwrap_or_else(Vector3::zeros)
+}
+
 /// One way of solving I x = C theta_dot_a + tau, alone, on pre-computed systems.
 fn bench_solve(
     c: &mut Criterion,
@@ -195,7 +207,7 @@ fn central_differences<const N: usize>(
     Some((centre, cols))
 }
 
-/// The generated dynamics step's solve (wmr-model's LDL^T).
+/// The generated dynamics step's solve (wmr-model's LDL^T, as in `batch::dynamics_step`).
 fn solve_ldlt(inertia: &Matrix3<f64>, rhs: &Vector3<f64>) -> Option<Vector3<f64>> {
     wmr_model::ldlt_solve3(inertia, rhs)
 }
@@ -273,13 +285,14 @@ macro_rules! vehicle_benches {
         });
         group.finish();
 
+        // I, C theta_dot_a and the solve: what a forward step of (33) needs beyond G and Tp.
         let mut group = $c.benchmark_group(format!("{name}/dynamics_step"));
         group.bench_function("generated", |b| {
             let mut cycle = Cycle::new(&states);
             b.iter(|| {
                 let s = cycle.next();
-                gen::dynamics(black_box(&s.psi), black_box(&s.rates))
-                    .map(|d| solve3(d.inertia, d.c_rates + black_box(s.tau)))
+                gen::inertia_and_c_rates(black_box(&s.psi), black_box(&s.rates))
+                    .map(|(i, c)| solve_ldlt(&i, &(c + black_box(s.tau))))
             })
         });
         group.bench_function("reference", |b| {
@@ -288,7 +301,7 @@ macro_rules! vehicle_benches {
                 let s = cycle.next();
                 reference
                     .dynamics(black_box(&s.psi), black_box(&s.rates), &mut terms)
-                    .map(|()| solve3(terms.inertia, terms.c_rates + black_box(s.tau)))
+                    .map(|()| solve_ldlt(&terms.inertia, &(terms.c_rates + black_box(s.tau))))
             })
         });
         group.finish();
@@ -433,6 +446,8 @@ macro_rules! vehicle_benches {
         bench_solve($c, (name, "solve3"), &systems, solve3);
         bench_solve($c, (name, "solve3_lu"), &systems, solve3_lu);
         bench_solve($c, (name, "solve3_inverse"), &systems, solve3_inverse);
+        bench_solve($c, (name, "solve3_ldlt"), &systems, solve3_ldlt);
+        bench_solve($c, (name, "solve3_cofactor"), &systems, solve3_cofactor);
     }};
 }
 

@@ -135,8 +135,8 @@ macro_rules! step_check {
     ($name:ident, $module:ident, $n:expr, $seed:expr) => {
         #[test]
         fn $name() {
-            // The generated step (LDL^T, damping from the vehicle file) against the
-            // simulator's platform step on the reference (its own damping, a 3x3 LDL^T of
+            // The generated step (cofactor solve, damping from the vehicle file) against the
+            // simulator's platform step on the reference (its own damping, the same 3x3 solve of
             // the reference I_P): round-off of well-conditioned solves, 1e-10 relative.
             let v = wmr::backend::vehicle(stringify!($module)).unwrap();
             let r = Reference::new(&v);

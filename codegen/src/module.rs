@@ -615,7 +615,7 @@ pub fn module(
 }
 
 /// The forward-dynamics step in platform coordinates: `dynamics`, the dissipation
-/// -Q^T D Q t_a with the vehicle's damping, and the LDL^T solve of wmr-model.
+/// -Q^T D Q t_a with the vehicle's damping, and the cofactor solve of wmr-model.
 pub(crate) fn platform_step(v: &Vehicle, t: Rust) -> TokenStream {
     let joints = Literal::usize_unsuffixed(2 * v.n());
     let damping: Vec<TokenStream> = v
@@ -630,7 +630,7 @@ pub(crate) fn platform_step(v: &Vehicle, t: Rust) -> TokenStream {
         pub const DAMPING: [#s; #joints] = [#(#damping),*];
 
         /// One forward-dynamics step in platform coordinates (docs/model.md §10):
-        /// t_a_dot = I_P^-1 (C_P t_a + tau_P - Q^T D Q t_a), I_P factorised by LDL^T
+        /// t_a_dot = I_P^-1 (C_P t_a + tau_P - Q^T D Q t_a), I_P solved by cofactors
         /// (no square root). `None` only where I_P is not positive definite, which no valid
         /// vehicle reaches with finite inputs.
         #[inline]
@@ -647,7 +647,7 @@ pub(crate) fn platform_step(v: &Vehicle, t: Rust) -> TokenStream {
                     f[k] -= d.q[(c, k)] * torque;
                 }
             }
-            ::wmr_model::ldlt_solve3(&d.inertia, &f)
+            ::wmr_model::cofactor_solve3(&d.inertia, &f)
         }
     }
 }

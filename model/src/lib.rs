@@ -9,7 +9,7 @@
 
 //!
 //! Without the default feature `std` the crate is `#![no_std]` and needs no allocator: the
-//! joints, the errors, `SINGULAR_RATIO`, the LDL^T solve and the trigonometry that
+//! joints, the errors, `SINGULAR_RATIO`, the SPD solve and the trigonometry that
 //! generated code uses remain; the `Model` trait, `Layout` and the buffers (which hold
 //! dynamically sized matrices) need `std`.
 
@@ -39,7 +39,7 @@ pub use joint::{Joint, JointKind};
 #[cfg(feature = "std")]
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
-pub use solve::{ldlt_solve3, Real};
+pub use solve::{cofactor_solve3, ldlt_solve3, Real};
 pub use trig::{sin_cos, sin_cos_array};
 
 #[cfg(feature = "std")]

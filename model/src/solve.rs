@@ -1,5 +1,6 @@
-//! The 3x3 symmetric positive definite solve of a forward-dynamics step (33), by LDL^T:
-//! no square root, so it needs nothing beyond `core`.
+//! The 3x3 symmetric positive definite solves of a forward-dynamics step (33): LDL^T for any
+//! condition, cofactors for a well-conditioned matrix such as I_P; no square root, so they need
+//! nothing beyond `core`.
 
 use core::ops::{Add, Div, Mul, Sub};
 
@@ -17,12 +18,15 @@ pub trait Real:
 {
     /// 0.
     const ZERO: Self;
+    /// 1.
+    const ONE: Self;
     /// Neither infinite nor NaN.
     fn finite(self) -> bool;
 }
 
 impl Real for f64 {
     const ZERO: f64 = 0.0;
+    const ONE: f64 = 1.0;
     fn finite(self) -> bool {
         self.is_finite()
     }
@@ -30,39 +34,80 @@ impl Real for f64 {
 
 impl Real for f32 {
     const ZERO: f32 = 0.0;
+    const ONE: f32 = 1.0;
     fn finite(self) -> bool {
         self.is_finite()
     }
 }
 
 /// Solves `A x = b` for a symmetric positive definite A by LDL^T (only the lower triangle
-/// is read); `None` where a pivot is not positive and finite, i.e. A is not SPD.
+/// is read), backward stable at any condition; `None` where a pivot is not positive and
+/// finite, i.e. A is not SPD. Three reciprocals, one test at the end.
+#[inline]
 pub fn ldlt_solve3<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
-    let d0 = a[(0, 0)];
-    let ok = |d: T| d > T::ZERO && d.finite();
-    if !ok(d0) {
-        return None;
-    }
-    let l10 = a[(1, 0)] / d0;
-    let l20 = a[(2, 0)] / d0;
-    let d1 = a[(1, 1)] - l10 * l10 * d0;
-    if !ok(d1) {
-        return None;
-    }
-    let l21 = (a[(2, 1)] - l20 * l10 * d0) / d1;
-    let d2 = a[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1;
-    if !ok(d2) {
-        return None;
-    }
+    let one = T::ONE;
+    let (a00, a10, a20, a11, a21, a22) = (
+        a[(0, 0)],
+        a[(1, 0)],
+        a[(2, 0)],
+        a[(1, 1)],
+        a[(2, 1)],
+        a[(2, 2)],
+    );
+    let d0 = a00;
+    let r0 = one / d0;
+    let (l10, l20) = (a10 * r0, a20 * r0);
+    let d1 = a11 - l10 * a10;
+    let r1 = one / d1;
+    let l21 = (a21 - l20 * a10) * r1;
+    let d2 = a22 - l20 * a20 - l21 * l21 * d1;
+    let r2 = one / d2;
+    let pivots = (d0 > T::ZERO) & (d1 > T::ZERO) & (d2 > T::ZERO) & d2.finite() & r0.finite();
     // L y = b, D z = y, L^T x = z.
     let y0 = b[0];
     let y1 = b[1] - l10 * y0;
     let y2 = b[2] - l20 * y0 - l21 * y1;
-    let x2 = y2 / d2;
-    let x1 = y1 / d1 - l21 * x2;
-    let x0 = y0 / d0 - l10 * x1 - l20 * x2;
-    let x = Vector3::new(x0, x1, x2);
-    x.iter().all(|v| v.finite()).then_some(x)
+    let x2 = y2 * r2;
+    let x1 = y1 * r1 - l21 * x2;
+    let x0 = y0 * r0 - l10 * x1 - l20 * x2;
+    let finite = x0.finite() & x1.finite() & x2.finite();
+    (pivots & finite).then(|| Vector3::new(x0, x1, x2))
+}
+
+/// Solves `A x = b` for a symmetric positive definite 3x3 A by its cofactors (only the lower
+/// triangle is read): x = adj(A) b / det A, no chain of pivots, so the products run side by
+/// side. Its error grows like cond(A)^2 eps, not cond(A) eps: for well-conditioned matrices
+/// only (I_P, docs/model.md §10), [`ldlt_solve3`] elsewhere. A is SPD exactly where a00, the
+/// leading 2x2 minor and det A are positive (Sylvester); `None` elsewhere, or where a result
+/// is not finite.
+#[inline]
+pub fn cofactor_solve3<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
+    let (a00, a10, a20, a11, a21, a22) = (
+        a[(0, 0)],
+        a[(1, 0)],
+        a[(2, 0)],
+        a[(1, 1)],
+        a[(2, 1)],
+        a[(2, 2)],
+    );
+    let c00 = a11 * a22 - a21 * a21;
+    let c01 = a20 * a21 - a10 * a22;
+    let c02 = a10 * a21 - a20 * a11;
+    let c11 = a00 * a22 - a20 * a20;
+    let c12 = a10 * a20 - a00 * a21;
+    let c22 = a00 * a11 - a10 * a10;
+    let det = a00 * c00 + a10 * c01 + a20 * c02;
+    let positive = (a00 > T::ZERO) & (c22 > T::ZERO) & (det > T::ZERO) & det.finite();
+    if !positive {
+        return None;
+    }
+    let (b0, b1, b2) = (b[0], b[1], b[2]);
+    let x = Vector3::new(
+        (c00 * b0 + c01 * b1 + c02 * b2) / det,
+        (c01 * b0 + c11 * b1 + c12 * b2) / det,
+        (c02 * b0 + c12 * b1 + c22 * b2) / det,
+    );
+    (x[0].finite() & x[1].finite() & x[2].finite()).then_some(x)
 }
 
 #[cfg(test)]
@@ -70,14 +115,61 @@ mod tests {
     use super::*;
 
     #[test]
-    fn solves_spd_systems_and_refuses_others() {
+    fn both_solve_spd_systems_and_refuse_others() {
         let a = Matrix3::new(4.0, 1.0, -0.5, 1.0, 3.0, 0.2, -0.5, 0.2, 2.0);
         let b = Vector3::new(1.0, -2.0, 0.5);
-        let x = ldlt_solve3(&a, &b).unwrap();
-        assert!((a * x - b).amax() < 1e-15);
         let indefinite = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0);
-        assert!(ldlt_solve3(&indefinite, &b).is_none());
-        assert!(ldlt_solve3(&Matrix3::zeros(), &b).is_none());
+        let semidefinite = Matrix3::new(1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        for solve in [ldlt_solve3, cofactor_solve3] {
+            let x = solve(&a, &b).unwrap();
+            assert!((a * x - b).amax() < 1e-15);
+            assert!(solve(&indefinite, &b).is_none());
+            assert!(solve(&semidefinite, &b).is_none());
+            assert!(solve(&Matrix3::zeros(), &b).is_none());
+            assert!(solve(&(a * f64::NAN), &b).is_none());
+        }
+    }
+
+    /// The worst forward error of `solve` on 200 random SPD systems of each condition
+    /// 10^0 .. 10^k_max, in units of cond(A) eps (2-norm): A = R diag(l) R^T with random
+    /// rotations R, x known, b = A x.
+    fn worst_error(
+        solve: fn(&Matrix3<f64>, &Vector3<f64>) -> Option<Vector3<f64>>,
+        k_max: i32,
+    ) -> f64 {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut worst: f64 = 0.0;
+        for k in 0..=k_max {
+            let cond = 10f64.powi(k);
+            for _ in 0..200 {
+                let axis = Vector3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5);
+                let r = nalgebra::Rotation3::from_scaled_axis(axis * 6.0).into_inner();
+                let l = Vector3::new(1.0, cond.sqrt().powf(uniform()), cond);
+                let a = r * Matrix3::from_diagonal(&l) * r.transpose();
+                let a = (a + a.transpose()) * 0.5;
+                let x = Vector3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5);
+                let got = solve(&a, &(a * x)).expect("SPD");
+                worst = worst.max((got - x).norm() / x.norm() / (cond * f64::EPSILON));
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn ldlt_is_accurate_to_the_condition_number_and_cofactors_where_it_is_small() {
+        // A backward-stable solve errs by O(cond eps): 8 cond eps allowed, up to cond 1e8
+        // (measured 0.81). The cofactors lose a further factor of about cond (measured 5.2
+        // cond eps at 1e2, 2.7e6 at 1e8): the same bound, up to cond 1e2 only.
+        let ldlt = worst_error(ldlt_solve3, 8);
+        assert!(ldlt <= 8.0, "LDL^T: {ldlt:.2} cond eps");
+        let cofactors = worst_error(cofactor_solve3, 2);
+        assert!(cofactors <= 8.0, "cofactors: {cofactors:.2} cond eps");
     }
 }
 

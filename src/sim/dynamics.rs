@@ -1,7 +1,7 @@
 //! Inverse dynamics (16, 32) and forward dynamics (33), open and closed loop.
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
-use wmr_model::{ldlt_solve3, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms};
+use wmr_model::{cofactor_solve3, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms};
 
 use super::coordinates::Coordinates;
 use super::integrate::System;
@@ -265,7 +265,7 @@ impl<'a> ForwardStep<'a> {
             Coordinates::Platform => {
                 let p = &self.platform;
                 let delta = self.damping.platform(&p.q, &self.joint_rates);
-                ldlt_solve3(&p.inertia, &(p.c_rates + tau + delta))
+                cofactor_solve3(&p.inertia, &(p.c_rates + tau + delta))
                     .ok_or(SimError::NotPositiveDefinite { what: "I_P (28)" })
             }
         }

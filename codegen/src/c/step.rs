@@ -1,5 +1,5 @@
-//! The C of `platform::step`: the platform dynamics, the joint damping and the LDL^T solve
-//! of `wmr_model::ldlt_solve3`, in the same order of operations as the Rust.
+//! The C of `platform::step`: the platform dynamics, the joint damping and the cofactor solve
+//! of `wmr_model::cofactor_solve3`, in the same order of operations as the Rust.
 
 use std::fmt::Write as _;
 
@@ -22,7 +22,7 @@ pub fn step(v: &Vehicle, t: C) -> (String, String) {
     let declaration = format!(
         "/* One forward-dynamics step in platform coordinates (docs/model.md §10):\n \
          * t_a_dot = I_P^-1 (C_P t_a + tau - Q^T D Q t_a), with the vehicle's joint damping D and\n \
-         * I_P factorised by LDL^T (no square root).\n \
+         * I_P solved by cofactors (no square root).\n \
          * psi: the steering angles, unit order; rates: the platform twist t_a = [w, v_Cx, v_Cy];\n \
          * tau: the platform generalized force; t_a_dot: 3 entries.\n \
          * Returns WMR_NOT_SPD, writing nothing, where I_P is not positive definite (no valid\n \
@@ -58,25 +58,22 @@ pub fn step(v: &Vehicle, t: C) -> (String, String) {
          const {s} torque = damping[c] * q_dot;\n        \
          for (int k = 0; k < 3; k++) {{\n            f[k] -= q[3 * c + k] * torque;\n        }}\n    }}\n"
     );
-    // ldlt_solve3 on the lower triangle of the row-major I_P.
+    // cofactor_solve3 on the lower triangle of the row-major I_P.
     let _ = write!(
         d,
-        "    /* LDL^T of I_P (lower triangle), then L y = f, D z = y, L^T x = z. */\n    \
-         const {s} d0 = a[0];\n    \
-         if (!(d0 > {zero} && isfinite(d0))) {{\n        return WMR_NOT_SPD;\n    }}\n    \
-         const {s} l10 = a[3] / d0;\n    \
-         const {s} l20 = a[6] / d0;\n    \
-         const {s} d1 = a[4] - l10 * l10 * d0;\n    \
-         if (!(d1 > {zero} && isfinite(d1))) {{\n        return WMR_NOT_SPD;\n    }}\n    \
-         const {s} l21 = (a[7] - l20 * l10 * d0) / d1;\n    \
-         const {s} d2 = a[8] - l20 * l20 * d0 - l21 * l21 * d1;\n    \
-         if (!(d2 > {zero} && isfinite(d2))) {{\n        return WMR_NOT_SPD;\n    }}\n    \
-         const {s} y0 = f[0];\n    \
-         const {s} y1 = f[1] - l10 * y0;\n    \
-         const {s} y2 = f[2] - l20 * y0 - l21 * y1;\n    \
-         const {s} x2 = y2 / d2;\n    \
-         const {s} x1 = y1 / d1 - l21 * x2;\n    \
-         const {s} x0 = y0 / d0 - l10 * x1 - l20 * x2;\n    \
+        "    /* Cofactors of I_P (lower triangle), SPD by Sylvester's test, x = adj(I_P) f / det. */\n    \
+         const {s} a00 = a[0], a10 = a[3], a20 = a[6], a11 = a[4], a21 = a[7], a22 = a[8];\n    \
+         const {s} c00 = a11 * a22 - a21 * a21;\n    \
+         const {s} c01 = a20 * a21 - a10 * a22;\n    \
+         const {s} c02 = a10 * a21 - a20 * a11;\n    \
+         const {s} c11 = a00 * a22 - a20 * a20;\n    \
+         const {s} c12 = a10 * a20 - a00 * a21;\n    \
+         const {s} c22 = a00 * a11 - a10 * a10;\n    \
+         const {s} det = a00 * c00 + a10 * c01 + a20 * c02;\n    \
+         if (!(a00 > {zero} && c22 > {zero} && det > {zero} && isfinite(det))) {{\n        return WMR_NOT_SPD;\n    }}\n    \
+         const {s} x0 = (c00 * f[0] + c01 * f[1] + c02 * f[2]) / det;\n    \
+         const {s} x1 = (c01 * f[0] + c11 * f[1] + c12 * f[2]) / det;\n    \
+         const {s} x2 = (c02 * f[0] + c12 * f[1] + c22 * f[2]) / det;\n    \
          if (!(isfinite(x0) && isfinite(x1) && isfinite(x2))) {{\n        return WMR_NOT_SPD;\n    }}\n    \
          t_a_dot[0] = x0;\n    t_a_dot[1] = x1;\n    t_a_dot[2] = x2;\n    return 0;\n}}\n"
     );
