@@ -8,6 +8,7 @@ use super::integrate::System;
 use super::kinematics::{pose_rates_of_two, solve_tp};
 use super::manoeuvre::Manoeuvre;
 use super::state::StateLayout;
+use super::tracked::{TrackedPath, TrackedPoint};
 use super::SimError;
 
 /// One point of the inverse-kinematics path: speeds (15), their rates (16) and the
@@ -24,14 +25,14 @@ pub struct PathPoint {
 
 /// The viscous damping of every joint (canonical order, docs/model.md §5), and whether any
 /// is non-zero: an undamped vehicle skips the dissipation terms, which are then exactly zero.
-struct Damping {
+pub(super) struct Damping {
     per_joint: Vec<f64>,
     any: bool,
 }
 
 impl Damping {
     /// One coefficient per joint.
-    fn new(layout: &Layout, damping: &[f64]) -> Self {
+    pub(super) fn new(layout: &Layout, damping: &[f64]) -> Self {
         assert_eq!(
             damping.len(),
             layout.joints(),
@@ -52,7 +53,7 @@ impl Damping {
     }
 
     /// delta_P = -Q^T D Q t_a (docs/model.md §10) from Q and the joint rates Q t_a.
-    fn platform(&self, q: &DMatrix<f64>, joint_rates: &[f64]) -> Vector3<f64> {
+    pub(super) fn platform(&self, q: &DMatrix<f64>, joint_rates: &[f64]) -> Vector3<f64> {
         if !self.any {
             return Vector3::zeros();
         }
@@ -322,14 +323,15 @@ pub enum Drive {
 }
 
 /// Forward dynamics (33) driven by inverse-dynamics torques (32), integrated together with
-/// the inverse-kinematics path (15, 17, 18) so that the reference is exact at every stage time.
+/// the inverse-kinematics path (15, 17, 18) so that the reference is exact at every stage time;
+/// the path's forces come through the platform terms ([`TrackedPath`]).
 ///
 /// State: a forward state `[X, Y, beta, theta_1..n, psi_1..n, theta_dot_a (3)]`, then a path
 /// state `[X, Y, beta, theta_1..n, psi_1..n]` of the reference ([`StateLayout`]).
 pub struct ForwardDynamics<'a> {
     manoeuvre: &'a Manoeuvre,
     drive: Drive,
-    inverse: InverseDynamics<'a>,
+    tracked: TrackedPath<'a>,
     forward: ForwardStep<'a>,
     run: StateLayout,
     path: StateLayout,
@@ -358,7 +360,7 @@ impl<'a> ForwardDynamics<'a> {
         ForwardDynamics {
             manoeuvre,
             drive,
-            inverse: InverseDynamics::in_coordinates(coordinates, model, damping),
+            tracked: TrackedPath::new(coordinates, model, damping),
             forward: ForwardStep::in_coordinates(coordinates, model, damping),
             run: StateLayout::forward(n),
             path: StateLayout::path(n),
@@ -368,7 +370,13 @@ impl<'a> ForwardDynamics<'a> {
     /// The computed-torque correction u (docs/model.md §8): I^-1 (tau_ID + I u + ...) =
     /// I^-1 (tau_ID + ...) + u. Joint coordinates: the independent joints' angle and rate
     /// errors; platform coordinates: the pose error in B components and the twist error.
-    fn correction(&self, fd: &[f64], ik: &[f64], speeds: &[f64; 3], point: &PathPoint) -> [f64; 3] {
+    fn correction(
+        &self,
+        fd: &[f64],
+        ik: &[f64],
+        speeds: &[f64; 3],
+        point: &TrackedPoint,
+    ) -> [f64; 3] {
         let Drive::ComputedTorque { kp, kd } = self.drive else {
             return [0.0; 3];
         };
@@ -398,7 +406,7 @@ impl<'a> ForwardDynamics<'a> {
 
     /// The initial state: both parts at the path's start, theta_dot_a from (15).
     pub fn initial_state(&mut self, pose: [f64; 3], psi0: &[f64]) -> Result<Vec<f64>, SimError> {
-        let p = self.inverse.solve(
+        let p = self.tracked.solve(
             &self.manoeuvre.twist(0.0),
             &self.manoeuvre.twist_dot(0.0),
             psi0,
@@ -427,9 +435,9 @@ impl System for ForwardDynamics<'_> {
         // The reference path.
         let twist = self.manoeuvre.twist(t);
         let point = self
-            .inverse
+            .tracked
             .solve(&twist, &self.manoeuvre.twist_dot(t), self.path.psi(ik))?;
-        self.path.set_joint_rates(dik, self.inverse.joint_rates());
+        self.path.set_joint_rates(dik, self.tracked.joint_rates());
         // The forward run.
         let rates = self.run.speeds(fd);
         self.forward.evaluate(self.run.psi(fd), &rates)?;

@@ -19,6 +19,7 @@ pub mod plot;
 pub mod run;
 pub mod stability;
 pub mod state;
+pub mod tracked;
 pub mod traction;
 pub mod traction_plot;
 

@@ -1,0 +1,87 @@
+//! The inverse dynamics of the path a forward run tracks (15, 32), through the platform terms
+//! (docs/model.md §10): Q t_a gives every joint rate without inverting Tp, tau_P follows
+//! without Tp_dot, and in joint coordinates tau = Tp^T tau_P is one 3x3 solve with P_a^T
+//! (P_a = Tp^-1 holds the rows of Q of the independent joints). The same forces as
+//! [`InverseDynamics`](super::dynamics::InverseDynamics), at a third of its operations.
+
+use nalgebra::{Matrix3, Vector3};
+use wmr_model::{Model, ModelError, PlatformTerms};
+
+use super::coordinates::Coordinates;
+use super::dynamics::{platform_joint_rates, Damping};
+use super::kinematics::solve_tp;
+use super::SimError;
+
+/// The speeds and the generalized forces of one path point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackedPoint {
+    /// theta_dot_a = P_a t_a (15), or t_a.
+    pub rates: [f64; 3],
+    /// tau = Tp^T tau_P (32), or tau_P.
+    pub tau: [f64; 3],
+}
+
+/// Inverse dynamics along the tracked path, with buffers sized once.
+pub struct TrackedPath<'a> {
+    model: &'a dyn Model,
+    coordinates: Coordinates,
+    damping: Damping,
+    platform: PlatformTerms,
+    joint_rates: Vec<f64>,
+    /// The canonical indices of the independent joints, in their order.
+    independent: Option<[usize; 3]>,
+}
+
+impl<'a> TrackedPath<'a> {
+    /// The tracked path's inverse dynamics in the given coordinates, with per-joint viscous
+    /// damping (canonical order).
+    pub fn new(coordinates: Coordinates, model: &'a dyn Model, damping: &[f64]) -> Self {
+        let layout = model.layout();
+        TrackedPath {
+            model,
+            coordinates,
+            damping: Damping::new(layout, damping),
+            platform: PlatformTerms::new(layout.units()),
+            joint_rates: vec![0.0; layout.joints()],
+            independent: layout.independent().map(|set| set.map(|j| j.canonical())),
+        }
+    }
+
+    /// The speeds and generalized forces at a path point with steering psi, twist t_a and
+    /// its rate: tau_P = I_P t_a_dot - C_P t_a + Q^T D Q t_a, then in joint coordinates
+    /// theta_dot_a = P_a t_a and tau = Tp^T tau_P.
+    pub fn solve(
+        &mut self,
+        twist: &[f64; 3],
+        twist_dot: &[f64; 3],
+        psi: &[f64],
+    ) -> Result<TrackedPoint, SimError> {
+        self.model
+            .platform_dynamics(psi, twist, &mut self.platform)?;
+        let p = &self.platform;
+        platform_joint_rates(&p.q, twist, &mut self.joint_rates);
+        let delta = self.damping.platform(&p.q, &self.joint_rates);
+        let tau_p = p.inertia * Vector3::from(*twist_dot) - p.c_rates - delta;
+        match self.coordinates {
+            Coordinates::Platform => Ok(TrackedPoint {
+                rates: *twist,
+                tau: [tau_p[0], tau_p[1], tau_p[2]],
+            }),
+            Coordinates::Joints => {
+                let ix = self.independent.ok_or(ModelError::NoIndependentSet)?;
+                // P_a^T: column r is row ix[r] of Q.
+                let pa_t = Matrix3::from_fn(|i, r| p.q[(ix[r], i)]);
+                let tau = solve_tp(&pa_t, &tau_p)?;
+                Ok(TrackedPoint {
+                    rates: ix.map(|c| self.joint_rates[c]),
+                    tau: [tau[0], tau[1], tau[2]],
+                })
+            }
+        }
+    }
+
+    /// All joint rates of the last [`solve`](Self::solve), canonical order.
+    pub fn joint_rates(&self) -> &[f64] {
+        &self.joint_rates
+    }
+}
