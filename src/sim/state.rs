@@ -79,11 +79,6 @@ impl StateLayout {
         y[3 + joint.angle_index(self.units)]
     }
 
-    /// The rate slot of one joint's angle in a state derivative, writable.
-    pub fn angle_mut<'a>(&self, y: &'a mut [f64], joint: Joint) -> &'a mut f64 {
-        &mut y[3 + joint.angle_index(self.units)]
-    }
-
     /// The generalized speeds of a forward state.
     pub fn speeds(&self, y: &[f64]) -> [f64; 3] {
         debug_assert!(self.speeds, "a path state has no speeds");
@@ -100,8 +95,12 @@ impl StateLayout {
 
     /// Writes the joint rates (canonical order) into the angle slots of a state derivative.
     pub fn set_joint_rates(&self, dy: &mut [f64], joint_rates: &[f64]) {
-        for (c, r) in joint_rates.iter().enumerate() {
-            *self.angle_mut(dy, Joint::from_canonical(c)) = *r;
+        assert_eq!(joint_rates.len(), 2 * self.units, "two joints per unit");
+        // Canonical order interleaves theta_i, psi_i (docs/model.md §3): one pair per unit.
+        let (theta, psi) = self.angles_mut(dy).split_at_mut(self.units);
+        for ((pair, t), p) in joint_rates.chunks_exact(2).zip(theta).zip(psi) {
+            *t = pair[0];
+            *p = pair[1];
         }
     }
 }
