@@ -202,3 +202,26 @@ fn power_balance_and_positive_inertia_at_every_state() {
     assert!(worst < 1e-8, "{worst:e}");
     assert!(min_eig > 0.0, "{min_eig}");
 }
+
+#[test]
+fn i_p_is_well_conditioned_at_every_state_so_cofactors_solve_it() {
+    // platform::step and the simulator's platform step solve I_P by cofactors, whose error
+    // grows like cond(I_P)^2 eps (wmr-model's solve tests): fine while cond(I_P) is small.
+    // Measured over 20,000 random steering states: at most 5.0 (paper), 3.0 (carrier6),
+    // 9.5 (tricycle); the platform's mass and inertia dominate every unit's share.
+    for name in ["paper", "carrier6", "tricycle"] {
+        let m = wmr_generated::model(name).unwrap();
+        let n = m.layout().units();
+        let mut terms = wmr_model::PlatformTerms::new(n);
+        let mut rng = StdRng::seed_from_u64(18);
+        let mut worst: f64 = 0.0;
+        for _ in 0..20_000 {
+            let psi: Vec<f64> = (0..n).map(|_| rng.gen_range(-PI..PI)).collect();
+            m.platform_dynamics(&psi, &[0.0; 3], &mut terms).unwrap();
+            let e = terms.inertia.symmetric_eigenvalues();
+            worst = worst.max(e.max() / e.min());
+        }
+        println!("{name}: cond(I_P) at most {worst:.2}");
+        assert!(worst < 20.0, "{name}: cond(I_P) reaches {worst:.2}");
+    }
+}
