@@ -249,21 +249,9 @@ fn dot3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 /// and the inverse finite.
 #[inline]
 fn spd_inverse(a: &Matrix3<f64>) -> Option<Sym3> {
-    let a = &a.data.0;
-    let (a00, a01, a02, a11, a12, a22) = (a[0][0], a[1][0], a[2][0], a[1][1], a[2][1], a[2][2]);
-    let c00 = a11 * a22 - a12 * a12;
-    let c01 = a02 * a12 - a01 * a22;
-    let c02 = a01 * a12 - a02 * a11;
-    let c11 = a00 * a22 - a02 * a02;
-    let c12 = a01 * a02 - a00 * a12;
-    let c22 = a00 * a11 - a01 * a01;
-    let det = a00 * c00 + a01 * c01 + a02 * c02;
-    let positive = (a00 > 0.0) & (c22 > 0.0) & (det > 0.0) & det.is_finite();
-    if !positive {
-        return None;
-    }
+    let (c, det) = crate::solve::spd_cofactors(a)?;
     let r = 1.0 / det;
-    let inv = [c00 * r, c01 * r, c02 * r, c11 * r, c12 * r, c22 * r];
+    let inv = c.map(|x| x * r);
     inv.iter()
         .fold(true, |all, x| all & x.is_finite())
         .then_some(inv)

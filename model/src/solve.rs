@@ -46,14 +46,7 @@ impl Real for f32 {
 #[inline]
 pub fn ldlt_solve3<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
     let one = T::ONE;
-    let (a00, a10, a20, a11, a21, a22) = (
-        a[(0, 0)],
-        a[(1, 0)],
-        a[(2, 0)],
-        a[(1, 1)],
-        a[(2, 1)],
-        a[(2, 2)],
-    );
+    let [a00, a10, a20, a11, a21, a22] = lower(a);
     let d0 = a00;
     let r0 = one / d0;
     let (l10, l20) = (a10 * r0, a20 * r0);
@@ -82,14 +75,35 @@ pub fn ldlt_solve3<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>
 /// is not finite.
 #[inline]
 pub fn cofactor_solve3<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
-    let (a00, a10, a20, a11, a21, a22) = (
+    let ([c00, c01, c02, c11, c12, c22], det) = spd_cofactors(a)?;
+    let (b0, b1, b2) = (b[0], b[1], b[2]);
+    let x = Vector3::new(
+        (c00 * b0 + c01 * b1 + c02 * b2) / det,
+        (c01 * b0 + c11 * b1 + c12 * b2) / det,
+        (c02 * b0 + c12 * b1 + c22 * b2) / det,
+    );
+    (x[0].finite() & x[1].finite() & x[2].finite()).then_some(x)
+}
+
+/// The lower triangle of a symmetric 3x3 matrix: a00, a10, a20, a11, a21, a22.
+#[inline]
+fn lower<T: Real>(a: &Matrix3<T>) -> [T; 6] {
+    [
         a[(0, 0)],
         a[(1, 0)],
         a[(2, 0)],
         a[(1, 1)],
         a[(2, 1)],
         a[(2, 2)],
-    );
+    ]
+}
+
+/// The cofactors c00, c01, c02, c11, c12, c22 and the determinant of a symmetric 3x3 matrix
+/// (lower triangle read), where it is positive definite by Sylvester's criterion (a00, the
+/// leading 2x2 minor c22 and det positive) and det is finite; `None` elsewhere.
+#[inline]
+pub(crate) fn spd_cofactors<T: Real>(a: &Matrix3<T>) -> Option<([T; 6], T)> {
+    let [a00, a10, a20, a11, a21, a22] = lower(a);
     let c00 = a11 * a22 - a21 * a21;
     let c01 = a20 * a21 - a10 * a22;
     let c02 = a10 * a21 - a20 * a11;
@@ -98,16 +112,7 @@ pub fn cofactor_solve3<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector
     let c22 = a00 * a11 - a10 * a10;
     let det = a00 * c00 + a10 * c01 + a20 * c02;
     let positive = (a00 > T::ZERO) & (c22 > T::ZERO) & (det > T::ZERO) & det.finite();
-    if !positive {
-        return None;
-    }
-    let (b0, b1, b2) = (b[0], b[1], b[2]);
-    let x = Vector3::new(
-        (c00 * b0 + c01 * b1 + c02 * b2) / det,
-        (c01 * b0 + c11 * b1 + c12 * b2) / det,
-        (c02 * b0 + c12 * b1 + c22 * b2) / det,
-    );
-    (x[0].finite() & x[1].finite() & x[2].finite()).then_some(x)
+    positive.then_some(([c00, c01, c02, c11, c12, c22], det))
 }
 
 #[cfg(test)]

@@ -80,6 +80,21 @@ pub(super) fn platform_joint_rates(q: &DMatrix<f64>, twist: &[f64; 3], out: &mut
     }
 }
 
+/// tau_P = I_P t_a_dot - C_P t_a + Q^T D Q t_a (docs/model.md §10) at steering psi and twist
+/// t_a with rate t_a_dot, the platform terms and the joint rates Q t_a left in the buffers.
+pub(super) fn platform_force(
+    model: &dyn Model,
+    damping: &Damping,
+    (platform, joint_rates): (&mut PlatformTerms, &mut [f64]),
+    (twist, twist_dot): (&[f64; 3], &[f64; 3]),
+    psi: &[f64],
+) -> Result<Vector3<f64>, SimError> {
+    model.platform_dynamics(psi, twist, platform)?;
+    platform_joint_rates(&platform.q, twist, joint_rates);
+    let delta = damping.platform(&platform.q, joint_rates);
+    Ok(platform.inertia * Vector3::from(*twist_dot) - platform.c_rates - delta)
+}
+
 /// Inverse kinematics of rates and accelerations (15, 16) and inverse dynamics (32)
 /// at a state, with buffers sized once; in platform coordinates the speeds are t_a
 /// itself and tau is the platform generalized force (docs/model.md §10).
@@ -157,12 +172,13 @@ impl<'a> InverseDynamics<'a> {
         twist_dot: &[f64; 3],
         psi: &[f64],
     ) -> Result<PathPoint, SimError> {
-        self.model
-            .platform_dynamics(psi, twist, &mut self.platform)?;
-        let p = &self.platform;
-        platform_joint_rates(&p.q, twist, &mut self.joint_rates);
-        let delta = self.damping.platform(&p.q, &self.joint_rates);
-        let tau = p.inertia * Vector3::from(*twist_dot) - p.c_rates - delta;
+        let tau = platform_force(
+            self.model,
+            &self.damping,
+            (&mut self.platform, &mut self.joint_rates),
+            (twist, twist_dot),
+            psi,
+        )?;
         Ok(PathPoint {
             rates: *twist,
             accelerations: *twist_dot,

@@ -4,11 +4,11 @@
 //! (P_a = Tp^-1 holds the rows of Q of the independent joints). The same forces as
 //! [`InverseDynamics`](super::dynamics::InverseDynamics), at a third of its operations.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 use wmr_model::{Model, ModelError, PlatformTerms};
 
 use super::coordinates::Coordinates;
-use super::dynamics::{platform_joint_rates, Damping};
+use super::dynamics::{platform_force, Damping};
 use super::kinematics::solve_tp;
 use super::SimError;
 
@@ -56,12 +56,13 @@ impl<'a> TrackedPath<'a> {
         twist_dot: &[f64; 3],
         psi: &[f64],
     ) -> Result<TrackedPoint, SimError> {
-        self.model
-            .platform_dynamics(psi, twist, &mut self.platform)?;
-        let p = &self.platform;
-        platform_joint_rates(&p.q, twist, &mut self.joint_rates);
-        let delta = self.damping.platform(&p.q, &self.joint_rates);
-        let tau_p = p.inertia * Vector3::from(*twist_dot) - p.c_rates - delta;
+        let tau_p = platform_force(
+            self.model,
+            &self.damping,
+            (&mut self.platform, &mut self.joint_rates),
+            (twist, twist_dot),
+            psi,
+        )?;
         match self.coordinates {
             Coordinates::Platform => Ok(TrackedPoint {
                 rates: *twist,
@@ -70,7 +71,8 @@ impl<'a> TrackedPath<'a> {
             Coordinates::Joints => {
                 let ix = self.independent.ok_or(ModelError::NoIndependentSet)?;
                 // P_a^T: column r is row ix[r] of Q.
-                let pa_t = Matrix3::from_fn(|i, r| p.q[(ix[r], i)]);
+                let q = &self.platform.q;
+                let pa_t = Matrix3::from_fn(|i, r| q[(ix[r], i)]);
                 let tau = solve_tp(&pa_t, &tau_p)?;
                 Ok(TrackedPoint {
                     rates: ix.map(|c| self.joint_rates[c]),
