@@ -1,7 +1,9 @@
 //! Inverse dynamics (16, 32) and forward dynamics (33), open and closed loop.
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
-use wmr_model::{cofactor_solve3, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms};
+use wmr_model::{
+    cofactor_solve3, ldlt_solve3, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms,
+};
 
 use super::coordinates::Coordinates;
 use super::integrate::System;
@@ -272,12 +274,8 @@ impl<'a> ForwardStep<'a> {
                 let delta =
                     self.damping
                         .joints(self.model.layout(), &self.terms.g, &self.joint_rates);
-                let chol = self
-                    .terms
-                    .inertia
-                    .cholesky()
-                    .ok_or(SimError::NotPositiveDefinite { what: "I (28)" })?;
-                Ok(chol.solve(&(self.terms.c_rates + tau + delta)))
+                ldlt_solve3(&self.terms.inertia, &(self.terms.c_rates + tau + delta))
+                    .ok_or(SimError::NotPositiveDefinite { what: "I (28)" })
             }
             Coordinates::Platform => {
                 let p = &self.platform;
