@@ -213,7 +213,7 @@ pub(crate) fn model_helpers() -> TokenStream {
 
         fn copy_jacobian(j: &::wmr_model::ForwardJacobian<UNITS>, out: &mut ::wmr_model::DynamicsJacobian) {
             out.qdd = j.qdd;
-            out.dqdd_dpsi.copy_from(&j.dqdd_dpsi);
+            out.dqdd_dpsi.as_mut_slice().copy_from_slice(j.dqdd_dpsi.as_slice());
             out.dqdd_drates = j.dqdd_drates;
             out.dqdd_dtau = j.dqdd_dtau;
         }

@@ -455,9 +455,9 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
                     return Err(ModelError::Length { what: "platform evaluation buffer (units)", expected: UNITS, got: out.units() });
                 }
                 let e = platform::evaluate_all(&psi, twist);
-                out.q.copy_from(&e.q);
-                out.t.copy_from(&e.t);
-                out.t_dot.copy_from(&e.t_dot);
+                out.q.as_mut_slice().copy_from_slice(e.q.as_slice());
+                out.t.as_mut_slice().copy_from_slice(e.t.as_slice());
+                out.t_dot.as_mut_slice().copy_from_slice(e.t_dot.as_slice());
                 out.inertia = e.inertia;
                 out.c = e.c;
                 out.c_rates = e.c_rates.column(0).into_owned();
@@ -470,7 +470,7 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
                     return Err(ModelError::Length { what: "platform dynamics buffer (units)", expected: UNITS, got: out.units() });
                 }
                 let d = platform::dynamics(&psi, twist);
-                out.q.copy_from(&d.q);
+                out.q.as_mut_slice().copy_from_slice(d.q.as_slice());
                 out.inertia = d.inertia;
                 out.c_rates = d.c_rates.column(0).into_owned();
                 Ok(())
@@ -488,14 +488,14 @@ fn joint_methods() -> TokenStream {
                     return Err(ModelError::Length { what: "evaluation buffer (units)", expected: UNITS, got: out.units() });
                 }
                 let a = evaluate_all(&psi, rates)?;
-                out.j_a.copy_from(&a.j_a);
-                out.j_b.copy_from(&a.j_b);
-                out.g.copy_from(&a.g);
-                out.h.copy_from(&a.h);
+                out.j_a.as_mut_slice().copy_from_slice(a.j_a.as_slice());
+                out.j_b.as_mut_slice().copy_from_slice(a.j_b.as_slice());
+                out.g.as_mut_slice().copy_from_slice(a.g.as_slice());
+                out.h.as_mut_slice().copy_from_slice(a.h.as_slice());
                 out.tp = a.tp;
                 out.tp_dot = a.tp_dot;
-                out.t.copy_from(&a.t);
-                out.t_dot.copy_from(&a.t_dot);
+                out.t.as_mut_slice().copy_from_slice(a.t.as_slice());
+                out.t_dot.as_mut_slice().copy_from_slice(a.t_dot.as_slice());
                 out.inertia = a.inertia;
                 out.c = a.c;
                 out.c_rates = a.c_rates.column(0).into_owned();
@@ -508,7 +508,7 @@ fn joint_methods() -> TokenStream {
                     return Err(ModelError::Length { what: "dynamics buffer (units)", expected: UNITS, got: out.units() });
                 }
                 let d = dynamics(&psi, rates)?;
-                out.g.copy_from(&d.g);
+                out.g.as_mut_slice().copy_from_slice(d.g.as_slice());
                 out.tp = d.tp;
                 out.inertia = d.inertia;
                 out.c_rates = d.c_rates.column(0).into_owned();
@@ -526,7 +526,7 @@ fn joint_methods() -> TokenStream {
                     return Err(ModelError::Length { what: "path-terms buffer (units)", expected: UNITS, got: out.units() });
                 }
                 let p = path_terms(&psi, rates)?;
-                out.g.copy_from(&p.g);
+                out.g.as_mut_slice().copy_from_slice(p.g.as_slice());
                 out.tp = p.tp;
                 out.tp_dot = p.tp_dot;
                 out.inertia = p.inertia;

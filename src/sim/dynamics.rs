@@ -77,8 +77,11 @@ fn platform_dissipation(q: &DMatrix<f64>, damping: &[f64], joint_rates: &[f64]) 
 
 /// Q t_a: all joint rates (canonical order) in platform coordinates (docs/model.md §10).
 pub(super) fn platform_joint_rates(q: &DMatrix<f64>, twist: &[f64; 3], out: &mut [f64]) {
-    for (c, o) in out.iter_mut().enumerate() {
-        *o = q[(c, 0)] * twist[0] + q[(c, 1)] * twist[1] + q[(c, 2)] * twist[2];
+    // Q's three columns as slices (column-major storage).
+    let (c0, rest) = q.as_slice().split_at(q.nrows());
+    let (c1, c2) = rest.split_at(q.nrows());
+    for (((o, a), b), c) in out.iter_mut().zip(c0).zip(c1).zip(c2) {
+        *o = a * twist[0] + b * twist[1] + c * twist[2];
     }
 }
 
