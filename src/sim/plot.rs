@@ -41,6 +41,8 @@ pub struct Panel {
     pub t_range: (f64, f64),
     /// Values the y axis shows whatever the curves (so that panels side by side can share a scale).
     pub y_include: Option<(f64, f64)>,
+    /// Curves drawn widest first and narrower after, so that coinciding ones stay visible.
+    pub layered: bool,
 }
 
 const COLOURS: [RGBColor; 10] = [
@@ -251,8 +253,14 @@ macro_rules! draw_chart {
             .axis_desc_style(("sans-serif", 17))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
+        let n = panel.series.len();
         for (i, s) in panel.series.iter().enumerate() {
             let colour = COLOURS[i % COLOURS.len()];
+            let width = if panel.layered {
+                (2 + 2 * (n - 1 - i) as u32).min(8)
+            } else {
+                2
+            };
             let points: Vec<(f64, f64)> = s
                 .points
                 .iter()
@@ -260,7 +268,7 @@ macro_rules! draw_chart {
                 .filter(|p| p.1.is_finite() && (!panel.log || p.1 > 0.0))
                 .collect();
             chart
-                .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
+                .draw_series(LineSeries::new(points, colour.stroke_width(width)))?
                 .label(s.label.as_str())
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
@@ -357,6 +365,7 @@ fn time_panel(sim: &Simulation, title: &str, y_label: &str, series: Vec<Series>)
         reference: None,
         t_range: (0.0, sim.manoeuvre.duration),
         y_include: None,
+        layered: false,
     }
 }
 
@@ -488,6 +497,7 @@ pub fn figure5(sim: &Simulation) -> Vec<Panel> {
             reference,
             t_range: (0.0, sim.manoeuvre.duration),
             y_include: None,
+            layered: false,
         };
     vec![
         diff_panel(

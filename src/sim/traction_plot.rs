@@ -23,6 +23,7 @@ fn panel(
         reference: Some(line),
         t_range: (0.0, sim.manoeuvre.duration),
         y_include: None,
+        layered: false,
     }
 }
 
@@ -101,8 +102,10 @@ pub fn figure(sim: &Simulation) -> Option<(String, Vec<Panel>)> {
     let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), u| {
         (lo.min(u), hi.max(u))
     });
-    if lo <= hi {
-        for p in &mut panels {
+    // Curves widest first: where the traction split equalises the wheels they coincide.
+    for p in &mut panels {
+        p.layered = true;
+        if lo <= hi {
             p.y_include = Some((lo, hi));
         }
     }
