@@ -24,11 +24,7 @@ impl JointTerms {
     pub(crate) fn new(v: &Vehicle) -> Option<Self> {
         v.independent?;
         let derivation = derive_joint_jacobian(v)?;
-        let guard = [Guard {
-            recip: derivation.pivot.recip,
-            pivot: derivation.pivot.det,
-            scale_sq: derivation.pivot.scale_sq,
-        }];
+        let guard = [Guard::of(&derivation.pivot)];
         Some(JointTerms { derivation, guard })
     }
 

@@ -569,11 +569,7 @@ pub fn module(
     let mut items = header(v, source);
     let mut stats = vec![];
     if let Some(d) = d {
-        let guard = [Guard {
-            recip: d.pivot.recip,
-            pivot: d.pivot.det,
-            scale_sq: d.pivot.scale_sq,
-        }];
+        let guard = [Guard::of(&d.pivot)];
         for spec in specs(d) {
             let (tokens, s) = function(&spec, Source::joints(d, &guard), v.n(), RUST_F64)?;
             items.extend(tokens);
@@ -732,14 +728,6 @@ mod tests {
         (v, d)
     }
 
-    fn guard(d: &Derivation) -> Guard {
-        Guard {
-            recip: d.pivot.recip,
-            pivot: d.pivot.det,
-            scale_sq: d.pivot.scale_sq,
-        }
-    }
-
     #[test]
     fn a_function_reading_undeclared_rates_is_an_error() {
         let (_, d) = tricycle();
@@ -750,9 +738,14 @@ mod tests {
             outputs: vec![("c_rates", "", d.c_rates.clone())],
             ret: Ret::One,
         };
-        let e = function(&spec, Source::joints(&d, &[guard(&d)]), 3, RUST_F64)
-            .err()
-            .unwrap();
+        let e = function(
+            &spec,
+            Source::joints(&d, &[Guard::of(&d.pivot)]),
+            3,
+            RUST_F64,
+        )
+        .err()
+        .unwrap();
         assert_eq!(e.function, "c_rates_without_rates");
         assert!(e.reason.contains("rates"), "{}", e.reason);
     }
@@ -762,7 +755,7 @@ mod tests {
         let (_, d) = tricycle();
         let specs = specs(&d);
         let spec = specs.iter().find(|s| s.name == "path_terms").unwrap();
-        let body = body(spec, Source::joints(&d, &[guard(&d)]), RUST_F64).unwrap();
+        let body = body(spec, Source::joints(&d, &[Guard::of(&d.pivot)]), RUST_F64).unwrap();
         assert!(body.fallible && body.uses_rates);
         let (item, ty, val) = return_type(spec, &body);
         assert!(item.to_string().contains("pub struct PathTerms"));

@@ -9,6 +9,7 @@ use std::collections::{BTreeSet, HashMap};
 use std::fmt;
 
 use wmr_derive::expr::{Graph, Id, Node};
+use wmr_derive::mechanics::Pivot;
 
 /// A division the generated code may perform only after checking its pivot.
 #[derive(Debug, Clone, Copy)]
@@ -19,6 +20,17 @@ pub struct Guard {
     pub pivot: Id,
     /// The squared scale the pivot is measured against.
     pub scale_sq: Id,
+}
+
+impl Guard {
+    /// The check of the derivation's one division: det P_a against its scale (section 4).
+    pub fn of(pivot: &Pivot) -> Self {
+        Guard {
+            recip: pivot.recip,
+            pivot: pivot.det,
+            scale_sq: pivot.scale_sq,
+        }
+    }
 }
 
 /// The let-plan of one function.

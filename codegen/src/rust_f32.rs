@@ -22,11 +22,7 @@ pub fn module(
 ) -> Result<TokenStream, FunctionError> {
     let mut items = TokenStream::new();
     if let Some(d) = d {
-        let guard = [Guard {
-            recip: d.pivot.recip,
-            pivot: d.pivot.det,
-            scale_sq: d.pivot.scale_sq,
-        }];
+        let guard = [Guard::of(&d.pivot)];
         for spec in specs(d) {
             items.extend(function(&spec, Source::joints(d, &guard), v.n(), RUST_F32)?.0);
         }

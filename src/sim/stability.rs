@@ -11,7 +11,7 @@ use nalgebra::{Complex, DMatrix, Vector3};
 use wmr_model::{JointKind, Model};
 
 use super::coordinates::Coordinates;
-use super::dynamics::{ForwardStep, InverseDynamics};
+use super::dynamics::{ForwardStep, InverseDynamics, PathPoint};
 use super::linear::reduced_jacobian;
 use super::manoeuvre::Manoeuvre;
 use super::SimError;
@@ -30,6 +30,19 @@ pub struct Linearisation {
     pub growth_rate: f64,
 }
 
+/// The path point (15, 16, 32) at time t with steering psi, which a linearisation is taken about.
+fn path_point(
+    coordinates: Coordinates,
+    model: &dyn Model,
+    damping: &[f64],
+    manoeuvre: &Manoeuvre,
+    t: f64,
+    psi: &[f64],
+) -> Result<PathPoint, SimError> {
+    let mut inverse = InverseDynamics::in_coordinates(coordinates, model, damping);
+    inverse.solve(&manoeuvre.twist(t), &manoeuvre.twist_dot(t), psi)
+}
+
 /// Linearises the open-loop forward dynamics (33) about the path point at time t with steering
 /// psi, from the closed-form Jacobians (docs/model.md §13) with the model's own damping
 /// (`damping`, the vehicle's, enters the inverse dynamics of the path point).
@@ -41,8 +54,7 @@ pub fn linearise(
     t: f64,
     psi: &[f64],
 ) -> Result<Linearisation, SimError> {
-    let mut inverse = InverseDynamics::in_coordinates(coordinates, model, damping);
-    let point = inverse.solve(&manoeuvre.twist(t), &manoeuvre.twist_dot(t), psi)?;
+    let point = path_point(coordinates, model, damping, manoeuvre, t, psi)?;
     let jac = reduced_jacobian(coordinates, model, psi, &point.rates, &point.tau)?;
     growth(t, jac)
 }
@@ -58,8 +70,7 @@ pub fn numeric_jacobian(
     psi: &[f64],
 ) -> Result<DMatrix<f64>, SimError> {
     let n = psi.len();
-    let mut inverse = InverseDynamics::in_coordinates(coordinates, model, damping);
-    let point = inverse.solve(&manoeuvre.twist(t), &manoeuvre.twist_dot(t), psi)?;
+    let point = path_point(coordinates, model, damping, manoeuvre, t, psi)?;
     let tau = Vector3::from(point.tau);
     let mut forward = ForwardStep::in_coordinates(coordinates, model, damping);
     let steer: Vec<usize> = (0..2 * n)

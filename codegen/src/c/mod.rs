@@ -160,13 +160,7 @@ fn functions(
 ) -> Result<(Vec<Function>, Vec<FunctionStats>), FunctionError> {
     let mut out = vec![];
     let mut stats = vec![];
-    let guard = d.map(|d| {
-        [Guard {
-            recip: d.pivot.recip,
-            pivot: d.pivot.det,
-            scale_sq: d.pivot.scale_sq,
-        }]
-    });
+    let guard = d.map(|d| [Guard::of(&d.pivot)]);
     let joint_terms = JointTerms::new(v);
     for t in [C(Precision::F64), C(Precision::F32)] {
         if let (Some(d), Some(guard)) = (d, guard.as_ref()) {
