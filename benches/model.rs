@@ -285,9 +285,30 @@ macro_rules! vehicle_benches {
         });
         group.finish();
 
-        // I, C theta_dot_a and the solve: what a forward step of (33) needs beyond G and Tp.
+        // theta_ddot_a (33) at a state: the generated step through the platform terms, and
+        // I, C theta_dot_a with the LDL^T solve.
         let mut group = $c.benchmark_group(format!("{name}/dynamics_step"));
         group.bench_function("generated", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                let tau = black_box(s.tau);
+                gen::step(
+                    black_box(&s.psi),
+                    black_box(&s.rates),
+                    &[tau[0], tau[1], tau[2]],
+                )
+            })
+        });
+        group.bench_function("step_terms_only", |b| {
+            let mut cycle = Cycle::new(&states);
+            b.iter(|| {
+                let s = cycle.next();
+                gen::step_terms(black_box(&s.psi), black_box(&s.rates))
+                    .map(|t| (t.inertia, t.c_rates, t.pa, t.turning))
+            })
+        });
+        group.bench_function("generated_via_inertia", |b| {
             let mut cycle = Cycle::new(&states);
             b.iter(|| {
                 let s = cycle.next();

@@ -1,5 +1,6 @@
-//! The batch module of a vehicle: `dynamics` of four states at once, two pairs of states
-//! with one state per lane of `f64x2` vectors (a vector register without target flags), from the statements of the scalar `dynamics` (11, 13, 28).
+//! The batch module of a vehicle: `dynamics` and `step` of four states at once, two pairs of
+//! states with one state per lane of `f64x2` vectors (a vector register without target
+//! flags), from the statements of the scalar `dynamics` (11, 13, 28) and `step_terms` (§18).
 //!
 //! The scalar statements are kept as they are (every operation is lane-wise and in the
 //! same order, so each lane is bit for bit the scalar result) except for two kinds: the
@@ -57,7 +58,7 @@ fn is_not_well_conditioned(cond: &Expr) -> bool {
 
 /// One output of the batch function: its field, rows, columns and value tokens.
 pub struct Output<'a> {
-    /// The field of `DynamicsTerms`.
+    /// The field of the scalar return struct.
     pub field: &'a str,
     /// Rows.
     pub rows: usize,
@@ -67,69 +68,111 @@ pub struct Output<'a> {
     pub value: &'a TokenStream,
 }
 
-/// `pub mod batch` for a vehicle of `units` units from the scalar `dynamics` statements
-/// and outputs.
-pub fn module(
-    units: usize,
-    statements: &TokenStream,
-    outputs: &[Output],
-) -> Result<TokenStream, String> {
-    let body = lane_statements(statements)?;
-    let nn = Literal::usize_unsuffixed(units);
-    let names: Vec<_> = outputs
-        .iter()
-        .map(|o| quote::format_ident!("{}", o.field))
-        .collect();
-    let lets: Vec<TokenStream> = outputs
-        .iter()
-        .zip(&names)
-        .map(|(o, name)| {
-            let (r, c) = (
+/// The statements and outputs of one scalar function the batch evaluates lane-wise.
+pub struct Lanes<'a> {
+    /// The scalar function's statements.
+    pub statements: &'a TokenStream,
+    /// Its outputs, in the order of its return struct.
+    pub outputs: &'a [Output<'a>],
+}
+
+impl Lanes<'_> {
+    /// `fn #name`: the outputs of two states, one per lane, and the regular lanes (bit l of
+    /// the mask: lane l passed every check).
+    fn function(&self, name: &str, units: usize) -> Result<TokenStream, String> {
+        let body = lane_statements(self.statements)?;
+        let name = quote::format_ident!("{}", name);
+        let nn = Literal::usize_unsuffixed(units);
+        let names = self.names();
+        let dims = |o: &Output| {
+            (
                 Literal::usize_unsuffixed(o.rows),
                 Literal::usize_unsuffixed(o.cols),
-            );
-            let value = o.value;
+            )
+        };
+        let lets = self.outputs.iter().zip(&names).map(|(o, name)| {
+            let ((r, c), value) = (dims(o), o.value);
             quote! { let #name: SMatrix<f64x2, #r, #c> = #value; }
+        });
+        let types = self.outputs.iter().map(|o| {
+            let (r, c) = dims(o);
+            quote! { SMatrix<f64x2, #r, #c> }
+        });
+        Ok(quote! {
+            #[inline(always)]
+            #[allow(clippy::type_complexity)]
+            fn #name(psi: &[[f64; #nn]; 2], rates: &[[f64; 3]; 2]) -> (i32, #(#types),*) {
+                let (psi_lanes, rates_lanes) = (psi, rates);
+                let psi: [f64x2; #nn] =
+                    core::array::from_fn(|i| f64x2::new([psi_lanes[0][i], psi_lanes[1][i]]));
+                let rates: [f64x2; 3] =
+                    core::array::from_fn(|i| f64x2::new([rates_lanes[0][i], rates_lanes[1][i]]));
+                // Both lanes regular until a check fails (all bits set: the mask's "true").
+                let mut regular = f64x2::splat(f64::from_bits(u64::MAX));
+                #body
+                #(#lets)*
+                (regular.move_mask(), #(#names),*)
+            }
         })
-        .collect();
-    let types = outputs.iter().map(|o| {
-        let (r, c) = (
-            Literal::usize_unsuffixed(o.rows),
-            Literal::usize_unsuffixed(o.cols),
-        );
-        quote! { SMatrix<f64x2, #r, #c> }
-    });
-    let position = |field: &str| {
-        let k = outputs
+    }
+
+    fn names(&self) -> Vec<syn::Ident> {
+        self.outputs
+            .iter()
+            .map(|o| quote::format_ident!("{}", o.field))
+            .collect()
+    }
+
+    /// The position of an output in the tuple of [`Self::function`].
+    fn index(&self, field: &str) -> Result<syn::Index, String> {
+        let k = self
+            .outputs
             .iter()
             .position(|o| o.field == field)
-            .ok_or_else(|| format!("dynamics has no output {field}"))?;
-        Ok::<_, String>(syn::Index::from(k + 1))
-    };
-    let (inertia, c_rates) = (position("inertia")?, position("c_rates")?);
+            .ok_or_else(|| format!("no output {field}"))?;
+        Ok(syn::Index::from(k + 1))
+    }
+
+    /// `#strukt { field: lane l of output k, .. }` from the tuple `t` of [`Self::function`].
+    fn lane(&self, strukt: &str, lane: usize) -> TokenStream {
+        let strukt = quote::format_ident!("{}", strukt);
+        let l = Literal::usize_unsuffixed(lane);
+        let names = self.names();
+        let fields: Vec<syn::Index> = (1..=self.outputs.len()).map(syn::Index::from).collect();
+        quote! { #strukt { #( #names: t.#fields.map(|x| x.to_array()[#l]), )* } }
+    }
+}
+
+/// `pub mod batch` for a vehicle of `units` units: `dynamics` from the scalar `dynamics`
+/// statements and outputs, `dynamics_step` from those of `step_terms` and `step_from_terms`
+/// over lanes.
+pub fn module(units: usize, dynamics: &Lanes, step: &Lanes) -> Result<TokenStream, String> {
+    let nn = Literal::usize_unsuffixed(units);
+    let dynamics_lanes = dynamics.function("lanes", units)?;
+    let step_lanes = step.function("step_lanes", units)?;
     // Each lane's result written out (no closure: the results are built in place).
     let bit = |lane: usize| Literal::i32_unsuffixed(1 << lane);
-    let fields: Vec<syn::Index> = (1..=outputs.len()).map(syn::Index::from).collect();
     let terms = (0..2usize).map(|lane| {
         let (l, bit) = (Literal::usize_unsuffixed(lane), bit(lane));
+        let value = dynamics.lane("DynamicsTerms", lane);
         quote! {
             if t.0 & #bit == 0 {
                 super::dynamics(&psi[#l], &rates[#l])
             } else {
-                Ok(DynamicsTerms { #( #names: t.#fields.map(|x| x.to_array()[#l]), )* })
+                Ok(#value)
             }
         }
     });
+    let args = ["inertia", "c_rates", "q", "joint_rates", "pa", "turning"]
+        .map(|field| step.index(field))
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()?;
     let steps = (0..2usize).map(|lane| {
         let (l, bit) = (Literal::usize_unsuffixed(lane), bit(lane));
         quote! {
-            if t.0 & #bit == 0 {
-                None
-            } else {
-                let inertia = t.#inertia.map(|x| x.to_array()[#l]);
-                let c_rates = t.#c_rates.map(|x| x.to_array()[#l]);
-                ::wmr_model::ldlt_solve3(&inertia, &(c_rates + SMatrix::from(tau[#l])))
-            }
+            (regular & #bit != 0).then(|| {
+                SMatrix::from([x[0].to_array()[#l], x[1].to_array()[#l], x[2].to_array()[#l]])
+            })
         }
     });
     Ok(quote! {
@@ -155,9 +198,9 @@ pub fn module(
                 [a, b, c, d]
             }
 
-            /// The forward-dynamics steps (33) of four states: theta_ddot_a = I^-1 (C
-            /// theta_dot_a + tau) by LDL^T; `None` where J_b is singular or ill-conditioned
-            /// or I is not positive definite.
+            /// [`super::step`] of four states (33, docs/model.md §18): `step_terms` two by
+            /// two, one state per vector lane, then each state's damping and solve; `None`
+            /// where J_b is singular or ill-conditioned or a result is not finite.
             #[inline]
             pub fn dynamics_step(
                 psi: &[[f64; #nn]; LANES],
@@ -179,32 +222,23 @@ pub fn module(
                 [#(#terms),*]
             }
 
-            /// The dynamics steps of two states: only I and C theta_dot_a are taken out.
+            /// [`super::step`] of two states.
             #[inline(always)]
             fn step_pair(
                 psi: &[[f64; #nn]; 2],
                 rates: &[[f64; 3]; 2],
                 tau: &[[f64; 3]; 2],
             ) -> [Option<SMatrix<f64, 3, 1>>; 2] {
-                let t = lanes(psi, rates);
+                let t = step_lanes(psi, rates);
+                let tau: [f64x2; 3] = core::array::from_fn(|k| f64x2::new([tau[0][k], tau[1][k]]));
+                let (x, step_regular) = super::step_from_terms(#(&t.#args,)* tau);
+                let regular = t.0 & step_regular.move_mask();
                 [#(#steps),*]
             }
 
-            /// The terms of two states, one per lane, and the regular lanes (bit l of the
-            /// mask: lane l passed every check).
-            #[inline(always)]
-            fn lanes(psi: &[[f64; #nn]; 2], rates: &[[f64; 3]; 2]) -> (i32, #(#types),*) {
-                let (psi_lanes, rates_lanes) = (psi, rates);
-                let psi: [f64x2; #nn] =
-                    core::array::from_fn(|i| f64x2::new([psi_lanes[0][i], psi_lanes[1][i]]));
-                let rates: [f64x2; 3] =
-                    core::array::from_fn(|i| f64x2::new([rates_lanes[0][i], rates_lanes[1][i]]));
-                // Both lanes regular until a check fails (all bits set: the mask's "true").
-                let mut regular = f64x2::splat(f64::from_bits(u64::MAX));
-                #body
-                #(#lets)*
-                (regular.move_mask(), #(#names),*)
-            }
+            #dynamics_lanes
+
+            #step_lanes
         }
     })
 }

@@ -26,6 +26,7 @@ mod module;
 mod ops;
 mod plan;
 mod rust_f32;
+mod step;
 mod target;
 
 use std::fmt;

@@ -13,6 +13,7 @@ use crate::emit::Emitter;
 use crate::jacobian;
 use crate::ops::Ops;
 use crate::plan::{Guard, Plan};
+use crate::step;
 use crate::target::{Precision, Printer, Rust};
 
 /// A generated function's name and operation counts.
@@ -267,19 +268,9 @@ fn return_type(spec: &Spec, body: &Body) -> (TokenStream, TokenStream, TokenStre
     }
 }
 
-/// The batch module (four states per call) from the scalar `dynamics` spec.
-fn batch_module(
-    d: &Derivation,
-    guard: &[Guard; 1],
-    units: usize,
-) -> Result<TokenStream, FunctionError> {
-    let spec = specs(d)
-        .into_iter()
-        .find(|s| s.name == "dynamics")
-        .expect("a dynamics spec");
-    let body = body(&spec, Source::joints(d, guard), RUST_F64)?;
-    let outputs: Vec<batch::Output> = spec
-        .outputs
+/// The outputs of a spec's body as the batch module reads them.
+fn batch_outputs<'a>(spec: &'a Spec, body: &'a Body) -> Vec<batch::Output<'a>> {
+    spec.outputs
         .iter()
         .zip(&body.values)
         .map(|((field, _, m), value)| batch::Output {
@@ -288,19 +279,56 @@ fn batch_module(
             cols: m.cols(),
             value,
         })
-        .collect();
-    batch::module(units, &body.statements, &outputs).map_err(|reason| FunctionError {
-        function: "batch::dynamics",
+        .collect()
+}
+
+/// The batch module (four states per call) from the scalar `dynamics` and `step_terms` specs.
+fn batch_module(
+    d: &Derivation,
+    guard: &[Guard; 1],
+    step: (&Spec, Source),
+    units: usize,
+) -> Result<TokenStream, FunctionError> {
+    let spec = specs(d)
+        .into_iter()
+        .find(|s| s.name == "dynamics")
+        .expect("a dynamics spec");
+    let step_body = body(step.0, step.1, RUST_F64)?;
+    let body = body(&spec, Source::joints(d, guard), RUST_F64)?;
+    let outputs = batch_outputs(&spec, &body);
+    let step_outputs = batch_outputs(step.0, &step_body);
+    let lanes = |statements, outputs| batch::Lanes {
+        statements,
+        outputs,
+    };
+    batch::module(
+        units,
+        &lanes(&body.statements, &outputs),
+        &lanes(&step_body.statements, &step_outputs),
+    )
+    .map_err(|reason| FunctionError {
+        function: "batch",
         reason,
     })
 }
 
-/// One spec as items: its return struct (if any) and the documented function.
+/// One spec as items: its return struct (if any) and the documented function, `#[inline]`.
 pub(crate) fn function(
     spec: &Spec,
     src: Source,
     units: usize,
     t: Rust,
+) -> Result<(TokenStream, FunctionStats), FunctionError> {
+    function_inlined(spec, src, units, t, quote! { #[inline] })
+}
+
+/// [`function`] with the given inlining attribute.
+pub(crate) fn function_inlined(
+    spec: &Spec,
+    src: Source,
+    units: usize,
+    t: Rust,
+    inline: TokenStream,
 ) -> Result<(TokenStream, FunctionStats), FunctionError> {
     let body = body(spec, src, t)?;
     let s = t.scalar();
@@ -332,7 +360,7 @@ pub(crate) fn function(
         #[doc = ""]
         #[doc = #doc2]
         #[doc = #err_doc]
-        #[inline]
+        #inline
         pub fn #name(psi: &[#s; #nn] #rates_arg) -> #ret_ty {
             #statements
             #ret_val
@@ -404,6 +432,7 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
         no_joint_methods()
     };
     let jacobian_methods = jacobian::model_methods(joints);
+    let step_method = step::model_method(joints);
     let jacobian_helpers = jacobian::model_helpers();
     quote! {
         /// This vehicle's closed-form model, as a [`wmr_model::Model`].
@@ -448,6 +477,8 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
             #joint_methods
 
             #jacobian_methods
+
+            #step_method
 
             fn platform_evaluate(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformEvaluation) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, twist)?;
@@ -575,12 +606,26 @@ pub fn module(
             items.extend(tokens);
             stats.push(s);
         }
-        items.extend(batch_module(d, &guard, v.n())?);
         if let (Some(terms), Some(set)) = (jacobian::JointTerms::new(v), v.independent) {
             let (tokens, s) = function(&terms.spec(), terms.source(), v.n(), RUST_F64)?;
             items.extend(tokens);
             stats.push(s);
             items.extend(jacobian::combine(Some(set.map(|j| j.unit))));
+            let step_spec = step::spec(&terms.derivation);
+            // Always inlined: `step` and the `Model` method read only some of its outputs and
+            // keep the others out of memory.
+            let inline = quote! { #[inline(always)] };
+            let (tokens, s) =
+                function_inlined(&step_spec, terms.source(), v.n(), RUST_F64, inline)?;
+            items.extend(tokens);
+            stats.push(s);
+            items.extend(step::combine(v));
+            items.extend(batch_module(
+                d,
+                &guard,
+                (&step_spec, terms.source()),
+                v.n(),
+            )?);
         }
     }
     let model = model_impl(v.n(), d.is_some());
@@ -620,6 +665,23 @@ pub(crate) fn platform_step(v: &Vehicle, t: Rust) -> TokenStream {
         .flat_map(|u| [u.drive_damping, u.steer_damping])
         .map(|x| t.literal(x))
         .collect();
+    // Only the joints with damping: the others add exactly nothing.
+    let dissipation = v
+        .units
+        .iter()
+        .flat_map(|u| [u.drive_damping, u.steer_damping])
+        .enumerate()
+        .filter(|&(_, d)| d != 0.0)
+        .map(|(c, d)| {
+            let (c, d) = (Literal::usize_unsuffixed(c), t.literal(d));
+            quote! {
+                let q_dot = d.q[(#c, 0)] * rates[0] + d.q[(#c, 1)] * rates[1] + d.q[(#c, 2)] * rates[2];
+                let torque = #d * q_dot;
+                for k in 0..3 {
+                    f[k] -= d.q[(#c, k)] * torque;
+                }
+            }
+        });
     let s = t.scalar();
     quote! {
         /// The viscous damping of every joint, canonical order (docs/model.md §5), N m s.
@@ -636,13 +698,7 @@ pub(crate) fn platform_step(v: &Vehicle, t: Rust) -> TokenStream {
             for k in 0..3 {
                 f[k] += tau[k];
             }
-            for (c, damping) in DAMPING.iter().enumerate() {
-                let q_dot = d.q[(c, 0)] * rates[0] + d.q[(c, 1)] * rates[1] + d.q[(c, 2)] * rates[2];
-                let torque = damping * q_dot;
-                for k in 0..3 {
-                    f[k] -= d.q[(c, k)] * torque;
-                }
-            }
+            #(#dissipation)*
             ::wmr_model::cofactor_solve3(&d.inertia, &f)
         }
     }

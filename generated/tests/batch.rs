@@ -45,18 +45,18 @@ macro_rules! cross_check {
             let lanes = gen::batch::dynamics(&psi, &rates);
             let steps = gen::batch::dynamics_step(&psi, &rates, &tau);
             for l in 0..4 {
+                // The step, regular or refused, is the scalar `step`'s.
+                let step = gen::step(&psi[l], &rates[l], &tau[l]).ok();
+                assert_eq!(
+                    steps[l].map(|s| s.map(f64::to_bits)),
+                    step.map(|s| s.map(f64::to_bits)),
+                    "step of lane {l} of batch {batch}"
+                );
                 let scalar = gen::dynamics(&psi[l], &rates[l]);
                 match (&lanes[l], &scalar) {
                     (Ok(a), Ok(b)) => {
                         assert_eq!(bits!(a), bits!(b), "lane {l} of batch {batch}");
-                        let step = wmr_model::ldlt_solve3(
-                            &b.inertia,
-                            &(b.c_rates + nalgebra::Vector3::from(tau[l])),
-                        );
-                        assert_eq!(
-                            steps[l].map(|s| s.map(f64::to_bits)),
-                            step.map(|s| s.map(f64::to_bits))
-                        );
+                        assert!(step.is_some(), "lane {l} of batch {batch}");
                         compared += 1;
                     }
                     (Err(a), Err(b)) => {
@@ -65,7 +65,7 @@ macro_rules! cross_check {
                             format!("{b:?}"),
                             "lane {l} of batch {batch}"
                         );
-                        assert!(steps[l].is_none());
+                        assert!(step.is_none(), "lane {l} of batch {batch}");
                         refused += 1;
                     }
                     _ => panic!(

@@ -218,6 +218,51 @@ impl PlatformTerms {
     }
 }
 
+/// What a forward-dynamics step in joint coordinates needs through the platform terms
+/// (docs/model.md §18).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepTerms {
+    /// t_a = Tp theta_dot_a (13).
+    pub twist: Vector3<f64>,
+    /// q_dot = Q t_a (2n): every joint rate, canonical order.
+    pub joint_rates: Vec<f64>,
+    /// Q (2n x 3).
+    pub q: DMatrix<f64>,
+    /// I_P (28), symmetric positive definite.
+    pub inertia: Matrix3<f64>,
+    /// C_P t_a (28).
+    pub c_rates: Vector3<f64>,
+    /// P_a: theta_dot_a = P_a t_a (the rows of Q of the independent joints).
+    pub pa: Matrix3<f64>,
+    /// h = P_a_dot t_a.
+    pub turning: Vector3<f64>,
+}
+
+impl StepTerms {
+    /// Zeroed buffers for a vehicle of n wheel units.
+    pub fn new(units: usize) -> Self {
+        StepTerms {
+            twist: Vector3::zeros(),
+            joint_rates: vec![0.0; 2 * units],
+            q: DMatrix::zeros(2 * units, 3),
+            inertia: Matrix3::zeros(),
+            c_rates: Vector3::zeros(),
+            pa: Matrix3::zeros(),
+            turning: Vector3::zeros(),
+        }
+    }
+
+    /// The number of wheel units these buffers are sized for.
+    pub fn units(&self) -> usize {
+        self.q.nrows() / 2
+    }
+
+    /// True when the buffers have the shape a vehicle of n units needs.
+    pub fn fits(&self, units: usize) -> bool {
+        self.q.shape() == (2 * units, 3) && self.joint_rates.len() == 2 * units
+    }
+}
+
 /// The forward dynamics and its Jacobians at one state (docs/model.md §13), in joint or
 /// platform coordinates: qdd (theta_ddot_a or t_a_dot) and its derivatives.
 #[derive(Debug, Clone, PartialEq)]

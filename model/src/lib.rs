@@ -30,6 +30,7 @@ mod trig_f32;
 #[cfg(feature = "std")]
 pub use buffers::{
     DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation, PlatformTerms,
+    StepTerms,
 };
 pub use error::{ModelError, Singular, SINGULAR_RATIO, SINGULAR_RATIO_F32};
 pub use jacobian::{
@@ -39,7 +40,9 @@ pub use joint::{Joint, JointKind};
 #[cfg(feature = "std")]
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
-pub use solve::{cofactor_solve3, ldlt_solve3, Real};
+pub use solve::{
+    cofactor_solve3, cofactor_solve_lanes, joint_step, joint_step_lanes, ldlt_solve3, Lane, Real,
+};
 pub use trig::{sin_cos, sin_cos_array};
 
 #[cfg(feature = "std")]
@@ -118,6 +121,16 @@ pub trait Model: Sync {
         rates: &[f64; 3],
         tau: &[f64; 3],
         out: &mut DynamicsJacobian,
+    ) -> Result<(), ModelError>;
+
+    /// What a forward-dynamics step in joint coordinates needs through the platform terms
+    /// (docs/model.md §18): t_a = Tp theta_dot_a, every joint rate, Q, I_P, C_P t_a, P_a and
+    /// h = P_a_dot t_a; [`joint_step`] combines them with tau and the damping.
+    fn step_terms(
+        &self,
+        psi: &[f64],
+        rates: &[f64; 3],
+        out: &mut StepTerms,
     ) -> Result<(), ModelError>;
 
     /// The same in platform coordinates (docs/model.md §10, §13): t_a_dot and its

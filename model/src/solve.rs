@@ -2,7 +2,7 @@
 //! condition, cofactors for a well-conditioned matrix such as I_P; no square root, so they need
 //! nothing beyond `core`.
 
-use core::ops::{Add, Div, Mul, Sub};
+use core::ops::{Add, BitAnd, Div, Mul, Sub};
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -40,6 +40,59 @@ impl Real for f32 {
     }
 }
 
+/// The arithmetic of the cofactor solves: a scalar, or one state per lane of a two-lane
+/// vector (the batch functions), each lane bit for bit the scalar result.
+pub trait Lane:
+    nalgebra::Scalar
+    + Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+{
+    /// A truth value per lane.
+    type Mask: Copy + BitAnd<Output = Self::Mask>;
+    /// 1 in every lane.
+    fn one() -> Self;
+    /// Greater than 0 (false for NaN).
+    fn positive(self) -> Self::Mask;
+    /// Neither infinite nor NaN.
+    fn finite_lanes(self) -> Self::Mask;
+}
+
+impl<T: Real> Lane for T {
+    type Mask = bool;
+    #[inline(always)]
+    fn one() -> T {
+        T::ONE
+    }
+    #[inline(always)]
+    fn positive(self) -> bool {
+        self > T::ZERO
+    }
+    #[inline(always)]
+    fn finite_lanes(self) -> bool {
+        self.finite()
+    }
+}
+
+impl Lane for wide::f64x2 {
+    type Mask = wide::f64x2;
+    #[inline(always)]
+    fn one() -> Self {
+        wide::f64x2::ONE
+    }
+    #[inline(always)]
+    fn positive(self) -> Self {
+        use wide::CmpGt;
+        self.cmp_gt(wide::f64x2::ZERO)
+    }
+    #[inline(always)]
+    fn finite_lanes(self) -> Self {
+        self.is_finite()
+    }
+}
+
 /// Solves `A x = b` for a symmetric positive definite A by LDL^T (only the lower triangle
 /// is read), backward stable at any condition; `None` where a pivot is not positive and
 /// finite, i.e. A is not SPD. Three reciprocals, one test at the end.
@@ -68,26 +121,84 @@ pub fn ldlt_solve3<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>
 }
 
 /// Solves `A x = b` for a symmetric positive definite 3x3 A by its cofactors (only the lower
-/// triangle is read): x = adj(A) b / det A, no chain of pivots, so the products run side by
+/// triangle is read): x = adj(A) b (1 / det A), no chain of pivots, so the products run side by
 /// side. Its error grows like cond(A)^2 eps, not cond(A) eps: for well-conditioned matrices
 /// only (I_P, docs/model.md §10), [`ldlt_solve3`] elsewhere. A is SPD exactly where a00, the
 /// leading 2x2 minor and det A are positive (Sylvester); `None` elsewhere, or where a result
 /// is not finite.
 #[inline]
 pub fn cofactor_solve3<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
-    let ([c00, c01, c02, c11, c12, c22], det) = spd_cofactors(a)?;
-    let (b0, b1, b2) = (b[0], b[1], b[2]);
-    let x = Vector3::new(
-        (c00 * b0 + c01 * b1 + c02 * b2) / det,
-        (c01 * b0 + c11 * b1 + c12 * b2) / det,
-        (c02 * b0 + c12 * b1 + c22 * b2) / det,
+    let (x, ok) = cofactor_solve_lanes(lower(a), [b[0], b[1], b[2]]);
+    ok.then(|| Vector3::from(x))
+}
+
+/// [`cofactor_solve3`] lane by lane, A as its lower triangle a00, a10, a20, a11, a21, a22:
+/// x and where A is SPD and x finite.
+#[inline(always)]
+pub fn cofactor_solve_lanes<L: Lane>(a: [L; 6], b: [L; 3]) -> ([L; 3], L::Mask) {
+    let ([c00, c01, c02, c11, c12, c22], det, spd) = cofactors(a);
+    // One reciprocal, which needs A only: it is ready before b is.
+    let r = L::one() / det;
+    let [b0, b1, b2] = b;
+    let x = [
+        (c00 * b0 + c01 * b1 + c02 * b2) * r,
+        (c01 * b0 + c11 * b1 + c12 * b2) * r,
+        (c02 * b0 + c12 * b1 + c22 * b2) * r,
+    ];
+    (x, spd & finite3(&x))
+}
+
+/// Every lane of three values finite.
+#[inline(always)]
+fn finite3<L: Lane>(x: &[L; 3]) -> L::Mask {
+    x[0].finite_lanes() & x[1].finite_lanes() & x[2].finite_lanes()
+}
+
+/// One forward-dynamics step in joint coordinates (33) through the platform terms
+/// (docs/model.md §18): t_a_dot = I_P^-1 (f + P_a^T tau) by [`cofactor_solve3`], then
+/// theta_ddot_a = P_a t_a_dot + h, with f = C_P t_a + delta_P and h = P_a_dot t_a. This is
+/// I^-1 (C theta_dot_a + tau + delta) without forming I = Tp^T I_P Tp, whose condition is up to
+/// cond(Tp)^2 cond(I_P); `None` where I_P is not positive definite or a result is not finite.
+#[inline(always)]
+pub fn joint_step<T: Real>(
+    inertia: &Matrix3<T>,
+    force: &Vector3<T>,
+    pa: &Matrix3<T>,
+    turning: &Vector3<T>,
+    tau: &[T; 3],
+) -> Option<Vector3<T>> {
+    let (x, ok) = joint_step_lanes(
+        lower(inertia),
+        [force[0], force[1], force[2]],
+        core::array::from_fn(|r| [pa[(r, 0)], pa[(r, 1)], pa[(r, 2)]]),
+        [turning[0], turning[1], turning[2]],
+        *tau,
     );
-    (x[0].finite() & x[1].finite() & x[2].finite()).then_some(x)
+    ok.then(|| Vector3::from(x))
+}
+
+/// [`joint_step`] lane by lane: I_P as its lower triangle, P_a by rows; theta_ddot_a and where
+/// I_P is SPD and the result finite.
+#[inline(always)]
+pub fn joint_step_lanes<L: Lane>(
+    inertia: [L; 6],
+    force: [L; 3],
+    pa: [[L; 3]; 3],
+    turning: [L; 3],
+    tau: [L; 3],
+) -> ([L; 3], L::Mask) {
+    let [t0, t1, t2] = tau;
+    // f + P_a^T tau: the power of tau on theta_dot_a = P_a t_a, as a platform force.
+    let f = core::array::from_fn(|i| force[i] + (pa[0][i] * t0 + pa[1][i] * t1 + pa[2][i] * t2));
+    let ([a0, a1, a2], spd) = cofactor_solve_lanes(inertia, f);
+    let qdd =
+        core::array::from_fn(|r| (pa[r][0] * a0 + pa[r][1] * a1 + pa[r][2] * a2) + turning[r]);
+    (qdd, spd & finite3(&qdd))
 }
 
 /// The lower triangle of a symmetric 3x3 matrix: a00, a10, a20, a11, a21, a22.
-#[inline]
-fn lower<T: Real>(a: &Matrix3<T>) -> [T; 6] {
+#[inline(always)]
+fn lower<T: Lane>(a: &Matrix3<T>) -> [T; 6] {
     [
         a[(0, 0)],
         a[(1, 0)],
@@ -103,7 +214,15 @@ fn lower<T: Real>(a: &Matrix3<T>) -> [T; 6] {
 /// leading 2x2 minor c22 and det positive) and det is finite; `None` elsewhere.
 #[inline]
 pub(crate) fn spd_cofactors<T: Real>(a: &Matrix3<T>) -> Option<([T; 6], T)> {
-    let [a00, a10, a20, a11, a21, a22] = lower(a);
+    let (c, det, spd) = cofactors(lower(a));
+    spd.then_some((c, det))
+}
+
+/// The cofactors c00, c01, c02, c11, c12, c22 and the determinant of a symmetric 3x3 matrix
+/// given by its lower triangle, and where it is SPD by Sylvester's criterion.
+#[inline(always)]
+fn cofactors<L: Lane>(a: [L; 6]) -> ([L; 6], L, L::Mask) {
+    let [a00, a10, a20, a11, a21, a22] = a;
     let c00 = a11 * a22 - a21 * a21;
     let c01 = a20 * a21 - a10 * a22;
     let c02 = a10 * a21 - a20 * a11;
@@ -111,8 +230,8 @@ pub(crate) fn spd_cofactors<T: Real>(a: &Matrix3<T>) -> Option<([T; 6], T)> {
     let c12 = a10 * a20 - a00 * a21;
     let c22 = a00 * a11 - a10 * a10;
     let det = a00 * c00 + a10 * c01 + a20 * c02;
-    let positive = (a00 > T::ZERO) & (c22 > T::ZERO) & (det > T::ZERO) & det.finite();
-    positive.then_some(([c00, c01, c02, c11, c12, c22], det))
+    let spd = a00.positive() & c22.positive() & det.positive() & det.finite_lanes();
+    ([c00, c01, c02, c11, c12, c22], det, spd)
 }
 
 #[cfg(test)]

@@ -25,7 +25,7 @@ use wmr_derive::Vehicle;
 use wmr_model::__private::check_state;
 use wmr_model::{
     DynamicsJacobian, DynamicsTerms, Evaluation, Layout, Model, ModelError, PathTerms,
-    PlatformEvaluation, PlatformTerms,
+    PlatformEvaluation, PlatformTerms, StepTerms,
 };
 
 pub use rates::Split;
@@ -211,6 +211,42 @@ impl Model for Reference {
         out.q = s.q;
         out.inertia = s.inertia;
         out.c_rates = s.c_rates;
+        Ok(())
+    }
+
+    /// t_a = Tp theta_dot_a from the joint-coordinate state, the platform state at t_a, P_a
+    /// as the rows of Q of the independent joints and h = P_a_dot t_a = -P_a Tp_dot theta_dot_a
+    /// (from P_a Tp = 1), with Tp_dot by dual numbers: an independent route to every term.
+    fn step_terms(
+        &self,
+        psi: &[f64],
+        rates: &[f64; 3],
+        out: &mut StepTerms,
+    ) -> Result<(), ModelError> {
+        let independent = self
+            .layout
+            .independent()
+            .ok_or(ModelError::NoIndependentSet)?;
+        if !out.fits(self.layout.units()) {
+            return Err(ModelError::Length {
+                what: "step-terms buffer (units)",
+                expected: self.layout.units(),
+                got: out.units(),
+            });
+        }
+        let s = self.state(psi, rates)?;
+        let theta = nalgebra::Vector3::from(*rates);
+        let twist = s.tp * theta;
+        let p = self.platform_state(psi, &[twist[0], twist[1], twist[2]])?;
+        let pa = nalgebra::Matrix3::from_fn(|r, k| p.q[(independent[r].canonical(), k)]);
+        let joint_rates = &p.q * twist;
+        out.twist = twist;
+        out.joint_rates.copy_from_slice(joint_rates.as_slice());
+        out.q.copy_from(&p.q);
+        out.inertia = p.inertia;
+        out.c_rates = p.c_rates;
+        out.turning = -(pa * s.tp_dot * theta);
+        out.pa = pa;
         Ok(())
     }
 

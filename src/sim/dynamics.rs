@@ -1,8 +1,8 @@
 //! Inverse dynamics (16, 32) and forward dynamics (33), open and closed loop.
 
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, Vector3};
 use wmr_model::{
-    cofactor_solve3, ldlt_solve3, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms,
+    cofactor_solve3, joint_step, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms, StepTerms,
 };
 
 use super::coordinates::Coordinates;
@@ -222,12 +222,15 @@ impl<'a> InverseDynamics<'a> {
 }
 
 /// Forward dynamics at a state (33): theta_ddot_a = I^-1 (C theta_dot_a + tau + delta), or in
-/// platform coordinates t_a_dot = I_P^-1 (C_P t_a + tau_P + delta_P) (docs/model.md §10).
+/// platform coordinates t_a_dot = I_P^-1 (C_P t_a + tau_P + delta_P) (docs/model.md §10). Both
+/// go through the platform terms: in joint coordinates t_a = Tp theta_dot_a, the platform
+/// step with tau_P = P_a^T tau, and theta_ddot_a = P_a t_a_dot + P_a_dot t_a, so I is never
+/// formed (`wmr_model::joint_step`, docs/model.md §18).
 pub struct ForwardStep<'a> {
     model: &'a dyn Model,
     coordinates: Coordinates,
     damping: Damping,
-    terms: DynamicsTerms,
+    step: StepTerms,
     platform: PlatformTerms,
     joint_rates: Vec<f64>,
 }
@@ -245,21 +248,19 @@ impl<'a> ForwardStep<'a> {
             model,
             coordinates,
             damping: Damping::new(layout, damping),
-            terms: DynamicsTerms::new(layout.units()),
+            step: StepTerms::new(layout.units()),
             platform: PlatformTerms::new(layout.units()),
             joint_rates: vec![0.0; layout.joints()],
         }
     }
 
-    /// Evaluates the model at (psi, speeds): G, Tp, I, C theta_dot_a (11, 13, 28) and
-    /// E theta_dot_a, or Q, I_P, C_P t_a and Q t_a.
+    /// Evaluates the model at (psi, speeds): t_a = Tp theta_dot_a, Q, I_P, C_P t_a, P_a and
+    /// P_a_dot t_a with every joint rate, or in platform coordinates Q, I_P, C_P t_a and Q t_a.
     pub fn evaluate(&mut self, psi: &[f64], speeds: &[f64; 3]) -> Result<(), SimError> {
         match self.coordinates {
             Coordinates::Joints => {
-                self.model.dynamics(psi, speeds, &mut self.terms)?;
-                self.model
-                    .layout()
-                    .joint_rates(&self.terms.g, speeds, &mut self.joint_rates);
+                self.model.step_terms(psi, speeds, &mut self.step)?;
+                self.joint_rates.copy_from_slice(&self.step.joint_rates);
             }
             Coordinates::Platform => {
                 self.model
@@ -272,28 +273,19 @@ impl<'a> ForwardStep<'a> {
 
     /// The generalized accelerations (33) at the last evaluated state for generalized forces tau.
     pub fn accelerations(&self, tau: &Vector3<f64>) -> Result<Vector3<f64>, SimError> {
+        let not_spd = SimError::NotPositiveDefinite { what: "I_P (28)" };
         match self.coordinates {
             Coordinates::Joints => {
-                let delta =
-                    self.damping
-                        .joints(self.model.layout(), &self.terms.g, &self.joint_rates);
-                ldlt_solve3(&self.terms.inertia, &(self.terms.c_rates + tau + delta))
-                    .ok_or(SimError::NotPositiveDefinite { what: "I (28)" })
+                let s = &self.step;
+                let delta = self.damping.platform(&s.q, &self.joint_rates);
+                let tau = [tau[0], tau[1], tau[2]];
+                joint_step(&s.inertia, &(s.c_rates + delta), &s.pa, &s.turning, &tau).ok_or(not_spd)
             }
             Coordinates::Platform => {
                 let p = &self.platform;
                 let delta = self.damping.platform(&p.q, &self.joint_rates);
-                cofactor_solve3(&p.inertia, &(p.c_rates + tau + delta))
-                    .ok_or(SimError::NotPositiveDefinite { what: "I_P (28)" })
+                cofactor_solve3(&p.inertia, &(p.c_rates + tau + delta)).ok_or(not_spd)
             }
-        }
-    }
-
-    /// The generalized inertia (28) at the last evaluated state: I, or I_P.
-    pub fn inertia(&self) -> &Matrix3<f64> {
-        match self.coordinates {
-            Coordinates::Joints => &self.terms.inertia,
-            Coordinates::Platform => &self.platform.inertia,
         }
     }
 
@@ -301,7 +293,7 @@ impl<'a> ForwardStep<'a> {
     pub fn twist(&self, speeds: &[f64; 3]) -> [f64; 3] {
         match self.coordinates {
             Coordinates::Joints => {
-                let t = self.terms.tp * Vector3::from(*speeds);
+                let t = &self.step.twist;
                 [t[0], t[1], t[2]]
             }
             Coordinates::Platform => *speeds,

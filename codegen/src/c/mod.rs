@@ -172,11 +172,18 @@ fn functions(
                 }
             }
             if let Some(terms) = &joint_terms {
-                let (f, s) = function(&v.name, &terms.spec(), terms.source(), v.n(), false, t)?;
-                out.push(f);
-                if t.0 == Precision::F64 {
-                    stats.push(s);
+                for spec in [terms.spec(), crate::step::spec(&terms.derivation)] {
+                    let (f, s) = function(&v.name, &spec, terms.source(), v.n(), false, t)?;
+                    out.push(f);
+                    if t.0 == Precision::F64 {
+                        stats.push(s);
+                    }
                 }
+                let (declaration, definition) = step::joint_step(v, t);
+                out.push(Function {
+                    declaration,
+                    definition,
+                });
             }
         }
         for spec in platform_specs(p) {

@@ -1,5 +1,6 @@
-//! The C of `platform::step`: the platform dynamics, the joint damping and the cofactor solve
-//! of `wmr_model::cofactor_solve3`, in the same order of operations as the Rust.
+//! The C of `platform::step` and of the joint-coordinate `step` (docs/model.md §18): the
+//! platform terms, the joint damping and the cofactor solve of `wmr_model::cofactor_solve3`,
+//! in the same order of operations as the Rust.
 
 use std::fmt::Write as _;
 
@@ -28,39 +29,53 @@ pub fn step(v: &Vehicle, t: C) -> (String, String) {
          * Returns WMR_NOT_SPD, writing nothing, where I_P is not positive definite (no valid\n \
          * vehicle reaches it with finite inputs); 0 otherwise.\n */\n{signature};\n"
     );
-    let damping: Vec<String> = v
-        .units
-        .iter()
-        .flat_map(|u| [u.drive_damping, u.steer_damping])
-        .map(|x| t.literal(x))
-        .collect();
-    let zero = t.literal(0.0);
     let mut d = format!("{signature}\n{{\n");
-    let _ = writeln!(
-        d,
-        "    /* The viscous damping of every joint, canonical order (docs/model.md §5), N m s. */"
-    );
-    let _ = writeln!(
-        d,
-        "    static const {s} damping[{joints}] = {{{}}};",
-        damping.join(", ")
-    );
     let _ = write!(
         d,
         "    {s} q[{}], a[9], f[3];\n    (void)wmr_{name}_platform_dynamics{suffix}(psi, rates, q, a, f);\n",
         3 * joints
     );
     d += "    for (int k = 0; k < 3; k++) {\n        f[k] += tau[k];\n    }\n";
-    let _ = write!(
-        d,
-        "    for (int c = 0; c < {joints}; c++) {{\n        \
-         const {s} q_dot = q[3 * c] * rates[0] + q[3 * c + 1] * rates[1] + q[3 * c + 2] * rates[2];\n        \
-         const {s} torque = damping[c] * q_dot;\n        \
-         for (int k = 0; k < 3; k++) {{\n            f[k] -= q[3 * c + k] * torque;\n        }}\n    }}\n"
-    );
-    // cofactor_solve3 on the lower triangle of the row-major I_P.
-    let _ = write!(
-        d,
+    d += &damping(v, t, |c| {
+        format!(
+            "q[{0}] * rates[0] + q[{1}] * rates[1] + q[{2}] * rates[2]",
+            3 * c,
+            3 * c + 1,
+            3 * c + 2
+        )
+    });
+    d += &cofactor_solve(t, "t_a_dot[k] = x[k];");
+    (declaration, d)
+}
+
+/// The damping -Q^T D q_dot subtracted from f, one block per joint of non-zero damping
+/// (canonical order, docs/model.md §5, N m s), with `q` row-major (2n x 3) and `q_dot(c)`
+/// the expression of joint c's rate.
+fn damping(v: &Vehicle, t: C, q_dot: impl Fn(usize) -> String) -> String {
+    let s = t.scalar();
+    let mut out = String::new();
+    let joints = v
+        .units
+        .iter()
+        .flat_map(|u| [u.drive_damping, u.steer_damping]);
+    for (c, d) in joints.enumerate().filter(|&(_, d)| d != 0.0) {
+        let _ = write!(
+            out,
+            "    {{\n        const {s} torque = {} * ({});\n        \
+             for (int k = 0; k < 3; k++) {{\n            f[k] -= q[{} + k] * torque;\n        }}\n    }}\n",
+            t.literal(d),
+            q_dot(c),
+            3 * c
+        );
+    }
+    out
+}
+
+/// `cofactor_solve3` of I_P (row-major `a`) and `f` into `x`, then `store` (a statement of
+/// k) for k = 0, 1, 2 and `return 0`; WMR_NOT_SPD where I_P is not SPD or x not finite.
+fn cofactor_solve(t: C, store: &str) -> String {
+    let (s, zero, one) = (t.scalar(), t.literal(0.0), t.literal(1.0));
+    format!(
         "    /* Cofactors of I_P (lower triangle), SPD by Sylvester's test, x = adj(I_P) f / det. */\n    \
          const {s} a00 = a[0], a10 = a[3], a20 = a[6], a11 = a[4], a21 = a[7], a22 = a[8];\n    \
          const {s} c00 = a11 * a22 - a21 * a21;\n    \
@@ -71,11 +86,51 @@ pub fn step(v: &Vehicle, t: C) -> (String, String) {
          const {s} c22 = a00 * a11 - a10 * a10;\n    \
          const {s} det = a00 * c00 + a10 * c01 + a20 * c02;\n    \
          if (!(a00 > {zero} && c22 > {zero} && det > {zero} && isfinite(det))) {{\n        return WMR_NOT_SPD;\n    }}\n    \
-         const {s} x0 = (c00 * f[0] + c01 * f[1] + c02 * f[2]) / det;\n    \
-         const {s} x1 = (c01 * f[0] + c11 * f[1] + c12 * f[2]) / det;\n    \
-         const {s} x2 = (c02 * f[0] + c12 * f[1] + c22 * f[2]) / det;\n    \
-         if (!(isfinite(x0) && isfinite(x1) && isfinite(x2))) {{\n        return WMR_NOT_SPD;\n    }}\n    \
-         t_a_dot[0] = x0;\n    t_a_dot[1] = x1;\n    t_a_dot[2] = x2;\n    return 0;\n}}\n"
+         const {s} r = {one} / det;\n    \
+         const {s} x[3] = {{\n        \
+         (c00 * f[0] + c01 * f[1] + c02 * f[2]) * r,\n        \
+         (c01 * f[0] + c11 * f[1] + c12 * f[2]) * r,\n        \
+         (c02 * f[0] + c12 * f[1] + c22 * f[2]) * r,\n    }};\n    \
+         if (!(isfinite(x[0]) && isfinite(x[1]) && isfinite(x[2]))) {{\n        return WMR_NOT_SPD;\n    }}\n    \
+         for (int k = 0; k < 3; k++) {{\n        {store}\n    }}\n    return 0;\n}}\n"
+    )
+}
+
+/// The declaration (with its comment) and the definition of `wmr_<v>_step[_f32]`: the joint
+/// forward step of `joint_step` (f + P_a^T tau, the cofactor solve, P_a t_a_dot + h).
+pub fn joint_step(v: &Vehicle, t: C) -> (String, String) {
+    let (s, n, joints) = (t.scalar(), v.n(), 2 * v.n());
+    let suffix = match t.0 {
+        Precision::F64 => "",
+        Precision::F32 => "_f32",
+    };
+    let name = &v.name;
+    let signature = format!(
+        "int wmr_{name}_step{suffix}(const {s} psi[{n}], const {s} rates[3], const {s} tau[3], {s} theta_ddot_a[3])"
+    );
+    let declaration = format!(
+        "/* One forward-dynamics step in joint coordinates (33) through the platform terms\n \
+         * (docs/model.md §18): t_a_dot = I_P^-1 (C_P t_a - Q^T D Q t_a + P_a^T tau) by cofactors,\n \
+         * theta_ddot_a = P_a t_a_dot + P_a_dot t_a, with the vehicle's joint damping D.\n \
+         * psi: the steering angles, unit order; rates: theta_dot_a; tau: the generalized forces\n \
+         * of the independent joints; theta_ddot_a: 3 entries.\n \
+         * Returns WMR_SINGULAR where J_b is singular or ill-conditioned, WMR_NOT_SPD where I_P is\n \
+         * not positive definite or the result not finite, writing nothing; 0 otherwise.\n */\n{signature};\n"
+    );
+    let mut d = format!("{signature}\n{{\n");
+    let _ = write!(
+        d,
+        "    {s} twist[3], q_dot[{joints}], q[{}], a[9], f[3], pa[9], h[3];\n    \
+         const int code = wmr_{name}_step_terms{suffix}(psi, rates, twist, q_dot, q, a, f, pa, h);\n    \
+         if (code != 0) {{\n        return code;\n    }}\n",
+        3 * joints
+    );
+    d += &damping(v, t, |c| format!("q_dot[{c}]"));
+    d += "    /* f + P_a^T tau. */\n    for (int k = 0; k < 3; k++) {\n        \
+          f[k] += pa[k] * tau[0] + pa[3 + k] * tau[1] + pa[6 + k] * tau[2];\n    }\n";
+    d += &cofactor_solve(
+        t,
+        "theta_ddot_a[k] = (pa[3 * k] * x[0] + pa[3 * k + 1] * x[1] + pa[3 * k + 2] * x[2]) + h[k];",
     );
     (declaration, d)
 }

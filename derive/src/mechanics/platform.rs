@@ -25,6 +25,8 @@ pub struct PlatformDerivation {
     pub rates: [Id; 3],
     /// Q (2n x 3): all joint rates in canonical order, `q_dot = Q t_a` (docs/model.md §10).
     pub q: Mat,
+    /// q_dot = Q t_a (2n x 1): theta_dot_i and psi_dot_i = Omega_i - w, canonical order.
+    pub joint_rates: Mat,
     /// Q_dot = sum_j dQ/dpsi_j psi_dot_j along the motion (docs/model.md §11).
     pub q_dot: Mat,
     /// T_P (6p x 3): the stacked body twists `t = T_P t_a`, N components at beta = 0.
@@ -157,6 +159,7 @@ fn platform_terms(
         psi,
         rates,
         q: q.clone(),
+        joint_rates: Mat::column(&joint_rates),
         q_dot,
         t,
         t_dot,

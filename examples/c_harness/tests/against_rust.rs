@@ -114,6 +114,12 @@ fn double_functions_match_the_rust_module() {
         let tau: [f64; 3] = std::array::from_fn(|_| rng.gen_range(-10.0..10.0));
         let r = step!(wmr_paper_platform_step => paper::platform::step(psi, rates, tau));
         worst = worst.max(r);
+        c_call!(code = wmr_paper_step(psi, rates, tau => theta_ddot_a));
+        assert_eq!(code, 0, "a regular state");
+        worst = worst.max(rel(
+            &theta_ddot_a,
+            &paper::step(&psi, &rates, &tau).unwrap(),
+        ));
         let p = paper::platform::evaluate_all(&psi, &rates);
         worst = worst.max(worst!(p; q, t, t_dot, inertia, c, c_rates));
     }
@@ -136,6 +142,10 @@ fn six_units_match_too() {
             evaluate_all!(wmr_carrier6_evaluate_all => carrier6::evaluate_all(psi, rates))
         {
             worst = worst.max(r);
+            c_call!(code = wmr_carrier6_step(psi, rates, tau => theta_ddot_a));
+            assert_eq!(code, 0, "a regular state");
+            let rust = carrier6::step(&psi, &rates, &tau).unwrap();
+            worst = worst.max(rel(&theta_ddot_a, &rust));
         }
     }
     println!("carrier6, double: worst relative difference {worst:.2e}");

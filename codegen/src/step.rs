@@ -1,0 +1,139 @@
+//! The forward-dynamics step in joint coordinates through the platform terms (docs/model.md
+//! §18): the spec of `step_terms`, the generated `step` over it and its `Model` method.
+
+use proc_macro2::{Literal, TokenStream};
+use quote::quote;
+use wmr_derive::expr::Mat;
+use wmr_derive::mechanics::JointJacobianDerivation;
+use wmr_derive::Vehicle;
+
+use crate::module::{Ret, Spec};
+use crate::target::{Precision, Printer, Rust};
+
+/// `step_terms`: t_a = Tp theta_dot_a, every joint rate, Q, I_P and C_P t_a at t_a, P_a and
+/// h = P_a_dot t_a, from the graph of the joint-coordinate Jacobian terms.
+pub(crate) fn spec(j: &JointJacobianDerivation) -> Spec {
+    let (p, m) = (&j.platform, &j.map);
+    Spec {
+        name: "step_terms",
+        doc: "What a forward-dynamics step in joint coordinates needs through the platform terms (33, docs/model.md §18): t_a = Tp theta_dot_a (13), every joint rate Q t_a, Q, I_P and C_P t_a (28) at t_a, P_a and h = P_a_dot t_a, sharing every temporary.",
+        rates: true,
+        outputs: vec![
+            ("twist", "t_a = Tp theta_dot_a (13).", Mat::column(&p.rates)),
+            ("joint_rates", "q_dot = Q t_a, canonical order.", p.joint_rates.clone()),
+            ("q", "Q (docs/model.md §10).", p.q.clone()),
+            ("inertia", "I_P (28).", p.inertia.clone()),
+            ("c_rates", "C_P t_a (28).", p.c_rates.clone()),
+            ("pa", "P_a: theta_dot_a = P_a t_a.", m.pa.clone()),
+            ("turning", "h = P_a_dot t_a.", m.turning.clone()),
+        ],
+        ret: Ret::Struct("StepTerms", "The platform terms of a joint-coordinate forward-dynamics step at one state (docs/model.md §18)."),
+    }
+}
+
+/// `step_from_terms` (the vehicle's damping -Q^T D q_dot, only its non-zero joints, unrolled,
+/// and `wmr_model::joint_step_lanes`, for one state or one state per lane) and
+/// `step(psi, rates, tau)` over `step_terms`.
+pub(crate) fn combine(v: &Vehicle) -> TokenStream {
+    let t = Rust(Precision::F64);
+    let joints = Literal::usize_unsuffixed(2 * v.n());
+    let damping: Vec<TokenStream> = v
+        .units
+        .iter()
+        .flat_map(|u| [u.drive_damping, u.steer_damping])
+        .enumerate()
+        .filter(|&(_, d)| d != 0.0)
+        .map(|(c, d)| {
+            let (c, d) = (Literal::usize_unsuffixed(c), t.literal(d));
+            quote! {
+                let torque = #d * joint_rates[#c];
+                for (k, f) in force.iter_mut().enumerate() {
+                    *f = *f - q[(#c, k)] * torque;
+                }
+            }
+        })
+        .collect();
+    let (q, joint_rates, mutable) = if damping.is_empty() {
+        (quote! { _q }, quote! { _joint_rates }, quote! {})
+    } else {
+        (quote! { q }, quote! { joint_rates }, quote! { mut })
+    };
+    quote! {
+        /// theta_ddot_a from the terms of one state, or of one state per lane (33, docs/model.md
+        /// §18): the vehicle's damping -Q^T D q_dot joins C_P t_a, then
+        /// `wmr_model::joint_step_lanes`; the result and where it is regular.
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        fn step_from_terms<L: ::wmr_model::Lane>(
+            inertia: &SMatrix<L, 3, 3>,
+            c_rates: &SMatrix<L, 3, 1>,
+            #q: &SMatrix<L, #joints, 3>,
+            #joint_rates: &SMatrix<L, #joints, 1>,
+            pa: &SMatrix<L, 3, 3>,
+            turning: &SMatrix<L, 3, 1>,
+            tau: [L; 3],
+        ) -> ([L; 3], L::Mask)
+        where
+            f64: core::ops::Mul<L, Output = L>,
+        {
+            let #mutable force = [c_rates[0], c_rates[1], c_rates[2]];
+            #(#damping)*
+            let i = inertia;
+            ::wmr_model::joint_step_lanes(
+                [i[(0, 0)], i[(1, 0)], i[(2, 0)], i[(1, 1)], i[(2, 1)], i[(2, 2)]],
+                force,
+                core::array::from_fn(|r| [pa[(r, 0)], pa[(r, 1)], pa[(r, 2)]]),
+                [turning[0], turning[1], turning[2]],
+                tau,
+            )
+        }
+
+        /// One forward-dynamics step in joint coordinates (33) through the platform terms
+        /// (docs/model.md §18): t_a_dot = I_P^-1 (C_P t_a - Q^T D Q t_a + P_a^T tau) by
+        /// cofactors, theta_ddot_a = P_a t_a_dot + h, with the vehicle's damping; I is never
+        /// formed. `Singular` where J_b is; `NonFinite` where I_P is not positive definite or a
+        /// result overflows, which no valid vehicle reaches with moderate finite inputs.
+        #[inline]
+        pub fn step(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3]) -> Result<SMatrix<f64, 3, 1>, ModelError> {
+            let t = step_terms(psi, rates)?;
+            let (x, regular) = step_from_terms(&t.inertia, &t.c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau);
+            if regular {
+                Ok(SMatrix::from(x))
+            } else {
+                Err(ModelError::NonFinite { what: "result", index: 0 })
+            }
+        }
+    }
+}
+
+/// The `Model` method `step_terms` of `ClosedForm`: the generated function into the buffer, or
+/// `NoIndependentSet`.
+pub(crate) fn model_method(joints: bool) -> TokenStream {
+    let body = if joints {
+        quote! {
+            if !out.fits(UNITS) {
+                return Err(ModelError::Length { what: "step-terms buffer (units)", expected: UNITS, got: out.units() });
+            }
+            let t = step_terms(&psi, rates)?;
+            out.twist = t.twist.column(0).into_owned();
+            out.joint_rates.copy_from_slice(t.joint_rates.as_slice());
+            out.q.as_mut_slice().copy_from_slice(t.q.as_slice());
+            out.inertia = t.inertia;
+            out.c_rates = t.c_rates.column(0).into_owned();
+            out.pa = t.pa;
+            out.turning = t.turning.column(0).into_owned();
+            Ok(())
+        }
+    } else {
+        quote! {
+            let _ = (psi, out);
+            Err(ModelError::NoIndependentSet)
+        }
+    };
+    quote! {
+        fn step_terms(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::StepTerms) -> Result<(), ModelError> {
+            let psi = angles(&self.layout, psi, rates)?;
+            #body
+        }
+    }
+}
