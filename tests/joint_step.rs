@@ -160,7 +160,11 @@ fn the_platform_route_agrees_across_backends_and_is_the_accurate_one() {
         // distance from the route through I is the latter's error.
         assert!(terms <= 100.0 * eps, "{name}: terms {:.1}", terms / eps);
         assert!(step <= 40.0 * eps, "{name}: steps {:.1}", step / eps);
-        assert!(through_i <= 40.0 * eps, "{name}: through I {:.1}", through_i / eps);
+        assert!(
+            through_i <= 40.0 * eps,
+            "{name}: through I {:.1}",
+            through_i / eps
+        );
         assert!(gap <= 10.0 * eps, "{name}: gap {:.1}", gap / eps);
         // The module's step does the Model route's arithmetic, damping included: bit for bit.
         assert!(own == 0.0, "{name}: module step {:.1}", own / eps);

@@ -434,6 +434,11 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
     let jacobian_methods = jacobian::model_methods(joints);
     let step_method = step::model_method(joints);
     let jacobian_helpers = jacobian::model_helpers();
+    let step_helper = if joints {
+        step::model_helper()
+    } else {
+        quote! {}
+    };
     quote! {
         /// This vehicle's closed-form model, as a [`wmr_model::Model`].
         #[derive(Debug, Clone)]
@@ -464,6 +469,8 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
         }
 
         #jacobian_helpers
+
+        #step_helper
 
         impl ::wmr_model::Model for ClosedForm {
             fn name(&self) -> &str {

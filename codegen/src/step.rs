@@ -106,11 +106,42 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
     }
 }
 
-/// The `Model` method `step_terms` of `ClosedForm`: the generated function into the buffer, or
-/// `NoIndependentSet`.
+/// The `Model` methods `step_terms` and `step` of `ClosedForm`: the generated terms into the
+/// buffer (and the step over them, fused), or `NoIndependentSet`.
 pub(crate) fn model_method(joints: bool) -> TokenStream {
-    let body = if joints {
-        quote! {
+    if !joints {
+        return quote! {
+            fn step_terms(&self, psi: &[f64], rates: &[f64; 3], _out: &mut ::wmr_model::StepTerms) -> Result<(), ModelError> {
+                check_state(&self.layout, psi, rates)?;
+                Err(ModelError::NoIndependentSet)
+            }
+        };
+    }
+    quote! {
+        fn step_terms(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::StepTerms) -> Result<(), ModelError> {
+            step_terms_into(&self.layout, psi, rates, out).map(|_| ())
+        }
+
+        fn step(&self, psi: &[f64], rates: &[f64; 3], tau: &[f64; 3], damping: &[f64], out: &mut ::wmr_model::StepTerms) -> Result<::wmr_model::nalgebra::Vector3<f64>, ModelError> {
+            if !damping.is_empty() && damping.len() != 2 * UNITS {
+                return Err(ModelError::Length { what: "damping", expected: 2 * UNITS, got: damping.len() });
+            }
+            let t = step_terms_into(&self.layout, psi, rates, out)?;
+            let c = &t.c_rates;
+            let force = ::wmr_model::damped_force([c[0], c[1], c[2]], damping, t.joint_rates.as_slice(), |j, k| t.q[(j, k)]);
+            ::wmr_model::joint_step(&t.inertia, &SMatrix::from(force), &t.pa, &t.turning, tau)
+                .ok_or(ModelError::NonFinite { what: "result", index: 0 })
+        }
+    }
+}
+
+/// The helper of the `Model` methods: the checked `step_terms` written into the buffer and
+/// returned.
+pub(crate) fn model_helper() -> TokenStream {
+    quote! {
+        #[inline(always)]
+        fn step_terms_into(layout: &Layout, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::StepTerms) -> Result<StepTerms, ModelError> {
+            let psi = angles(layout, psi, rates)?;
             if !out.fits(UNITS) {
                 return Err(ModelError::Length { what: "step-terms buffer (units)", expected: UNITS, got: out.units() });
             }
@@ -122,18 +153,7 @@ pub(crate) fn model_method(joints: bool) -> TokenStream {
             out.c_rates = t.c_rates.column(0).into_owned();
             out.pa = t.pa;
             out.turning = t.turning.column(0).into_owned();
-            Ok(())
-        }
-    } else {
-        quote! {
-            let _ = (psi, out);
-            Err(ModelError::NoIndependentSet)
-        }
-    };
-    quote! {
-        fn step_terms(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::StepTerms) -> Result<(), ModelError> {
-            let psi = angles(&self.layout, psi, rates)?;
-            #body
+            Ok(t)
         }
     }
 }

@@ -261,6 +261,44 @@ impl StepTerms {
     pub fn fits(&self, units: usize) -> bool {
         self.q.shape() == (2 * units, 3) && self.joint_rates.len() == 2 * units
     }
+
+    /// theta_ddot_a (33) from these terms, per-joint damping (canonical order; empty for
+    /// none) and tau: [`damped_force`], then [`joint_step`](crate::joint_step).
+    pub fn step(&self, damping: &[f64], tau: &[f64; 3]) -> Option<Vector3<f64>> {
+        let c = &self.c_rates;
+        let force = damped_force([c[0], c[1], c[2]], damping, &self.joint_rates, |j, k| {
+            self.q[(j, k)]
+        });
+        crate::joint_step(
+            &self.inertia,
+            &Vector3::from(force),
+            &self.pa,
+            &self.turning,
+            tau,
+        )
+    }
+}
+
+/// C_P t_a - Q^T D q_dot (docs/model.md §10): the platform force of the joints' viscous
+/// damping joined to `c_rates`, one joint of non-zero damping at a time, `q(j, k)` the entries
+/// of Q; `damping` may be empty (none).
+#[inline(always)]
+pub fn damped_force(
+    c_rates: [f64; 3],
+    damping: &[f64],
+    joint_rates: &[f64],
+    q: impl Fn(usize, usize) -> f64,
+) -> [f64; 3] {
+    let mut force = c_rates;
+    for (j, (&d, &v)) in damping.iter().zip(joint_rates).enumerate() {
+        if d != 0.0 {
+            let torque = d * v;
+            for (k, f) in force.iter_mut().enumerate() {
+                *f -= q(j, k) * torque;
+            }
+        }
+    }
+    force
 }
 
 /// The forward dynamics and its Jacobians at one state (docs/model.md §13), in joint or

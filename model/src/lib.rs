@@ -29,8 +29,8 @@ mod trig_f32;
 
 #[cfg(feature = "std")]
 pub use buffers::{
-    DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation, PlatformTerms,
-    StepTerms,
+    damped_force, DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation,
+    PlatformTerms, StepTerms,
 };
 pub use error::{ModelError, Singular, SINGULAR_RATIO, SINGULAR_RATIO_F32};
 pub use jacobian::{
@@ -132,6 +132,31 @@ pub trait Model: Sync {
         rates: &[f64; 3],
         out: &mut StepTerms,
     ) -> Result<(), ModelError>;
+
+    /// One forward-dynamics step in joint coordinates (33) through the platform terms
+    /// (docs/model.md §18) with per-joint damping (canonical order; empty for none):
+    /// theta_ddot_a, the terms left in `out` ([`StepTerms::step`] of [`step_terms`](Self::step_terms)).
+    fn step(
+        &self,
+        psi: &[f64],
+        rates: &[f64; 3],
+        tau: &[f64; 3],
+        damping: &[f64],
+        out: &mut StepTerms,
+    ) -> Result<nalgebra::Vector3<f64>, ModelError> {
+        if !damping.is_empty() && damping.len() != self.layout().joints() {
+            return Err(ModelError::Length {
+                what: "damping",
+                expected: self.layout().joints(),
+                got: damping.len(),
+            });
+        }
+        self.step_terms(psi, rates, out)?;
+        out.step(damping, tau).ok_or(ModelError::NonFinite {
+            what: "result",
+            index: 0,
+        })
+    }
 
     /// The same in platform coordinates (docs/model.md §10, §13): t_a_dot and its
     /// Jacobians with respect to psi, t_a and tau_P. Fails only on bad input.

@@ -2,12 +2,12 @@
 
 use nalgebra::{DMatrix, Vector3};
 use wmr_model::{
-    cofactor_solve3, joint_step, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms, StepTerms,
+    cofactor_solve3, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms, StepTerms,
 };
 
 use super::coordinates::Coordinates;
 use super::integrate::System;
-use super::kinematics::{pose_rates_of_two, solve_tp};
+use super::kinematics::{pose_rates_at, solve_tp};
 use super::manoeuvre::Manoeuvre;
 use super::state::StateLayout;
 use super::tracked::{TrackedPath, TrackedPoint};
@@ -43,6 +43,15 @@ impl Damping {
         Damping {
             per_joint: damping.to_vec(),
             any: damping.iter().any(|&d| d != 0.0),
+        }
+    }
+
+    /// The coefficients, or none (empty) where every one is zero.
+    fn coefficients(&self) -> &[f64] {
+        if self.any {
+            &self.per_joint
+        } else {
+            &[]
         }
     }
 
@@ -275,16 +284,39 @@ impl<'a> ForwardStep<'a> {
     pub fn accelerations(&self, tau: &Vector3<f64>) -> Result<Vector3<f64>, SimError> {
         let not_spd = SimError::NotPositiveDefinite { what: "I_P (28)" };
         match self.coordinates {
-            Coordinates::Joints => {
-                let s = &self.step;
-                let delta = self.damping.platform(&s.q, &self.joint_rates);
-                let tau = [tau[0], tau[1], tau[2]];
-                joint_step(&s.inertia, &(s.c_rates + delta), &s.pa, &s.turning, &tau).ok_or(not_spd)
-            }
+            Coordinates::Joints => self
+                .step
+                .step(self.damping.coefficients(), &[tau[0], tau[1], tau[2]])
+                .ok_or(not_spd),
             Coordinates::Platform => {
                 let p = &self.platform;
                 let delta = self.damping.platform(&p.q, &self.joint_rates);
                 cofactor_solve3(&p.inertia, &(p.c_rates + tau + delta)).ok_or(not_spd)
+            }
+        }
+    }
+
+    /// [`evaluate`](Self::evaluate) and [`accelerations`](Self::accelerations) in one: in joint
+    /// coordinates one `Model::step` call, which keeps the terms it solves with out of memory.
+    pub fn step(
+        &mut self,
+        psi: &[f64],
+        speeds: &[f64; 3],
+        tau: &Vector3<f64>,
+    ) -> Result<Vector3<f64>, SimError> {
+        match self.coordinates {
+            Coordinates::Joints => {
+                let tau = [tau[0], tau[1], tau[2]];
+                let damping = self.damping.coefficients();
+                let a = self
+                    .model
+                    .step(psi, speeds, &tau, damping, &mut self.step)?;
+                self.joint_rates.copy_from_slice(&self.step.joint_rates);
+                Ok(a)
+            }
+            Coordinates::Platform => {
+                self.evaluate(psi, speeds)?;
+                self.accelerations(tau)
             }
         }
     }
@@ -441,6 +473,8 @@ impl System for ForwardDynamics<'_> {
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), SimError> {
         let (fd, ik) = y.split_at(self.run.len());
         let (dfd, dik) = dy.split_at_mut(self.run.len());
+        // Both headings' sines and cosines first, in one call: their latency overlaps the rest.
+        let (s, c) = wmr_model::sin_cos_array([self.path.pose(ik)[2], self.run.pose(fd)[2]]);
         // The reference path.
         let twist = self.manoeuvre.twist(t);
         let point = self
@@ -449,15 +483,18 @@ impl System for ForwardDynamics<'_> {
         self.path.set_joint_rates(dik, self.tracked.joint_rates());
         // The forward run.
         let rates = self.run.speeds(fd);
-        self.forward.evaluate(self.run.psi(fd), &rates)?;
-        let acc = self.forward.accelerations(&Vector3::from(point.tau))?
+        let acc = self
+            .forward
+            .step(self.run.psi(fd), &rates, &Vector3::from(point.tau))?
             + Vector3::from(self.correction(fd, ik, &rates, &point));
         let ta = self.forward.twist(&rates);
-        // Both poses' rates (17, 18), with one sin_cos call for the two headings.
-        let [path_pose, run_pose] =
-            pose_rates_of_two([&twist, &ta], [self.path.pose(ik)[2], self.run.pose(fd)[2]]);
-        self.path.pose_mut(dik).copy_from_slice(&path_pose);
-        self.run.pose_mut(dfd).copy_from_slice(&run_pose);
+        // Both poses' rates (17, 18).
+        self.path
+            .pose_mut(dik)
+            .copy_from_slice(&pose_rates_at(&twist, (s[0], c[0])));
+        self.run
+            .pose_mut(dfd)
+            .copy_from_slice(&pose_rates_at(&ta, (s[1], c[1])));
         self.run.set_joint_rates(dfd, self.forward.joint_rates());
         self.run.speeds_mut(dfd).copy_from_slice(acc.as_slice());
         Ok(())

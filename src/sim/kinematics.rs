@@ -49,13 +49,9 @@ pub fn pose_rates(twist: &[f64; 3], beta: f64) -> [f64; 3] {
     rotated(twist, s, c)
 }
 
-/// The pose rates (17, 18) of two poses at once, their sines and cosines taken together.
-pub fn pose_rates_of_two(twists: [&[f64; 3]; 2], betas: [f64; 2]) -> [[f64; 3]; 2] {
-    let (s, c) = wmr_model::sin_cos_array(betas);
-    [
-        rotated(twists[0], s[0], c[0]),
-        rotated(twists[1], s[1], c[1]),
-    ]
+/// The pose rates (17, 18) from t_a and the heading's sine and cosine, taken beforehand.
+pub fn pose_rates_at(twist: &[f64; 3], (s, c): (f64, f64)) -> [f64; 3] {
+    rotated(twist, s, c)
 }
 
 /// `[X_dot, Y_dot, beta_dot]` from t_a and (sin beta, cos beta).
