@@ -5,7 +5,7 @@
 //! [`sin_cos_array`] are computed together in vector registers. The argument is
 //! reduced by the nearest multiple of pi/2 (Cody and Waite, with pi/2 split in three
 //! parts, exact for |x| < 2^20 pi/2) into a head and a tail, then minimax
-//! polynomials of degree 13 (sine) and 14 (cosine) on [-pi/4, pi/4] with a first-order
+//! polynomials of degree 13 (sine) and 14 (cosine) on [-pi/4, pi/4] (in Estrin's form) with a first-order
 //! correction for the tail give the result within one unit in the last place of the
 //! correctly rounded value (tested against double-double arithmetic; next to a zero
 //! of sin or cos the error is about 1e-27 absolute). Arguments of magnitude 1e5 or
@@ -113,9 +113,12 @@ fn pair(x: f64x2) -> (f64x2, f64x2) {
     // sin and cos of y0 + y1 to first order in y1 (Sun's fdlibm kernels).
     let z = y0 * y0;
     let v = z * y0;
-    let sr = c(S2) + z * (c(S3) + z * (c(S4) + z * (c(S5) + z * c(S6))));
+    // The polynomials in Estrin's form (pairs of terms in z, combined in z^2): half the
+    // dependent steps of Horner's rule, so the lanes' results are ready sooner.
+    let z2 = z * z;
+    let sr = (c(S2) + z * c(S3)) + z2 * ((c(S4) + z * c(S5)) + z2 * c(S6));
     let s = y0 - ((z * (c(0.5) * y1 - v * sr) - y1) - v * c(S1));
-    let cr = z * (c(C1) + z * (c(C2) + z * (c(C3) + z * (c(C4) + z * (c(C5) + z * c(C6))))));
+    let cr = z * ((c(C1) + z * c(C2)) + z2 * ((c(C3) + z * c(C4)) + z2 * (c(C5) + z * c(C6))));
     let hz = c(0.5) * z;
     let w = c(1.0) - hz;
     let co = w + (((c(1.0) - w) - hz) + (z * cr - y0 * y1));
