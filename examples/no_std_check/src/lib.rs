@@ -23,6 +23,22 @@ pub fn joint_inertia_and_c_rates(psi: &[f64; 4], rates: &[f64; 3]) -> Option<[f6
     Some(out)
 }
 
+/// The forward step in joint coordinates through the platform terms (33, docs/model.md §18);
+/// `None` where J_b is singular.
+pub fn joint_step(psi: &[f64; 4], rates: &[f64; 3], tau: &[f64; 3]) -> Option<[f64; 3]> {
+    let a = paper::step(psi, rates, tau).ok()?;
+    Some([a[0], a[1], a[2]])
+}
+
+/// The same for four states in one call (`batch`, one state per vector lane).
+pub fn joint_steps(
+    psi: &[[f64; 4]; 4],
+    rates: &[[f64; 3]; 4],
+    tau: &[[f64; 3]; 4],
+) -> [Option<[f64; 3]>; 4] {
+    paper::batch::dynamics_step(psi, rates, tau).map(|a| a.map(|a| [a[0], a[1], a[2]]))
+}
+
 /// The same step in f32 (docs/model.md §14), as a single-precision controller calls it.
 pub fn platform_step_f32(psi: &[f32; 4], t_a: &[f32; 3], tau: &[f32; 3]) -> Option<[f32; 3]> {
     let a = paper::f32::platform::step(psi, t_a, tau)?;
