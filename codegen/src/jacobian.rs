@@ -17,20 +17,50 @@ pub(crate) struct JointTerms {
     /// The derivation over (psi, theta_dot_a).
     pub(crate) derivation: JointJacobianDerivation,
     guard: [Guard; 1],
+    /// I = Tp^T I_P Tp and C theta_dot_a = Tp^T (C_P t_a + I_P Tp h) in the same graph.
+    pub(crate) joint_dynamics: [Mat; 2],
 }
 
 impl JointTerms {
     /// The terms of `v`, or `None` without an independent set.
     pub(crate) fn new(v: &Vehicle) -> Option<Self> {
         v.independent?;
-        let derivation = derive_joint_jacobian(v)?;
+        let mut derivation = derive_joint_jacobian(v)?;
         let guard = [Guard::of(&derivation.pivot)];
-        Some(JointTerms { derivation, guard })
+        // I = Tp^T I_P Tp and C theta_dot_a = Tp^T (C_P t_a + I_P Tp h): theta_dot_a = P_a t_a
+        // gives theta_ddot_a = P_a t_a_dot + h, so t_a_dot = Tp (theta_ddot_a - h) in the
+        // platform equation, premultiplied by Tp^T (docs/model.md §18).
+        let j = &mut derivation;
+        let g = &mut j.platform.graph;
+        let inertia = j.tp.congruence(g, &j.platform.inertia);
+        // I_P Tp is the congruence's own product (hash-consed): (I_P Tp) h reuses it.
+        let ip_tp = j.platform.inertia.mul(g, &j.tp);
+        let ip_tp_h = ip_tp.mul(g, &j.map.turning);
+        let force = j.platform.c_rates.add(g, &ip_tp_h);
+        let c_rates = j.tp.transpose().mul(g, &force);
+        let joint_dynamics = [inertia, c_rates];
+        Some(JointTerms {
+            derivation,
+            guard,
+            joint_dynamics,
+        })
     }
 
     /// `jacobian_terms`' spec.
     pub(crate) fn spec(&self) -> Spec {
         joint_spec(&self.derivation)
+    }
+
+    /// `inertia_and_c_rates` through the platform terms (docs/model.md §18).
+    pub(crate) fn inertia_and_c_rates_spec(&self) -> Spec {
+        let [inertia, c_rates] = &self.joint_dynamics;
+        Spec {
+            name: "inertia_and_c_rates",
+            doc: "I and C theta_dot_a (28) through the platform terms (docs/model.md §18): I = Tp^T I_P Tp, C theta_dot_a = Tp^T (C_P t_a + I_P Tp h), sharing every temporary.",
+            rates: true,
+            outputs: vec![("inertia", "", inertia.clone()), ("c_rates", "", c_rates.clone())],
+            ret: Ret::Tuple,
+        }
     }
 
     /// The graph, rates and guard the spec is emitted from.

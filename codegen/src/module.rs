@@ -10,7 +10,7 @@ use wmr_derive::Vehicle;
 
 use crate::batch;
 use crate::emit::Emitter;
-use crate::jacobian;
+use crate::jacobian::{self, JointTerms};
 use crate::ops::Ops;
 use crate::plan::{Guard, Plan};
 use crate::step;
@@ -51,6 +51,29 @@ fn one(name: &'static str, doc: &'static str, rates: bool, field: &'static str, 
         outputs: vec![(field, "", m.clone())],
         ret: Ret::One,
     }
+}
+
+/// The joint-coordinate functions in emission order, each with the graph it is emitted from:
+/// `specs` over the joint derivation, except `inertia_and_c_rates`, which is taken through the
+/// platform terms (I = Tp^T I_P Tp, C theta_dot_a = Tp^T (C_P t_a + I_P Tp h), docs/model.md
+/// §18) in the graph of the Jacobian terms, and then `jacobian_terms` from that graph.
+pub(crate) fn joint_functions<'a>(
+    d: &'a Derivation,
+    guard: &'a [Guard; 1],
+    terms: &'a JointTerms,
+) -> Vec<(Spec, Source<'a>)> {
+    let mut out: Vec<(Spec, Source)> = specs(d)
+        .into_iter()
+        .map(|spec| {
+            if spec.name == "inertia_and_c_rates" {
+                (terms.inertia_and_c_rates_spec(), terms.source())
+            } else {
+                (spec, Source::joints(d, guard))
+            }
+        })
+        .collect();
+    out.push((terms.spec(), terms.source()));
+    out
 }
 
 pub(crate) fn specs(d: &Derivation) -> Vec<Spec> {
@@ -606,34 +629,28 @@ pub fn module(
 ) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
     let mut items = header(v, source);
     let mut stats = vec![];
-    if let Some(d) = d {
+    if let (Some(d), Some(terms), Some(set)) = (d, jacobian::JointTerms::new(v), v.independent) {
         let guard = [Guard::of(&d.pivot)];
-        for spec in specs(d) {
-            let (tokens, s) = function(&spec, Source::joints(d, &guard), v.n(), RUST_F64)?;
+        for (spec, src) in joint_functions(d, &guard, &terms) {
+            let (tokens, s) = function(&spec, src, v.n(), RUST_F64)?;
             items.extend(tokens);
             stats.push(s);
         }
-        if let (Some(terms), Some(set)) = (jacobian::JointTerms::new(v), v.independent) {
-            let (tokens, s) = function(&terms.spec(), terms.source(), v.n(), RUST_F64)?;
-            items.extend(tokens);
-            stats.push(s);
-            items.extend(jacobian::combine(Some(set.map(|j| j.unit))));
-            let step_spec = step::spec(&terms.derivation);
-            // Always inlined: `step` and the `Model` method read only some of its outputs and
-            // keep the others out of memory.
-            let inline = quote! { #[inline(always)] };
-            let (tokens, s) =
-                function_inlined(&step_spec, terms.source(), v.n(), RUST_F64, inline)?;
-            items.extend(tokens);
-            stats.push(s);
-            items.extend(step::combine(v));
-            items.extend(batch_module(
-                d,
-                &guard,
-                (&step_spec, terms.source()),
-                v.n(),
-            )?);
-        }
+        items.extend(jacobian::combine(Some(set.map(|j| j.unit))));
+        let step_spec = step::spec(&terms.derivation);
+        // Always inlined: `step` and the `Model` method read only some of its outputs and
+        // keep the others out of memory.
+        let inline = quote! { #[inline(always)] };
+        let (tokens, s) = function_inlined(&step_spec, terms.source(), v.n(), RUST_F64, inline)?;
+        items.extend(tokens);
+        stats.push(s);
+        items.extend(step::combine(v));
+        items.extend(batch_module(
+            d,
+            &guard,
+            (&step_spec, terms.source()),
+            v.n(),
+        )?);
     }
     let model = model_impl(v.n(), d.is_some());
     let cfg = match std_feature {

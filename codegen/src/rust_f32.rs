@@ -8,7 +8,9 @@ use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 use wmr_derive::Vehicle;
 
 use crate::jacobian::JointTerms;
-use crate::module::{function, platform_specs, platform_step, specs, FunctionError, Source};
+use crate::module::{
+    function, joint_functions, platform_specs, platform_step, FunctionError, Source,
+};
 use crate::plan::Guard;
 use crate::target::{Precision, Rust};
 
@@ -21,13 +23,10 @@ pub fn module(
     p: &PlatformDerivation,
 ) -> Result<TokenStream, FunctionError> {
     let mut items = TokenStream::new();
-    if let Some(d) = d {
+    if let (Some(d), Some(terms)) = (d, JointTerms::new(v)) {
         let guard = [Guard::of(&d.pivot)];
-        for spec in specs(d) {
-            items.extend(function(&spec, Source::joints(d, &guard), v.n(), RUST_F32)?.0);
-        }
-        if let Some(terms) = JointTerms::new(v) {
-            items.extend(function(&terms.spec(), terms.source(), v.n(), RUST_F32)?.0);
+        for (spec, src) in joint_functions(d, &guard, &terms) {
+            items.extend(function(&spec, src, v.n(), RUST_F32)?.0);
         }
     }
     let mut platform = TokenStream::new();

@@ -18,7 +18,8 @@ use wmr_derive::Vehicle;
 use crate::emit::Emitter;
 use crate::jacobian::JointTerms;
 use crate::module::{
-    plan, platform_specs, specs, FunctionError, FunctionStats, Source, Spec, SINGULAR_WHAT,
+    joint_functions, plan, platform_specs, FunctionError, FunctionStats, Source, Spec,
+    SINGULAR_WHAT,
 };
 use crate::plan::Guard;
 use crate::target::Precision;
@@ -163,28 +164,23 @@ fn functions(
     let guard = d.map(|d| [Guard::of(&d.pivot)]);
     let joint_terms = JointTerms::new(v);
     for t in [C(Precision::F64), C(Precision::F32)] {
-        if let (Some(d), Some(guard)) = (d, guard.as_ref()) {
-            for spec in specs(d) {
-                let (f, s) = function(&v.name, &spec, Source::joints(d, guard), v.n(), false, t)?;
+        if let (Some(d), Some(guard), Some(terms)) = (d, guard.as_ref(), &joint_terms) {
+            let step_terms = (crate::step::spec(&terms.derivation), terms.source());
+            for (spec, src) in joint_functions(d, guard, terms)
+                .into_iter()
+                .chain([step_terms])
+            {
+                let (f, s) = function(&v.name, &spec, src, v.n(), false, t)?;
                 out.push(f);
                 if t.0 == Precision::F64 {
                     stats.push(s);
                 }
             }
-            if let Some(terms) = &joint_terms {
-                for spec in [terms.spec(), crate::step::spec(&terms.derivation)] {
-                    let (f, s) = function(&v.name, &spec, terms.source(), v.n(), false, t)?;
-                    out.push(f);
-                    if t.0 == Precision::F64 {
-                        stats.push(s);
-                    }
-                }
-                let (declaration, definition) = step::joint_step(v, t);
-                out.push(Function {
-                    declaration,
-                    definition,
-                });
-            }
+            let (declaration, definition) = step::joint_step(v, t);
+            out.push(Function {
+                declaration,
+                definition,
+            });
         }
         for spec in platform_specs(p) {
             let (f, mut s) = function(&v.name, &spec, Source::platform(p), v.n(), true, t)?;
@@ -278,7 +274,7 @@ mod tests {
         let text = include_str!("../../../vehicles/paper.toml");
         let v = Vehicle::from_toml(text, "paper.toml".as_ref(), "paper").unwrap();
         let d = wmr_derive::mechanics::derive(&v).unwrap();
-        let s = specs(&d);
+        let s = crate::module::specs(&d);
         let spec = s.iter().find(|s| s.name == "inertia_and_c_rates").unwrap();
         let t = C(Precision::F64);
         assert_eq!(

@@ -112,12 +112,13 @@ pub struct JointMap {
     pub turning_d_psi: Mat,
 }
 
-/// P_a, its derivatives and h = P_a_dot t_a for an independent set, from Q (docs/model.md §10).
+/// P_a, its derivatives and h = P_a_dot t_a for an independent set, from Q and the joint rates
+/// q_dot = Q t_a (docs/model.md §10).
 pub fn joint_map(
     g: &mut Graph,
     psi: &[Id],
     rates: [Id; 3],
-    q: &Mat,
+    (q, joint_rates): (&Mat, &Mat),
     independent: [wmr_model::Joint; 3],
 ) -> JointMap {
     let pa = Mat::from_rows(
@@ -130,13 +131,13 @@ pub fn joint_map(
     let mut turning = vec![];
     for (r, j) in independent.iter().enumerate() {
         let row = partial_of(g, psi[j.unit], &pa.row(r), &rates);
-        // h_r = (dP_a,r/dpsi_u . t_a) psi_dot_u, psi_dot_u = Q_steer(u) . t_a.
+        // h_r = (dP_a,r/dpsi_u . t_a) psi_dot_u, psi_dot_u = Q_steer(u) . t_a (the joint rate
+        // as already computed), bound so that its uses share it.
         let along: Vec<Id> = (0..3).map(|k| g.mul(row.get(0, k), rates[k])).collect();
         let along = g.sum(&along);
-        let steer = q.row(2 * j.unit + 1);
-        let psi_dot: Vec<Id> = (0..3).map(|k| g.mul(steer.get(0, k), rates[k])).collect();
-        let psi_dot = g.sum(&psi_dot);
-        turning.push(g.mul(along, psi_dot));
+        let psi_dot = joint_rates.get(2 * j.unit + 1, 0);
+        let h = g.mul(along, psi_dot);
+        turning.push(g.bind(&format!("h_{}", r + 1), h));
         pa_d_rows.push(row.entries().to_vec());
     }
     let turning = Mat::column(&turning);

@@ -89,7 +89,13 @@ pub fn derive_joint_jacobian(v: &Vehicle) -> Option<JointJacobianDerivation> {
         g.bind(names[i], e)
     });
     let (mut platform, q) = platform_terms(g, v, psi, trig, t_a);
-    let joint_map = joint_map(&mut platform.graph, &platform.psi, t_a, &q, independent);
+    let joint_map = joint_map(
+        &mut platform.graph,
+        &platform.psi,
+        t_a,
+        (&q, &platform.joint_rates),
+        independent,
+    );
     Some(JointJacobianDerivation {
         platform,
         theta,
@@ -125,7 +131,7 @@ fn platform_terms(
         d.rate(&g, r, zero);
     }
     let n = v.n();
-    let (roll, omega) = unit_speeds(&mut g, &mut d, v, &trig, &psi, rates);
+    let (roll, omega, psi_dot) = unit_speeds(&mut g, &mut d, v, &trig, &psi, rates);
     let z_map = z_map(&mut g, v, &trig);
     let q = joint_rate_map(&mut g, &z_map, n);
     let q_dot = q.derivative(&mut g, &mut d);
@@ -143,8 +149,8 @@ fn platform_terms(
     // Joint rates in canonical order: theta_dot_i, psi_dot_i = Omega_i - w (docs/model.md §10).
     let joint_rates: Vec<Id> = roll
         .iter()
-        .zip(&omega)
-        .flat_map(|(&r, &o)| [r, g.sub(o, rates[0])])
+        .zip(&psi_dot)
+        .flat_map(|(&r, &p)| [r, p])
         .collect();
     let derivatives = super::jacobian::derivatives(
         &mut g,
@@ -175,7 +181,7 @@ fn platform_terms(
 /// Per unit theta_dot_i and Omega_i from t_a (bound symbols), with their rates along the
 /// motion at fixed t_a: `theta_dot_i' = (d_i / r_i) psi_dot_i Omega_i`,
 /// `Omega_i' = -(r_i / d_i) psi_dot_i theta_dot_i` (u_i' = psi_dot_i e_i, e_i' = -psi_dot_i u_i);
-/// sets psi_dot_i = Omega_i - w as the rate of psi_i.
+/// sets psi_dot_i = Omega_i - w (bound, returned third) as the rate of psi_i.
 fn unit_speeds(
     g: &mut Graph,
     d: &mut TimeDerivative,
@@ -183,9 +189,10 @@ fn unit_speeds(
     trig: &[Trig],
     psi: &[Id],
     t_a: [Id; 3],
-) -> (Vec<Id>, Vec<Id>) {
+) -> (Vec<Id>, Vec<Id>, Vec<Id>) {
     let mut roll = vec![];
     let mut omega = vec![];
+    let mut psi_dots = vec![];
     for (i, u) in v.units.iter().enumerate() {
         let (r, o) = rates_of_twist(g, u, trig[i], t_a);
         roll.push(g.bind(&format!("theta_dot_{}", i + 1), r));
@@ -201,8 +208,9 @@ fn unit_speeds(
         let omega_rate = g.product(&[b, psi_dot, roll[i]]);
         d.rate(g, roll[i], roll_rate);
         d.rate(g, omega[i], omega_rate);
+        psi_dots.push(psi_dot);
     }
-    (roll, omega)
+    (roll, omega, psi_dots)
 }
 
 /// Z: rows t_a (identity), then per unit the rows of theta_dot_i and Omega_i in t_a.
