@@ -35,7 +35,7 @@ impl JointTerms {
         let inertia = j.tp.congruence(g, &j.platform.inertia);
         // I_P Tp is the congruence's own product (hash-consed): (I_P Tp) h reuses it.
         let ip_tp = j.platform.inertia.mul(g, &j.tp);
-        let ip_tp_h = ip_tp.mul(g, &j.map.turning);
+        let ip_tp_h = ip_tp.mul(g, &j.map.turning_shared);
         let force = j.platform.c_rates.add(g, &ip_tp_h);
         let c_rates = j.tp.transpose().mul(g, &force);
         let joint_dynamics = [inertia, c_rates];

@@ -106,6 +106,8 @@ pub struct JointMap {
     pub pa_d: Mat,
     /// h = P_a_dot t_a (3 x 1), psi_dot from Q t_a.
     pub turning: Mat,
+    /// h again, psi_dot from the joint rates q_dot (sharing them where those are computed).
+    pub turning_shared: Mat,
     /// dh/dt_a (3 x 3).
     pub turning_d_rates: Mat,
     /// dh/dpsi at fixed t_a (3 x n).
@@ -129,15 +131,21 @@ pub fn joint_map(
     );
     let mut pa_d_rows = vec![];
     let mut turning = vec![];
+    let mut shared = vec![];
     for (r, j) in independent.iter().enumerate() {
         let row = partial_of(g, psi[j.unit], &pa.row(r), &rates);
-        // h_r = (dP_a,r/dpsi_u . t_a) psi_dot_u, psi_dot_u = Q_steer(u) . t_a (the joint rate
-        // as already computed), bound so that its uses share it.
+        // h_r = (dP_a,r/dpsi_u . t_a) psi_dot_u with psi_dot_u = Q_steer(u) . t_a taken apart
+        // from the joint rates (a shorter chain where h is added last, as in the step), bound
+        // so that its uses share it; `turning_shared` takes psi_dot_u from the joint rates.
         let along: Vec<Id> = (0..3).map(|k| g.mul(row.get(0, k), rates[k])).collect();
         let along = g.sum(&along);
-        let psi_dot = joint_rates.get(2 * j.unit + 1, 0);
+        let steer = q.row(2 * j.unit + 1);
+        let psi_dot: Vec<Id> = (0..3).map(|k| g.mul(steer.get(0, k), rates[k])).collect();
+        let psi_dot = g.sum(&psi_dot);
         let h = g.mul(along, psi_dot);
         turning.push(g.bind(&format!("h_{}", r + 1), h));
+        let h = g.mul(along, joint_rates.get(2 * j.unit + 1, 0));
+        shared.push(g.bind(&format!("h_shared_{}", r + 1), h));
         pa_d_rows.push(row.entries().to_vec());
     }
     let turning = Mat::column(&turning);
@@ -152,6 +160,7 @@ pub fn joint_map(
     JointMap {
         pa,
         pa_d: Mat::from_rows(&pa_d_rows),
+        turning_shared: Mat::column(&shared),
         turning,
         turning_d_rates: Mat::from_rows(&rate_cols).transpose(),
         turning_d_psi: Mat::from_rows(&psi_cols).transpose(),
