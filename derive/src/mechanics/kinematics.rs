@@ -155,6 +155,8 @@ fn symbols(g: &mut Graph, v: &Selected) -> Symbols {
 pub(super) struct PlatformMap {
     pub(super) pivot: Pivot,
     pub(super) tp: Mat,
+    /// adj(P_a): Tp = adj(P_a) / det P_a.
+    pub(super) adj: Mat,
 }
 
 /// Tp (13) as adj(P_a) / det P_a, with the Hadamard scale of P_a for the run-time check.
@@ -190,6 +192,7 @@ pub(super) fn platform_map(g: &mut Graph, v: &Selected, trig: &[Trig]) -> Platfo
             recip,
         },
         tp,
+        adj: Mat::from_rows(&adj.map(|r| r.to_vec())),
     }
 }
 

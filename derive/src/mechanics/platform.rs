@@ -83,9 +83,12 @@ pub fn derive_joint_jacobian(v: &Vehicle) -> Option<JointJacobianDerivation> {
     };
     let map = platform_map(&mut g, &selected, &trig);
     let names = ["w", "v_x", "v_y"];
+    // t_a = (adj(P_a) theta_dot_a) / det: the products run beside the division, which then
+    // scales three sums rather than nine entries before them.
     let t_a = [0, 1, 2].map(|i| {
-        let terms: Vec<Id> = (0..3).map(|k| g.mul(map.tp.get(i, k), theta[k])).collect();
+        let terms: Vec<Id> = (0..3).map(|k| g.mul(map.adj.get(i, k), theta[k])).collect();
         let e = g.sum(&terms);
+        let e = g.mul(e, map.pivot.recip);
         g.bind(names[i], e)
     });
     let (mut platform, q) = platform_terms(g, v, psi, trig, t_a);
