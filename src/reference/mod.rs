@@ -214,15 +214,17 @@ impl Model for Reference {
         Ok(())
     }
 
-    /// t_a = Tp theta_dot_a from the joint-coordinate state, the platform state at t_a, P_a
-    /// as the rows of Q of the independent joints and h = P_a_dot t_a = -P_a Tp_dot theta_dot_a
-    /// (from P_a Tp = 1), with Tp_dot by dual numbers: an independent route to every term.
+    /// P_a as the rows of the independent joints in Q = E_P (docs/model.md §10), t_a from
+    /// P_a t_a = theta_dot_a by LU, the platform state at t_a and h = P_a_dot t_a from its
+    /// Q_dot (dual numbers), after the conditioning check of every joint-coordinate result: an
+    /// independent route to every term.
     fn step_terms(
         &self,
         psi: &[f64],
         rates: &[f64; 3],
         out: &mut StepTerms,
     ) -> Result<(), ModelError> {
+        check_state(&self.layout, psi, rates)?;
         let independent = self
             .layout
             .independent()
@@ -234,19 +236,26 @@ impl Model for Reference {
                 got: out.units(),
             });
         }
-        let s = self.state(psi, rates)?;
-        let theta = nalgebra::Vector3::from(*rates);
-        let twist = s.tp * theta;
+        state::check_conditioning(&self.jacobians(psi).1)?;
+        let rows = independent.map(|j| j.canonical());
+        let q = platform::expansion::<f64>(&self.vehicle, &self.split, psi);
+        let pa = nalgebra::Matrix3::from_fn(|r, k| q[(rows[r], k)]);
+        let twist = pa
+            .lu()
+            .solve(&nalgebra::Vector3::from(*rates))
+            .ok_or(ModelError::IllConditioned {
+                cond: f64::INFINITY,
+                limit: COND_LIMIT,
+            })?;
         let p = self.platform_state(psi, &[twist[0], twist[1], twist[2]])?;
-        let pa = nalgebra::Matrix3::from_fn(|r, k| p.q[(independent[r].canonical(), k)]);
         let joint_rates = &p.q * twist;
         out.twist = twist;
         out.joint_rates.copy_from_slice(joint_rates.as_slice());
         out.q.copy_from(&p.q);
         out.inertia = p.inertia;
         out.c_rates = p.c_rates;
-        out.turning = -(pa * s.tp_dot * theta);
         out.pa = pa;
+        out.turning = nalgebra::Matrix3::from_fn(|r, k| p.q_dot[(rows[r], k)]) * twist;
         Ok(())
     }
 
