@@ -366,10 +366,9 @@ fn actuator_work_equals_the_change_of_kinetic_energy() {
     check_work("carrier6", &manoeuvre("lane_change"));
 }
 
-#[test]
-fn a_singular_stretch_stops_the_run_and_keeps_the_samples() {
-    // The figure eight at T = 40 s drives the paper vehicle's independent set through a
-    // singular choice (J_b singular) near t = 7.4 s.
+/// The figure eight at T = 40 s for 10 s: it drives the paper vehicle's independent set
+/// through a singular choice (J_b singular) near t = 7.4 s.
+fn figure_eight_40() -> Manoeuvre {
     let mut man = manoeuvre("figure_eight");
     let tt: f64 = 40.0;
     let c = 384.0 * std::f64::consts::PI / tt.powi(6);
@@ -382,7 +381,64 @@ fn a_singular_stretch_stops_the_run_and_keeps_the_samples() {
         5.0 * c * tt,
         -2.0 * c,
     ]);
-    // In joint coordinates; `auto` would run it in platform coordinates (tests/platform_simulation.rs).
+    man
+}
+
+/// max |closed loop - path| over the samples before `t_end`.
+fn off_path(sim: &Simulation, t_end: f64) -> f64 {
+    sim.closed
+        .differences(&sim.samples)
+        .iter()
+        .zip(&sim.samples)
+        .filter(|(_, s)| s.t < t_end)
+        .flat_map(|(d, _)| d.iter())
+        .fold(0.0f64, |a, d| a.max(d.abs()))
+}
+
+#[test]
+fn the_joint_forward_step_crosses_a_singular_choice_on_both_backends() {
+    // In joint coordinates (`auto` would run it in platform coordinates). Through I the step
+    // lost cond(Tp)^2 eps and collapsed near the singular choice; through the platform terms
+    // (docs/model.md §18) only t_a = Tp theta_dot_a sees the pivot, so no stage is refused and
+    // both backends cross it alike.
+    let man = figure_eight_40();
+    let opts = Options {
+        stability_interval: 0.0,
+        coordinates: wmr::sim::coordinates::CoordinateChoice::Joints,
+        ..Options::default()
+    };
+    let v = vehicle("paper");
+    let reference = Reference::new(&v);
+    let generated = wmr_generated::model("paper").unwrap();
+    let runs: Vec<Simulation> = [&reference as &dyn Model, generated.as_ref()]
+        .into_iter()
+        .map(|m| simulate(m, &v, &man, &opts, &mut |_, _| {}).unwrap())
+        .collect();
+    for sim in &runs {
+        assert!(sim.failure().is_none(), "{}", sim.failure().unwrap());
+        assert_eq!(sim.closed.angles.len(), sim.samples.len());
+        // Before the crossing the loop holds the path to 1e-9 (docs/model.md §8); the
+        // crossing amplifies round-off by cond(Tp) and the loop pulls it back (measured at
+        // most 3.6e-6 rad at 8.0 s, 4e-7 at 10 s).
+        let (before, all) = (off_path(sim, 7.0), off_path(sim, 11.0));
+        assert!(before <= 1e-9, "{before:e}");
+        assert!(all <= 1e-5, "{all:e}");
+    }
+    // The two backends' runs agree far below their distance from the path (measured 5e-8).
+    let worst = runs[0]
+        .closed
+        .angles
+        .iter()
+        .zip(&runs[1].closed.angles)
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+        .fold(0.0f64, f64::max);
+    assert!(worst <= 5e-7, "{worst:e}");
+}
+
+#[test]
+fn a_singular_stretch_of_the_path_stops_the_run_and_keeps_the_samples() {
+    // The tight figure eight puts a singular choice on the path itself: the inverse
+    // kinematics refuses Tp there (docs/model.md §4) and the run keeps what came before.
     let opts = Options {
         stability_interval: 0.0,
         coordinates: wmr::sim::coordinates::CoordinateChoice::Joints,
@@ -390,27 +446,27 @@ fn a_singular_stretch_stops_the_run_and_keeps_the_samples() {
     };
     let v = vehicle("paper");
     let model = Reference::new(&v);
-    let sim = simulate(&model, &v, &man, &opts, &mut |_, _| {}).unwrap();
-    let failure = sim.failure().expect("the closed loop stops");
-    assert_eq!(failure.phase, Phase::ClosedLoop, "{failure}");
-    // The step collapses close to the singular choice: J_b's condition there is far beyond
-    // anything met on the rest of the path (below 1e3).
+    let sim = simulate(
+        &model,
+        &v,
+        &manoeuvre("figure_eight_tight"),
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let failure = sim.failure().expect("the run stops");
+    assert_eq!(failure.phase, Phase::InverseKinematics, "{failure}");
     match failure.stop {
-        Stop::StepFailure {
+        Stop::Failed {
             t,
-            cond_jb: Some(cond),
-            ..
-        } => assert!((7.0..8.0).contains(&t) && cond > 1e6, "{failure}"),
-        _ => panic!("expected a step failure with cond_2(J_b), got {failure}"),
+            error: SimError::Singular(_),
+        } => assert!((7.0..8.0).contains(&t), "{failure}"),
+        _ => panic!("expected Tp refused as singular, got {failure}"),
     }
-    // The samples before the stop are kept and on the path.
-    assert!(sim.closed.angles.len() >= 70 && sim.closed.angles.len() < sim.samples.len());
-    let worst = sim
-        .closed
-        .differences(&sim.samples)
-        .iter()
-        .flatten()
-        .fold(0.0f64, |a, d| a.max(d.abs()));
+    // The samples before the stop are kept, and the closed loop on them is on the path.
+    assert!(sim.samples.len() >= 70, "{}", sim.samples.len());
+    assert_eq!(sim.closed.angles.len(), sim.samples.len());
+    let worst = off_path(&sim, f64::INFINITY);
     assert!(worst < 1e-9, "{worst:e}");
 }
 

@@ -240,13 +240,13 @@ impl Model for Reference {
         let rows = independent.map(|j| j.canonical());
         let q = platform::expansion::<f64>(&self.vehicle, &self.split, psi);
         let pa = nalgebra::Matrix3::from_fn(|r, k| q[(rows[r], k)]);
-        let twist = pa
-            .lu()
-            .solve(&nalgebra::Vector3::from(*rates))
-            .ok_or(ModelError::IllConditioned {
-                cond: f64::INFINITY,
-                limit: COND_LIMIT,
-            })?;
+        let twist =
+            pa.lu()
+                .solve(&nalgebra::Vector3::from(*rates))
+                .ok_or(ModelError::IllConditioned {
+                    cond: f64::INFINITY,
+                    limit: COND_LIMIT,
+                })?;
         let p = self.platform_state(psi, &[twist[0], twist[1], twist[2]])?;
         let joint_rates = &p.q * twist;
         out.twist = twist;
