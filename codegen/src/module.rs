@@ -683,29 +683,18 @@ pub fn module(
 /// -Q^T D Q t_a with the vehicle's damping, and the cofactor solve of wmr-model.
 pub(crate) fn platform_step(v: &Vehicle, t: Rust) -> TokenStream {
     let joints = Literal::usize_unsuffixed(2 * v.n());
-    let damping: Vec<TokenStream> = v
-        .units
-        .iter()
-        .flat_map(|u| [u.drive_damping, u.steer_damping])
-        .map(|x| t.literal(x))
-        .collect();
+    let damping: Vec<TokenStream> = v.damping().into_iter().map(|x| t.literal(x)).collect();
     // Only the joints with damping: the others add exactly nothing.
-    let dissipation = v
-        .units
-        .iter()
-        .flat_map(|u| [u.drive_damping, u.steer_damping])
-        .enumerate()
-        .filter(|&(_, d)| d != 0.0)
-        .map(|(c, d)| {
-            let (c, d) = (Literal::usize_unsuffixed(c), t.literal(d));
-            quote! {
-                let q_dot = d.q[(#c, 0)] * rates[0] + d.q[(#c, 1)] * rates[1] + d.q[(#c, 2)] * rates[2];
-                let torque = #d * q_dot;
-                for k in 0..3 {
-                    f[k] -= d.q[(#c, k)] * torque;
-                }
+    let dissipation = v.damped_joints().into_iter().map(|(c, d)| {
+        let (c, d) = (Literal::usize_unsuffixed(c), t.literal(d));
+        quote! {
+            let q_dot = d.q[(#c, 0)] * rates[0] + d.q[(#c, 1)] * rates[1] + d.q[(#c, 2)] * rates[2];
+            let torque = #d * q_dot;
+            for k in 0..3 {
+                f[k] -= d.q[(#c, k)] * torque;
             }
-        });
+        }
+    });
     let s = t.scalar();
     quote! {
         /// The viscous damping of every joint, canonical order (docs/model.md §5), N m s.

@@ -38,11 +38,8 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
     let t = Rust(Precision::F64);
     let joints = Literal::usize_unsuffixed(2 * v.n());
     let damping: Vec<TokenStream> = v
-        .units
-        .iter()
-        .flat_map(|u| [u.drive_damping, u.steer_damping])
-        .enumerate()
-        .filter(|&(_, d)| d != 0.0)
+        .damped_joints()
+        .into_iter()
         .map(|(c, d)| {
             let (c, d) = (Literal::usize_unsuffixed(c), t.literal(d));
             quote! {

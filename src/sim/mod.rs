@@ -29,9 +29,5 @@ pub use run::{simulate, Options, Simulation};
 
 /// The per-joint viscous damping of a vehicle in canonical order (docs/model.md §5): drive, steer, unit by unit.
 pub fn damping(vehicle: &wmr_derive::Vehicle) -> Vec<f64> {
-    vehicle
-        .units
-        .iter()
-        .flat_map(|u| [u.drive_damping, u.steer_damping])
-        .collect()
+    vehicle.damping()
 }

@@ -11,15 +11,9 @@ use crate::target::{Precision, Printer};
 
 /// The declaration (with its comment) and the definition of `wmr_<v>_platform_step[_f32]`.
 pub fn step(v: &Vehicle, t: C) -> (String, String) {
-    let (s, n, joints) = (t.scalar(), v.n(), 2 * v.n());
-    let suffix = match t.0 {
-        Precision::F64 => "",
-        Precision::F32 => "_f32",
-    };
+    let (s, joints, suffix) = (t.scalar(), 2 * v.n(), suffix(t));
     let name = &v.name;
-    let signature = format!(
-        "int wmr_{name}_platform_step{suffix}(const {s} psi[{n}], const {s} rates[3], const {s} tau[3], {s} t_a_dot[3])"
-    );
+    let signature = signature(v, t, "platform_step", "t_a_dot");
     let declaration = format!(
         "/* One forward-dynamics step in platform coordinates (docs/model.md §10):\n \
          * t_a_dot = I_P^-1 (C_P t_a + tau - Q^T D Q t_a), with the vehicle's joint damping D and\n \
@@ -54,11 +48,7 @@ pub fn step(v: &Vehicle, t: C) -> (String, String) {
 fn damping(v: &Vehicle, t: C, q_dot: impl Fn(usize) -> String) -> String {
     let s = t.scalar();
     let mut out = String::new();
-    let joints = v
-        .units
-        .iter()
-        .flat_map(|u| [u.drive_damping, u.steer_damping]);
-    for (c, d) in joints.enumerate().filter(|&(_, d)| d != 0.0) {
+    for (c, d) in v.damped_joints() {
         let _ = write!(
             out,
             "    {{\n        const {s} torque = {} * ({});\n        \
@@ -99,15 +89,9 @@ fn cofactor_solve(t: C, store: &str) -> String {
 /// The declaration (with its comment) and the definition of `wmr_<v>_step[_f32]`: the joint
 /// forward step of `joint_step` (f + P_a^T tau, the cofactor solve, P_a t_a_dot + h).
 pub fn joint_step(v: &Vehicle, t: C) -> (String, String) {
-    let (s, n, joints) = (t.scalar(), v.n(), 2 * v.n());
-    let suffix = match t.0 {
-        Precision::F64 => "",
-        Precision::F32 => "_f32",
-    };
+    let (s, joints, suffix) = (t.scalar(), 2 * v.n(), suffix(t));
     let name = &v.name;
-    let signature = format!(
-        "int wmr_{name}_step{suffix}(const {s} psi[{n}], const {s} rates[3], const {s} tau[3], {s} theta_ddot_a[3])"
-    );
+    let signature = signature(v, t, "step", "theta_ddot_a");
     let declaration = format!(
         "/* One forward-dynamics step in joint coordinates (33) through the platform terms\n \
          * (docs/model.md §18): t_a_dot = I_P^-1 (C_P t_a - Q^T D Q t_a + P_a^T tau) by cofactors,\n \
@@ -133,4 +117,20 @@ pub fn joint_step(v: &Vehicle, t: C) -> (String, String) {
         "theta_ddot_a[k] = (pa[3 * k] * x[0] + pa[3 * k + 1] * x[1] + pa[3 * k + 2] * x[2]) + h[k];",
     );
     (declaration, d)
+}
+
+/// The name suffix of a precision: none for double, `_f32` for float.
+fn suffix(t: C) -> &'static str {
+    match t.0 {
+        Precision::F64 => "",
+        Precision::F32 => "_f32",
+    }
+}
+
+/// `int wmr_<v>_<function>[_f32](psi, rates, tau, <out>[3])` of a step.
+fn signature(v: &Vehicle, t: C, function: &str, out: &str) -> String {
+    let (s, n, name, suffix) = (t.scalar(), v.n(), &v.name, suffix(t));
+    format!(
+        "int wmr_{name}_{function}{suffix}(const {s} psi[{n}], const {s} rates[3], const {s} tau[3], {s} {out}[3])"
+    )
 }

@@ -129,6 +129,21 @@ impl Vehicle {
             .collect()
     }
 
+    /// The viscous damping of every joint in canonical order (drive, steer, unit by unit),
+    /// N m s (docs/model.md §5).
+    pub fn damping(&self) -> Vec<f64> {
+        self.units
+            .iter()
+            .flat_map(|u| [u.drive_damping, u.steer_damping])
+            .collect()
+    }
+
+    /// The joints with non-zero damping: canonical index and coefficient, N m s.
+    pub fn damped_joints(&self) -> Vec<(usize, f64)> {
+        let damping = self.damping().into_iter().enumerate();
+        damping.filter(|&(_, d)| d != 0.0).collect()
+    }
+
     /// The runtime joint layout of this vehicle.
     pub fn layout(&self) -> wmr_model::Layout {
         wmr_model::Layout::new(
