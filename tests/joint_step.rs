@@ -3,38 +3,12 @@
 //! (33), I^-1 (C theta_dot_a + tau + delta), without forming I, more accurately than the
 //! route through I does.
 
-use nalgebra::{Matrix3, Vector3};
+mod common;
+
+use common::{cond3, rel_diff, Lcg};
+use nalgebra::Vector3;
 use wmr::reference::Reference;
 use wmr_model::{joint_step, ldlt_solve3, DynamicsTerms, Model, ModelError, StepTerms};
-
-/// A small deterministic generator on [-1, 1).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
-}
-
-/// cond_2 of a 3x3 matrix, from its singular values.
-fn cond(m: &Matrix3<f64>) -> f64 {
-    let s = m.singular_values();
-    s.max() / s.min()
-}
-
-/// max_i |a_i - b_i| / max_i |a_i|.
-fn relative(a: &[f64], b: &[f64]) -> f64 {
-    let scale = a.iter().fold(1e-300f64, |m, x| m.max(x.abs()));
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
-        / scale
-}
 
 /// theta_ddot_a by the platform route: delta_P = -Q^T D q_dot joins C_P t_a, then `joint_step`.
 fn platform_route(s: &StepTerms, damping: &[f64], tau: &[f64; 3]) -> Vector3<f64> {
@@ -116,7 +90,7 @@ fn the_platform_route_agrees_across_backends_and_is_the_accurate_one() {
             }
             g.unwrap();
             r.unwrap();
-            let k = cond(&gd.tp);
+            let k = cond3(&gd.tp);
             for (a, b) in [
                 (gs.twist.as_slice(), rs.twist.as_slice()),
                 (&gs.joint_rates[..], &rs.joint_rates[..]),
@@ -126,19 +100,19 @@ fn the_platform_route_agrees_across_backends_and_is_the_accurate_one() {
                 (gs.pa.as_slice(), rs.pa.as_slice()),
                 (gs.turning.as_slice(), rs.turning.as_slice()),
             ] {
-                terms = terms.max(relative(a, b) / k);
+                terms = terms.max(rel_diff(a, b) / k);
             }
             let (a, b) = (
                 platform_route(&gs, &damping, &tau),
                 platform_route(&rs, &damping, &tau),
             );
-            step = step.max(relative(a.as_slice(), b.as_slice()) / k);
+            step = step.max(rel_diff(a.as_slice(), b.as_slice()) / k);
             let m = module(&psi, &rates, &tau).unwrap();
-            own = own.max(relative(a.as_slice(), m.as_slice()));
+            own = own.max(rel_diff(a.as_slice(), m.as_slice()));
             worst_cond = worst_cond.max(k);
             let (ai, bi) = (gi.unwrap(), ri.unwrap());
-            through_i = through_i.max(relative(ai.as_slice(), bi.as_slice()) / (k * k));
-            gap = gap.max(relative(a.as_slice(), ai.as_slice()) / (k * k));
+            through_i = through_i.max(rel_diff(ai.as_slice(), bi.as_slice()) / (k * k));
+            gap = gap.max(rel_diff(a.as_slice(), ai.as_slice()) / (k * k));
             compared += 1;
         }
         let eps = f64::EPSILON;

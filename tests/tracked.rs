@@ -2,31 +2,14 @@
 //! both backends to round-off times cond(Tp), and equal to the joint-coordinate inverse
 //! dynamics (15, 16, 32), which goes through Tp, Tp_dot, I and C, where Tp is well-conditioned.
 
-use nalgebra::Matrix3;
+mod common;
+
+use common::{cond3, Lcg};
 use wmr::reference::Reference;
 use wmr::sim::coordinates::Coordinates;
 use wmr::sim::dynamics::InverseDynamics;
 use wmr::sim::tracked::{TrackedPath, TrackedPoint};
 use wmr::sim::SimError;
-
-/// A small deterministic generator on [-1, 1).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
-}
-
-/// cond_2 of a 3x3 matrix, from its singular values.
-fn cond(m: &Matrix3<f64>) -> f64 {
-    let s = m.singular_values();
-    s.max() / s.min()
-}
 
 /// max_i |a_i - b_i| / max_i |a_i|.
 fn relative(a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -74,7 +57,7 @@ fn the_tracked_path_agrees_across_backends_and_with_the_joint_inverse_dynamics()
                 continue;
             }
             let (j, t, r): (_, TrackedPoint, TrackedPoint) = (j.unwrap(), t.unwrap(), r.unwrap());
-            let k = cond(&joints.terms().tp);
+            let k = cond3(&joints.terms().tp);
             for (a, b) in [(t.rates, r.rates), (t.tau, r.tau)] {
                 let e = relative(&a, &b);
                 assert!(e <= 1e-14 * k, "{name}: backends {e:e} at cond {k:.1}");

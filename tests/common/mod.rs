@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Matrix3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use wmr_derive::Vehicle;
@@ -146,4 +146,24 @@ impl std::fmt::Display for ByDecade {
             .collect();
         write!(f, "{}", parts.join(", "))
     }
+}
+
+/// A small deterministic generator on [-1, 1).
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    /// The next number.
+    pub fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0
+    }
+}
+
+/// cond_2 of a 3x3 matrix, from its singular values.
+pub fn cond3(m: &Matrix3<f64>) -> f64 {
+    let s = m.singular_values();
+    s.max() / s.min()
 }
