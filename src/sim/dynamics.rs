@@ -2,7 +2,8 @@
 
 use nalgebra::{DMatrix, Vector3};
 use wmr_model::{
-    cofactor_solve3, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms, StepTerms,
+    cofactor_solve3, damped_force, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms,
+    StepTerms,
 };
 
 use super::coordinates::Coordinates;
@@ -73,15 +74,11 @@ impl Damping {
 }
 
 /// -Q^T D Q t_a (docs/model.md §10): the dissipation in platform coordinates, with
-/// `joint_rates` = Q t_a.
+/// `joint_rates` = Q t_a (`wmr_model::damped_force` joined to zero).
 fn platform_dissipation(q: &DMatrix<f64>, damping: &[f64], joint_rates: &[f64]) -> Vector3<f64> {
-    let mut out = Vector3::zeros();
-    for (c, (d, v)) in damping.iter().zip(joint_rates).enumerate() {
-        for k in 0..3 {
-            out[k] -= q[(c, k)] * d * v;
-        }
-    }
-    out
+    Vector3::from(damped_force([0.0; 3], damping, joint_rates, |j, k| {
+        q[(j, k)]
+    }))
 }
 
 /// Q t_a: all joint rates (canonical order) in platform coordinates (docs/model.md §10).
