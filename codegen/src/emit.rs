@@ -10,6 +10,16 @@ use crate::ops::Ops;
 use crate::plan::Plan;
 use crate::target::{Op, Printer};
 
+/// The operations a plan emits for these roots (whichever target: they share the arithmetic).
+pub fn count(g: &Graph, plan: &Plan, roots: &[Id]) -> Ops {
+    let mut em = Emitter::new(g, plan, crate::target::Rust(crate::target::Precision::F64));
+    em.statements("");
+    for &r in roots {
+        em.expr(r);
+    }
+    em.ops
+}
+
 /// Emits expressions of one function under its plan.
 pub struct Emitter<'a, P: Printer> {
     g: &'a Graph,
@@ -261,8 +271,9 @@ impl<'a, P: Printer> Emitter<'a, P> {
         }
     }
 
-    /// Signed terms joined with `+` and `-`, positive ones first (the adds are counted by
-    /// the caller, except a leading negation).
+    /// Signed terms joined as `(sum of the positive ones) - (sum of the negative ones)`, each
+    /// sum a balanced tree, so that its depth grows with the logarithm of its length (the adds
+    /// are counted by the caller, except a leading negation).
     fn join(&mut self, terms: Vec<Term<P::Code>>) -> P::Code {
         let mut plus = vec![];
         let mut minus = vec![];
@@ -272,22 +283,32 @@ impl<'a, P: Printer> Emitter<'a, P> {
                 Term::Minus(x) => minus.push(x),
             }
         }
-        let mut it = plus.into_iter();
-        let mut acc = match it.next() {
-            Some(first) => first,
-            None => {
-                self.ops.add += 1;
-                let first = minus.remove(0);
-                self.p.neg(first)
+        let negative = (!minus.is_empty()).then(|| self.balanced(minus));
+        match (plus.is_empty(), negative) {
+            (false, None) => self.balanced(plus).0,
+            (false, Some((m, single))) => {
+                let (p, _) = self.balanced(plus);
+                let m = if single { m } else { self.p.paren(m) };
+                self.p.binary(p, Op::Sub, m)
             }
-        };
-        for x in it {
-            acc = self.p.binary(acc, Op::Add, x);
+            (true, Some((m, single))) => {
+                self.ops.add += 1;
+                self.p.neg(if single { m } else { self.p.paren(m) })
+            }
+            (true, None) => unreachable!("a sum has a term"),
         }
-        for x in minus {
-            acc = self.p.binary(acc, Op::Sub, x);
+    }
+
+    /// `x_1 + ... + x_m` as a balanced tree, the halves' order kept; whether it is one term.
+    fn balanced(&mut self, mut xs: Vec<P::Code>) -> (P::Code, bool) {
+        if xs.len() == 1 {
+            return (xs.pop().expect("one term"), true);
         }
-        acc
+        let right = xs.split_off(xs.len() / 2);
+        let (l, _) = self.balanced(xs);
+        let (r, single) = self.balanced(right);
+        let r = if single { r } else { self.p.paren(r) };
+        (self.p.binary(l, Op::Add, r), false)
     }
 
     /// True when every term of a sum carries a constant, so a factor folds in for free.
@@ -331,6 +352,11 @@ impl<'a, P: Printer> Emitter<'a, P> {
             return Part::scaled(n, k, negative);
         }
         if let Some(&twin) = self.plan.twins.get(&id) {
+            if let (None, Node::Product(fs)) = (&self.names[twin.index()], self.g.node(twin)) {
+                let mut part = self.product_part(&fs.clone(), k);
+                part.negative ^= true;
+                return part;
+            }
             let t = self.factor(twin);
             return Part::scaled(t, k, true);
         }
@@ -437,13 +463,13 @@ impl<C> Part<C> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::Guard;
+    use crate::plan::{Guard, Scaled};
     use crate::target::{Precision, Rust};
     use quote::quote;
 
     /// The emitted statements, then each root's expression, and the ops counted.
     fn emit(g: &Graph, roots: &[Id], guards: &[Guard]) -> (String, Ops) {
-        let plan = Plan::new(g, roots, guards).unwrap();
+        let plan = Plan::with(g, roots, guards, Scaled::Lets).unwrap();
         let mut em = Emitter::new(g, &plan, Rust(Precision::F64));
         let mut out = em.statements("the pivot");
         for &r in roots {
@@ -551,7 +577,7 @@ mod tests {
         // 0.4 psi_1 + 2 psi_1 collect into 2.4 psi_1 first; 0.4 rate, -0.4 psi_2 group.
         assert_eq!(
             code,
-            "out (0.4 * (rates [0] - psi [1]) + psi [0] * rates [0] + 2.4 * psi [0]) ;"
+            "out (0.4 * (rates [0] - psi [1]) + (psi [0] * rates [0] + 2.4 * psi [0])) ;"
         );
         assert_eq!(counted, ops(3, 3, 0, 0));
         // Negative members only: the sign comes out of the group.

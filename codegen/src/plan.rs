@@ -49,6 +49,16 @@ pub struct Plan {
     pub roots: BTreeSet<Id>,
 }
 
+/// How a product `k x y` over a shared `x y` used more than once is emitted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scaled {
+    /// As a let of its own.
+    Lets,
+    /// Inlined where only sums use it: one multiplication a use, which each sum shares with
+    /// its other terms of magnitude k (fewer operations where the sums group their terms).
+    InSums,
+}
+
 /// A division reachable from a function's outputs that has no run-time check.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Unguarded {
@@ -69,12 +79,17 @@ impl fmt::Display for Unguarded {
 impl std::error::Error for Unguarded {}
 
 impl Plan {
-    /// Plans a function with these outputs.
-    pub fn new(g: &Graph, roots: &[Id], guards: &[Guard]) -> Result<Plan, Unguarded> {
+    /// Plans a function with these outputs, scaled products shared as `scaled_products` says.
+    pub fn with(
+        g: &Graph,
+        roots: &[Id],
+        guards: &[Guard],
+        scaled_products: Scaled,
+    ) -> Result<Plan, Unguarded> {
         let (mut uses, mut active) = count_uses(g, roots, guards)?;
         let twins = find_twins(g, &mut uses);
         let scaled = find_scaled(g, &mut uses, &twins);
-        let lets = choose_lets(g, &uses, &twins, &active);
+        let lets = choose_lets(g, &uses, (&twins, &scaled, scaled_products), &active);
         active.sort_by_key(|gd| gd.recip);
         active.dedup_by_key(|gd| gd.recip);
         Ok(Plan {
@@ -192,8 +207,22 @@ fn find_scaled(g: &Graph, uses: &mut [u32], twins: &HashMap<Id, Id>) -> HashMap<
 }
 
 /// Pass 4: the lets: compound nodes used twice or more, bound symbols, and what guards read.
-fn choose_lets(g: &Graph, uses: &[u32], twins: &HashMap<Id, Id>, active: &[Guard]) -> BTreeSet<Id> {
+fn choose_lets(
+    g: &Graph,
+    uses: &[u32],
+    (twins, scaled, how): (&HashMap<Id, Id>, &HashMap<Id, Id>, Scaled),
+    active: &[Guard],
+) -> BTreeSet<Id> {
     let compound = |id: Id| matches!(g.node(id), Node::Sum(_) | Node::Product(_) | Node::Recip(_));
+    // How often each node is a term of a sum (a negative product counting for its twin).
+    let mut sum_terms = vec![0u32; uses.len()];
+    for (i, &u) in uses.iter().enumerate() {
+        if let (true, Node::Sum(ts)) = (u > 0, g.node(node_id(g, i))) {
+            for t in ts.iter() {
+                sum_terms[twins.get(t).unwrap_or(t).index()] += 1;
+            }
+        }
+    }
     let mut lets = BTreeSet::new();
     for (i, &u) in uses.iter().enumerate() {
         if u == 0 {
@@ -201,7 +230,8 @@ fn choose_lets(g: &Graph, uses: &[u32], twins: &HashMap<Id, Id>, active: &[Guard
         }
         let id = node_id(g, i);
         let bound = matches!(g.node(id), Node::Symbol(s) if g.definition(*s).is_some());
-        if ((compound(id) && u >= 2) || bound) && !twins.contains_key(&id) {
+        let in_sums = how == Scaled::InSums && scaled.contains_key(&id) && sum_terms[i] == u;
+        if ((compound(id) && u >= 2 && !in_sums) || bound) && !twins.contains_key(&id) {
             lets.insert(id);
         }
     }
@@ -239,10 +269,10 @@ mod tests {
         let xy = g.mul(x, y);
         let a = g.add(xy, x);
         let b = g.add(xy, y);
-        let both = Plan::new(&g, &[a, b], &[]).unwrap();
+        let both = Plan::with(&g, &[a, b], &[], Scaled::Lets).unwrap();
         assert_eq!(both.uses[xy.index()], 2);
         assert_eq!(both.lets.iter().copied().collect::<Vec<_>>(), [xy]);
-        let one = Plan::new(&g, &[a], &[]).unwrap();
+        let one = Plan::with(&g, &[a], &[], Scaled::Lets).unwrap();
         assert_eq!(one.uses[xy.index()], 1);
         assert!(one.lets.is_empty());
         assert_eq!(one.uses[b.index()], 0, "an unreachable node is not counted");
@@ -254,7 +284,7 @@ mod tests {
         let xy = g.mul(x, y);
         let k = g.bind("k", xy);
         let root = g.add(k, x);
-        let plan = Plan::new(&g, &[root], &[]).unwrap();
+        let plan = Plan::with(&g, &[root], &[], Scaled::Lets).unwrap();
         assert!(plan.lets.contains(&k));
         assert_eq!(plan.uses[xy.index()], 1);
         assert!(!plan.lets.contains(&xy));
@@ -279,7 +309,7 @@ mod tests {
     #[test]
     fn a_guard_is_planned_only_where_its_division_is_reachable() {
         let (g, quotient, guard) = guarded();
-        let plan = Plan::new(&g, &[quotient], &[guard, guard]).unwrap();
+        let plan = Plan::with(&g, &[quotient], &[guard, guard], Scaled::Lets).unwrap();
         assert_eq!(
             plan.guards.len(),
             1,
@@ -288,7 +318,7 @@ mod tests {
         for id in [guard.recip, guard.pivot, guard.scale_sq] {
             assert!(plan.lets.contains(&id), "what the check reads is a let");
         }
-        let elsewhere = Plan::new(&g, &[guard.scale_sq], &[guard]).unwrap();
+        let elsewhere = Plan::with(&g, &[guard.scale_sq], &[guard], Scaled::Lets).unwrap();
         assert!(elsewhere.guards.is_empty());
         assert!(!elsewhere.lets.contains(&guard.recip));
     }
@@ -296,7 +326,9 @@ mod tests {
     #[test]
     fn an_unguarded_division_is_an_error() {
         let (g, quotient, guard) = guarded();
-        let e = Plan::new(&g, &[quotient], &[]).err().unwrap();
+        let e = Plan::with(&g, &[quotient], &[], Scaled::Lets)
+            .err()
+            .unwrap();
         assert_eq!(e, Unguarded { recip: guard.recip });
         assert!(e.to_string().contains("without a run-time check"));
     }
@@ -307,11 +339,11 @@ mod tests {
         let (two, minus_two) = (g.constant(2.0), g.constant(-2.0));
         let plus = g.product(&[two, x, y]);
         let minus = g.product(&[minus_two, x, y]);
-        let plan = Plan::new(&g, &[plus, minus], &[]).unwrap();
+        let plan = Plan::with(&g, &[plus, minus], &[], Scaled::Lets).unwrap();
         assert_eq!(plan.twins.get(&minus), Some(&plus));
         assert_eq!(plan.uses[plus.index()], 2);
         assert!(plan.lets.contains(&plus) && !plan.lets.contains(&minus));
-        let alone = Plan::new(&g, &[minus], &[]).unwrap();
+        let alone = Plan::with(&g, &[minus], &[], Scaled::Lets).unwrap();
         assert!(alone.twins.is_empty(), "a twin must be reachable");
     }
 
@@ -322,11 +354,11 @@ mod tests {
         let (three, five) = (g.constant(3.0), g.constant(5.0));
         let a = g.product(&[three, x, y]);
         let b = g.product(&[five, x, y]);
-        let plan = Plan::new(&g, &[a, b], &[]).unwrap();
+        let plan = Plan::with(&g, &[a, b], &[], Scaled::Lets).unwrap();
         assert_eq!(plan.scaled.get(&a), Some(&xy));
         assert_eq!(plan.scaled.get(&b), Some(&xy));
         assert!(plan.lets.contains(&xy));
-        let one = Plan::new(&g, &[a], &[]).unwrap();
+        let one = Plan::with(&g, &[a], &[], Scaled::Lets).unwrap();
         assert!(one.scaled.is_empty() && one.lets.is_empty());
     }
 }

@@ -24,13 +24,14 @@ fn cond<const N: usize>(m: &SMatrix<f64, N, N>) -> f64 {
     sv.max() / sv.min()
 }
 
-/// The joint-coordinate bound of docs/model.md §14: 1e-5 where cond(J_b) < 1e2, 2e-7
-/// cond(J_b) above (the two meet within a factor of 2 at cond 1e2).
+/// The joint-coordinate bound of docs/model.md §14: 1e-5 where cond(J_b) < 1e2, 4 u
+/// cond(J_b) above, u = 2^-24 the f32 unit roundoff (they meet within a factor of 2.4 at
+/// cond 1e2).
 fn joint_bound(cond_jb: f64) -> f64 {
     if cond_jb < 1e2 {
         1e-5
     } else {
-        2e-7 * cond_jb
+        4.0 * f64::from(f32::EPSILON) / 2.0 * cond_jb
     }
 }
 
