@@ -1,8 +1,11 @@
-//! Emission of one function body: `let`s in id order, expressions through a printer.
+//! Emission of one function body: `let`s in id order (a product at its negated twin's place),
+//! expressions through a printer.
 //!
 //! One walk of the plan serves every target (target.rs): the printer spells the
 //! syntax, the emitter decides what is a let, how signs and constants fold and
 //! counts the operations, so every target has the same arithmetic and op counts.
+
+use std::collections::HashMap;
 
 use wmr_derive::expr::{Graph, Id, Node};
 
@@ -74,7 +77,15 @@ impl<'a, P: Printer> Emitter<'a, P> {
         self.ops.sin_cos += angles.len();
         self.reads_psi |= !angles.is_empty();
         let mut out = self.p.sin_cos(&angles);
-        let lets: Vec<Id> = self.plan.lets.iter().copied().collect();
+        // A product's let comes where its first use as the negated twin `-k x` would be
+        // (its other factors are older still), so that every use reads the let.
+        let mut at: HashMap<Id, Id> = HashMap::new();
+        for (&neg, &pos) in &self.plan.twins {
+            let first = at.entry(pos).or_insert(pos);
+            *first = (*first).min(neg);
+        }
+        let mut lets: Vec<Id> = self.plan.lets.iter().copied().collect();
+        lets.sort_by_key(|id| (at.get(id).copied().unwrap_or(*id), *id));
         for id in lets {
             if let Some(gd) = self.plan.guards.iter().find(|gd| gd.recip == id).copied() {
                 let p = self.expr(gd.pivot);
@@ -199,8 +210,50 @@ impl<'a, P: Printer> Emitter<'a, P> {
     /// a coefficient magnitude other than 1 are factored: `c a + c b - c d` is `c (a + b - d)`,
     /// one multiplication instead of three.
     fn sum(&mut self, ts: &[Id], k: f64) -> P::Code {
+        if let Some((x, reduced)) = self.common_factor(ts) {
+            // x a + x b - x c is x (a + b - c): one multiplication instead of three.
+            let parts: Vec<Part<P::Code>> =
+                reduced.iter().map(|fs| self.product_part(fs, k)).collect();
+            let inner = self.grouped(parts);
+            let inner = self.p.paren(inner);
+            let x = self.factor(x);
+            self.ops.mul += 1;
+            return self.p.binary(x, Op::Mul, inner);
+        }
         let parts: Vec<Part<P::Code>> = ts.iter().map(|t| self.part(*t, k)).collect();
-        self.ops.add += ts.len() - 1;
+        self.grouped(parts)
+    }
+
+    /// A non-constant factor that every term of a sum has, each term a product inlined here
+    /// (not a let, a twin or a scaled shared product), and the terms without it.
+    fn common_factor(&self, ts: &[Id]) -> Option<(Id, Vec<Vec<Id>>)> {
+        let factors = |t: &Id| -> Option<&[Id]> {
+            let shared = self.names[t.index()].is_some()
+                || self.plan.twins.contains_key(t)
+                || self.plan.scaled.contains_key(t);
+            match self.g.node(*t) {
+                Node::Product(fs) if !shared => Some(fs),
+                _ => None,
+            }
+        };
+        let products: Vec<&[Id]> = ts.iter().map(factors).collect::<Option<_>>()?;
+        let (first, others) = products.split_first().filter(|_| ts.len() >= 2)?;
+        let x = first
+            .iter()
+            .copied()
+            .find(|f| self.g.as_const(*f).is_none() && others.iter().all(|fs| fs.contains(f)))?;
+        let without = |fs: &[Id]| {
+            let mut fs = fs.to_vec();
+            let at = fs.iter().position(|f| *f == x).expect("every term has x");
+            fs.remove(at);
+            fs
+        };
+        Some((x, products.iter().map(|fs| without(fs)).collect()))
+    }
+
+    /// Parts summed, those that share a coefficient magnitude factored (see [`Self::sum`]).
+    fn grouped(&mut self, parts: Vec<Part<P::Code>>) -> P::Code {
+        self.ops.add += parts.len() - 1;
         // Group by magnitude (bitwise), in the order of each group's first term.
         let mut groups: Vec<(u64, Vec<usize>)> = vec![];
         for (i, part) in parts.iter().enumerate() {
@@ -588,6 +641,32 @@ mod tests {
         let (code, counted) = emit(&g, &[root], &[]);
         assert_eq!(code, "out (- 3.0 * (psi [0] + rates [0])) ;");
         assert_eq!(counted, ops(2, 1, 0, 0));
+    }
+
+    #[test]
+    fn a_factor_of_every_term_comes_out_of_the_sum() {
+        let (mut g, psi, rate) = graph();
+        let other = g.symbol("psi_2");
+        let (three, minus) = (g.constant(3.0), g.constant(-0.5));
+        let a = g.mul(psi, rate);
+        let b = g.product(&[three, psi, other]);
+        let c = g.product(&[minus, psi, psi]);
+        let root = g.sum(&[a, b, c]);
+        let (code, counted) = emit(&g, &[root], &[]);
+        assert_eq!(
+            code,
+            "out (psi [0] * (rates [0] + 3.0 * psi [1] - 0.5 * psi [0])) ;"
+        );
+        assert_eq!(counted, ops(2, 3, 0, 0));
+        // A term that is a let of its own stays whole: its product is computed once anyway.
+        let twice = g.add(a, rate);
+        let (code, counted) = emit(&g, &[root, twice], &[]);
+        assert_eq!(
+            code,
+            "let t1 = psi [0] * rates [0] ; \
+             out (t1 + 3.0 * psi [0] * psi [1] - 0.5 * psi [0] * psi [0]) ; out (rates [0] + t1) ;"
+        );
+        assert_eq!(counted, ops(3, 5, 0, 0));
     }
 
     #[test]

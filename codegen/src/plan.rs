@@ -3,7 +3,8 @@
 //! Every node reachable from a function's outputs that is used more than once
 //! (or is a bound symbol, or a guarded pivot) becomes one `let` temporary;
 //! the rest are inlined where they are used. Lets are emitted in node-id
-//! order, which is topological and deterministic.
+//! order, which is topological and deterministic (a product whose negation is
+//! also used comes at the older of the two ids: its factors are older still).
 
 use std::collections::{BTreeSet, HashMap};
 use std::fmt;

@@ -251,7 +251,12 @@ impl GeneralizedInertia {
                 g.bind(&format!("force_roll_{}", i + 1), scaled.get(0, 0)),
                 g.bind(&format!("force_yaw_{}", i + 1), scaled.get(1, 0)),
             ]);
+            // The wheel force in B components, bound: the three rows of A_i^T read it.
             let rsf = r.mul(g, &sf);
+            let rsf = Mat::column(&[
+                g.bind(&format!("force_x_{}", i + 1), rsf.get(0, 0)),
+                g.bind(&format!("force_y_{}", i + 1), rsf.get(1, 0)),
+            ]);
             let back = a.transpose().mul(g, &rsf);
             zf = zf.add(g, &back);
         }
