@@ -103,13 +103,14 @@ fn pair(x: f64x2) -> (f64x2, f64x2) {
     let t = x * c(core::f64::consts::FRAC_2_PI) + c(ROUNDER);
     let k = t - c(ROUNDER);
     // r = y0 + y1 = x - k pi/2: k * PIO2_1 and k * PIO2_2 are exact, the rounding of
-    // the second subtraction is kept, and the third part joins it in the tail y1.
+    // the second subtraction is kept, and the third part joins it in the tail y1. The
+    // head is not renormalised: the kernels below take y1 to first order, which holds
+    // for any |y1| far below |y0| or below the result's ulp, and the polynomials start
+    // two dependent steps sooner.
     let a = x - k * c(PIO2_1);
     let w = k * c(PIO2_2);
-    let b = a - w;
-    let tail = ((a - b) - w) - k * c(PIO2_3);
-    let y0 = b + tail;
-    let y1 = (b - y0) + tail;
+    let y0 = a - w;
+    let y1 = ((a - y0) - w) - k * c(PIO2_3);
     // sin and cos of y0 + y1 to first order in y1 (Sun's fdlibm kernels).
     let z = y0 * y0;
     let v = z * y0;

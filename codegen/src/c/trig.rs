@@ -18,10 +18,8 @@ static inline void sin_cos(double x, double *s, double *c)
     const double k = (x * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
     const double a = x - k * 1.57079632673412561417;
     const double w = k * 6.0771005063039659766e-11;
-    const double b = a - w;
-    const double tail = ((a - b) - w) - k * 2.0222662487111664558e-21;
-    const double y0 = b + tail;
-    const double y1 = (b - y0) + tail;
+    const double y0 = a - w;
+    const double y1 = ((a - y0) - w) - k * 2.0222662487111664558e-21;
     const double z = y0 * y0;
     const double v = z * y0;
     const double z2 = z * z;
