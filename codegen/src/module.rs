@@ -219,7 +219,7 @@ pub(crate) fn plan(spec: &Spec, src: Source) -> Result<(Plan, bool), FunctionErr
     });
     let (lets, in_sums) = (lets?, in_sums?);
     let total = |p: &Plan| crate::emit::count(src.graph, p, &roots).total();
-    let plan = if total(&in_sums) < total(&lets) {
+    let plan = if in_sums.lets != lets.lets && total(&in_sums) < total(&lets) {
         in_sums
     } else {
         lets
