@@ -15,7 +15,7 @@ use crate::target::{Op, Printer};
 
 /// The operations a plan emits for these roots (whichever target: they share the arithmetic).
 pub fn count(g: &Graph, plan: &Plan, roots: &[Id]) -> Ops {
-    let mut em = Emitter::new(g, plan, crate::target::Rust(crate::target::Precision::F64));
+    let mut em = Emitter::new(g, plan, crate::target::Counting);
     em.statements("");
     for &r in roots {
         em.expr(r);
@@ -516,13 +516,13 @@ impl<C> Part<C> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::{Guard, Scaled};
+    use crate::plan::Guard;
     use crate::target::{Precision, Rust};
     use quote::quote;
 
     /// The emitted statements, then each root's expression, and the ops counted.
     fn emit(g: &Graph, roots: &[Id], guards: &[Guard]) -> (String, Ops) {
-        let plan = Plan::with(g, roots, guards, Scaled::Lets).unwrap();
+        let plan = Plan::new(g, roots, guards).unwrap();
         let mut em = Emitter::new(g, &plan, Rust(Precision::F64));
         let mut out = em.statements("the pivot");
         for &r in roots {

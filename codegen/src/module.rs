@@ -12,7 +12,7 @@ use crate::batch;
 use crate::emit::Emitter;
 use crate::jacobian::{self, JointTerms};
 use crate::ops::Ops;
-use crate::plan::{Guard, Plan, Scaled};
+use crate::plan::{Guard, Plan};
 use crate::step;
 use crate::target::{Precision, Printer, Rust};
 
@@ -213,16 +213,12 @@ pub(crate) fn plan(spec: &Spec, src: Source) -> Result<(Plan, bool), FunctionErr
         .iter()
         .flat_map(|(_, _, m)| m.entries().to_vec())
         .collect();
+    let lets = Plan::new(src.graph, &roots, src.guards).map_err(|e| error(e.to_string()))?;
     // Scaled products as lets or inlined into the sums: whichever emits fewer operations.
-    let [lets, in_sums] = [Scaled::Lets, Scaled::InSums].map(|how| {
-        Plan::with(src.graph, &roots, src.guards, how).map_err(|e| error(e.to_string()))
-    });
-    let (lets, in_sums) = (lets?, in_sums?);
     let total = |p: &Plan| crate::emit::count(src.graph, p, &roots).total();
-    let plan = if in_sums.lets != lets.lets && total(&in_sums) < total(&lets) {
-        in_sums
-    } else {
-        lets
+    let plan = match lets.inlining_scaled(src.graph) {
+        Some(in_sums) if total(&in_sums) < total(&lets) => in_sums,
+        _ => lets,
     };
     let uses_rates = src.rates.iter().any(|r| plan.uses[r.index()] > 0);
     if uses_rates && !spec.rates {

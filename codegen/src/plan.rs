@@ -80,17 +80,12 @@ impl fmt::Display for Unguarded {
 impl std::error::Error for Unguarded {}
 
 impl Plan {
-    /// Plans a function with these outputs, scaled products shared as `scaled_products` says.
-    pub fn with(
-        g: &Graph,
-        roots: &[Id],
-        guards: &[Guard],
-        scaled_products: Scaled,
-    ) -> Result<Plan, Unguarded> {
+    /// Plans a function with these outputs (every scaled product a let, [`Scaled::Lets`]).
+    pub fn new(g: &Graph, roots: &[Id], guards: &[Guard]) -> Result<Plan, Unguarded> {
         let (mut uses, mut active) = count_uses(g, roots, guards)?;
         let twins = find_twins(g, &mut uses);
         let scaled = find_scaled(g, &mut uses, &twins);
-        let lets = choose_lets(g, &uses, (&twins, &scaled, scaled_products), &active);
+        let lets = choose_lets(g, &uses, (&twins, &scaled, Scaled::Lets), &active);
         active.sort_by_key(|gd| gd.recip);
         active.dedup_by_key(|gd| gd.recip);
         Ok(Plan {
@@ -100,6 +95,20 @@ impl Plan {
             twins,
             scaled,
             roots: roots.iter().copied().collect(),
+        })
+    }
+
+    /// This plan with [`Scaled::InSums`], if that changes any let.
+    pub fn inlining_scaled(&self, g: &Graph) -> Option<Plan> {
+        let how = (&self.twins, &self.scaled, Scaled::InSums);
+        let lets = choose_lets(g, &self.uses, how, &self.guards);
+        (lets != self.lets).then(|| Plan {
+            uses: self.uses.clone(),
+            lets,
+            guards: self.guards.clone(),
+            twins: self.twins.clone(),
+            scaled: self.scaled.clone(),
+            roots: self.roots.clone(),
         })
     }
 }
@@ -270,10 +279,10 @@ mod tests {
         let xy = g.mul(x, y);
         let a = g.add(xy, x);
         let b = g.add(xy, y);
-        let both = Plan::with(&g, &[a, b], &[], Scaled::Lets).unwrap();
+        let both = Plan::new(&g, &[a, b], &[]).unwrap();
         assert_eq!(both.uses[xy.index()], 2);
         assert_eq!(both.lets.iter().copied().collect::<Vec<_>>(), [xy]);
-        let one = Plan::with(&g, &[a], &[], Scaled::Lets).unwrap();
+        let one = Plan::new(&g, &[a], &[]).unwrap();
         assert_eq!(one.uses[xy.index()], 1);
         assert!(one.lets.is_empty());
         assert_eq!(one.uses[b.index()], 0, "an unreachable node is not counted");
@@ -285,7 +294,7 @@ mod tests {
         let xy = g.mul(x, y);
         let k = g.bind("k", xy);
         let root = g.add(k, x);
-        let plan = Plan::with(&g, &[root], &[], Scaled::Lets).unwrap();
+        let plan = Plan::new(&g, &[root], &[]).unwrap();
         assert!(plan.lets.contains(&k));
         assert_eq!(plan.uses[xy.index()], 1);
         assert!(!plan.lets.contains(&xy));
@@ -310,7 +319,7 @@ mod tests {
     #[test]
     fn a_guard_is_planned_only_where_its_division_is_reachable() {
         let (g, quotient, guard) = guarded();
-        let plan = Plan::with(&g, &[quotient], &[guard, guard], Scaled::Lets).unwrap();
+        let plan = Plan::new(&g, &[quotient], &[guard, guard]).unwrap();
         assert_eq!(
             plan.guards.len(),
             1,
@@ -319,7 +328,7 @@ mod tests {
         for id in [guard.recip, guard.pivot, guard.scale_sq] {
             assert!(plan.lets.contains(&id), "what the check reads is a let");
         }
-        let elsewhere = Plan::with(&g, &[guard.scale_sq], &[guard], Scaled::Lets).unwrap();
+        let elsewhere = Plan::new(&g, &[guard.scale_sq], &[guard]).unwrap();
         assert!(elsewhere.guards.is_empty());
         assert!(!elsewhere.lets.contains(&guard.recip));
     }
@@ -327,9 +336,7 @@ mod tests {
     #[test]
     fn an_unguarded_division_is_an_error() {
         let (g, quotient, guard) = guarded();
-        let e = Plan::with(&g, &[quotient], &[], Scaled::Lets)
-            .err()
-            .unwrap();
+        let e = Plan::new(&g, &[quotient], &[]).err().unwrap();
         assert_eq!(e, Unguarded { recip: guard.recip });
         assert!(e.to_string().contains("without a run-time check"));
     }
@@ -340,11 +347,11 @@ mod tests {
         let (two, minus_two) = (g.constant(2.0), g.constant(-2.0));
         let plus = g.product(&[two, x, y]);
         let minus = g.product(&[minus_two, x, y]);
-        let plan = Plan::with(&g, &[plus, minus], &[], Scaled::Lets).unwrap();
+        let plan = Plan::new(&g, &[plus, minus], &[]).unwrap();
         assert_eq!(plan.twins.get(&minus), Some(&plus));
         assert_eq!(plan.uses[plus.index()], 2);
         assert!(plan.lets.contains(&plus) && !plan.lets.contains(&minus));
-        let alone = Plan::with(&g, &[minus], &[], Scaled::Lets).unwrap();
+        let alone = Plan::new(&g, &[minus], &[]).unwrap();
         assert!(alone.twins.is_empty(), "a twin must be reachable");
     }
 
@@ -355,11 +362,29 @@ mod tests {
         let (three, five) = (g.constant(3.0), g.constant(5.0));
         let a = g.product(&[three, x, y]);
         let b = g.product(&[five, x, y]);
-        let plan = Plan::with(&g, &[a, b], &[], Scaled::Lets).unwrap();
+        let plan = Plan::new(&g, &[a, b], &[]).unwrap();
         assert_eq!(plan.scaled.get(&a), Some(&xy));
         assert_eq!(plan.scaled.get(&b), Some(&xy));
         assert!(plan.lets.contains(&xy));
-        let one = Plan::with(&g, &[a], &[], Scaled::Lets).unwrap();
+        let one = Plan::new(&g, &[a], &[]).unwrap();
         assert!(one.scaled.is_empty() && one.lets.is_empty());
+    }
+
+    #[test]
+    fn a_scaled_product_only_sums_use_may_be_inlined_instead() {
+        let (mut g, x, y) = graph();
+        let xy = g.mul(x, y);
+        let (three, five) = (g.constant(3.0), g.constant(5.0));
+        let a = g.product(&[three, x, y]);
+        let b = g.product(&[five, x, y]);
+        let (s1, s2) = (g.add(a, x), g.add(a, y));
+        let plan = Plan::new(&g, &[s1, s2, b], &[]).unwrap();
+        assert!(plan.lets.contains(&a) && plan.lets.contains(&xy));
+        let inlined = plan.inlining_scaled(&g).expect("a is only a term of sums");
+        assert!(!inlined.lets.contains(&a) && inlined.lets.contains(&xy));
+        // Used outside a sum too (a bound symbol's definition), it stays a let.
+        let p = g.bind("k", a);
+        let plan = Plan::new(&g, &[s1, s2, b, p], &[]).unwrap();
+        assert!(plan.inlining_scaled(&g).is_none());
     }
 }

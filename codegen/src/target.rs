@@ -55,6 +55,24 @@ pub trait Printer {
     fn then(&self, a: &mut Self::Code, b: Self::Code);
 }
 
+/// No code at all: the emitter's walk for its operation counts alone.
+#[derive(Debug, Clone, Copy)]
+pub struct Counting;
+
+impl Printer for Counting {
+    type Code = ();
+    fn literal(&self, _: f64) {}
+    fn name(&self, _: &str) {}
+    fn input(&self, _: &str, _: usize) {}
+    fn neg(&self, _: ()) {}
+    fn paren(&self, _: ()) {}
+    fn binary(&self, _: (), _: Op, _: ()) {}
+    fn sin_cos(&self, _: &[usize]) {}
+    fn let_(&self, _: &str, _: ()) {}
+    fn guard(&self, _: (), _: (), _: &str) {}
+    fn then(&self, _: &mut (), _: ()) {}
+}
+
 /// Rust tokens in f64 or f32 (the f32 module imports `sin_cos_f32` as `sin_cos` and its
 /// own `SINGULAR_RATIO_SQ: f32`, so the statements read the same).
 #[derive(Debug, Clone, Copy)]

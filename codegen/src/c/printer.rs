@@ -106,14 +106,14 @@ impl Printer for C {
 mod tests {
     use super::*;
     use crate::emit::Emitter;
-    use crate::plan::{Guard, Plan, Scaled};
+    use crate::plan::{Guard, Plan};
     use wmr_derive::expr::Graph;
 
     /// The C statements and root expressions of a small graph over psi_1 and rate_0.
     fn emit(t: C, build: impl Fn(&mut Graph) -> (Vec<wmr_derive::expr::Id>, Vec<Guard>)) -> String {
         let mut g = Graph::new();
         let (roots, guards) = build(&mut g);
-        let plan = Plan::with(&g, &roots, &guards, Scaled::Lets).unwrap();
+        let plan = Plan::new(&g, &roots, &guards).unwrap();
         let mut em = Emitter::new(&g, &plan, t);
         let mut out = em.statements("the pivot");
         for r in roots {
