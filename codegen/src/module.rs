@@ -213,13 +213,16 @@ pub(crate) fn plan(spec: &Spec, src: Source) -> Result<(Plan, bool), FunctionErr
         .iter()
         .flat_map(|(_, _, m)| m.entries().to_vec())
         .collect();
-    let lets = Plan::new(src.graph, &roots, src.guards).map_err(|e| error(e.to_string()))?;
+    let mut plan = Plan::new(src.graph, &roots, src.guards).map_err(|e| error(e.to_string()))?;
     // Scaled products as lets or inlined into the sums: whichever emits fewer operations.
-    let total = |p: &Plan| crate::emit::count(src.graph, p, &roots).total();
-    let plan = match lets.inlining_scaled(src.graph) {
-        Some(in_sums) if total(&in_sums) < total(&lets) => in_sums,
-        _ => lets,
-    };
+    if let Some(mut other) = plan.lets_inlining_scaled(src.graph) {
+        let total = |p: &Plan| crate::emit::count(src.graph, p, &roots).total();
+        let with_lets = total(&plan);
+        std::mem::swap(&mut plan.lets, &mut other);
+        if total(&plan) >= with_lets {
+            plan.lets = other;
+        }
+    }
     let uses_rates = src.rates.iter().any(|r| plan.uses[r.index()] > 0);
     if uses_rates && !spec.rates {
         return Err(error("reads the rates but is declared without them".into()));

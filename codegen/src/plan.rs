@@ -50,16 +50,6 @@ pub struct Plan {
     pub roots: BTreeSet<Id>,
 }
 
-/// How a product `k x y` over a shared `x y` used more than once is emitted.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Scaled {
-    /// As a let of its own.
-    Lets,
-    /// Inlined where only sums use it: one multiplication a use, which each sum shares with
-    /// its other terms of magnitude k (fewer operations where the sums group their terms).
-    InSums,
-}
-
 /// A division reachable from a function's outputs that has no run-time check.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Unguarded {
@@ -80,12 +70,12 @@ impl fmt::Display for Unguarded {
 impl std::error::Error for Unguarded {}
 
 impl Plan {
-    /// Plans a function with these outputs (every scaled product a let, [`Scaled::Lets`]).
+    /// Plans a function with these outputs.
     pub fn new(g: &Graph, roots: &[Id], guards: &[Guard]) -> Result<Plan, Unguarded> {
         let (mut uses, mut active) = count_uses(g, roots, guards)?;
         let twins = find_twins(g, &mut uses);
         let scaled = find_scaled(g, &mut uses, &twins);
-        let lets = choose_lets(g, &uses, (&twins, &scaled, Scaled::Lets), &active);
+        let lets = choose_lets(g, &uses, &twins, &active);
         active.sort_by_key(|gd| gd.recip);
         active.dedup_by_key(|gd| gd.recip);
         Ok(Plan {
@@ -98,18 +88,55 @@ impl Plan {
         })
     }
 
-    /// This plan with [`Scaled::InSums`], if that changes any let.
-    pub fn inlining_scaled(&self, g: &Graph) -> Option<Plan> {
-        let how = (&self.twins, &self.scaled, Scaled::InSums);
-        let lets = choose_lets(g, &self.uses, how, &self.guards);
-        (lets != self.lets).then(|| Plan {
-            uses: self.uses.clone(),
-            lets,
-            guards: self.guards.clone(),
-            twins: self.twins.clone(),
-            scaled: self.scaled.clone(),
-            roots: self.roots.clone(),
-        })
+    /// The lets with every product `k x y` over a shared `x y` that only sums use, and one
+    /// of them beside another term of magnitude k, inlined instead (one multiplication a
+    /// use, which such a sum shares with its other terms of magnitude k), or `None` where
+    /// there is no such product.
+    pub fn lets_inlining_scaled(&self, g: &Graph) -> Option<BTreeSet<Id>> {
+        // Per scaled let: how often it is a term of a sum (a negative product counting for
+        // its twin), and whether a sum holds it beside another term of its magnitude.
+        let mut seen: HashMap<Id, (u32, bool)> = self
+            .scaled
+            .keys()
+            .filter(|id| self.lets.contains(id))
+            .map(|&id| (id, (0, false)))
+            .collect();
+        if seen.is_empty() {
+            return None;
+        }
+        let magnitude = |t: Id| match g.node(t) {
+            Node::Product(fs) => g.as_const(fs[0]).map(f64::abs),
+            _ => None,
+        };
+        for (i, &u) in self.uses.iter().enumerate() {
+            let (true, Node::Sum(ts)) = (u > 0, g.node(node_id(g, i))) else {
+                continue;
+            };
+            for (k, t) in ts.iter().enumerate() {
+                let Some(entry) = seen.get_mut(self.twins.get(t).unwrap_or(t)) else {
+                    continue;
+                };
+                entry.0 += 1;
+                let m = magnitude(*t);
+                entry.1 |= ts
+                    .iter()
+                    .enumerate()
+                    .any(|(j, other)| j != k && m.is_some() && magnitude(*other) == m);
+            }
+        }
+        let inlined: Vec<Id> = seen
+            .into_iter()
+            .filter(|&(id, (n, partnered))| partnered && n == self.uses[id.index()])
+            .map(|(id, _)| id)
+            .collect();
+        if inlined.is_empty() {
+            return None;
+        }
+        let mut lets = self.lets.clone();
+        for id in inlined {
+            lets.remove(&id);
+        }
+        Some(lets)
     }
 }
 
@@ -217,22 +244,8 @@ fn find_scaled(g: &Graph, uses: &mut [u32], twins: &HashMap<Id, Id>) -> HashMap<
 }
 
 /// Pass 4: the lets: compound nodes used twice or more, bound symbols, and what guards read.
-fn choose_lets(
-    g: &Graph,
-    uses: &[u32],
-    (twins, scaled, how): (&HashMap<Id, Id>, &HashMap<Id, Id>, Scaled),
-    active: &[Guard],
-) -> BTreeSet<Id> {
+fn choose_lets(g: &Graph, uses: &[u32], twins: &HashMap<Id, Id>, active: &[Guard]) -> BTreeSet<Id> {
     let compound = |id: Id| matches!(g.node(id), Node::Sum(_) | Node::Product(_) | Node::Recip(_));
-    // How often each node is a term of a sum (a negative product counting for its twin).
-    let mut sum_terms = vec![0u32; uses.len()];
-    for (i, &u) in uses.iter().enumerate() {
-        if let (true, Node::Sum(ts)) = (u > 0, g.node(node_id(g, i))) {
-            for t in ts.iter() {
-                sum_terms[twins.get(t).unwrap_or(t).index()] += 1;
-            }
-        }
-    }
     let mut lets = BTreeSet::new();
     for (i, &u) in uses.iter().enumerate() {
         if u == 0 {
@@ -240,8 +253,7 @@ fn choose_lets(
         }
         let id = node_id(g, i);
         let bound = matches!(g.node(id), Node::Symbol(s) if g.definition(*s).is_some());
-        let in_sums = how == Scaled::InSums && scaled.contains_key(&id) && sum_terms[i] == u;
-        if ((compound(id) && u >= 2 && !in_sums) || bound) && !twins.contains_key(&id) {
+        if ((compound(id) && u >= 2) || bound) && !twins.contains_key(&id) {
             lets.insert(id);
         }
     }
@@ -377,14 +389,18 @@ mod tests {
         let (three, five) = (g.constant(3.0), g.constant(5.0));
         let a = g.product(&[three, x, y]);
         let b = g.product(&[five, x, y]);
-        let (s1, s2) = (g.add(a, x), g.add(a, y));
+        // Each sum holds a beside another term of magnitude 3.
+        let (x3, y3) = (g.mul(three, x), g.mul(three, y));
+        let (s1, s2) = (g.add(a, x3), g.add(a, y3));
         let plan = Plan::new(&g, &[s1, s2, b], &[]).unwrap();
         assert!(plan.lets.contains(&a) && plan.lets.contains(&xy));
-        let inlined = plan.inlining_scaled(&g).expect("a is only a term of sums");
-        assert!(!inlined.lets.contains(&a) && inlined.lets.contains(&xy));
+        let inlined = plan
+            .lets_inlining_scaled(&g)
+            .expect("a is only a term of sums");
+        assert!(!inlined.contains(&a) && inlined.contains(&xy));
         // Used outside a sum too (a bound symbol's definition), it stays a let.
         let p = g.bind("k", a);
         let plan = Plan::new(&g, &[s1, s2, b, p], &[]).unwrap();
-        assert!(plan.inlining_scaled(&g).is_none());
+        assert!(plan.lets_inlining_scaled(&g).is_none());
     }
 }
