@@ -88,18 +88,18 @@ impl Plan {
         })
     }
 
-    /// The lets with every product `k x y` over a shared `x y` that only sums use, and one
-    /// of them beside another term of magnitude k, inlined instead (one multiplication a
-    /// use, which such a sum shares with its other terms of magnitude k), or `None` where
-    /// there is no such product.
+    /// The lets with every product `k x y` over a shared `x y` that only sums use, each
+    /// beside another term of magnitude k, inlined instead (one multiplication a use, which
+    /// such a sum shares with its other terms of magnitude k), or `None` where there is no
+    /// such product.
     pub fn lets_inlining_scaled(&self, g: &Graph) -> Option<BTreeSet<Id>> {
         // Per scaled let: how often it is a term of a sum (a negative product counting for
-        // its twin), and whether a sum holds it beside another term of its magnitude.
-        let mut seen: HashMap<Id, (u32, bool)> = self
+        // its twin), and how often beside another term of its magnitude.
+        let mut seen: HashMap<Id, (u32, u32)> = self
             .scaled
             .keys()
             .filter(|id| self.lets.contains(id))
-            .map(|&id| (id, (0, false)))
+            .map(|&id| (id, (0, 0)))
             .collect();
         if seen.is_empty() {
             return None;
@@ -118,15 +118,16 @@ impl Plan {
                 };
                 entry.0 += 1;
                 let m = magnitude(*t);
-                entry.1 |= ts
+                let paired = ts
                     .iter()
                     .enumerate()
                     .any(|(j, other)| j != k && m.is_some() && magnitude(*other) == m);
+                entry.1 += u32::from(paired);
             }
         }
         let inlined: Vec<Id> = seen
             .into_iter()
-            .filter(|&(id, (n, partnered))| partnered && n == self.uses[id.index()])
+            .filter(|&(id, (n, paired))| paired == n && n == self.uses[id.index()])
             .map(|(id, _)| id)
             .collect();
         if inlined.is_empty() {
