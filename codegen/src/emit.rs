@@ -94,18 +94,18 @@ impl<'a, P: Printer> Emitter<'a, P> {
                 let check = self.p.guard(p, s, singular_what);
                 self.p.then(&mut out, check);
             }
-            let value = match g.node(id).clone() {
+            let value = match g.node(id) {
                 Node::Symbol(s) => {
-                    let def = g.definition(s).expect("only bound symbols are lets");
+                    let def = g.definition(*s).expect("only bound symbols are lets");
                     self.expr(def)
                 }
                 // A negative product is stored by its magnitude; users subtract it.
                 Node::Product(fs)
                     if !self.plan.twins.contains_key(&id)
                         && !self.plan.roots.contains(&id)
-                        && !self.folds_into_sum(&fs) =>
+                        && !self.folds_into_sum(fs) =>
                 {
-                    match self.signed_product(&fs, 1.0) {
+                    match self.signed_product(fs, 1.0) {
                         Term::Plus(t) => t,
                         Term::Minus(t) => {
                             self.negated.insert(id);
@@ -149,9 +149,9 @@ impl<'a, P: Printer> Emitter<'a, P> {
             self.ops.add += 1;
             return self.p.neg(t);
         }
-        match g.node(id).clone() {
+        match g.node(id) {
             Node::Const(bits) => {
-                let x = f64::from_bits(bits);
+                let x = f64::from_bits(*bits);
                 let lit = self.p.literal(x.abs());
                 if x < 0.0 {
                     self.p.neg(lit)
@@ -160,9 +160,9 @@ impl<'a, P: Printer> Emitter<'a, P> {
                 }
             }
             Node::Symbol(s) => {
-                let name = g.symbol_name(s);
+                let name = g.symbol_name(*s);
                 // Inputs are array elements: psi_k (1-based) and rate_k (0-based).
-                let input = g.definition(s).is_none();
+                let input = g.definition(*s).is_none();
                 let index = |prefix: &str| {
                     name.strip_prefix(prefix)
                         .and_then(|k| k.parse::<usize>().ok())
@@ -179,18 +179,18 @@ impl<'a, P: Printer> Emitter<'a, P> {
             Node::Sin(s) => self.p.name(&format!("s{}", s.index() + 1)),
             Node::Cos(s) => self.p.name(&format!("c{}", s.index() + 1)),
             Node::Recip(x) => {
-                let d = self.factor(x);
+                let d = self.factor(*x);
                 self.ops.div += 1;
                 self.p.binary(self.p.literal(1.0), Op::Div, d)
             }
-            Node::Product(fs) if self.folds_into_sum(&fs) => {
+            Node::Product(fs) if self.folds_into_sum(fs) => {
                 let k = g.as_const(fs[0]).unwrap_or(1.0);
-                let Node::Sum(ts) = g.node(fs[1]).clone() else {
+                let Node::Sum(ts) = g.node(fs[1]) else {
                     unreachable!()
                 };
-                self.sum(&ts, k)
+                self.sum(ts, k)
             }
-            Node::Product(fs) => match self.signed_product(&fs, 1.0) {
+            Node::Product(fs) => match self.signed_product(fs, 1.0) {
                 Term::Plus(t) => t,
                 Term::Minus(t) => {
                     self.ops.add += 1;
@@ -202,7 +202,7 @@ impl<'a, P: Printer> Emitter<'a, P> {
                     }
                 }
             },
-            Node::Sum(ts) => self.sum(&ts, 1.0),
+            Node::Sum(ts) => self.sum(ts, 1.0),
         }
     }
 
@@ -406,17 +406,17 @@ impl<'a, P: Printer> Emitter<'a, P> {
         }
         if let Some(&twin) = self.plan.twins.get(&id) {
             if let (None, Node::Product(fs)) = (self.names.get(&twin), self.g.node(twin)) {
-                let mut part = self.product_part(&fs.clone(), k);
+                let mut part = self.product_part(fs, k);
                 part.negative ^= true;
                 return part;
             }
             let t = self.factor(twin);
             return Part::scaled(t, k, true);
         }
-        match self.g.node(id).clone() {
-            Node::Product(fs) => self.product_part(&fs, k),
+        match self.g.node(id) {
+            Node::Product(fs) => self.product_part(fs, k),
             Node::Const(bits) => {
-                let c = f64::from_bits(bits) * k;
+                let c = f64::from_bits(*bits) * k;
                 Part {
                     magnitude: c.abs(),
                     negative: c < 0.0,
@@ -439,9 +439,11 @@ impl<'a, P: Printer> Emitter<'a, P> {
     /// A product times k as a part: the constant apart from the other factors.
     fn product_part(&mut self, fs: &[Id], k: f64) -> Part<P::Code> {
         let g = self.g;
-        // k x y with x y a shared let: one multiplication.
-        if let Some(base) = g
-            .find(&Node::Product(fs.into()))
+        // k x y with x y a shared let: one multiplication (only such products are scaled).
+        let maybe_scaled = fs.len() >= 3 && g.as_const(fs[0]).is_some();
+        if let Some(base) = maybe_scaled
+            .then(|| g.find(&Node::Product(fs.into())))
+            .flatten()
             .and_then(|id| self.plan.scaled.get(&id))
         {
             if self.names.contains_key(base) {
@@ -456,15 +458,15 @@ impl<'a, P: Printer> Emitter<'a, P> {
         let mut den: Vec<P::Code> = vec![];
         for &f in fs {
             if !self.names.contains_key(&f) {
-                match g.node(f).clone() {
+                match g.node(f) {
                     Node::Const(bits) => {
-                        let c = f64::from_bits(bits) * k.abs();
+                        let c = f64::from_bits(*bits) * k.abs();
                         negative ^= c < 0.0;
                         magnitude = c.abs();
                         continue;
                     }
                     Node::Recip(x) => {
-                        den.push(self.factor(x));
+                        den.push(self.factor(*x));
                         continue;
                     }
                     _ => {}
