@@ -395,6 +395,15 @@ fn off_path(sim: &Simulation, t_end: f64) -> f64 {
         .fold(0.0f64, |a, d| a.max(d.abs()))
 }
 
+/// The default options in joint coordinates, without the stability pass.
+fn in_joints() -> Options {
+    Options {
+        stability_interval: 0.0,
+        coordinates: wmr::sim::coordinates::CoordinateChoice::Joints,
+        ..Options::default()
+    }
+}
+
 #[test]
 fn the_joint_forward_step_crosses_a_singular_choice_on_both_backends() {
     // In joint coordinates (`auto` would run it in platform coordinates). Through I the step
@@ -402,11 +411,7 @@ fn the_joint_forward_step_crosses_a_singular_choice_on_both_backends() {
     // (docs/model.md §18) only t_a = Tp theta_dot_a sees the pivot, so no stage is refused and
     // both backends cross it alike.
     let man = figure_eight_40();
-    let opts = Options {
-        stability_interval: 0.0,
-        coordinates: wmr::sim::coordinates::CoordinateChoice::Joints,
-        ..Options::default()
-    };
+    let opts = in_joints();
     let v = vehicle("paper");
     let reference = Reference::new(&v);
     let generated = wmr_generated::model("paper").unwrap();
@@ -444,11 +449,7 @@ fn the_joint_forward_step_crosses_a_singular_choice_on_both_backends() {
 fn a_singular_stretch_of_the_path_stops_the_run_and_keeps_the_samples() {
     // The tight figure eight puts a singular choice on the path itself: the inverse
     // kinematics refuses Tp there (docs/model.md §4) and the run keeps what came before.
-    let opts = Options {
-        stability_interval: 0.0,
-        coordinates: wmr::sim::coordinates::CoordinateChoice::Joints,
-        ..Options::default()
-    };
+    let opts = in_joints();
     let v = vehicle("paper");
     let model = Reference::new(&v);
     let sim = simulate(

@@ -77,16 +77,7 @@ impl<'a, P: Printer> Emitter<'a, P> {
         self.ops.sin_cos += angles.len();
         self.reads_psi |= !angles.is_empty();
         let mut out = self.p.sin_cos(&angles);
-        // A product's let comes where its first use as the negated twin `-k x` would be
-        // (its other factors are older still), so that every use reads the let.
-        let mut at: HashMap<Id, Id> = HashMap::new();
-        for (&neg, &pos) in &self.plan.twins {
-            let first = at.entry(pos).or_insert(pos);
-            *first = (*first).min(neg);
-        }
-        let mut lets: Vec<Id> = self.plan.lets.iter().copied().collect();
-        lets.sort_by_key(|id| (at.get(id).copied().unwrap_or(*id), *id));
-        for id in lets {
+        for id in self.plan.let_order() {
             if let Some(gd) = self.plan.guards.iter().find(|gd| gd.recip == id).copied() {
                 let p = self.expr(gd.pivot);
                 let s = self.expr(gd.scale_sq);
@@ -237,7 +228,7 @@ impl<'a, P: Printer> Emitter<'a, P> {
             }
         };
         let products: Vec<&[Id]> = ts.iter().map(factors).collect::<Option<_>>()?;
-        let (first, others) = products.split_first().filter(|_| ts.len() >= 2)?;
+        let (first, others) = products.split_first()?;
         let x = first
             .iter()
             .copied()

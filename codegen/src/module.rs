@@ -215,12 +215,12 @@ pub(crate) fn plan(spec: &Spec, src: Source) -> Result<(Plan, bool), FunctionErr
         .collect();
     let mut plan = Plan::new(src.graph, &roots, src.guards).map_err(|e| error(e.to_string()))?;
     // Scaled products as lets or inlined into the sums: whichever emits fewer operations.
-    if let Some(mut other) = plan.lets_inlining_scaled(src.graph) {
+    if let Some(in_sums) = plan.lets_inlining_scaled(src.graph) {
         let total = |p: &Plan| crate::emit::count(src.graph, p, &roots).total();
         let with_lets = total(&plan);
-        std::mem::swap(&mut plan.lets, &mut other);
+        let lets = std::mem::replace(&mut plan.lets, in_sums);
         if total(&plan) >= with_lets {
-            plan.lets = other;
+            plan.lets = lets;
         }
     }
     let uses_rates = src.rates.iter().any(|r| plan.uses[r.index()] > 0);

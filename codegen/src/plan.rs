@@ -88,6 +88,20 @@ impl Plan {
         })
     }
 
+    /// The lets in the order they are emitted: by id, except that a product whose negation
+    /// `-k x` is also used comes at the negation's place where that is older (its other
+    /// factors are older still), so that every use reads the let.
+    pub fn let_order(&self) -> Vec<Id> {
+        let mut at: HashMap<Id, Id> = HashMap::new();
+        for (&neg, &pos) in &self.twins {
+            let first = at.entry(pos).or_insert(pos);
+            *first = (*first).min(neg);
+        }
+        let mut lets: Vec<Id> = self.lets.iter().copied().collect();
+        lets.sort_by_key(|id| (at.get(id).copied().unwrap_or(*id), *id));
+        lets
+    }
+
     /// The lets with every product `k x y` over a shared `x y` that only sums use, each
     /// beside another term of magnitude k, inlined instead (one multiplication a use, which
     /// such a sum shares with its other terms of magnitude k), or `None` where there is no
@@ -117,11 +131,11 @@ impl Plan {
                     continue;
                 };
                 entry.0 += 1;
-                let m = magnitude(*t);
-                let paired = ts
-                    .iter()
-                    .enumerate()
-                    .any(|(j, other)| j != k && m.is_some() && magnitude(*other) == m);
+                let paired = magnitude(*t).is_some_and(|m| {
+                    ts.iter()
+                        .enumerate()
+                        .any(|(j, other)| j != k && magnitude(*other) == Some(m))
+                });
                 entry.1 += u32::from(paired);
             }
         }

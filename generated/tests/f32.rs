@@ -31,7 +31,8 @@ fn joint_bound(cond_jb: f64) -> f64 {
     if cond_jb < 1e2 {
         1e-5
     } else {
-        4.0 * f64::from(f32::EPSILON) / 2.0 * cond_jb
+        let u = f64::from(f32::EPSILON) / 2.0;
+        4.0 * u * cond_jb
     }
 }
 
