@@ -19,6 +19,21 @@ impl Graph {
 /// rate are constant. Known derivatives of whole subexpressions can be seeded,
 /// which lets a caller supply structure the chain rule would not find (the
 /// derivative of a matrix inverse, say).
+///
+/// ```
+/// use wmr_derive::expr::{Graph, TimeDerivative};
+///
+/// let mut g = Graph::new();
+/// let psi = g.symbol("psi");
+/// let w = g.symbol("w");
+/// let mut d = TimeDerivative::new();
+/// d.rate(&g, psi, w); // psi' = w
+/// let s = g.sin(psi);
+/// let ds = d.of(&mut g, s);
+/// assert_eq!(g.display(ds).to_string(), "w * cos(psi)");
+/// let dds = d.of(&mut g, ds); // w has no rate: it is constant
+/// assert_eq!(g.display(dds).to_string(), "-w * w * sin(psi)");
+/// ```
 #[derive(Debug, Default, Clone)]
 pub struct TimeDerivative {
     rates: HashMap<Symbol, Id>,

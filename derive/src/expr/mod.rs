@@ -7,12 +7,14 @@ mod build;
 mod diff;
 mod eval;
 mod matrix;
+mod print;
 
 use std::collections::HashMap;
 
 pub use diff::TimeDerivative;
 pub use eval::Values;
 pub use matrix::Mat;
+pub use print::{ExprDisplay, MatDisplay};
 
 /// The address of a node in a [`Graph`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -56,6 +58,28 @@ pub enum Node {
 }
 
 /// A hash-consed expression graph.
+///
+/// Expressions print as infix text through [`Graph::display`], and as a
+/// listing that writes each shared node once through [`Graph::dump`]:
+///
+/// ```
+/// use wmr_derive::expr::Graph;
+///
+/// let mut g = Graph::new();
+/// let x = g.symbol("x");
+/// let y = g.symbol("y");
+/// let xy = g.mul(x, y);
+/// let one = g.one();
+/// let e = g.add(xy, one);
+/// assert_eq!(g.display(e).to_string(), "x * y + 1");
+///
+/// // x * y is used twice below, so the listing gives it its own line (node 2).
+/// let f = g.sub(e, xy);
+/// let h = g.mul(xy, x);
+/// assert_eq!(g.display(f).to_string(), "1", "like terms cancel");
+/// assert_eq!(g.display(h).to_string(), "x * x * y", "products flatten");
+/// assert_eq!(g.dump(&[e, xy]), "%2 = x * y\nout[0] = %2 + 1\nout[1] = %2");
+/// ```
 #[derive(Debug, Default, Clone)]
 pub struct Graph {
     nodes: Vec<Node>,
