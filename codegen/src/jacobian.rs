@@ -19,6 +19,8 @@ pub(crate) struct JointTerms {
     guard: [Guard; 1],
     /// I = Tp^T I_P Tp and C theta_dot_a = Tp^T (C_P t_a + I_P Tp h) in the same graph.
     pub(crate) joint_dynamics: [Mat; 2],
+    /// Gamma = Tp^T Gamma_P (docs/model.md §19) in the same graph.
+    gravity: Mat,
 }
 
 impl JointTerms {
@@ -39,10 +41,12 @@ impl JointTerms {
         let force = j.platform.c_rates.add(g, &ip_tp_h);
         let c_rates = j.tp.transpose().mul(g, &force);
         let joint_dynamics = [inertia, c_rates];
+        let gravity = j.tp.transpose().mul(g, &j.platform.gravity);
         Some(JointTerms {
             derivation,
             guard,
             joint_dynamics,
+            gravity,
         })
     }
 
@@ -60,6 +64,17 @@ impl JointTerms {
             rates: true,
             outputs: vec![("inertia", "", inertia.clone()), ("c_rates", "", c_rates.clone())],
             ret: Ret::Tuple,
+        }
+    }
+
+    /// `gravity_map` through the platform terms: Gamma = Tp^T Gamma_P (docs/model.md §19).
+    pub(crate) fn gravity_spec(&self) -> Spec {
+        Spec {
+            name: "gravity_map",
+            doc: "Gamma = Tp^T Gamma_P (docs/model.md §19): the generalized force of the in-plane weight on a slope, gamma = Gamma g_B.",
+            rates: false,
+            outputs: vec![("gravity", "", self.gravity.clone())],
+            ret: Ret::One,
         }
     }
 

@@ -144,6 +144,11 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
                 Ok(())
             }
 
+            fn platform_gravity(&self, psi: &[f64]) -> Result<::wmr_model::nalgebra::Matrix3x2<f64>, ModelError> {
+                let psi = angles(&self.layout, psi, &[0.0; 3])?;
+                Ok(platform::gravity_map(&psi))
+            }
+
             fn platform_dynamics(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformTerms) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, twist)?;
                 if !out.fits(UNITS) {
@@ -200,6 +205,11 @@ fn joint_methods() -> TokenStream {
                 Ok(tp(&psi)?)
             }
 
+            fn gravity(&self, psi: &[f64]) -> Result<::wmr_model::nalgebra::Matrix3x2<f64>, ModelError> {
+                let psi = angles(&self.layout, psi, &[0.0; 3])?;
+                Ok(gravity_map(&psi)?)
+            }
+
             fn path_terms(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::PathTerms) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, rates)?;
                 if !out.fits(UNITS) {
@@ -232,6 +242,11 @@ fn no_joint_methods() -> TokenStream {
 
         fn path_terms(&self, psi: &[f64], rates: &[f64; 3], _out: &mut ::wmr_model::PathTerms) -> Result<(), ModelError> {
             check_state(&self.layout, psi, rates)?;
+            Err(ModelError::NoIndependentSet)
+        }
+
+        fn gravity(&self, psi: &[f64]) -> Result<::wmr_model::nalgebra::Matrix3x2<f64>, ModelError> {
+            check_state(&self.layout, psi, &[0.0; 3])?;
             Err(ModelError::NoIndependentSet)
         }
     }
@@ -358,6 +373,8 @@ mod tests {
                 "fn path_terms",
                 "fn platform_evaluate",
                 "fn platform_dynamics",
+                "fn gravity",
+                "fn platform_gravity",
             ] {
                 assert!(m.contains(method), "{method}");
             }

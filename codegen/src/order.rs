@@ -10,7 +10,8 @@ use crate::spec::{one, specs, Ret, Source, Spec};
 /// The joint-coordinate functions in emission order, each with the graph it is emitted from:
 /// `specs` over the joint derivation, except `inertia_and_c_rates`, which is taken through the
 /// platform terms (I = Tp^T I_P Tp, C theta_dot_a = Tp^T (C_P t_a + I_P Tp h), docs/model.md
-/// §16) in the graph of the Jacobian terms, and then `jacobian_terms` from that graph.
+/// §16) in the graph of the Jacobian terms, and `gravity_map` (Gamma = Tp^T Gamma_P, §19) from
+/// the same graph, and then `jacobian_terms` from that graph.
 pub(crate) fn joint_functions<'a>(
     d: &'a Derivation,
     guard: &'a [Guard; 1],
@@ -21,6 +22,8 @@ pub(crate) fn joint_functions<'a>(
         .map(|spec| {
             if spec.name == "inertia_and_c_rates" {
                 (terms.inertia_and_c_rates_spec(), terms.source())
+            } else if spec.name == "gravity_map" {
+                (terms.gravity_spec(), terms.source())
             } else {
                 (spec, Source::joints(d, guard))
             }
@@ -40,6 +43,7 @@ pub(crate) fn platform_specs(p: &PlatformDerivation) -> Vec<Spec> {
         one("generalized_inertia", "I_P = T_P^T M T_P (28, docs/model.md §10): symmetric positive definite at every state.", false, "inertia", &p.inertia),
         one("c_matrix", "C_P = -T_P^T (M T_P_dot + W M T_P) (28, docs/model.md §10).", true, "c", &p.c),
         one("c_rates", "C_P t_a (28, docs/model.md §10), without forming C_P.", true, "c_rates", &p.c_rates),
+        one("gravity_map", "Gamma_P (docs/model.md §19): the platform generalized force of the in-plane weight on a slope, gamma_P = Gamma_P g_B.", false, "gravity", &p.gravity),
         Spec {
             name: "dynamics",
             doc: "What a forward-dynamics step in platform coordinates needs (docs/model.md §10): Q, I_P and C_P t_a, sharing every temporary.",

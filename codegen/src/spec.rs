@@ -55,6 +55,7 @@ pub(crate) fn specs(d: &Derivation) -> Vec<Spec> {
         one("generalized_inertia", "I = T^T M T (28): the generalized inertia.", false, "inertia", &d.inertia),
         one("c_matrix", "C = -T^T (M T_dot + W M T) (28).", true, "c", &d.c),
         one("c_rates", "C theta_dot_a (28), without forming C.", true, "c_rates", &d.c_rates),
+        one("gravity_map", "Gamma = Tp^T Gamma_P (docs/model.md §19): the generalized force of the in-plane weight on a slope, gamma = Gamma g_B.", false, "gravity", &d.gravity),
         Spec {
             name: "inertia_and_c_rates",
             doc: "I and C theta_dot_a (28), sharing every temporary.",

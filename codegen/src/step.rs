@@ -100,6 +100,21 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
                 Err(ModelError::NonFinite { what: "result", index: 0 })
             }
         }
+
+        /// One forward-dynamics step on a slope (33, docs/model.md §19): as `step`, with the
+        /// platform force of the in-plane weight gamma_P = Gamma_P g_B joined to C_P t_a;
+        /// `g_body` is gravity's in-plane part in platform axes, m/s^2 ([0, 0] on level ground).
+        #[inline]
+        pub fn step_on_slope(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3], g_body: &[f64; 2]) -> Result<SMatrix<f64, 3, 1>, ModelError> {
+            let t = step_terms(psi, rates)?;
+            let c_rates = t.c_rates + platform::gravity_map(psi) * SMatrix::<f64, 2, 1>::from(*g_body);
+            let (x, regular) = step_from_terms(&t.inertia, &c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau);
+            if regular {
+                Ok(SMatrix::from(x))
+            } else {
+                Err(ModelError::NonFinite { what: "result", index: 0 })
+            }
+        }
     }
 }
 
@@ -189,6 +204,16 @@ pub(crate) fn platform_step(v: &Vehicle, t: Rust) -> TokenStream {
             }
             #(#dissipation)*
             ::wmr_model::cofactor_solve3(&d.inertia, &f)
+        }
+
+        /// One forward-dynamics step on a slope (docs/model.md §19): as `step`, with the
+        /// generalized force of the in-plane weight gamma_P = Gamma_P g_B joined to tau_P;
+        /// `g_body` is gravity's in-plane part in platform axes, m/s^2 ([0, 0] on level ground).
+        #[inline]
+        pub fn step_on_slope(psi: &[#s; UNITS_P], rates: &[#s; 3], tau: &[#s; 3], g_body: &[#s; 2]) -> Option<SMatrix<#s, 3, 1>> {
+            let gamma = gravity_map(psi);
+            let tau: [#s; 3] = core::array::from_fn(|k| tau[k] + (gamma[(k, 0)] * g_body[0] + gamma[(k, 1)] * g_body[1]));
+            step(psi, rates, &tau)
         }
     }
 }

@@ -265,7 +265,26 @@ impl StepTerms {
     /// theta_ddot_a (33) from these terms, per-joint damping (canonical order; empty for
     /// none) and tau: [`damped_force`], then [`joint_step`](crate::joint_step).
     pub fn step(&self, damping: &[f64], tau: &[f64; 3]) -> Option<Vector3<f64>> {
-        let c = &self.c_rates;
+        self.step_with_force(damping, tau, &self.c_rates)
+    }
+
+    /// [`step`](Self::step) on a slope (docs/model.md §19): gamma_P = Gamma_P g_B joins C_P t_a.
+    pub fn step_on_slope(
+        &self,
+        damping: &[f64],
+        tau: &[f64; 3],
+        gamma: &Vector3<f64>,
+    ) -> Option<Vector3<f64>> {
+        self.step_with_force(damping, tau, &(self.c_rates + gamma))
+    }
+
+    /// The step with `c` in place of C_P t_a.
+    fn step_with_force(
+        &self,
+        damping: &[f64],
+        tau: &[f64; 3],
+        c: &Vector3<f64>,
+    ) -> Option<Vector3<f64>> {
         let force = damped_force([c[0], c[1], c[2]], damping, &self.joint_rates, |j, k| {
             self.q[(j, k)]
         });

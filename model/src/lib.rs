@@ -104,6 +104,14 @@ pub trait Model: Sync {
         out: &mut PlatformEvaluation,
     ) -> Result<(), ModelError>;
 
+    /// Gamma_P (docs/model.md §19), 3 x 2: the platform generalized force of the in-plane
+    /// weight on a slope, gamma_P = Gamma_P g_B. Fails only on bad input.
+    fn platform_gravity(&self, psi: &[f64]) -> Result<nalgebra::Matrix3x2<f64>, ModelError>;
+
+    /// Gamma = Tp^T Gamma_P (docs/model.md §19), 3 x 2: the same in joint coordinates,
+    /// gamma = Gamma g_B; `Singular` where J_b is, `NoIndependentSet` without an independent set.
+    fn gravity(&self, psi: &[f64]) -> Result<nalgebra::Matrix3x2<f64>, ModelError>;
+
     /// What a forward-dynamics step in platform coordinates needs (docs/model.md §10): Q,
     /// I_P and C_P t_a. Fails only on bad input.
     fn platform_dynamics(

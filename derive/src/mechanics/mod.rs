@@ -7,6 +7,7 @@
 //! configuration-dependent inverse is the 3x3 map Tp^-1 = P_a from t_a to the
 //! independent rates, whose determinant vanishes exactly where J_b is singular.
 
+mod gravity;
 mod inertia;
 pub mod jacobian;
 mod kinematics;
@@ -65,6 +66,8 @@ pub struct Derivation {
     pub c: Mat,
     /// C theta_dot_a (28), 3 x 1.
     pub c_rates: Mat,
+    /// Gamma = Tp^T Gamma_P (docs/model.md §19), 3 x 2: gamma = Gamma g_B.
+    pub gravity: Mat,
 }
 
 /// Derives every matrix of docs/model.md §4 and §5 for a vehicle; `None` for a vehicle
@@ -79,6 +82,7 @@ pub fn derive(vehicle: &Vehicle) -> Option<Derivation> {
     let k = kinematics::Kinematics::new(&mut g, &mut d, &selected);
     let tw = twists::Twists::new(&mut g, vehicle, &k, &mut d);
     let gi = inertia::GeneralizedInertia::new(&mut g, vehicle, &k.speeds(), &mut d);
+    let gravity = gravity::gravity_map(&mut g, vehicle, &tw.t);
     Some(Derivation {
         psi: k.psi.clone(),
         rates: k.rates,
@@ -98,6 +102,7 @@ pub fn derive(vehicle: &Vehicle) -> Option<Derivation> {
         inertia: gi.inertia,
         c: gi.c,
         c_rates: gi.c_rates,
+        gravity,
         graph: g,
     })
 }

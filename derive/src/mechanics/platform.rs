@@ -40,6 +40,9 @@ pub struct PlatformDerivation {
     pub c: Mat,
     /// C_P t_a (28), 3 x 1.
     pub c_rates: Mat,
+    /// Gamma_P (docs/model.md §19), 3 x 2: gamma_P = Gamma_P g_B, the platform generalized
+    /// force of the in-plane weight.
+    pub gravity: Mat,
     /// The partial derivatives of I_P and C_P t_a - Q^T D Q t_a (docs/model.md §13).
     pub derivatives: DynamicsDerivatives,
 }
@@ -141,6 +144,7 @@ fn platform_terms(
     let q_dot = q.derivative(&mut g, &mut d);
     let t = twist_map(&mut g, v, &trig, &q);
     let t_dot = twist_map_rate(&mut g, &t, rates[0], &mut d);
+    let gravity = super::gravity::gravity_map(&mut g, v, &t);
     let speeds = Speeds {
         t_a: rates,
         roll: &roll,
@@ -176,6 +180,7 @@ fn platform_terms(
         inertia: gi.inertia,
         c: gi.c,
         c_rates: gi.c_rates,
+        gravity,
         derivatives,
         graph: g,
     };

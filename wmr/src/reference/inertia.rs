@@ -99,3 +99,17 @@ pub fn mass_matrix(vehicle: &Vehicle, beta: f64, psi: &[f64]) -> DMatrix<f64> {
 pub fn angular_velocity_matrix(t: &DVector<f64>) -> DMatrix<f64> {
     angular_velocity_blocks(t).to_dense()
 }
+
+/// Gamma (docs/model.md §19), 3 x 2, of a twist map `t = T x` (6p x 3, N components at
+/// beta = 0): `sum_b m_b V_b^T`, V_b the rows of body b's mass-centre velocity in the plane.
+/// Over T_P it is Gamma_P, over T it is Gamma = Tp^T Gamma_P.
+pub fn gravity_map(vehicle: &Vehicle, t: &DMatrix<f64>) -> nalgebra::Matrix3x2<f64> {
+    let masses = body_inertias(vehicle, 0.0, &vec![0.0; vehicle.n()]);
+    nalgebra::Matrix3x2::from_fn(|k, c| {
+        masses
+            .iter()
+            .enumerate()
+            .map(|(b, (m, _))| m * t[(6 * b + 3 + c, k)])
+            .sum()
+    })
+}

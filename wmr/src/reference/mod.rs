@@ -198,6 +198,16 @@ impl Model for Reference {
         Ok(())
     }
 
+    fn platform_gravity(&self, psi: &[f64]) -> Result<nalgebra::Matrix3x2<f64>, ModelError> {
+        let s = self.platform_state(psi, &[0.0; 3])?;
+        Ok(inertia::gravity_map(&self.vehicle, &s.t))
+    }
+
+    fn gravity(&self, psi: &[f64]) -> Result<nalgebra::Matrix3x2<f64>, ModelError> {
+        let s = self.state(psi, &[0.0; 3])?;
+        Ok(inertia::gravity_map(&self.vehicle, &s.t))
+    }
+
     fn platform_dynamics(
         &self,
         psi: &[f64],
