@@ -199,3 +199,45 @@ fn slope_steps_add_the_weight_to_the_generalized_force() {
     }
     assert!(checked > 1000, "{checked}");
 }
+
+/// Inverse then forward dynamics on a slope give back the accelerations, in both coordinates
+/// and both backends: the weight enters both the same way (docs/model.md §19). The round trip
+/// solves with I_P and P_a; at cond(J_b) below 1e3 it holds to 1e-9 relative.
+#[test]
+fn inverse_and_forward_dynamics_on_a_slope_agree() {
+    use wmr::sim::coordinates::Coordinates;
+    use wmr::sim::dynamics::{ForwardStep, InverseDynamics};
+    let v = common::paper();
+    let damping = v.damping();
+    for backend in [Backend::Generated, Backend::Reference] {
+        let model = load("paper", backend).unwrap();
+        let mut rng = common::rng("paper", 22);
+        for coordinates in [Coordinates::Joints, Coordinates::Platform] {
+            let mut inverse =
+                InverseDynamics::in_coordinates(coordinates, model.as_ref(), &damping);
+            let mut forward = ForwardStep::in_coordinates(coordinates, model.as_ref(), &damping);
+            let mut checked = 0;
+            for _ in 0..300 {
+                let (psi, twist) = common::random_state(&mut rng, 4);
+                let (_, twist_dot) = common::random_state(&mut rng, 0);
+                let g_body = [twist_dot[0], twist_dot[1]];
+                if wmr::reference::Reference::new(&v).cond_jb(&psi) > COND_JOINTS {
+                    continue;
+                }
+                let p = inverse
+                    .solve_on_slope(&twist, &twist_dot, &psi, &g_body)
+                    .unwrap();
+                let a = forward
+                    .step_on_slope(&psi, &p.rates, &nalgebra::Vector3::from(p.tau), &g_body)
+                    .unwrap();
+                let e = nalgebra::Vector3::from(p.accelerations);
+                assert!(
+                    (a - e).amax() <= 1e-9 * e.amax().max(1.0),
+                    "{backend:?} {coordinates:?}: {a} vs {e}"
+                );
+                checked += 1;
+            }
+            assert!(checked > 100);
+        }
+    }
+}

@@ -258,6 +258,7 @@ fn tightening() -> Manoeuvre {
         ],
         pose: [0.0; 3],
         steering: InitialSteering::Steady,
+        ground: wmr::sim::Ground::LEVEL,
     }
 }
 

@@ -210,10 +210,21 @@ fn newton_euler(
 
 #[test]
 fn contact_forces_balance_the_momentum_rates_of_all_bodies() {
+    contact_forces_balance_on(wmr::sim::Ground::LEVEL, 12);
+}
+
+/// On a slope (docs/model.md §19) the in-plane weight joins the d'Alembert forces: the contact
+/// forces balance `m_b (acc_b - g_B)` and the normal loads carry `m g cos alpha`.
+#[test]
+fn contact_forces_balance_the_weight_and_momentum_rates_on_a_slope() {
+    contact_forces_balance_on(wmr::sim::Ground::from_degrees(17.0, 120.0).unwrap(), 14);
+}
+
+fn contact_forces_balance_on(ground: wmr::sim::Ground, seed: u64) {
     for v in common::vehicles() {
         let reference = Reference::new(&v);
         let model = ContactModel::new(&v).unwrap();
-        let mut rng = common::rng(&v.name, 12);
+        let mut rng = common::rng(&v.name, seed);
         let inertias_at = |psi: &[f64]| body_inertias(&v, 0.0, psi);
         let mut worst = [0.0f64; 4];
         for _ in 0..200 {
@@ -224,12 +235,20 @@ fn contact_forces_balance_the_momentum_rates_of_all_bodies() {
             let damping = DMatrix::from_diagonal(&DVector::from_vec(wmr::sim::damping(&v)));
             let rates = &s.q * Vector3::from(t_a);
             // Q^T x = I_P t_a_dot - C_P t_a + Q^T D Q t_a (docs/model.md §10).
+            let beta = rng.gen_range(-3.1..3.1);
+            let g_b = ground.g_body(beta);
+            let gamma = wmr_model::Model::platform_gravity(&reference, &psi).unwrap()
+                * nalgebra::Vector2::from(g_b);
+            let g_b = Vector3::new(g_b[0], g_b[1], 0.0);
             let tau = s.inertia * Vector3::from(t_a_dot) - s.c_rates
-                + s.q.transpose() * (&damping * &rates);
+                + s.q.transpose() * (&damping * &rates)
+                - gamma;
             let mut x = minimum_norm(&s.q.transpose(), &tau).unwrap();
             let null = null_space_of(&s.q.transpose()).unwrap();
             x += &null * DVector::from_fn(null.ncols(), |_, _| rng.gen_range(-1.0..1.0));
-            let units = model.units(&psi, &t_a, &t_a_dot).unwrap();
+            let units = model
+                .units_on_slope(&psi, &t_a, &t_a_dot, &ground, beta)
+                .unwrap();
             let c = contacts(&units, x.as_slice());
             let bodies = motions(&s.t, &s.t_dot, &t_a, &t_a_dot);
             let inertias = inertias_at(&psi);
@@ -249,7 +268,7 @@ fn contact_forces_balance_the_momentum_rates_of_all_bodies() {
                 scale = scale.max(f.norm());
             }
             for (b, (mass, inertia)) in inertias.iter().enumerate() {
-                let p = *mass * Vector3::new(bodies[b].acc.x, bodies[b].acc.y, 0.0);
+                let p = *mass * (Vector3::new(bodies[b].acc.x, bodies[b].acc.y, 0.0) - g_b);
                 momentum_rate += p;
                 angular_rate +=
                     h_dot(inertia, &bodies[b]).z + Vector3::new(g[b].x, g[b].y, 0.0).cross(&p).z;
@@ -280,7 +299,7 @@ fn contact_forces_balance_the_momentum_rates_of_all_bodies() {
                 let a = Vector3::new(u.axis[0], u.axis[1], 0.0);
                 let about_a: f64 = [link, wheel]
                     .iter()
-                    .map(|&b| (g[b] - a).cross(&(inertias[b].0 * bodies[b].acc)).z)
+                    .map(|&b| (g[b] - a).cross(&(inertias[b].0 * (bodies[b].acc - g_b))).z)
                     .sum();
                 let steer = (u.link.inertia[2][2] + u.wheel.diametral_inertia)
                     * bodies[link].omega_dot.z
@@ -301,7 +320,7 @@ fn contact_forces_balance_the_momentum_rates_of_all_bodies() {
                 );
             }
             let total: f64 = c.iter().map(|c| c.normal).sum();
-            let weight = GRAVITY * inertias.iter().map(|b| b.0).sum::<f64>();
+            let weight = ground.normal_gravity() * inertias.iter().map(|b| b.0).sum::<f64>();
             assert!(
                 (total - weight).abs() <= 1e-12 * weight,
                 "{}: {total} vs {weight}",

@@ -8,7 +8,8 @@ use std::time::Instant;
 use wmr::backend::{self, Backend};
 use wmr::reference::Reference;
 use wmr::sim::distribute::Distribution;
-use wmr::sim::{output, simulate, Manoeuvre, Options};
+use wmr::sim::ground::GroundError;
+use wmr::sim::{output, simulate, Ground, Manoeuvre, Options};
 use wmr_cli::view::{self, plot};
 
 use super::choice;
@@ -21,6 +22,14 @@ pub struct Args {
     /// A manoeuvre file (TOML, see manoeuvres/); default: the paper's (docs/model.md §8).
     #[arg(long, value_name = "FILE")]
     pub manoeuvre: Option<PathBuf>,
+    /// Ground slope, degrees, at least 0 and below 45 (docs/model.md §19); overrides the
+    /// manoeuvre file's `[ground]`.
+    #[arg(long, value_name = "DEG")]
+    pub slope: Option<f64>,
+    /// The direction the slope descends towards, degrees from the X axis (counter-clockwise);
+    /// overrides the manoeuvre file's `[ground]`.
+    #[arg(long, value_name = "DEG")]
+    pub downhill: Option<f64>,
     /// Which implementation of the model to use.
     #[arg(long, value_enum, default_value = "generated")]
     pub backend: choice::Backend,
@@ -150,11 +159,12 @@ pub fn run(args: Args) -> Result<(), String> {
     let start = Instant::now();
     let vehicle = backend::vehicle(&args.vehicle).map_err(|e| e.to_string())?;
     let model = load_model(&args)?;
-    let manoeuvre = match &args.manoeuvre {
+    let mut manoeuvre = match &args.manoeuvre {
         None => Manoeuvre::paper(),
         Some(p) if p.as_os_str() == "paper" && !p.exists() => Manoeuvre::paper(),
         Some(p) => Manoeuvre::from_file(p).map_err(|e| e.to_string())?,
     };
+    manoeuvre.ground = ground(&args, &manoeuvre.ground)?;
     let options = options(&args, &vehicle);
     let out = args.out.clone().unwrap_or_else(|| {
         if manoeuvre.name == "paper" {
@@ -202,6 +212,19 @@ pub fn run(args: Args) -> Result<(), String> {
     super::print::out(&listing)?;
     report(&sim, &summary, start);
     Ok(())
+}
+
+/// The manoeuvre's ground with `--slope` and `--downhill` in place of its own values.
+fn ground(args: &Args, file: &Ground) -> Result<Ground, String> {
+    if args.slope.is_none() && args.downhill.is_none() {
+        return Ok(*file);
+    }
+    let slope = args.slope.unwrap_or(file.slope_degrees());
+    let downhill = args.downhill.unwrap_or(file.downhill_degrees());
+    Ground::from_degrees(slope, downhill).map_err(|e| match e {
+        GroundError::NonFinite { what, .. } => format!("--{what}: {e}"),
+        _ => format!("--slope: {e}"),
+    })
 }
 
 /// The model of the chosen backend.
@@ -304,8 +327,16 @@ fn report(sim: &wmr::sim::Simulation, summary: &output::Summary, start: Instant)
     }
     let c = &summary.closed_loop;
     let o = &summary.open_loop;
+    let growth = if summary.growth_rate.samples.is_empty() {
+        "no growth rate (not linearised on a slope)".to_string()
+    } else {
+        format!(
+            "growth rate up to {:.3} 1/s",
+            summary.growth_rate.max_real_part
+        )
+    };
     eprintln!(
-        "{} coordinates; closed loop: max |forward - inverse| = {:.3e}; open loop: {:.3e} over the first {} s, above {:.0e} {}; growth rate up to {:.3} 1/s; {:.3} s",
+        "{} coordinates; closed loop: max |forward - inverse| = {:.3e}; open loop: {:.3e} over the first {} s, above {:.0e} {}; {growth}; {:.3} s",
         match sim.coordinates {
             wmr::sim::coordinates::Coordinates::Joints => "joint (rad)",
             wmr::sim::coordinates::Coordinates::Platform => "platform (rad, m)",
@@ -317,7 +348,6 @@ fn report(sim: &wmr::sim::Simulation, summary: &output::Summary, start: Instant)
         o.first_above
             .map(|t| format!("from t = {t:.2} s"))
             .unwrap_or_else(|| "never".into()),
-        summary.growth_rate.max_real_part,
         start.elapsed().as_secs_f64()
     );
 }

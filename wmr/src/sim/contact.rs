@@ -9,8 +9,8 @@ use std::fmt;
 use nalgebra::{Matrix3, Vector3};
 use wmr_derive::Vehicle;
 
-/// Gravity, m/s^2 (docs/model.md §7).
-pub const GRAVITY: f64 = 9.81;
+use super::ground::Ground;
+pub use super::ground::GRAVITY;
 
 /// Smallest ratio of the extreme eigenvalues of `A A^T` (A: the 3 x n map of the normal
 /// loads to the vertical force and the two horizontal moments) for which the wheel centres
@@ -213,25 +213,40 @@ impl ContactModel {
     }
 
     /// Every unit's contact map and normal load at steering angles psi, twist t_a and its
-    /// B-component derivative (docs/model.md §11, §12); `None` where the wheel centres are
-    /// on one line (normal loads undetermined).
+    /// B-component derivative on level ground (docs/model.md §11, §12); `None` where the wheel
+    /// centres are on one line (normal loads undetermined).
     pub fn units(
         &self,
         psi: &[f64],
         twist: &[f64; 3],
         twist_dot: &[f64; 3],
     ) -> Option<Vec<UnitContact>> {
+        self.units_on_slope(psi, twist, twist_dot, &Ground::LEVEL, 0.0)
+    }
+
+    /// [`units`](Self::units) on `ground` at heading beta (docs/model.md §19): every mass
+    /// centre's acceleration less g_B, and g cos alpha for g.
+    pub fn units_on_slope(
+        &self,
+        psi: &[f64],
+        twist: &[f64; 3],
+        twist_dot: &[f64; 3],
+        ground: &Ground,
+        beta: f64,
+    ) -> Option<Vec<UnitContact>> {
         let [w, vx, vy] = *twist;
         let [w_dot, vx_dot, vy_dot] = *twist_dot;
-        // Inertial acceleration of C in B components: v_dot + w k x v.
-        let a_c = [vx_dot - w * vy, vy_dot + w * vx];
+        let (g_n, g_b) = (ground.normal_gravity(), ground.g_body(beta));
+        // Inertial acceleration of C in B components, v_dot + w k x v, less g_B: the in-plane
+        // weight acts like a d'Alembert force (on level ground g_B = 0 changes nothing).
+        let a_c = [vx_dot - w * vy - g_b[0], vy_dot + w * vx - g_b[1]];
         let mut out = Vec::with_capacity(self.units.len());
         // Right-hand side of the normal-load balance (§12): weight and the two moments.
         let mut rhs = Vector3::zeros();
         let mut body = |mass: f64, centre: [f64; 2], height: f64, acc: [f64; 2]| {
-            rhs[0] += mass * GRAVITY;
-            rhs[1] += mass * (GRAVITY * centre[0] - height * acc[0]);
-            rhs[2] += mass * (GRAVITY * centre[1] - height * acc[1]);
+            rhs[0] += mass * g_n;
+            rhs[1] += mass * (g_n * centre[0] - height * acc[0]);
+            rhs[2] += mass * (g_n * centre[1] - height * acc[1]);
         };
         let c0 = self.platform_centre;
         let a0 = point_acceleration(a_c, twist, twist_dot, c0, [0.0; 2], w, w_dot);

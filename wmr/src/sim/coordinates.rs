@@ -21,7 +21,8 @@ pub enum CoordinateChoice {
     /// Always the platform coordinates.
     Platform,
     /// The joint coordinates where J_b stays well conditioned along the whole
-    /// inverse-kinematics path, platform coordinates otherwise.
+    /// inverse-kinematics path on level ground, platform coordinates otherwise (and on a
+    /// slope, where only the platform loop corrects the heading, docs/model.md §19).
     Auto,
 }
 

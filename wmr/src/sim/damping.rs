@@ -4,6 +4,7 @@
 use nalgebra::{DMatrix, Vector3};
 use wmr_model::{damped_force, Layout, Model, PlatformTerms};
 
+use super::ground::platform_weight;
 use super::twist::platform_joint_rates;
 use super::SimError;
 
@@ -67,17 +68,23 @@ fn platform_dissipation(q: &DMatrix<f64>, damping: &[f64], joint_rates: &[f64]) 
     }))
 }
 
-/// tau_P = I_P t_a_dot - C_P t_a + Q^T D Q t_a (docs/model.md §10) at steering psi and twist
-/// t_a with rate t_a_dot, the platform terms and the joint rates Q t_a left in the buffers.
+/// tau_P = I_P t_a_dot - C_P t_a + Q^T D Q t_a - gamma_P (docs/model.md §10, §19) at steering
+/// psi and twist t_a with rate t_a_dot on ground whose in-plane gravity in platform axes is
+/// `g_body`, the platform terms and the joint rates Q t_a left in the buffers.
 pub(super) fn platform_force(
     model: &dyn Model,
     damping: &Damping,
     (platform, joint_rates): (&mut PlatformTerms, &mut [f64]),
     (twist, twist_dot): (&[f64; 3], &[f64; 3]),
     psi: &[f64],
+    g_body: &[f64; 2],
 ) -> Result<Vector3<f64>, SimError> {
     model.platform_dynamics(psi, twist, platform)?;
     platform_joint_rates(&platform.q, twist, joint_rates);
     let delta = damping.platform(&platform.q, joint_rates);
-    Ok(platform.inertia * Vector3::from(*twist_dot) - platform.c_rates - delta)
+    let tau = platform.inertia * Vector3::from(*twist_dot) - platform.c_rates - delta;
+    Ok(match platform_weight(model, psi, g_body)? {
+        Some(gamma) => tau - gamma,
+        None => tau,
+    })
 }

@@ -7,6 +7,7 @@ use wmr_model::{
 
 use super::coordinates::Coordinates;
 use super::damping::{platform_force, Damping};
+use super::ground::platform_weight;
 use super::integrate::System;
 use super::manoeuvre::Manoeuvre;
 use super::state::StateLayout;
@@ -69,9 +70,21 @@ impl<'a> InverseDynamics<'a> {
         twist_dot: &[f64; 3],
         psi: &[f64],
     ) -> Result<PathPoint, SimError> {
+        self.solve_on_slope(twist, twist_dot, psi, &[0.0; 2])
+    }
+
+    /// [`solve`](Self::solve) on a slope whose in-plane gravity in platform axes is `g_body`
+    /// (docs/model.md §19): the forces less gamma = Tp^T Gamma_P g_B, or less gamma_P.
+    pub fn solve_on_slope(
+        &mut self,
+        twist: &[f64; 3],
+        twist_dot: &[f64; 3],
+        psi: &[f64],
+        g_body: &[f64; 2],
+    ) -> Result<PathPoint, SimError> {
         match self.coordinates {
-            Coordinates::Joints => self.solve_joints(twist, twist_dot, psi),
-            Coordinates::Platform => self.solve_platform(twist, twist_dot, psi),
+            Coordinates::Joints => self.solve_joints(twist, twist_dot, psi, g_body),
+            Coordinates::Platform => self.solve_platform(twist, twist_dot, psi, g_body),
         }
     }
 
@@ -80,6 +93,7 @@ impl<'a> InverseDynamics<'a> {
         twist: &[f64; 3],
         twist_dot: &[f64; 3],
         psi: &[f64],
+        g_body: &[f64; 2],
     ) -> Result<PathPoint, SimError> {
         let tp = self.model.tp(psi, &mut self.terms)?;
         let r = solve_tp(&tp, &Vector3::from(*twist))?;
@@ -89,7 +103,11 @@ impl<'a> InverseDynamics<'a> {
         let a = solve_tp(&p.tp, &(Vector3::from(*twist_dot) - p.tp_dot * r))?;
         let layout = self.model.layout();
         layout.joint_rates(&p.g, &rates, &mut self.joint_rates);
-        let tau = p.inertia * a - p.c_rates - self.damping.joints(layout, &p.g, &self.joint_rates);
+        let mut tau =
+            p.inertia * a - p.c_rates - self.damping.joints(layout, &p.g, &self.joint_rates);
+        if let Some(gamma) = platform_weight(self.model, psi, g_body)? {
+            tau -= p.tp.transpose() * gamma;
+        }
         Ok(PathPoint {
             rates,
             accelerations: [a[0], a[1], a[2]],
@@ -102,6 +120,7 @@ impl<'a> InverseDynamics<'a> {
         twist: &[f64; 3],
         twist_dot: &[f64; 3],
         psi: &[f64],
+        g_body: &[f64; 2],
     ) -> Result<PathPoint, SimError> {
         let tau = platform_force(
             self.model,
@@ -109,6 +128,7 @@ impl<'a> InverseDynamics<'a> {
             (&mut self.platform, &mut self.joint_rates),
             (twist, twist_dot),
             psi,
+            g_body,
         )?;
         Ok(PathPoint {
             rates: *twist,
@@ -199,16 +219,34 @@ impl<'a> ForwardStep<'a> {
 
     /// The generalized accelerations (33) at the last evaluated state for generalized forces tau.
     pub fn accelerations(&self, tau: &Vector3<f64>) -> Result<Vector3<f64>, SimError> {
+        self.accelerations_with(tau, None)
+    }
+
+    /// The same with the platform force of the weight, gamma_P (docs/model.md §19), where given.
+    fn accelerations_with(
+        &self,
+        tau: &Vector3<f64>,
+        weight: Option<Vector3<f64>>,
+    ) -> Result<Vector3<f64>, SimError> {
         let not_spd = SimError::NotPositiveDefinite { what: "I_P (28)" };
-        match self.coordinates {
-            Coordinates::Joints => self
+        let tau3 = [tau[0], tau[1], tau[2]];
+        match (self.coordinates, weight) {
+            (Coordinates::Joints, None) => self
                 .step
-                .step(self.damping.coefficients(), &[tau[0], tau[1], tau[2]])
+                .step(self.damping.coefficients(), &tau3)
                 .ok_or(not_spd),
-            Coordinates::Platform => {
+            (Coordinates::Joints, Some(gamma)) => self
+                .step
+                .step_on_slope(self.damping.coefficients(), &tau3, &gamma)
+                .ok_or(not_spd),
+            (Coordinates::Platform, weight) => {
                 let p = &self.platform;
                 let delta = self.damping.platform(&p.q, &self.joint_rates);
-                cofactor_solve3(&p.inertia, &(p.c_rates + tau + delta)).ok_or(not_spd)
+                let mut force = p.c_rates + tau + delta;
+                if let Some(gamma) = weight {
+                    force += gamma;
+                }
+                cofactor_solve3(&p.inertia, &force).ok_or(not_spd)
             }
         }
     }
@@ -221,6 +259,22 @@ impl<'a> ForwardStep<'a> {
         speeds: &[f64; 3],
         tau: &Vector3<f64>,
     ) -> Result<Vector3<f64>, SimError> {
+        self.step_on_slope(psi, speeds, tau, &[0.0; 2])
+    }
+
+    /// [`step`](Self::step) on a slope whose in-plane gravity in platform axes is `g_body`
+    /// (docs/model.md §19): gamma_P = Gamma_P g_B joins C_P t_a.
+    pub fn step_on_slope(
+        &mut self,
+        psi: &[f64],
+        speeds: &[f64; 3],
+        tau: &Vector3<f64>,
+        g_body: &[f64; 2],
+    ) -> Result<Vector3<f64>, SimError> {
+        if let Some(gamma) = platform_weight(self.model, psi, g_body)? {
+            self.evaluate(psi, speeds)?;
+            return self.accelerations_with(tau, Some(gamma));
+        }
         match self.coordinates {
             Coordinates::Joints => {
                 let tau = [tau[0], tau[1], tau[2]];
@@ -364,10 +418,11 @@ impl<'a> ForwardDynamics<'a> {
 
     /// The initial state: both parts at the path's start, theta_dot_a from (15).
     pub fn initial_state(&mut self, pose: [f64; 3], psi0: &[f64]) -> Result<Vec<f64>, SimError> {
-        let p = self.tracked.solve(
+        let p = self.tracked.solve_on_slope(
             &self.manoeuvre.twist(0.0),
             &self.manoeuvre.twist_dot(0.0),
             psi0,
+            &self.manoeuvre.ground.g_body(pose[2]),
         )?;
         let mut y = vec![0.0; self.dim()];
         let (run, path) = y.split_at_mut(self.run.len());
@@ -394,16 +449,22 @@ impl System for ForwardDynamics<'_> {
         let (s, c) = wmr_model::sin_cos_array([self.path.pose(ik)[2], self.run.pose(fd)[2]]);
         // The reference path.
         let twist = self.manoeuvre.twist(t);
-        let point = self
-            .tracked
-            .solve(&twist, &self.manoeuvre.twist_dot(t), self.path.psi(ik))?;
+        let ground = &self.manoeuvre.ground;
+        let point = self.tracked.solve_on_slope(
+            &twist,
+            &self.manoeuvre.twist_dot(t),
+            self.path.psi(ik),
+            &ground.g_body(self.path.pose(ik)[2]),
+        )?;
         self.path.set_joint_rates(dik, self.tracked.joint_rates());
         // The forward run.
         let rates = self.run.speeds(fd);
-        let acc = self
-            .forward
-            .step(self.run.psi(fd), &rates, &Vector3::from(point.tau))?
-            + Vector3::from(self.correction(fd, ik, &rates, &point));
+        let acc = self.forward.step_on_slope(
+            self.run.psi(fd),
+            &rates,
+            &Vector3::from(point.tau),
+            &ground.g_body(self.run.pose(fd)[2]),
+        )? + Vector3::from(self.correction(fd, ik, &rates, &point));
         let ta = self.forward.twist(&rates);
         // Both poses' rates (17, 18).
         self.path

@@ -132,7 +132,13 @@ pub fn analyse(
     for s in samples.iter_mut() {
         let t = s.t;
         let psi = &s.angles[n..2 * n];
-        let units = model.units(psi, &manoeuvre.twist(t), &manoeuvre.twist_dot(t));
+        let units = model.units_on_slope(
+            psi,
+            &manoeuvre.twist(t),
+            &manoeuvre.twist_dot(t),
+            &manoeuvre.ground,
+            s.pose[2],
+        );
         let note = |run: &mut ContactRun, finding| run.findings.push(Noted { t, finding });
         let Some(units) = units else {
             note(&mut run, Finding::Undetermined);

@@ -14,6 +14,9 @@
 //! [initial]
 //! pose = [0.0, 0.0, 0.0]             # X (m), Y (m), beta (rad); default 0
 //! steering = "steady"                # or [psi_1, ..., psi_n] in rad
+//! [ground]                           # optional (docs/model.md §19); default level
+//! slope = 10.0                       # deg, 0 <= slope < 45
+//! downhill = 90.0                    # deg: the direction it descends towards, from X
 //! ```
 
 use std::f64::consts::PI;
@@ -25,6 +28,7 @@ use toml::Spanned;
 use wmr_derive::{FileError, Vehicle};
 
 use super::error::SteeringError;
+use super::ground::Ground;
 use super::polynomial;
 
 /// The largest magnitude of any number in a manoeuvre file (s, m, rad, m/s, rad/s and
@@ -96,6 +100,8 @@ pub struct Manoeuvre {
     pub pose: [f64; 3],
     /// The steering angles at t = 0.
     pub steering: InitialSteering,
+    /// The ground it is driven on (docs/model.md §19); level unless the file says otherwise.
+    pub ground: Ground,
 }
 
 impl Manoeuvre {
@@ -119,6 +125,7 @@ impl Manoeuvre {
             ],
             pose: [0.0, 0.0, 0.0],
             steering: InitialSteering::Steady,
+            ground: Ground::LEVEL,
         }
     }
 
@@ -271,6 +278,25 @@ impl Manoeuvre {
                 "every component is zero: steady initial steering is undefined; give initial.steering".into(),
             ));
         }
+        let ground = match raw.ground {
+            None => Ground::LEVEL,
+            Some(g) => {
+                let value = |v: Option<Spanned<f64>>| {
+                    v.map_or((0.0, None), |v| (*v.get_ref(), Some(v.span())))
+                };
+                let ((slope, slope_span), (downhill, downhill_span)) =
+                    (value(g.slope), value(g.downhill));
+                Ground::from_degrees(slope, downhill).map_err(|e| {
+                    let (field, span) = match e {
+                        super::ground::GroundError::NonFinite {
+                            what: "downhill", ..
+                        } => ("ground.downhill", downhill_span),
+                        _ => ("ground.slope", slope_span),
+                    };
+                    fail(field, span, e.to_string())
+                })?
+            }
+        };
         Ok(Manoeuvre {
             name: stem.to_string(),
             description: raw.description.unwrap_or_default(),
@@ -278,6 +304,7 @@ impl Manoeuvre {
             twist,
             pose,
             steering,
+            ground,
         })
     }
 }
@@ -395,6 +422,14 @@ struct RawManoeuvre {
     duration: Spanned<f64>,
     twist: Spanned<RawTwist>,
     initial: Option<RawInitial>,
+    ground: Option<RawGround>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGround {
+    slope: Option<Spanned<f64>>,
+    downhill: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]

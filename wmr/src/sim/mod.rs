@@ -10,6 +10,7 @@ mod damping;
 pub mod distribute;
 pub mod dynamics;
 pub mod error;
+pub mod ground;
 pub mod integrate;
 pub mod kinematics;
 pub mod linear;
@@ -26,6 +27,7 @@ pub mod traction;
 mod twist;
 
 pub use error::{DistributionError, SetupError, SimError, SteeringError, Stop};
+pub use ground::Ground;
 pub use manoeuvre::Manoeuvre;
 pub use run::{simulate, Options, Simulation};
 

@@ -290,6 +290,17 @@ pub struct IkSummary {
     pub run_time_s: f64,
 }
 
+/// The ground of a run (docs/model.md §19): level is slope 0.
+#[derive(Debug, Clone, Serialize)]
+pub struct GroundSummary {
+    /// alpha, degrees.
+    #[serde(serialize_with = "figures::number")]
+    pub slope_deg: f64,
+    /// The direction it descends towards, degrees from the X axis.
+    #[serde(serialize_with = "figures::number")]
+    pub downhill_deg: f64,
+}
+
 /// `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
@@ -324,6 +335,8 @@ pub struct Summary {
     /// Computed-torque gains.
     #[serde(serialize_with = "figures::number")]
     pub kd: f64,
+    /// The ground the manoeuvre was driven on (docs/model.md §19).
+    pub ground: GroundSummary,
     /// The inverse-kinematics pass.
     pub inverse_kinematics: IkSummary,
     /// Closed-loop forward dynamics.
@@ -389,6 +402,10 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
         step_s: o.step,
         kp: o.kp,
         kd: o.kd,
+        ground: GroundSummary {
+            slope_deg: sim.manoeuvre.ground.slope_degrees(),
+            downhill_deg: sim.manoeuvre.ground.downhill_degrees(),
+        },
         inverse_kinematics: IkSummary {
             samples: sim.samples.len(),
             stopped: sim.ik_halt.as_ref().map(|h| h.to_string()),
@@ -402,7 +419,15 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
             at_s: at,
             min_over_path: growth.iter().map(|g| g[1]).fold(f64::INFINITY, f64::min),
             samples: growth,
-            stopped: sim.stability_halt.as_ref().map(|h| h.to_string()),
+            stopped: match &sim.stability_halt {
+                Some(h) => Some(h.to_string()),
+                None if !sim.manoeuvre.ground.is_level() => Some(
+                    "not linearised on a slope: the heading enters the dynamics through g_B \
+                     (docs/model.md §19)"
+                        .into(),
+                ),
+                None => None,
+            },
             run_time_s: sim.stability_seconds,
         },
         peak_torque: PeakTorques {

@@ -586,8 +586,9 @@ fn path_samples(setup: &Setup, states: &[Vec<f64>]) -> (Vec<Sample>, Option<Stop
     let mut samples = Vec::with_capacity(states.len());
     for (y, &t) in states.iter().zip(&setup.times) {
         let (twist, twist_dot) = (setup.manoeuvre.twist(t), setup.manoeuvre.twist_dot(t));
+        let g_body = setup.manoeuvre.ground.g_body(state.pose(y)[2]);
         let result = inverse
-            .solve(&twist, &twist_dot, state.psi(y))
+            .solve_on_slope(&twist, &twist_dot, state.psi(y), &g_body)
             .and_then(|point| {
                 let b = inverse.b_matrix();
                 let split = setup
@@ -707,7 +708,13 @@ fn linearisations(
 ) -> (Vec<Linearisation>, Option<Stop>) {
     let opts = setup.opts;
     let mut out = Vec::new();
-    if opts.stability_interval.is_nan() || opts.stability_interval <= 0.0 || samples.is_empty() {
+    // On a slope the heading enters the dynamics through g_B (docs/model.md §19), and the
+    // reduced state without it is no longer closed: no linearisation is taken there.
+    if opts.stability_interval.is_nan()
+        || opts.stability_interval <= 0.0
+        || samples.is_empty()
+        || !setup.manoeuvre.ground.is_level()
+    {
         return (out, None);
     }
     let n = setup.psi0.len();
@@ -841,7 +848,13 @@ pub fn simulate(
             setup.coordinates = Coordinates::Joints;
             inverse_path(&setup, progress)
         }
-        CoordinateChoice::Auto if model.layout().independent().is_none() => {
+        // On a slope the heading enters the dynamics through g_B (docs/model.md §19): the
+        // joint-coordinate computed torque corrects the independent joints only, leaves the
+        // heading free and lets it drift away (the paper run on 1 deg leaves J_b's regular
+        // region after 33 s), while the platform-coordinate loop corrects the pose itself.
+        CoordinateChoice::Auto
+            if model.layout().independent().is_none() || !manoeuvre.ground.is_level() =>
+        {
             inverse_path(&setup, progress)
         }
         CoordinateChoice::Auto => {

@@ -48,13 +48,25 @@ impl<'a> TrackedPath<'a> {
     }
 
     /// The speeds and generalized forces at a path point with steering psi, twist t_a and
-    /// its rate: tau_P = I_P t_a_dot - C_P t_a + Q^T D Q t_a, then in joint coordinates
-    /// theta_dot_a = P_a t_a and tau = Tp^T tau_P.
+    /// its rate on level ground: tau_P = I_P t_a_dot - C_P t_a + Q^T D Q t_a, then in joint
+    /// coordinates theta_dot_a = P_a t_a and tau = Tp^T tau_P.
     pub fn solve(
         &mut self,
         twist: &[f64; 3],
         twist_dot: &[f64; 3],
         psi: &[f64],
+    ) -> Result<TrackedPoint, SimError> {
+        self.solve_on_slope(twist, twist_dot, psi, &[0.0; 2])
+    }
+
+    /// [`solve`](Self::solve) on a slope whose in-plane gravity in platform axes is `g_body`
+    /// (docs/model.md §19): tau_P less gamma_P = Gamma_P g_B.
+    pub fn solve_on_slope(
+        &mut self,
+        twist: &[f64; 3],
+        twist_dot: &[f64; 3],
+        psi: &[f64],
+        g_body: &[f64; 2],
     ) -> Result<TrackedPoint, SimError> {
         let tau_p = platform_force(
             self.model,
@@ -62,6 +74,7 @@ impl<'a> TrackedPath<'a> {
             (&mut self.platform, &mut self.joint_rates),
             (twist, twist_dot),
             psi,
+            g_body,
         )?;
         match self.coordinates {
             Coordinates::Platform => Ok(TrackedPoint {
