@@ -9,8 +9,8 @@ use std::time::Duration;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{Matrix3, Vector3};
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use wmr::reference::Reference;
 use wmr_derive::Vehicle;
 use wmr_model::{DynamicsTerms, Evaluation, Model};
@@ -32,7 +32,7 @@ fn states<const N: usize>(
     generated_ok: impl Fn(&[f64; N], &[f64; 3]) -> bool,
     reference: &Reference,
 ) -> Vec<State<N>> {
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out = Vec::with_capacity(STATES);
     let mut terms = DynamicsTerms::new(N);
     while out.len() < STATES {

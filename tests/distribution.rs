@@ -26,7 +26,7 @@ fn models(name: &str) -> Vec<Box<dyn Model>> {
 
 /// Random regular states: steering angles within +-1 rad, rates within +-2 rad/s.
 fn states(model: &dyn Model, count: usize, seed: u64) -> Vec<(Vec<f64>, [f64; 3], Evaluation)> {
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let n = model.layout().units();
     let mut out = Vec::new();
     while out.len() < count {
@@ -47,7 +47,7 @@ fn the_split_reproduces_tau_and_matches_the_pseudo_inverse() {
     for name in VEHICLES {
         for model in models(name) {
             let map = model.layout();
-            let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
             for (_, _, eval) in states(model.as_ref(), 20, 1) {
                 let b = b_matrix(map, &eval.g);
                 assert_eq!(b.shape(), (3, model.layout().joints()));
@@ -86,7 +86,7 @@ fn internal_forces_change_no_acceleration() {
             let joints = model.layout().joints();
             let damping = wmr::sim::damping(&vehicle(name));
             let mut forward = ForwardStep::new(model.as_ref(), &damping);
-            let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
             for (psi, rates, eval) in states(model.as_ref(), 20, 2) {
                 let b = b_matrix(map, &eval.g);
                 let basis = null_space(map, &eval.g);

@@ -11,7 +11,7 @@ use wmr::reference::Reference;
 use wmr_model::{DynamicsJacobian, DynamicsTerms, Model, ModelError};
 
 /// A random generalized force, uniform in [-10, 10] per entry.
-fn random_tau(r: &mut rand::rngs::StdRng) -> [f64; 3] {
+fn random_tau(r: &mut rand_chacha::ChaCha8Rng) -> [f64; 3] {
     [0, 1, 2].map(|_| r.gen_range(-10.0..=10.0))
 }
 

@@ -3,7 +3,8 @@
 //! tie them to the joint coordinates, and I_P positive definite where every joint set fails.
 
 use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 use wmr::reference::Reference;
 use wmr_generated::{carrier6, paper, tricycle};
@@ -29,7 +30,7 @@ macro_rules! crosscheck {
         #[test]
         fn $name() {
             let r = reference(stringify!($module));
-            let mut rng = StdRng::seed_from_u64($seed);
+            let mut rng = ChaCha8Rng::seed_from_u64($seed);
             let mut worst = [0.0f64; 7];
             for _ in 0..10_000 {
                 let psi: [f64; $n] = [0.0; $n].map(|_| rng.gen_range(-PI..PI));
@@ -78,7 +79,7 @@ fn platform_and_joint_coordinates_agree_where_tp_is_regular() {
     // P_a = Tp^-1 and theta_dot_a = P_a t_a; P_a_dot = -P_a Tp_dot P_a. Checked where
     // cond(J_b) < 1e3 so that the joint side is accurate to ~1e-13.
     let r = reference("paper");
-    let mut rng = StdRng::seed_from_u64(104);
+    let mut rng = ChaCha8Rng::seed_from_u64(104);
     let mut checked = 0;
     let mut worst: f64 = 0.0;
     for _ in 0..2000 {
@@ -146,7 +147,7 @@ macro_rules! step_check {
                 &r,
                 &damping,
             );
-            let mut rng = StdRng::seed_from_u64($seed);
+            let mut rng = ChaCha8Rng::seed_from_u64($seed);
             let mut worst: f64 = 0.0;
             for _ in 0..2000 {
                 let psi: [f64; $n] = [0.0; $n].map(|_| rng.gen_range(-PI..PI));
@@ -173,7 +174,7 @@ fn power_balance_and_positive_inertia_at_every_state() {
     // every tau exactly when t_a^T (C_P + 1/2 I_P_dot) t_a = 0, I_P_dot along the motion
     // (psi_dot from Q t_a) by central differences.
     // I_P is SPD at every state, including where every joint set is badly conditioned.
-    let mut rng = StdRng::seed_from_u64(105);
+    let mut rng = ChaCha8Rng::seed_from_u64(105);
     let (mut worst, mut min_eig): (f64, f64) = (0.0, f64::INFINITY);
     for _ in 0..10_000 {
         let psi: [f64; 4] = [0.0; 4].map(|_| rng.gen_range(-PI..PI));
@@ -213,7 +214,7 @@ fn i_p_is_well_conditioned_at_every_state_so_cofactors_solve_it() {
         let m = wmr_generated::model(name).unwrap();
         let n = m.layout().units();
         let mut terms = wmr_model::PlatformTerms::new(n);
-        let mut rng = StdRng::seed_from_u64(18);
+        let mut rng = ChaCha8Rng::seed_from_u64(18);
         let mut worst: f64 = 0.0;
         for _ in 0..20_000 {
             let psi: Vec<f64> = (0..n).map(|_| rng.gen_range(-PI..PI)).collect();

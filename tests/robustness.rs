@@ -18,7 +18,8 @@ use std::time::{Duration, Instant};
 mod common;
 use common::Tmpfs;
 
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use wmr::reference::Reference;
 use wmr::sim::Manoeuvre;
 use wmr_derive::Vehicle;
@@ -86,7 +87,7 @@ fn numbers(text: &str) -> Vec<(usize, usize)> {
 }
 
 /// One to three structured mutations of a text.
-fn mutate(rng: &mut StdRng, text: &str) -> String {
+fn mutate(rng: &mut ChaCha8Rng, text: &str) -> String {
     let mut t = text.to_string();
     for _ in 0..rng.gen_range(1..=3) {
         let lines: Vec<&str> = t.lines().collect();
@@ -157,7 +158,7 @@ fn finite(xs: &[f64]) -> bool {
 
 /// A mutated vehicle: parse; where it parses, the reference at two states must answer
 /// with finite numbers or an error value.
-fn vehicle_case(rng: &mut StdRng, base: &str) -> Result<bool, String> {
+fn vehicle_case(rng: &mut ChaCha8Rng, base: &str) -> Result<bool, String> {
     let text = mutate(rng, base);
     let v = match Vehicle::from_toml(&text, Path::new("mutated.toml"), "mutated") {
         Ok(v) => v,
@@ -188,7 +189,7 @@ fn vehicle_case(rng: &mut StdRng, base: &str) -> Result<bool, String> {
     Ok(true)
 }
 
-fn manoeuvre_case(rng: &mut StdRng, base: &str, paper: &Vehicle) -> Result<bool, String> {
+fn manoeuvre_case(rng: &mut ChaCha8Rng, base: &str, paper: &Vehicle) -> Result<bool, String> {
     let text = mutate(rng, base);
     let m = match Manoeuvre::from_toml(&text, Path::new("mutated.toml"), "mutated") {
         Ok(m) => m,
@@ -222,7 +223,7 @@ fn guarded(k: usize, f: impl FnOnce() -> Result<bool, String>) -> Result<bool, S
 
 #[test]
 fn mutated_files_through_the_library() {
-    let mut rng = StdRng::seed_from_u64(seed());
+    let mut rng = ChaCha8Rng::seed_from_u64(seed());
     let vehicles = [
         read("vehicles/paper.toml"),
         read("vehicles/tricycle.toml"),
@@ -309,14 +310,14 @@ fn run(args: &[&str], input: &str) -> (Option<i32>, String, String) {
 }
 
 /// Mutated JSON lines: numbers replaced, keys renamed, bytes flipped, lines cut.
-fn mutate_line(rng: &mut StdRng, line: &str) -> String {
+fn mutate_line(rng: &mut ChaCha8Rng, line: &str) -> String {
     let m = mutate(rng, line);
     m.replace('\n', " ")
 }
 
 #[test]
 fn mutated_lines_and_files_through_the_program() {
-    let mut rng = StdRng::seed_from_u64(seed() ^ 0x5eed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed() ^ 0x5eed);
     let eval_line = r#"{"psi": [0.1, -0.2, 0.3, 0.05], "rates": [1.0, 2.0, 0.5]}"#;
     let odo_line = r#"{"dt": 0.01, "psi": [0.1, -0.2, 0.3, 0.05], "rates": [1.0, 0.1, 1.0, 0.1, 1.0, 0.1, 1.0, 0.1]}"#;
     let mut lines = 0;
@@ -547,7 +548,7 @@ enum Mutation {
 }
 
 /// The first of up to 200 mutations of `base` that `accept` takes, else `base`.
-fn mutated_until(rng: &mut StdRng, base: &str, accept: impl Fn(&str) -> bool) -> String {
+fn mutated_until(rng: &mut ChaCha8Rng, base: &str, accept: impl Fn(&str) -> bool) -> String {
     (0..200)
         .map(|_| mutate(rng, base))
         .find(|t| accept(t))
@@ -564,7 +565,7 @@ struct Bases {
 /// the standard input of one run. The outputs' names do not depend on the mutation, so that
 /// an unmutated run leaves the earlier output a mutated one may replace.
 fn prepare(
-    rng: &mut StdRng,
+    rng: &mut ChaCha8Rng,
     bases: &Bases,
     kind: Kind,
     dir: &Path,
@@ -603,7 +604,7 @@ fn prepare(
     let by_name = !mutate_vehicle && rng.gen_bool(0.5);
     let spec = if by_name { name.to_string() } else { v.clone() };
     let s = |a: &[&str]| a.iter().map(|x| x.to_string()).collect::<Vec<String>>();
-    let lines = |rng: &mut StdRng, line: &str| -> String {
+    let lines = |rng: &mut ChaCha8Rng, line: &str| -> String {
         (0..12)
             .map(|_| {
                 if mutate_other || (mutate_vehicle && rng.gen_bool(0.3)) {
@@ -739,7 +740,7 @@ fn check(case: &str, o: &Outcome, sink: Sink, dir: &Path) -> Result<(), String> 
 /// unmutated output: the run ends 0 or 1 and, when it fails, leaves that output byte for
 /// byte. `Ok(Err(why))` when no tmpfs can be mounted.
 fn disk_case(
-    rng: &mut StdRng,
+    rng: &mut ChaCha8Rng,
     bases: &Bases,
     kind: Kind,
     dir: &Path,
@@ -807,7 +808,7 @@ fn disk_case(
 
 #[test]
 fn every_command_on_mutated_input_with_closed_or_full_outputs() {
-    let mut rng = StdRng::seed_from_u64(seed() ^ 0xd15c);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed() ^ 0xd15c);
     let bases = Bases {
         vehicles: [
             ("paper", read("vehicles/paper.toml")),

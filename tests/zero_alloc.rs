@@ -7,8 +7,8 @@ use std::f64::consts::PI;
 use std::hint::black_box;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use wmr_model::{DynamicsTerms, Evaluation, Model, PathTerms, PlatformEvaluation, PlatformTerms};
 
 /// The system allocator, counting the allocations the current thread makes while counting is on.
@@ -74,7 +74,7 @@ macro_rules! exercise {
         use wmr_generated::$m as gen;
         const N: usize = gen::UNITS;
         // Everything the measured calls use is made before counting starts.
-        let mut rng = StdRng::seed_from_u64(0x0a11_0c00 + N as u64);
+        let mut rng = ChaCha8Rng::seed_from_u64(0x0a11_0c00 + N as u64);
         let states: Vec<([f64; N], [f64; 3])> = (0..STATES)
             .map(|_| {
                 (
@@ -199,7 +199,7 @@ fn the_controller_functions_allocate_nothing_per_call() {
         let n = vehicle.n();
         let k = Kinematics::new(&vehicle);
         let mut odometry = Odometry::new(&vehicle);
-        let mut rng = StdRng::seed_from_u64(0x0c0_de00 + n as u64);
+        let mut rng = ChaCha8Rng::seed_from_u64(0x0c0_de00 + n as u64);
         let states: Vec<(Vec<f64>, [f64; 3])> = (0..STATES)
             .map(|_| {
                 let psi = (0..n).map(|_| rng.gen_range(-PI..PI)).collect();

@@ -1,7 +1,8 @@
 //! The symbolic engine: canonical forms, derivatives against finite
 //! differences, evaluation with bound symbols.
 
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use wmr_derive::expr::{Graph, Id, TimeDerivative};
 
 #[test]
@@ -47,7 +48,7 @@ fn canonical_forms_identify_equal_expressions() {
 }
 
 /// A random expression over the symbols, with divisions by expressions bounded away from 0.
-fn random_expr(g: &mut Graph, syms: &[Id], rng: &mut StdRng, depth: u32) -> Id {
+fn random_expr(g: &mut Graph, syms: &[Id], rng: &mut ChaCha8Rng, depth: u32) -> Id {
     if depth == 0 || rng.gen_bool(0.2) {
         let s = syms[rng.gen_range(0..syms.len())];
         return match rng.gen_range(0..4) {
@@ -75,7 +76,7 @@ fn random_expr(g: &mut Graph, syms: &[Id], rng: &mut StdRng, depth: u32) -> Id {
 
 #[test]
 fn derivatives_match_central_differences() {
-    let mut rng = StdRng::seed_from_u64(7);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut worst: f64 = 0.0;
     for _ in 0..200 {
         let mut g = Graph::new();

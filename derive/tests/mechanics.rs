@@ -6,7 +6,8 @@
 //! twists in N components) from I and C (built in body frames).
 
 use nalgebra::{DMatrix, Vector2};
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use wmr_derive::expr::{Graph, Mat, Values};
 use wmr_derive::mechanics::{derive, Derivation};
 use wmr_derive::Vehicle;
@@ -40,7 +41,7 @@ struct State {
 }
 
 fn states(n: usize, count: usize, seed: u64) -> Vec<State> {
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     (0..count)
         .map(|_| State {
             psi: (0..n)

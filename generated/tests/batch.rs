@@ -1,7 +1,8 @@
 //! `<vehicle>::batch`: four states per call give, state by state, bit for bit what the
 //! scalar functions give, including the states they refuse.
 
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 
 /// Every entry of the terms as bits (NaN-safe, -0.0 distinct from 0.0).
@@ -23,7 +24,7 @@ macro_rules! cross_check {
     ($m:ident, $seed:expr) => {{
         use wmr_generated::$m as gen;
         const N: usize = gen::UNITS;
-        let mut rng = StdRng::seed_from_u64($seed);
+        let mut rng = ChaCha8Rng::seed_from_u64($seed);
         let (mut compared, mut refused) = (0usize, 0usize);
         for batch in 0..500 {
             let mut psi: [[f64; N]; 4] = [[0.0; N]; 4];

@@ -5,7 +5,8 @@
 //! times the cancellation of the step's right side where its terms cancel).
 
 use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::f32::consts::PI;
 use wmr_generated::{carrier6, paper};
 use wmr_model::ldlt_solve3;
@@ -58,7 +59,7 @@ struct Worst {
 
 macro_rules! compare {
     ($v:ident, $n:literal, $seed:literal) => {{
-        let mut rng = StdRng::seed_from_u64($seed);
+        let mut rng = ChaCha8Rng::seed_from_u64($seed);
         let mut w = Worst {
             singular_min_cond: f64::INFINITY,
             ..Worst::default()

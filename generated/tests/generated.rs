@@ -2,7 +2,8 @@
 //! (emission and CSE preserve values), and where it reports `Singular`.
 
 use nalgebra::{DMatrix, SMatrix};
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 use wmr_derive::expr::Mat;
 use wmr_derive::mechanics::derive;
@@ -23,7 +24,7 @@ fn rel<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &DMatrix<f64>)
 fn emitted_code_evaluates_to_the_graph_values() {
     let v = vehicle("paper");
     let d = derive(&v).expect("paper names an independent set");
-    let mut rng = StdRng::seed_from_u64(11);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
     let mut worst: f64 = 0.0;
     let mut checked = 0;
     for _ in 0..2000 {
@@ -94,7 +95,7 @@ fn det_jb(psi: [f64; 4]) -> f64 {
 /// A configuration where J_b is singular: psi_1, psi_2, psi_4 random, psi_3 a root of
 /// det J_b found by a sign change on a 64-point grid and 200 bisections; `None` when
 /// det J_b keeps its sign over psi_3 for these angles.
-fn singular_configuration(rng: &mut StdRng) -> Option<[f64; 4]> {
+fn singular_configuration(rng: &mut ChaCha8Rng) -> Option<[f64; 4]> {
     let mut psi: [f64; 4] = [0; 4].map(|_| rng.gen_range(-PI..PI));
     let f = |x: f64| {
         let mut p = psi;
@@ -120,7 +121,7 @@ fn singular_configuration(rng: &mut StdRng) -> Option<[f64; 4]> {
 fn singular_is_reported_only_where_j_b_is_singular() {
     // Random states (all well away from a singularity) and states approaching singular
     // configurations at offsets 1e-1 .. 1e-14 in psi_3, so that both verdicts occur.
-    let mut rng = StdRng::seed_from_u64(12);
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
     let mut states: Vec<[f64; 4]> = (0..10000)
         .map(|_| [0; 4].map(|_| rng.gen_range(-PI..PI)))
         .collect();
@@ -162,7 +163,7 @@ fn singular_is_reported_only_where_j_b_is_singular() {
 
 #[test]
 fn singular_is_reported_at_singular_configurations() {
-    let mut rng = StdRng::seed_from_u64(13);
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
     let mut found = 0;
     for _ in 0..1000 {
         if found == 50 {

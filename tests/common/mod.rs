@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use nalgebra::{DMatrix, Matrix3};
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use wmr_derive::Vehicle;
 
 /// Random states per vehicle in the property tests.
@@ -46,18 +46,18 @@ pub fn paper() -> Vehicle {
     Vehicle::from_file(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// A seeded generator, different per vehicle and per test.
-pub fn rng(vehicle: &str, test: u64) -> StdRng {
+/// A seeded ChaCha8 generator, different per vehicle and per test.
+pub fn rng(vehicle: &str, test: u64) -> ChaCha8Rng {
     let seed = vehicle
         .bytes()
         .fold(test.wrapping_mul(0x9e37_79b9_7f4a_7c15), |h, b| {
             (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
         });
-    StdRng::seed_from_u64(seed)
+    ChaCha8Rng::seed_from_u64(seed)
 }
 
 /// A random state: psi uniform in [-pi, pi] per unit, theta_dot_a uniform in [-5, 5].
-pub fn random_state(rng: &mut StdRng, units: usize) -> (Vec<f64>, [f64; 3]) {
+pub fn random_state(rng: &mut ChaCha8Rng, units: usize) -> (Vec<f64>, [f64; 3]) {
     use std::f64::consts::PI;
     let psi = (0..units).map(|_| rng.gen_range(-PI..=PI)).collect();
     let rates = [
@@ -151,7 +151,9 @@ impl std::fmt::Display for ByDecade {
     }
 }
 
-/// A small deterministic generator on [-1, 1).
+/// A 64-bit linear congruential generator with Knuth's MMIX constants (multiplier
+/// 6364136223846793005, increment 1442695040888963407, modulus 2^64), its top 53 bits mapped
+/// onto [-1, 1). Its stream for a seed is fixed by these constants.
 pub struct Lcg(pub u64);
 
 impl Lcg {

@@ -1,7 +1,8 @@
 //! The emitted C, compiled by the system C compiler, against the Rust module on 10,000
 //! seeded states: the same operations in the same order, so they agree to round-off.
 
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 use wmr_c_harness as c;
 use wmr_generated::{carrier6, paper};
@@ -32,7 +33,7 @@ where
 }
 
 /// A seeded state: psi in [-pi, pi], rates in [-5, 5].
-fn state<const N: usize>(rng: &mut StdRng) -> ([f64; N], [f64; 3]) {
+fn state<const N: usize>(rng: &mut ChaCha8Rng) -> ([f64; N], [f64; 3]) {
     (
         std::array::from_fn(|_| rng.gen_range(-PI..PI)),
         std::array::from_fn(|_| rng.gen_range(-5.0..5.0)),
@@ -94,7 +95,7 @@ const DOUBLE_BOUND: f64 = 1e-13;
 
 #[test]
 fn double_functions_match_the_rust_module() {
-    let mut rng = StdRng::seed_from_u64(2024);
+    let mut rng = ChaCha8Rng::seed_from_u64(2024);
     let (mut worst, mut singular) = (0.0f64, 0);
     for _ in 0..STATES {
         let (psi, rates) = state::<4>(&mut rng);
@@ -130,7 +131,7 @@ fn double_functions_match_the_rust_module() {
 
 #[test]
 fn six_units_match_too() {
-    let mut rng = StdRng::seed_from_u64(2025);
+    let mut rng = ChaCha8Rng::seed_from_u64(2025);
     let mut worst = 0.0f64;
     for _ in 0..STATES {
         let (psi, rates) = state::<6>(&mut rng);
@@ -154,7 +155,7 @@ fn six_units_match_too() {
 
 #[test]
 fn float_functions_match_the_rust_f32_module() {
-    let mut rng = StdRng::seed_from_u64(2026);
+    let mut rng = ChaCha8Rng::seed_from_u64(2026);
     let mut worst = 0.0f64;
     let mut checked = 0;
     for _ in 0..STATES {
@@ -193,7 +194,7 @@ fn det_jb(psi: &[f64; 4]) -> f64 {
 fn singular_states_are_a_return_code_where_rust_returns_singular() {
     // Roots of det J_b in psi_3 (sign change on a grid, then bisection), and states
     // approaching them: C and Rust give the same verdict and, when accepted, the same values.
-    let mut rng = StdRng::seed_from_u64(2027);
+    let mut rng = ChaCha8Rng::seed_from_u64(2027);
     let (mut roots, mut reported) = (0, 0);
     for _ in 0..200 {
         let (mut psi, rates) = state::<4>(&mut rng);
