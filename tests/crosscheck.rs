@@ -7,7 +7,6 @@ mod common;
 use std::time::{Duration, Instant};
 
 use common::*;
-use wmr::reference::Reference;
 use wmr_model::{DynamicsTerms, Evaluation, Model, ModelError, PathTerms};
 
 /// Largest difference between the generated and the reference value of a matrix,
@@ -60,10 +59,6 @@ fn bundled() -> &'static [&'static str] {
 fn generated(name: &str) -> Box<dyn Model> {
     wmr_generated::model(name)
         .unwrap_or_else(|| panic!("bundled vehicle `{name}` has no generated model"))
-}
-
-fn reference(name: &str) -> Reference {
-    Reference::new(&wmr::backend::vehicle(name).unwrap_or_else(|e| panic!("{e}")))
 }
 
 #[test]

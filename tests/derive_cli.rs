@@ -1,23 +1,11 @@
 //! `wmr derive`: statistics as JSON and as a table, the emitted source, and bad vehicle files.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
+use std::path::PathBuf;
+
+use common::{paper_text, root, scratch, wmr};
 use serde_json::Value;
-
-/// The project's root folder, where `vehicles/` lives.
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Runs the built `wmr` program in the project's root folder.
-fn wmr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wmr"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("the wmr program runs")
-}
 
 /// What `wmr_codegen::emit_file` gives for the paper vehicle.
 fn paper_module() -> wmr_codegen::Module {
@@ -134,9 +122,8 @@ fn emit_c_writes_header_and_source_of_several_vehicles_into_one_folder() {
 
 #[test]
 fn a_broken_vehicle_file_names_its_field_and_line() {
-    let dir = std::env::temp_dir().join(format!("wmr-derive-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("a temporary folder");
-    let good = std::fs::read_to_string(root().join("vehicles/paper.toml")).expect("paper.toml");
+    let dir = scratch("derive-cli");
+    let good = paper_text();
     // The second unit's radius becomes 0.
     let mut seen = 0;
     let mut line = 0;
@@ -181,8 +168,7 @@ fn an_unknown_vehicle_is_an_error() {
 
 #[test]
 fn a_keyword_stem_is_refused_with_the_way_out_and_nothing_written() {
-    let dir = std::env::temp_dir().join(format!("wmr-derive-keyword-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    let dir = scratch("derive-keyword");
     let path = dir.join("type.toml");
     std::fs::copy(root().join("vehicles/paper.toml"), &path).expect("copy paper.toml");
     let out_dir = dir.join("c");

@@ -1,21 +1,15 @@
 //! Load distribution (35-38) at random states of every bundled vehicle: the split
 //! reproduces tau, is the minimum-norm one, internal forces change no acceleration.
 
+mod common;
+
+use common::vehicle;
 use nalgebra::{DMatrix, DVector, Vector3};
 use rand::{Rng, SeedableRng};
 use wmr::reference::Reference;
 use wmr::sim::distribute::{b_matrix, internal_part, minimum_norm, null_space, weighted};
 use wmr::sim::dynamics::ForwardStep;
-use wmr_derive::Vehicle;
 use wmr_model::{Evaluation, Model};
-
-fn vehicle(name: &str) -> Vehicle {
-    Vehicle::from_file(format!(
-        "{}/vehicles/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap()
-}
 
 /// The models to test: the reference, and the generated one where it is compiled in.
 fn models(name: &str) -> Vec<Box<dyn Model>> {

@@ -3,9 +3,6 @@
 
 mod common;
 
-use std::io::Write;
-use std::process::{Command, Stdio};
-
 use common::*;
 use nalgebra::{DMatrix, Dim, Matrix, RawStorage};
 use serde_json::Value;
@@ -17,29 +14,6 @@ use wmr_model::{Evaluation, Model};
 /// them back (and reading the input angles) may be off by an ulp; at the
 /// cond(J_b) < 1e3 of the chosen states that moves no entry by more than ~1e-13.
 const TOL: f64 = 1e-12;
-
-/// Runs `wmr <args>` with `input` on standard input: (success, stdout lines, stderr).
-fn wmr(args: &[&str], input: &str) -> (bool, Vec<String>, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run wmr");
-    // A program that refuses its arguments may exit before it reads: a closed pipe then.
-    match child.stdin.take().unwrap().write_all(input.as_bytes()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
-        other => other.expect("write stdin"),
-    }
-    let out = child.wait_with_output().expect("wait for wmr");
-    let stdout = String::from_utf8(out.stdout).expect("stdout is UTF-8");
-    (
-        out.status.success(),
-        stdout.lines().map(str::to_string).collect(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn paper_file() -> String {
     format!("{}/vehicles/paper.toml", env!("CARGO_MANIFEST_DIR"))
@@ -185,7 +159,7 @@ fn check_stream(vehicle: &str, backend: &[&str], model: &dyn Model, refm: &Refer
     let text: String = input.iter().map(|(l, _)| format!("{l}\n")).collect();
     let mut args = vec!["eval", vehicle];
     args.extend_from_slice(backend);
-    let (ok, lines, stderr) = wmr(&args, &text);
+    let (ok, lines, stderr) = wmr_piped(&args, &text);
     assert!(ok, "wmr {args:?} failed: {stderr}");
     let expected: Vec<(usize, &Want)> = input
         .iter()
@@ -265,7 +239,7 @@ fn eval_bundled_paper_on_both_backends() {
 
 #[test]
 fn eval_of_an_unknown_vehicle_fails_with_a_message() {
-    let (ok, lines, stderr) = wmr(&["eval", "no_such_vehicle", "--backend", "reference"], "");
+    let (ok, lines, stderr) = wmr_piped(&["eval", "no_such_vehicle", "--backend", "reference"], "");
     println!("wmr eval no_such_vehicle: {}", stderr.trim());
     assert!(!ok && lines.is_empty());
     assert!(stderr.contains("no_such_vehicle"), "{stderr}");
@@ -289,7 +263,7 @@ fn platform_coordinates_answer_every_state_on_both_backends() {
         .map(|(psi, r)| format!("{}\n", serde_json::json!({"psi": psi, "rates": r})))
         .collect();
     for backend in ["generated", "reference"] {
-        let (ok, lines, stderr) = wmr(
+        let (ok, lines, stderr) = wmr_piped(
             &[
                 "eval",
                 "paper",
@@ -384,7 +358,7 @@ fn eval_jacobians_match_the_library() {
             if platform {
                 args.extend(["--coordinates", "platform"]);
             }
-            let (ok, lines, err) = wmr(&args, &input);
+            let (ok, lines, err) = wmr_piped(&args, &input);
             assert!(ok, "{err}");
             assert_eq!(lines.len(), states.len() + 1);
             let mut expected = wmr_model::DynamicsJacobian::new(4);
@@ -439,7 +413,7 @@ fn a_line_over_the_bound_is_one_error_and_the_next_line_is_answered() {
     let over = format!("{at} ");
     let run = "x".repeat(3 * LIMIT);
     let input = [at.as_str(), &over, good, &run, good].join("\n") + "\n";
-    let (ok, lines, stderr) = wmr(&["eval", "paper"], &input);
+    let (ok, lines, stderr) = wmr_piped(&["eval", "paper"], &input);
     assert!(ok, "{stderr}");
     assert_eq!(lines.len(), 5, "{lines:?}");
     let v: Vec<Value> = lines

@@ -4,14 +4,13 @@
 //! temporaries, staging of dead runs is removed and of live ones kept, and a closed or full
 //! standard output ends every command with one line on standard error and exit 1.
 
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::Tmpfs;
+use common::{is_temporary, scratch, snapshot, wmr_command, Tmpfs};
 
 /// Simulation without the slow outputs.
 const FAST: [&str; 3] = ["--no-plots", "--no-animation", "--no-report"];
@@ -23,45 +22,14 @@ const SLOW_DT: &str = "0.0002";
 /// A refusal "before any work" must come back within this, far below the slow run's time.
 const REFUSAL_BOUND: Duration = Duration::from_millis(2000);
 
-/// A fresh folder of its own under the system's temporary folder.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wmr-files-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// The program with `args` in folder `cwd`, no standard input.
 fn wmr_in(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wmr"))
+    wmr_command()
         .args(args)
         .current_dir(cwd)
         .stdin(Stdio::null())
         .output()
         .unwrap()
-}
-
-/// Every path under `dir` with its bytes (`None` for a folder), links not followed.
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Option<Vec<u8>>> {
-    let mut all = BTreeMap::new();
-    let mut todo = vec![dir.to_path_buf()];
-    while let Some(d) = todo.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            let m = std::fs::symlink_metadata(&p).unwrap();
-            let rel = p.strip_prefix(dir).unwrap().to_path_buf();
-            if m.is_dir() {
-                todo.push(p);
-                all.insert(rel, None);
-            } else if m.file_type().is_symlink() {
-                let to = std::fs::read_link(&p).unwrap();
-                all.insert(rel, Some(to.to_string_lossy().as_bytes().to_vec()));
-            } else {
-                all.insert(rel, Some(std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    all
 }
 
 /// The names directly in `dir`, sorted.
@@ -76,10 +44,7 @@ fn names(dir: &Path) -> Vec<String> {
 
 /// The names in `dir` that look like a temporary or staging folder of this program.
 fn leftovers(dir: &Path) -> Vec<String> {
-    names(dir)
-        .into_iter()
-        .filter(|n| n.contains(".partial-") || n.contains(".old-") || n.contains(".tmp-"))
-        .collect()
+    names(dir).into_iter().filter(|n| is_temporary(n)).collect()
 }
 
 fn stderr(o: &Output) -> String {
@@ -245,7 +210,7 @@ fn staging_of_a_dead_run_is_removed_and_of_a_live_one_kept() {
 /// Starts a slow simulation into `dir/run`, waits until its staging folder exists and it
 /// is well into the run, sends `signal` and returns the exit code and standard error.
 fn signalled_run(dir: &Path, signal: &str) -> (Option<i32>, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
+    let mut child = wmr_command()
         .args(["simulate", "paper", "--dt", SLOW_DT, "--out", "run"])
         .args(FAST)
         .current_dir(dir)
@@ -323,7 +288,7 @@ fn with_closed_stdout(cwd: &Path, args: &[&str], input: &str, closed: Closed) ->
             .unwrap()
             .into(),
     };
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
+    let mut child = wmr_command()
         .args(args)
         .current_dir(cwd)
         .stdin(Stdio::piped())

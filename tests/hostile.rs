@@ -2,19 +2,16 @@
 //! Every one is a clear error value naming the file, field or option, never a panic,
 //! hang or a silent wrong answer.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Command, Stdio};
 
+use common::{paper_text, scratch, temp_file, wmr_command, wmr_piped};
 use wmr::reference::Reference;
 use wmr::sim::integrate::Integrator;
 use wmr::sim::{simulate, Manoeuvre, Options, SetupError};
 use wmr_derive::Vehicle;
-
-fn paper_text() -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml"))
-        .unwrap()
-}
 
 /// The paper vehicle with the first line starting with `key` replaced by `line`.
 fn paper_with(key: &str, line: &str) -> String {
@@ -34,14 +31,6 @@ fn paper_with(key: &str, line: &str) -> String {
 
 fn vehicle_error(text: &str) -> wmr_derive::FileError {
     Vehicle::from_toml(text, Path::new("hostile.toml"), "hostile").unwrap_err()
-}
-
-fn temp(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wmr-hostile-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
 }
 
 #[test]
@@ -153,36 +142,14 @@ fn row_4_5_15_16_options_that_cannot_run() {
     }
 }
 
-fn eval(args: &[&str], input: &str) -> (bool, Vec<String>) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    let text = String::from_utf8(out.stdout).unwrap();
-    (
-        out.status.success(),
-        text.lines().map(String::from).collect(),
-    )
-}
-
 #[test]
 fn row_11_a_file_whose_stem_is_not_a_module_name_loads_on_the_reference() {
-    let path = temp(
+    let path = temp_file(
         "my-robot.toml",
         &paper_text().replace("name = \"paper\"\n", ""),
     );
     let line = r#"{"psi": [0.1, 0.2, 0.3, 0.4], "rates": [1, 2, 3]}"#;
-    let (ok, lines) = eval(
+    let (ok, lines, _) = wmr_piped(
         &["eval", path.to_str().unwrap(), "--backend", "reference"],
         line,
     );
@@ -197,7 +164,7 @@ fn row_13_14_long_lines_and_huge_rates() {
         r#"{{"psi": "{}", "rates": [1, 2, 3]}}"#,
         "x".repeat(1_000_000)
     );
-    let (ok, lines) = eval(&["eval", "paper"], &big);
+    let (ok, lines, _) = wmr_piped(&["eval", "paper"], &big);
     assert!(ok && lines.len() == 1);
     assert!(
         lines[0].len() < 400 && lines[0].contains("error"),
@@ -208,7 +175,7 @@ fn row_13_14_long_lines_and_huge_rates() {
     let huge = r#"{"psi": [0.1, 0.2, 0.3, 0.4], "rates": [1e154, 1e154, 1e154]}"#;
     let verdicts: Vec<String> = ["generated", "reference"]
         .iter()
-        .map(|b| eval(&["eval", "paper", "--backend", b], huge).1[0].clone())
+        .map(|b| wmr_piped(&["eval", "paper", "--backend", b], huge).1[0].clone())
         .collect();
     assert_eq!(verdicts[0], verdicts[1]);
     assert!(verdicts[0].contains("out of range"), "{}", verdicts[0]);
@@ -251,10 +218,7 @@ fn row_17_non_finite_figures_are_strings_not_null() {
 }
 
 fn simulate_cli(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_wmr"))
-        .args(args)
-        .output()
-        .unwrap();
+    let out = wmr_command().args(args).output().unwrap();
     (
         out.status.success(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
@@ -327,10 +291,10 @@ fn row_19_type_errors_name_the_field_and_a_changed_bundled_file_says_it_differs(
     assert_eq!(e.field, "platform.mass", "{e}");
     let e = vehicle_error(&paper_with("trail", "trail = \"long\""));
     assert_eq!(e.field, "unit[0].trail", "{e}");
-    let changed = temp("paper.toml", &paper_with("trail", "trail = 0.06"));
-    let (ok, lines) = eval(&["eval", changed.to_str().unwrap()], "");
+    let changed = temp_file("paper.toml", &paper_with("trail", "trail = 0.06"));
+    let (ok, lines, _) = wmr_piped(&["eval", changed.to_str().unwrap()], "");
     assert!(!ok && lines.is_empty());
-    let out = Command::new(env!("CARGO_BIN_EXE_wmr"))
+    let out = wmr_command()
         .args(["eval", changed.to_str().unwrap()])
         .stdin(Stdio::null())
         .output()
@@ -347,7 +311,7 @@ const LIMIT: usize = 1 << 20;
 
 /// Runs the program in `dir` with `stdin`: (success, stdout, stderr).
 fn wmr_in(dir: &Path, args: &[&str], stdin: Stdio) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_wmr"))
+    let out = wmr_command()
         .args(args)
         .current_dir(dir)
         .stdin(stdin)
@@ -358,14 +322,6 @@ fn wmr_in(dir: &Path, args: &[&str], stdin: Stdio) -> (bool, String, String) {
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
-}
-
-/// A fresh, empty folder of this test run.
-fn folder(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wmr-hostile-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// A field of /proc/PID/status in kB.
@@ -388,7 +344,7 @@ fn row_20_an_endless_line_on_standard_input_runs_in_bounded_memory() {
     // allocation aborts the program; 64 MB is ten times the bounded figure and far below that.
     const MOST_KB: u64 = 64 * 1024;
     for command in ["eval", "odometry"] {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
+        let mut child = wmr_command()
             .args([command, "paper"])
             .stdin(std::fs::File::open("/dev/zero").unwrap())
             .stdout(Stdio::piped())
@@ -420,7 +376,7 @@ fn row_20_an_endless_line_on_standard_input_runs_in_bounded_memory() {
 
 #[test]
 fn row_21_dev_zero_as_a_file_is_refused_at_once_and_a_fifo_still_works() {
-    let dir = folder("files");
+    let dir = scratch("hostile-files");
     let start = std::time::Instant::now();
     for args in [
         &["eval", "/dev/zero", "--backend", "reference"][..],
@@ -453,7 +409,7 @@ fn row_21_dev_zero_as_a_file_is_refused_at_once_and_a_fifo_still_works() {
     let at = dir.join("at_limit.toml");
     std::fs::write(&at, &text).unwrap();
     let line = r#"{"psi": [0.1, 0.2, 0.3, 0.4], "rates": [1, 2, 3]}"#;
-    let (ok, lines) = eval(
+    let (ok, lines, _) = wmr_piped(
         &["eval", at.to_str().unwrap(), "--backend", "reference"],
         line,
     );
@@ -473,7 +429,7 @@ fn row_21_dev_zero_as_a_file_is_refused_at_once_and_a_fifo_still_works() {
         let fifo = fifo.clone();
         std::thread::spawn(move || std::fs::write(fifo, paper_text()).unwrap())
     };
-    let (ok, lines) = eval(
+    let (ok, lines, _) = wmr_piped(
         &["eval", fifo.to_str().unwrap(), "--backend", "reference"],
         line,
     );
@@ -485,7 +441,7 @@ fn row_21_dev_zero_as_a_file_is_refused_at_once_and_a_fifo_still_works() {
 /// The error of one odometry line after a good first line.
 fn odometry_error(line: &str) -> String {
     let first = r#"{"dt": 0, "psi": [0, 0, 0, 0], "rates": [1, 0, 1, 0, 1, 0, 1, 0]}"#;
-    let (ok, lines) = eval(&["odometry", "paper"], &format!("{first}\n{line}\n"));
+    let (ok, lines, _) = wmr_piped(&["odometry", "paper"], &format!("{first}\n{line}\n"));
     assert!(ok && lines.len() == 2, "{lines:?}");
     let v: serde_json::Value = serde_json::from_str(&lines[1]).unwrap();
     v["error"]
@@ -496,7 +452,7 @@ fn odometry_error(line: &str) -> String {
 
 /// The error of one eval line on the paper vehicle.
 fn eval_error(line: &str) -> String {
-    let (_, lines) = eval(&["eval", "paper"], line);
+    let (_, lines, _) = wmr_piped(&["eval", "paper"], line);
     let v: serde_json::Value = serde_json::from_str(&lines[0]).unwrap();
     v["error"]
         .as_str()
@@ -550,7 +506,7 @@ fn row_23_odometry_prints_no_null_and_a_bad_line_leaves_the_pose_alone() {
     let mut hostile = vec![good(0.0), good(0.1)];
     hostile.extend(bad.iter().cloned());
     hostile.push(good(0.1));
-    let (ok, out) = eval(&["odometry", "paper"], &(hostile.join("\n") + "\n"));
+    let (ok, out, _) = wmr_piped(&["odometry", "paper"], &(hostile.join("\n") + "\n"));
     assert!(ok && out.len() == hostile.len(), "{out:?}");
     for line in &out {
         assert!(!line.contains("null"), "{line}");
@@ -558,7 +514,7 @@ fn row_23_odometry_prints_no_null_and_a_bad_line_leaves_the_pose_alone() {
     }
     // The last line is answered as if the bad ones had not come, but for the 0.1 s of the
     // last bad line (its dt is good, so that time passed): dt 0.2 without them.
-    let (_, clean) = eval(
+    let (_, clean, _) = wmr_piped(
         &["odometry", "paper"],
         &[good(0.0), good(0.1), good(0.2)].join("\n"),
     );
@@ -570,7 +526,7 @@ fn row_23_odometry_prints_no_null_and_a_bad_line_leaves_the_pose_alone() {
 
 #[test]
 fn row_24_draw_refuses_a_non_finite_angle_naming_it() {
-    let dir = folder("draw");
+    let dir = scratch("hostile-draw");
     for (psi, index) in [("0,nan", "psi_2"), ("inf", "psi_1"), ("0,0,-inf", "psi_3")] {
         let (ok, _, err) = wmr_in(
             &dir,
@@ -628,7 +584,7 @@ fn row_26_a_missing_table_or_key_is_named_as_the_field() {
 
 #[test]
 fn row_27_a_symbolic_link_loop_is_reported_with_the_systems_reason() {
-    let dir = folder("loop");
+    let dir = scratch("hostile-loop");
     for (a, b) in [
         ("one.toml", "two.toml"),
         ("two.toml", "one.toml"),
@@ -663,7 +619,7 @@ fn row_28_every_command_resolves_a_name_in_one_order() {
         assert_eq!(resolve(file), Source::File(Path::new(file)));
     }
     // A folder `paper/` beside the program: every command takes the bundled vehicle.
-    let dir = folder("names");
+    let dir = scratch("hostile-names");
     std::fs::create_dir(dir.join("paper")).unwrap();
     let odometry = r#"{"dt": 0, "psi": [0, 0, 0, 0], "rates": [1, 0, 1, 0, 1, 0, 1, 0]}"#;
     let eval = r#"{"psi": [0.1, 0.2, 0.3, 0.4], "rates": [1, 2, 3]}"#;

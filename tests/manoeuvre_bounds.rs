@@ -4,8 +4,11 @@
 //! before any work with the file, line and field or the option named; and a run that
 //! does give up names what dominates its step size.
 
+mod common;
+
 use std::path::Path;
 
+use common::paper_text;
 use wmr::reference::Reference;
 use wmr::sim::error::{StepCause, Stop};
 use wmr::sim::integrate::Integrator;
@@ -15,11 +18,6 @@ use wmr_derive::Vehicle;
 
 fn parse(text: &str) -> Result<Manoeuvre, wmr_derive::FileError> {
     Manoeuvre::from_toml(text, Path::new("m.toml"), "m")
-}
-
-fn paper_text() -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml"))
-        .unwrap()
 }
 
 /// Every coefficient of this cubic is within the per-number bound (1e6), yet v_x reaches

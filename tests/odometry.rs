@@ -2,9 +2,12 @@
 //! the pose against the exact one (paper) or an accurate integration of (17, 18), and one
 //! slipping drive encoder.
 
+mod common;
+
 use std::convert::Infallible;
 use std::path::PathBuf;
 
+use common::vehicle;
 use wmr::controller::{Kinematics, Odometry};
 use wmr::sim::integrate::{dopri5, Flow, System, Tolerances};
 use wmr::sim::Manoeuvre;
@@ -12,10 +15,6 @@ use wmr_derive::Vehicle;
 
 /// Samples per second.
 const RATE: f64 = 100.0;
-
-fn vehicle(name: &str) -> Vehicle {
-    wmr::backend::vehicle(name).unwrap_or_else(|e| panic!("{e}"))
-}
 
 /// The pose (17, 18) and the steering angles, psi_dot from Q(psi) t_a.
 struct Motion<'a> {

@@ -1,43 +1,20 @@
 //! `wmr odometry` as a user runs it: the built program on JSON lines, good and bad, every
 //! output line checked against the library (docs/model.md §11).
 
-use std::io::Write;
-use std::process::{Command, Stdio};
+mod common;
 
+use common::wmr_piped;
 use serde_json::{json, Value};
 use wmr::controller::{Branch, Kinematics, Odometry};
 
 /// Runs `wmr <args>` with `input` on standard input: (success, stdout lines, stderr).
 fn wmr(args: &[&str], input: &str) -> (bool, Vec<Value>, String) {
-    let (ok, lines, stderr) = wmr_text(args, input);
+    let (ok, lines, stderr) = wmr_piped(args, input);
     let values = lines
         .iter()
         .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON: {l}: {e}")))
         .collect();
     (ok, values, stderr)
-}
-
-/// As [`wmr`], with the output lines as text.
-fn wmr_text(args: &[&str], input: &str) -> (bool, Vec<String>, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run wmr");
-    // A program that refuses its arguments may exit before it reads: a closed pipe then.
-    match child.stdin.take().unwrap().write_all(input.as_bytes()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
-        other => other.expect("write stdin"),
-    }
-    let out = child.wait_with_output().expect("wait for wmr");
-    let stdout = String::from_utf8(out.stdout).expect("stdout is UTF-8");
-    (
-        out.status.success(),
-        stdout.lines().map(str::to_string).collect(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 fn numbers(v: &Value) -> Vec<f64> {
@@ -90,7 +67,7 @@ fn every_line_is_answered_in_order_and_good_lines_match_the_library() {
     ];
     input.push(line(0.01, &good[2].0, &good[2].1)); // 12: 0.01 s + the 0.01 s of lines 8 and 10
     let text = input.join("\n") + "\n";
-    let (ok, raw, stderr) = wmr_text(&["odometry", "paper"], &text);
+    let (ok, raw, stderr) = wmr_piped(&["odometry", "paper"], &text);
     assert!(ok, "{stderr}");
     let out: Vec<Value> = raw
         .iter()

@@ -2,19 +2,15 @@
 //! open-loop and stability passes on threads against the same passes in turn, and
 //! `wmr eval` on a large stream with one thread against several.
 
-use std::io::Write;
-use std::path::Path;
-use std::process::{Command, Stdio};
+mod common;
 
+use std::io::Write;
+use std::process::Stdio;
+
+use common::{vehicle, wmr_command};
 use wmr::sim::coordinates::CoordinateChoice;
 use wmr::sim::output::{csv, summary};
 use wmr::sim::{simulate, Manoeuvre, Options, Simulation};
-use wmr_derive::Vehicle;
-
-fn vehicle(name: &str) -> Vehicle {
-    Vehicle::from_file(Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("vehicles/{name}.toml")))
-        .unwrap()
-}
 
 /// The simulation with its wall times (which no two runs share) set to zero.
 fn without_times(mut sim: Simulation) -> Simulation {
@@ -79,7 +75,7 @@ fn parallel_passes_give_the_serial_simulation() {
 
 /// `wmr eval <args>` on `input`: standard output as bytes.
 fn eval(args: &[&str], input: &str) -> Vec<u8> {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
+    let mut child = wmr_command()
         .arg("eval")
         .args(args)
         .stdin(Stdio::piped())

@@ -2,7 +2,10 @@
 //! numeric reference on 10,000 seeded states per bundled vehicle, the identities that
 //! tie them to the joint coordinates, and I_P positive definite where every joint set fails.
 
-use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
+mod common;
+
+use common::{reference, rel_diff};
+use nalgebra::{DMatrix, Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -14,16 +17,6 @@ use wmr_generated::{carrier6, paper, tricycle};
 /// full twist map and dual numbers); nothing is inverted but by r_i and d_i, so the
 /// difference is round-off of a few hundred operations, ~1e-14; 1e-10 leaves ample room.
 const TOL: f64 = 1e-10;
-
-fn rel<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &[f64]) -> f64 {
-    let b = DMatrix::from_column_slice(R, C, b);
-    let a = DMatrix::from_fn(R, C, |i, j| a[(i, j)]);
-    (&a - &b).amax() / a.amax().max(b.amax()).max(1e-300)
-}
-
-fn reference(name: &str) -> Reference {
-    Reference::new(&wmr::backend::vehicle(name).unwrap())
-}
 
 macro_rules! crosscheck {
     ($name:ident, $module:ident, $n:expr, $seed:expr) => {
@@ -38,24 +31,33 @@ macro_rules! crosscheck {
                 let s = r.platform_state(&psi, &t_a).unwrap();
                 let p = &$module::platform::dynamics(&psi, &t_a);
                 let e = [
-                    rel(&$module::platform::q(&psi), s.q.as_slice()),
-                    rel(&$module::platform::q_dot(&psi, &t_a), s.q_dot.as_slice()),
-                    rel(&$module::platform::t(&psi), s.t.as_slice()),
-                    rel(&$module::platform::t_dot(&psi, &t_a), s.t_dot.as_slice()),
-                    rel(
-                        &$module::platform::generalized_inertia(&psi),
+                    rel_diff($module::platform::q(&psi).as_slice(), s.q.as_slice()),
+                    rel_diff(
+                        $module::platform::q_dot(&psi, &t_a).as_slice(),
+                        s.q_dot.as_slice(),
+                    ),
+                    rel_diff($module::platform::t(&psi).as_slice(), s.t.as_slice()),
+                    rel_diff(
+                        $module::platform::t_dot(&psi, &t_a).as_slice(),
+                        s.t_dot.as_slice(),
+                    ),
+                    rel_diff(
+                        $module::platform::generalized_inertia(&psi).as_slice(),
                         s.inertia.as_slice(),
                     ),
-                    rel(&$module::platform::c_matrix(&psi, &t_a), s.c.as_slice()),
-                    rel(
-                        &$module::platform::c_rates(&psi, &t_a),
+                    rel_diff(
+                        $module::platform::c_matrix(&psi, &t_a).as_slice(),
+                        s.c.as_slice(),
+                    ),
+                    rel_diff(
+                        $module::platform::c_rates(&psi, &t_a).as_slice(),
                         s.c_rates.as_slice(),
                     ),
                 ];
                 // The fused step agrees with the single-purpose functions.
-                assert!(rel(&p.inertia, s.inertia.as_slice()) < TOL);
-                assert!(rel(&p.c_rates, s.c_rates.as_slice()) < TOL);
-                assert!(rel(&p.q, s.q.as_slice()) < TOL);
+                assert!(rel_diff(p.inertia.as_slice(), s.inertia.as_slice()) < TOL);
+                assert!(rel_diff(p.c_rates.as_slice(), s.c_rates.as_slice()) < TOL);
+                assert!(rel_diff(p.q.as_slice(), s.q.as_slice()) < TOL);
                 for (w, x) in worst.iter_mut().zip(e) {
                     *w = w.max(x);
                 }
@@ -123,7 +125,7 @@ fn inertia_is_positive_definite_where_every_joint_set_is_singular() {
     assert!(eig.min() > 0.0, "{eig}");
     let r = reference("paper");
     let s = r.platform_state(&psi, &[0.0, 0.0, 0.3]).unwrap();
-    assert!(rel(&i, s.inertia.as_slice()) < TOL);
+    assert!(rel_diff(i.as_slice(), s.inertia.as_slice()) < TOL);
     // The joint rates of a sideways twist: drives roll at v / r, steering holds.
     let q = paper::platform::q(&psi) * Vector3::new(0.0, 0.0, 0.3);
     for unit in 0..4 {

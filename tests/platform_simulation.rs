@@ -2,8 +2,11 @@
 //! paper's joint set singular run to their end, `auto` picks the right coordinates, and
 //! where both formulations are regular they distribute the same motor torques.
 
+mod common;
+
 use std::path::Path;
 
+use common::{manoeuvre, root, vehicle};
 use nalgebra::Vector3;
 use wmr::reference::Reference;
 use wmr::sim::coordinates::{CoordinateChoice, Coordinates};
@@ -13,18 +16,6 @@ use wmr::sim::output;
 use wmr::sim::{simulate, Manoeuvre, Options, Simulation};
 use wmr_derive::Vehicle;
 use wmr_model::Model;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn vehicle(name: &str) -> Vehicle {
-    Vehicle::from_file(root().join(format!("vehicles/{name}.toml"))).unwrap()
-}
-
-fn manoeuvre(name: &str) -> Manoeuvre {
-    Manoeuvre::from_file(root().join(format!("manoeuvres/{name}.toml"))).unwrap()
-}
 
 fn run(v: &Vehicle, m: &Manoeuvre, choice: CoordinateChoice) -> Simulation {
     let model = wmr_generated::model(&v.name).unwrap();

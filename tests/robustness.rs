@@ -12,11 +12,11 @@ use std::io::{Read, Write};
 use std::os::unix::process::ExitStatusExt;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 mod common;
-use common::Tmpfs;
+use common::{is_temporary, scratch, snapshot, wmr_command, Tmpfs};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -288,7 +288,7 @@ fn mutated_files_through_the_library() {
 }
 
 fn run(args: &[&str], input: &str) -> (Option<i32>, String, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
+    let mut child = wmr_command()
         .args(args)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -343,8 +343,7 @@ fn mutated_lines_and_files_through_the_program() {
         lines += input.len();
     }
     // Mutated vehicle files through `eval --backend reference` and `derive --stats`.
-    let dir = std::env::temp_dir().join(format!("wmr-robust-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("robust");
     let base = read("vehicles/tricycle.toml");
     let mut runs = 0;
     for k in 0..100 {
@@ -430,7 +429,7 @@ fn run_in(
             .unwrap()
             .into(),
     };
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
+    let mut child = wmr_command()
         .args(args)
         .current_dir(cwd)
         .stdin(Stdio::piped())
@@ -483,25 +482,10 @@ fn run_in(
     }
 }
 
-/// Every path under `dir` with its bytes (`None` for a folder), but the filler of a full disk.
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Option<Vec<u8>>> {
-    let mut all = BTreeMap::new();
-    let mut todo = vec![dir.to_path_buf()];
-    while let Some(d) = todo.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            let rel = p.strip_prefix(dir).unwrap().to_path_buf();
-            if rel == Path::new("filler") {
-                continue;
-            }
-            if std::fs::symlink_metadata(&p).unwrap().is_dir() {
-                todo.push(p);
-                all.insert(rel, None);
-            } else {
-                all.insert(rel, Some(std::fs::read(&p).unwrap()));
-            }
-        }
-    }
+/// `snapshot` of a filled file system without its filler, which the runs do not touch.
+fn disk_snapshot(disk: &Path) -> BTreeMap<PathBuf, Option<Vec<u8>>> {
+    let mut all = snapshot(disk);
+    all.remove(Path::new("filler"));
     all
 }
 
@@ -509,10 +493,7 @@ fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Option<Vec<u8>>> {
 fn leftovers(dir: &Path) -> Vec<PathBuf> {
     snapshot(dir)
         .into_keys()
-        .filter(|p| {
-            let name = p.file_name().unwrap_or_default().to_string_lossy();
-            name.contains(".tmp-") || name.contains(".partial-") || name.contains(".old-")
-        })
+        .filter(|p| is_temporary(&p.file_name().unwrap_or_default().to_string_lossy()))
         .collect()
 }
 
@@ -781,12 +762,12 @@ fn disk_case(
     let len = filler.metadata().unwrap().len();
     filler.set_len(len.saturating_sub(free)).unwrap();
     drop(filler);
-    let before = snapshot(&disk);
+    let before = disk_snapshot(&disk);
     let case = format!("{case} {args:?} with {} KiB free", free / 1024);
     let o = run_in(&disk, &args, &input, Sink::Disk, &case)?;
     check(&case, &o, Sink::Disk, &disk)?;
     if o.status.code() == Some(1) {
-        let mut after = snapshot(&disk);
+        let mut after = disk_snapshot(&disk);
         if let Some(k) = kept_partial(&o.stderr) {
             after.retain(|p, _| !p.starts_with(k.file_name().unwrap()));
         }

@@ -3,9 +3,12 @@
 //! energy (docs/model.md §5), the load distribution lowers the peak torque (docs/model.md §6), and
 //! manoeuvre files are checked.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::sync::OnceLock;
 
+use common::{manoeuvre, root, temp_file, vehicle, wmr_command};
 use nalgebra::Vector3;
 use wmr::reference::Reference;
 use wmr::sim::distribute::{b_matrix, minimum_norm};
@@ -16,20 +19,7 @@ use wmr::sim::manoeuvre::{steady_steering, Manoeuvre};
 use wmr::sim::output::{self, csv_header};
 use wmr::sim::run::Phase;
 use wmr::sim::{simulate, Options, SimError, Simulation, SteeringError, Stop};
-use wmr_derive::Vehicle;
 use wmr_model::Model;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn vehicle(name: &str) -> Vehicle {
-    Vehicle::from_file(root().join(format!("vehicles/{name}.toml"))).unwrap()
-}
-
-fn manoeuvre(name: &str) -> Manoeuvre {
-    Manoeuvre::from_file(root().join(format!("manoeuvres/{name}.toml"))).unwrap()
-}
 
 /// The models of a vehicle to test: the generated one where it is compiled in, and the reference.
 fn models(name: &str) -> Vec<(&'static str, Box<dyn Model>)> {
@@ -476,14 +466,6 @@ fn a_singular_stretch_of_the_path_stops_the_run_and_keeps_the_samples() {
     assert!(worst < 1e-9, "{worst:e}");
 }
 
-fn write_temp(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wmr-sim-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
 #[test]
 fn bad_manoeuvre_files_name_the_file_and_the_field() {
     let cases = [
@@ -515,7 +497,7 @@ fn bad_manoeuvre_files_name_the_file_and_the_field() {
         ),
     ];
     for (file, text, field, needle) in cases {
-        let path = write_temp(file, text);
+        let path = temp_file(file, text);
         let err = Manoeuvre::from_file(&path).unwrap_err();
         let msg = err.to_string();
         assert_eq!(err.field, field, "{file}: {msg}");
@@ -528,7 +510,7 @@ fn bad_manoeuvre_files_name_the_file_and_the_field() {
     let err = Manoeuvre::from_file(Path::new("/nonexistent/m.toml")).unwrap_err();
     assert!(err.to_string().contains("cannot read"));
     // Given angles must match the vehicle.
-    let path = write_temp(
+    let path = temp_file(
         "angles.toml",
         "duration = 1.0\n[twist]\nv_x = [0.1]\n[initial]\nsteering = [0.0, 0.1]\n",
     );
@@ -546,7 +528,7 @@ fn bad_manoeuvre_files_name_the_file_and_the_field() {
 #[test]
 fn the_command_writes_its_files() {
     let dir = std::env::temp_dir().join(format!("wmr-sim-cli-{}", std::process::id()));
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_wmr"))
+    let out = wmr_command()
         .args(["simulate", "paper", "--backend", "reference", "--manoeuvre"])
         .arg(root().join("manoeuvres/lane_change.toml"))
         .arg("--out")
@@ -593,8 +575,8 @@ fn the_command_writes_its_files() {
     assert!(summary["growth_rate"]["max_real_part"].is_number());
     assert!(summary["run_time_s"]["total"].as_f64().unwrap() > 0.0);
     // A bad manoeuvre file is an error naming it.
-    let bad = write_temp("bad.toml", "duration = 0\n[twist]\nw = [1]\n");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_wmr"))
+    let bad = temp_file("bad.toml", "duration = 0\n[twist]\nw = [1]\n");
+    let out = wmr_command()
         .args(["simulate", "paper", "--backend", "reference", "--manoeuvre"])
         .arg(&bad)
         .arg("--out")

@@ -4,18 +4,12 @@
 
 mod common;
 
-use common::{cond3, Lcg};
+use common::{cond3, rel_diff, Lcg};
 use wmr::reference::Reference;
 use wmr::sim::coordinates::Coordinates;
 use wmr::sim::dynamics::InverseDynamics;
 use wmr::sim::tracked::{TrackedPath, TrackedPoint};
 use wmr::sim::SimError;
-
-/// max_i |a_i - b_i| / max_i |a_i|.
-fn relative(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    let scale = a.iter().fold(1e-300f64, |m, x| m.max(x.abs()));
-    (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max) / scale
-}
 
 /// Whether an error is the refusal of a singular or ill-conditioned joint set.
 fn refused<T>(r: &Result<T, SimError>) -> bool {
@@ -59,14 +53,14 @@ fn the_tracked_path_agrees_across_backends_and_with_the_joint_inverse_dynamics()
             let (j, t, r): (_, TrackedPoint, TrackedPoint) = (j.unwrap(), t.unwrap(), r.unwrap());
             let k = cond3(&joints.terms().tp);
             for (a, b) in [(t.rates, r.rates), (t.tau, r.tau)] {
-                let e = relative(&a, &b);
+                let e = rel_diff(&a, &b);
                 assert!(e <= 1e-14 * k, "{name}: backends {e:e} at cond {k:.1}");
                 across = across.max(e / k);
             }
             compared += 1;
             if k < 1e2 {
                 for (a, b) in [(j.rates, t.rates), (j.tau, t.tau)] {
-                    let e = relative(&a, &b);
+                    let e = rel_diff(&a, &b);
                     let bound = 100.0 * f64::EPSILON * k * k;
                     assert!(e <= bound, "{name}: joint path {e:e} at cond {k:.1}");
                     against = against.max(e / bound);

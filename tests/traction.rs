@@ -6,6 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use common::{manoeuvre, paper_text, root, scratch, vehicle, wmr_command};
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SVector, Vector3};
 use rand::Rng;
 use wmr::reference::inertia::body_inertias;
@@ -18,22 +19,10 @@ use wmr::sim::traction::Traction;
 use wmr::sim::{output, simulate, Manoeuvre, Options, SetupError, Simulation};
 use wmr_derive::Vehicle;
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn vehicle(name: &str) -> Vehicle {
-    Vehicle::from_file(root().join(format!("vehicles/{name}.toml"))).unwrap()
-}
-
 fn paper_with(from: &str, to: &str) -> Vehicle {
-    let text = std::fs::read_to_string(root().join("vehicles/paper.toml")).unwrap();
+    let text = paper_text();
     assert!(text.contains(from), "{from}");
     Vehicle::from_toml(&text.replace(from, to), Path::new("paper.toml"), "paper").unwrap()
-}
-
-fn manoeuvre(name: &str) -> Manoeuvre {
-    Manoeuvre::from_file(root().join(format!("manoeuvres/{name}.toml"))).unwrap()
 }
 
 /// Every bundled manoeuvre: the paper's built-in one and `manoeuvres/*.toml`.
@@ -826,18 +815,10 @@ fn the_csv_has_a_number_in_every_contact_cell() {
     }
 }
 
-/// A fresh empty folder under the target directory for one test's files.
-fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 #[test]
 fn the_command_reports_infeasible_samples_and_exits_0() {
     let dir = scratch("traction_cli");
-    let text = std::fs::read_to_string(root().join("vehicles/paper.toml")).unwrap();
+    let text = paper_text();
     let file = dir.join("weak.toml");
     std::fs::write(
         &file,
@@ -847,7 +828,7 @@ fn the_command_reports_infeasible_samples_and_exits_0() {
     let out = dir.join("out");
     let turn = root().join("manoeuvres/accelerating_turn.toml");
     let run = |vehicle: &Path, distribution: &str| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_wmr"))
+        wmr_command()
             .args([
                 "simulate",
                 vehicle.to_str().unwrap(),
@@ -914,7 +895,7 @@ fn predicted_slip_is_reported_on_stderr_and_in_the_report() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("wmr-slip-{}", std::process::id()));
     let run = |distribution: &str| {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_wmr"))
+        let o = wmr_command()
             .args([
                 "simulate",
                 "paper",

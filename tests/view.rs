@@ -2,9 +2,11 @@
 //! self-contained and carries the summary, the drawing names the units, and
 //! `wmr simulate --no-animation` writes no GIF.
 
-use std::path::PathBuf;
+mod common;
+
 use std::sync::OnceLock;
 
+use common::{scratch, wmr};
 use wmr::backend::{self, Backend};
 use wmr::sim::manoeuvre::Manoeuvre;
 use wmr::sim::output;
@@ -29,13 +31,6 @@ fn paper() -> &'static (Vehicle, Simulation) {
         .unwrap();
         (vehicle, sim)
     })
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wmr-view-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 #[test]
@@ -158,7 +153,7 @@ fn drawing_names_every_unit() {
         }
         assert!(svg.contains("track") && svg.contains("wheelbase"));
     }
-    let dir = temp_dir("draw");
+    let dir = scratch("view-draw");
     let vehicle = backend::vehicle("tricycle").unwrap();
     for file in ["t.svg", "t.png"] {
         drawing::write(&vehicle, &[], &dir.join(file)).unwrap();
@@ -168,17 +163,10 @@ fn drawing_names_every_unit() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn wmr(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_wmr"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
 #[test]
 fn simulate_writes_the_animation_unless_told_not_to() {
     let manoeuvre = concat!(env!("CARGO_MANIFEST_DIR"), "/manoeuvres/lane_change.toml");
-    let with = temp_dir("with");
+    let with = scratch("view-with");
     let out = wmr(&[
         "simulate",
         "paper",
@@ -195,7 +183,7 @@ fn simulate_writes_the_animation_unless_told_not_to() {
     );
     assert!(with.join("animation.gif").exists());
     assert!(with.join("report.html").exists());
-    let without = temp_dir("without");
+    let without = scratch("view-without");
     let out = wmr(&[
         "simulate",
         "paper",
@@ -220,7 +208,7 @@ fn simulate_writes_the_animation_unless_told_not_to() {
 
 #[test]
 fn draw_command_writes_the_picture() {
-    let dir = temp_dir("cli");
+    let dir = scratch("view-cli");
     let file = dir.join("paper.svg");
     let out = wmr(&[
         "draw",

@@ -1,15 +1,21 @@
-//! Helpers shared by the integration tests: vehicle files, seeded random states, matrix
-//! differences, a small file system to fill.
+//! Helpers shared by the integration tests: vehicle and manoeuvre files, the `wmr`
+//! program, scratch folders, seeded random states, matrix differences, a small file system
+//! to fill.
+//!
+//! Each test binary uses a subset of them, hence `dead_code` is allowed.
 
 #![allow(dead_code)]
 
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output, Stdio};
 
 use nalgebra::{DMatrix, Matrix3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use wmr::reference::Reference;
+use wmr::sim::manoeuvre::Manoeuvre;
 use wmr_derive::Vehicle;
 
 /// Random states per vehicle in the property tests.
@@ -19,9 +25,14 @@ pub const STATES: usize = 10_000;
 /// every matrix grows like the condition number and so does its rounding error.
 pub const COND_SKIP: f64 = 1e6;
 
+/// The project's folder, where `vehicles/` and `manoeuvres/` are.
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
 /// The vehicle files bundled with the project, `vehicles/*.toml`, sorted by name.
 pub fn vehicle_files() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("vehicles");
+    let dir = root().join("vehicles");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
         .map(|e| e.expect("directory entry").path())
@@ -40,10 +51,118 @@ pub fn vehicles() -> Vec<Vehicle> {
         .collect()
 }
 
+/// The vehicle of `vehicles/{name}.toml`, parsed.
+pub fn vehicle(name: &str) -> Vehicle {
+    Vehicle::from_file(root().join(format!("vehicles/{name}.toml")))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// The paper's reference vehicle (docs/model.md §7), from `vehicles/paper.toml`.
 pub fn paper() -> Vehicle {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml");
-    Vehicle::from_file(path).unwrap_or_else(|e| panic!("{e}"))
+    vehicle("paper")
+}
+
+/// The text of `vehicles/paper.toml`.
+pub fn paper_text() -> String {
+    std::fs::read_to_string(root().join("vehicles/paper.toml"))
+        .unwrap_or_else(|e| panic!("paper.toml: {e}"))
+}
+
+/// The manoeuvre of `manoeuvres/{name}.toml`, parsed.
+pub fn manoeuvre(name: &str) -> Manoeuvre {
+    Manoeuvre::from_file(root().join(format!("manoeuvres/{name}.toml")))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The numeric reference model of the vehicle of `vehicles/{name}.toml`.
+pub fn reference(name: &str) -> Reference {
+    Reference::new(&vehicle(name))
+}
+
+/// The `wmr` program built with these tests, as a command to add arguments to.
+pub fn wmr_command() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_wmr"))
+}
+
+/// Runs `wmr args` in the project's folder, with no standard input.
+pub fn wmr(args: &[&str]) -> Output {
+    wmr_command()
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("the wmr program runs")
+}
+
+/// Runs `wmr args` with `input` on its standard input: whether it succeeded, the lines of
+/// its standard output and its standard error.
+pub fn wmr_piped(args: &[&str], input: &str) -> (bool, Vec<String>, String) {
+    let mut child = wmr_command()
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run wmr");
+    // A program that refuses its arguments may exit before it reads: a closed pipe then.
+    match child.stdin.take().unwrap().write_all(input.as_bytes()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+        other => other.expect("write stdin"),
+    }
+    let out = child.wait_with_output().expect("wait for wmr");
+    let stdout = String::from_utf8(out.stdout).expect("stdout is UTF-8");
+    (
+        out.status.success(),
+        stdout.lines().map(str::to_string).collect(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A new empty folder `wmr-{name}-{pid}` in the system's temporary folder; names need only
+/// differ within one test binary.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wmr-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Writes `text` to the file `name` in this test binary's temporary folder and returns its path.
+pub fn temp_file(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wmr-test-files-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Every path under `dir` (relative to it) with its bytes: `None` for a folder, the target
+/// for a symbolic link.
+pub fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Option<Vec<u8>>> {
+    let mut all = BTreeMap::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            let m = std::fs::symlink_metadata(&p).unwrap();
+            let rel = p.strip_prefix(dir).unwrap().to_path_buf();
+            if m.is_dir() {
+                todo.push(p);
+                all.insert(rel, None);
+            } else if m.file_type().is_symlink() {
+                let to = std::fs::read_link(&p).unwrap();
+                all.insert(rel, Some(to.to_string_lossy().as_bytes().to_vec()));
+            } else {
+                all.insert(rel, Some(std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    all
+}
+
+/// Whether a file name is one of the program's temporaries (a partial file, an old file
+/// being replaced, a staging folder).
+pub fn is_temporary(name: &str) -> bool {
+    name.contains(".partial-") || name.contains(".old-") || name.contains(".tmp-")
 }
 
 /// A seeded ChaCha8 generator, different per vehicle and per test.
