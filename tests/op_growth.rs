@@ -1,12 +1,44 @@
 //! Operation counts of the generated code: how they grow with the number of wheel units,
-//! and the budget of the reference vehicle's `inertia_and_c_rates`.
+//! and the budgets of single functions of the bundled vehicles (`BUDGETS`).
+
+mod common;
 
 use std::f64::consts::PI;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
+use common::root;
 use wmr_codegen::{FunctionStats, Module};
 use wmr_derive::Vehicle;
+
+/// Operation budgets of generated functions: (vehicle, function, measured total ops).
+///
+/// Measured at the last change of this table with
+/// `cargo run --release -- derive vehicles/paper.toml --stats` (the `total`
+/// column; `--stats --json` gives the same counts). The counts are deterministic: the same
+/// derivation gives the same number on every machine.
+///
+/// A function passes with `measured <= ops <= allowed(measured)`, a margin of
+/// `MARGIN_PERCENT`: a change elsewhere in the derivation that only reorders terms may cost
+/// a few operations and should not fail here, while a regression of the kind these budgets
+/// guard against (a lost common subexpression, a dense solve) costs far more than 2 %. A
+/// count below `measured` fails too, so that an improvement becomes the new measured value
+/// and the margin stays a margin over the real count rather than widening silently.
+const BUDGETS: [(&str, &str, usize); 3] = [
+    // 447 before sums shared their coefficients, 423 when its budget was first set.
+    ("paper", "inertia_and_c_rates", 394),
+    // 923 and 699 when their budgets were first set.
+    ("paper", "jacobian_terms", 881),
+    ("paper", "platform::jacobian_terms", 669),
+];
+
+/// The margin of `BUDGETS` over the measured counts, in percent.
+const MARGIN_PERCENT: usize = 2;
+
+/// The most operations a function measured at `measured` may take.
+const fn allowed(measured: usize) -> usize {
+    measured * (100 + MARGIN_PERCENT) / 100
+}
 
 /// The sizes the growth is measured at.
 const SIZES: [usize; 5] = [2, 3, 4, 6, 8];
@@ -156,20 +188,7 @@ fn fused_dynamics_grows_at_most_linearly() {
 }
 
 #[test]
-fn paper_inertia_and_c_rates_fits_its_budget() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml");
-    let m = wmr_codegen::emit_file(&path).unwrap_or_else(|e| panic!("{e}"));
-    let ops = total(&m.functions, "inertia_and_c_rates");
-    // Measured 423 (447 before sums shared their coefficients); a margin of about 2 % lets
-    // harmless reordering pass and shows a regression.
-    assert!(
-        ops <= 431,
-        "paper's inertia_and_c_rates takes {ops} operations, more than 431 (measured 423)"
-    );
-}
-
-#[test]
-fn the_jacobian_terms_grow_at_most_linearly_and_fit_their_budget() {
+fn the_jacobian_terms_grow_at_most_linearly() {
     // Each unit's share of I_P and f depends on its own psi_i alone (docs/model.md §13), so
     // the n derivative columns cost about a constant per unit: linear growth, like dynamics.
     let modules: Vec<Module> = SIZES.iter().map(|&n| module(n)).collect();
@@ -189,14 +208,29 @@ fn the_jacobian_terms_grow_at_most_linearly_and_fit_their_budget() {
             100.0 * share
         );
     }
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/paper.toml");
-    let m = wmr_codegen::emit_file(&path).unwrap_or_else(|e| panic!("{e}"));
-    // Measured 923 and 699; a margin of about 2 % as for inertia_and_c_rates.
-    for (name, budget) in [("jacobian_terms", 941), ("platform::jacobian_terms", 713)] {
+}
+
+#[test]
+fn bundled_functions_fit_their_budgets() {
+    let mut modules: Vec<(&str, Module)> = Vec::new();
+    for &(vehicle, name, measured) in &BUDGETS {
+        if !modules.iter().any(|(v, _)| *v == vehicle) {
+            let path = root().join(format!("vehicles/{vehicle}.toml"));
+            let m = wmr_codegen::emit_file(&path).unwrap_or_else(|e| panic!("{e}"));
+            modules.push((vehicle, m));
+        }
+        let m = &modules.iter().find(|(v, _)| *v == vehicle).unwrap().1;
         let ops = total(&m.functions, name);
+        let limit = allowed(measured);
+        println!("{vehicle}'s {name}: {ops} operations (measured {measured}, allowed {limit})");
         assert!(
-            ops <= budget,
-            "paper's {name} takes {ops} operations, more than {budget}"
+            ops <= limit,
+            "{vehicle}'s {name} takes {ops} operations, more than {limit} (measured {measured} + {MARGIN_PERCENT} %)"
+        );
+        assert!(
+            ops >= measured,
+            "{vehicle}'s {name} takes {ops} operations, fewer than the {measured} measured: \
+             set its entry of BUDGETS to {ops}"
         );
     }
 }
