@@ -2,8 +2,12 @@
 //! numeric reference on 10,000 seeded states per bundled vehicle, the identities that
 //! tie them to the joint coordinates, and I_P positive definite where every joint set fails.
 
-use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
-use rand::{rngs::StdRng, Rng, SeedableRng};
+mod common;
+
+use common::{reference, rel_diff};
+use nalgebra::{DMatrix, Matrix3, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 use wmr::reference::Reference;
 use wmr_generated::{carrier6, paper, tricycle};
@@ -14,22 +18,12 @@ use wmr_generated::{carrier6, paper, tricycle};
 /// difference is round-off of a few hundred operations, ~1e-14; 1e-10 leaves ample room.
 const TOL: f64 = 1e-10;
 
-fn rel<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &[f64]) -> f64 {
-    let b = DMatrix::from_column_slice(R, C, b);
-    let a = DMatrix::from_fn(R, C, |i, j| a[(i, j)]);
-    (&a - &b).amax() / a.amax().max(b.amax()).max(1e-300)
-}
-
-fn reference(name: &str) -> Reference {
-    Reference::new(&wmr::backend::vehicle(name).unwrap())
-}
-
 macro_rules! crosscheck {
     ($name:ident, $module:ident, $n:expr, $seed:expr) => {
         #[test]
         fn $name() {
             let r = reference(stringify!($module));
-            let mut rng = StdRng::seed_from_u64($seed);
+            let mut rng = ChaCha8Rng::seed_from_u64($seed);
             let mut worst = [0.0f64; 7];
             for _ in 0..10_000 {
                 let psi: [f64; $n] = [0.0; $n].map(|_| rng.gen_range(-PI..PI));
@@ -37,24 +31,33 @@ macro_rules! crosscheck {
                 let s = r.platform_state(&psi, &t_a).unwrap();
                 let p = &$module::platform::dynamics(&psi, &t_a);
                 let e = [
-                    rel(&$module::platform::q(&psi), s.q.as_slice()),
-                    rel(&$module::platform::q_dot(&psi, &t_a), s.q_dot.as_slice()),
-                    rel(&$module::platform::t(&psi), s.t.as_slice()),
-                    rel(&$module::platform::t_dot(&psi, &t_a), s.t_dot.as_slice()),
-                    rel(
-                        &$module::platform::generalized_inertia(&psi),
+                    rel_diff($module::platform::q(&psi).as_slice(), s.q.as_slice()),
+                    rel_diff(
+                        $module::platform::q_dot(&psi, &t_a).as_slice(),
+                        s.q_dot.as_slice(),
+                    ),
+                    rel_diff($module::platform::t(&psi).as_slice(), s.t.as_slice()),
+                    rel_diff(
+                        $module::platform::t_dot(&psi, &t_a).as_slice(),
+                        s.t_dot.as_slice(),
+                    ),
+                    rel_diff(
+                        $module::platform::generalized_inertia(&psi).as_slice(),
                         s.inertia.as_slice(),
                     ),
-                    rel(&$module::platform::c_matrix(&psi, &t_a), s.c.as_slice()),
-                    rel(
-                        &$module::platform::c_rates(&psi, &t_a),
+                    rel_diff(
+                        $module::platform::c_matrix(&psi, &t_a).as_slice(),
+                        s.c.as_slice(),
+                    ),
+                    rel_diff(
+                        $module::platform::c_rates(&psi, &t_a).as_slice(),
                         s.c_rates.as_slice(),
                     ),
                 ];
                 // The fused step agrees with the single-purpose functions.
-                assert!(rel(&p.inertia, s.inertia.as_slice()) < TOL);
-                assert!(rel(&p.c_rates, s.c_rates.as_slice()) < TOL);
-                assert!(rel(&p.q, s.q.as_slice()) < TOL);
+                assert!(rel_diff(p.inertia.as_slice(), s.inertia.as_slice()) < TOL);
+                assert!(rel_diff(p.c_rates.as_slice(), s.c_rates.as_slice()) < TOL);
+                assert!(rel_diff(p.q.as_slice(), s.q.as_slice()) < TOL);
                 for (w, x) in worst.iter_mut().zip(e) {
                     *w = w.max(x);
                 }
@@ -78,7 +81,7 @@ fn platform_and_joint_coordinates_agree_where_tp_is_regular() {
     // P_a = Tp^-1 and theta_dot_a = P_a t_a; P_a_dot = -P_a Tp_dot P_a. Checked where
     // cond(J_b) < 1e3 so that the joint side is accurate to ~1e-13.
     let r = reference("paper");
-    let mut rng = StdRng::seed_from_u64(104);
+    let mut rng = ChaCha8Rng::seed_from_u64(104);
     let mut checked = 0;
     let mut worst: f64 = 0.0;
     for _ in 0..2000 {
@@ -122,7 +125,7 @@ fn inertia_is_positive_definite_where_every_joint_set_is_singular() {
     assert!(eig.min() > 0.0, "{eig}");
     let r = reference("paper");
     let s = r.platform_state(&psi, &[0.0, 0.0, 0.3]).unwrap();
-    assert!(rel(&i, s.inertia.as_slice()) < TOL);
+    assert!(rel_diff(i.as_slice(), s.inertia.as_slice()) < TOL);
     // The joint rates of a sideways twist: drives roll at v / r, steering holds.
     let q = paper::platform::q(&psi) * Vector3::new(0.0, 0.0, 0.3);
     for unit in 0..4 {
@@ -146,7 +149,7 @@ macro_rules! step_check {
                 &r,
                 &damping,
             );
-            let mut rng = StdRng::seed_from_u64($seed);
+            let mut rng = ChaCha8Rng::seed_from_u64($seed);
             let mut worst: f64 = 0.0;
             for _ in 0..2000 {
                 let psi: [f64; $n] = [0.0; $n].map(|_| rng.gen_range(-PI..PI));
@@ -173,7 +176,7 @@ fn power_balance_and_positive_inertia_at_every_state() {
     // every tau exactly when t_a^T (C_P + 1/2 I_P_dot) t_a = 0, I_P_dot along the motion
     // (psi_dot from Q t_a) by central differences.
     // I_P is SPD at every state, including where every joint set is badly conditioned.
-    let mut rng = StdRng::seed_from_u64(105);
+    let mut rng = ChaCha8Rng::seed_from_u64(105);
     let (mut worst, mut min_eig): (f64, f64) = (0.0, f64::INFINITY);
     for _ in 0..10_000 {
         let psi: [f64; 4] = [0.0; 4].map(|_| rng.gen_range(-PI..PI));
@@ -213,7 +216,7 @@ fn i_p_is_well_conditioned_at_every_state_so_cofactors_solve_it() {
         let m = wmr_generated::model(name).unwrap();
         let n = m.layout().units();
         let mut terms = wmr_model::PlatformTerms::new(n);
-        let mut rng = StdRng::seed_from_u64(18);
+        let mut rng = ChaCha8Rng::seed_from_u64(18);
         let mut worst: f64 = 0.0;
         for _ in 0..20_000 {
             let psi: Vec<f64> = (0..n).map(|_| rng.gen_range(-PI..PI)).collect();

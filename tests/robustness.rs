@@ -12,13 +12,14 @@ use std::io::{Read, Write};
 use std::os::unix::process::ExitStatusExt;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 mod common;
-use common::Tmpfs;
+use common::{is_temporary, scratch, snapshot, wmr_command, Tmpfs};
 
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use wmr::reference::Reference;
 use wmr::sim::Manoeuvre;
 use wmr_derive::Vehicle;
@@ -86,7 +87,7 @@ fn numbers(text: &str) -> Vec<(usize, usize)> {
 }
 
 /// One to three structured mutations of a text.
-fn mutate(rng: &mut StdRng, text: &str) -> String {
+fn mutate(rng: &mut ChaCha8Rng, text: &str) -> String {
     let mut t = text.to_string();
     for _ in 0..rng.gen_range(1..=3) {
         let lines: Vec<&str> = t.lines().collect();
@@ -157,7 +158,7 @@ fn finite(xs: &[f64]) -> bool {
 
 /// A mutated vehicle: parse; where it parses, the reference at two states must answer
 /// with finite numbers or an error value.
-fn vehicle_case(rng: &mut StdRng, base: &str) -> Result<bool, String> {
+fn vehicle_case(rng: &mut ChaCha8Rng, base: &str) -> Result<bool, String> {
     let text = mutate(rng, base);
     let v = match Vehicle::from_toml(&text, Path::new("mutated.toml"), "mutated") {
         Ok(v) => v,
@@ -188,7 +189,7 @@ fn vehicle_case(rng: &mut StdRng, base: &str) -> Result<bool, String> {
     Ok(true)
 }
 
-fn manoeuvre_case(rng: &mut StdRng, base: &str, paper: &Vehicle) -> Result<bool, String> {
+fn manoeuvre_case(rng: &mut ChaCha8Rng, base: &str, paper: &Vehicle) -> Result<bool, String> {
     let text = mutate(rng, base);
     let m = match Manoeuvre::from_toml(&text, Path::new("mutated.toml"), "mutated") {
         Ok(m) => m,
@@ -222,7 +223,7 @@ fn guarded(k: usize, f: impl FnOnce() -> Result<bool, String>) -> Result<bool, S
 
 #[test]
 fn mutated_files_through_the_library() {
-    let mut rng = StdRng::seed_from_u64(seed());
+    let mut rng = ChaCha8Rng::seed_from_u64(seed());
     let vehicles = [
         read("vehicles/paper.toml"),
         read("vehicles/tricycle.toml"),
@@ -287,7 +288,7 @@ fn mutated_files_through_the_library() {
 }
 
 fn run(args: &[&str], input: &str) -> (Option<i32>, String, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
+    let mut child = wmr_command()
         .args(args)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -309,14 +310,14 @@ fn run(args: &[&str], input: &str) -> (Option<i32>, String, String) {
 }
 
 /// Mutated JSON lines: numbers replaced, keys renamed, bytes flipped, lines cut.
-fn mutate_line(rng: &mut StdRng, line: &str) -> String {
+fn mutate_line(rng: &mut ChaCha8Rng, line: &str) -> String {
     let m = mutate(rng, line);
     m.replace('\n', " ")
 }
 
 #[test]
 fn mutated_lines_and_files_through_the_program() {
-    let mut rng = StdRng::seed_from_u64(seed() ^ 0x5eed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed() ^ 0x5eed);
     let eval_line = r#"{"psi": [0.1, -0.2, 0.3, 0.05], "rates": [1.0, 2.0, 0.5]}"#;
     let odo_line = r#"{"dt": 0.01, "psi": [0.1, -0.2, 0.3, 0.05], "rates": [1.0, 0.1, 1.0, 0.1, 1.0, 0.1, 1.0, 0.1]}"#;
     let mut lines = 0;
@@ -342,8 +343,7 @@ fn mutated_lines_and_files_through_the_program() {
         lines += input.len();
     }
     // Mutated vehicle files through `eval --backend reference` and `derive --stats`.
-    let dir = std::env::temp_dir().join(format!("wmr-robust-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("robust");
     let base = read("vehicles/tricycle.toml");
     let mut runs = 0;
     for k in 0..100 {
@@ -429,7 +429,7 @@ fn run_in(
             .unwrap()
             .into(),
     };
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wmr"))
+    let mut child = wmr_command()
         .args(args)
         .current_dir(cwd)
         .stdin(Stdio::piped())
@@ -482,25 +482,10 @@ fn run_in(
     }
 }
 
-/// Every path under `dir` with its bytes (`None` for a folder), but the filler of a full disk.
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Option<Vec<u8>>> {
-    let mut all = BTreeMap::new();
-    let mut todo = vec![dir.to_path_buf()];
-    while let Some(d) = todo.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            let rel = p.strip_prefix(dir).unwrap().to_path_buf();
-            if rel == Path::new("filler") {
-                continue;
-            }
-            if std::fs::symlink_metadata(&p).unwrap().is_dir() {
-                todo.push(p);
-                all.insert(rel, None);
-            } else {
-                all.insert(rel, Some(std::fs::read(&p).unwrap()));
-            }
-        }
-    }
+/// `snapshot` of a filled file system without its filler, which the runs do not touch.
+fn disk_snapshot(disk: &Path) -> BTreeMap<PathBuf, Option<Vec<u8>>> {
+    let mut all = snapshot(disk);
+    all.remove(Path::new("filler"));
     all
 }
 
@@ -508,10 +493,7 @@ fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Option<Vec<u8>>> {
 fn leftovers(dir: &Path) -> Vec<PathBuf> {
     snapshot(dir)
         .into_keys()
-        .filter(|p| {
-            let name = p.file_name().unwrap_or_default().to_string_lossy();
-            name.contains(".tmp-") || name.contains(".partial-") || name.contains(".old-")
-        })
+        .filter(|p| is_temporary(&p.file_name().unwrap_or_default().to_string_lossy()))
         .collect()
 }
 
@@ -547,7 +529,7 @@ enum Mutation {
 }
 
 /// The first of up to 200 mutations of `base` that `accept` takes, else `base`.
-fn mutated_until(rng: &mut StdRng, base: &str, accept: impl Fn(&str) -> bool) -> String {
+fn mutated_until(rng: &mut ChaCha8Rng, base: &str, accept: impl Fn(&str) -> bool) -> String {
     (0..200)
         .map(|_| mutate(rng, base))
         .find(|t| accept(t))
@@ -564,7 +546,7 @@ struct Bases {
 /// the standard input of one run. The outputs' names do not depend on the mutation, so that
 /// an unmutated run leaves the earlier output a mutated one may replace.
 fn prepare(
-    rng: &mut StdRng,
+    rng: &mut ChaCha8Rng,
     bases: &Bases,
     kind: Kind,
     dir: &Path,
@@ -603,7 +585,7 @@ fn prepare(
     let by_name = !mutate_vehicle && rng.gen_bool(0.5);
     let spec = if by_name { name.to_string() } else { v.clone() };
     let s = |a: &[&str]| a.iter().map(|x| x.to_string()).collect::<Vec<String>>();
-    let lines = |rng: &mut StdRng, line: &str| -> String {
+    let lines = |rng: &mut ChaCha8Rng, line: &str| -> String {
         (0..12)
             .map(|_| {
                 if mutate_other || (mutate_vehicle && rng.gen_bool(0.3)) {
@@ -739,7 +721,7 @@ fn check(case: &str, o: &Outcome, sink: Sink, dir: &Path) -> Result<(), String> 
 /// unmutated output: the run ends 0 or 1 and, when it fails, leaves that output byte for
 /// byte. `Ok(Err(why))` when no tmpfs can be mounted.
 fn disk_case(
-    rng: &mut StdRng,
+    rng: &mut ChaCha8Rng,
     bases: &Bases,
     kind: Kind,
     dir: &Path,
@@ -780,12 +762,12 @@ fn disk_case(
     let len = filler.metadata().unwrap().len();
     filler.set_len(len.saturating_sub(free)).unwrap();
     drop(filler);
-    let before = snapshot(&disk);
+    let before = disk_snapshot(&disk);
     let case = format!("{case} {args:?} with {} KiB free", free / 1024);
     let o = run_in(&disk, &args, &input, Sink::Disk, &case)?;
     check(&case, &o, Sink::Disk, &disk)?;
     if o.status.code() == Some(1) {
-        let mut after = snapshot(&disk);
+        let mut after = disk_snapshot(&disk);
         if let Some(k) = kept_partial(&o.stderr) {
             after.retain(|p, _| !p.starts_with(k.file_name().unwrap()));
         }
@@ -807,7 +789,7 @@ fn disk_case(
 
 #[test]
 fn every_command_on_mutated_input_with_closed_or_full_outputs() {
-    let mut rng = StdRng::seed_from_u64(seed() ^ 0xd15c);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed() ^ 0xd15c);
     let bases = Bases {
         vehicles: [
             ("paper", read("vehicles/paper.toml")),
