@@ -1,8 +1,8 @@
 //! The f32 modules against the f64 ones at the same (f32-rounded) inputs, on 10,000 seeded
 //! states per vehicle, within the bounds of docs/model.md §14: I, C theta_dot_a and
 //! theta_ddot_a in joint coordinates (bounds growing with cond(J_b)), and I_P, C_P t_a and
-//! the platform step's t_a_dot in platform coordinates (1e-5 everywhere; for t_a_dot,
-//! times the cancellation of the step's right side where its terms cancel).
+//! the platform step's t_a_dot in platform coordinates (1e-5 everywhere; for C_P t_a and
+//! t_a_dot, times the cancellation of their terms where those cancel).
 
 use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
 use rand::{Rng, SeedableRng};
@@ -47,7 +47,11 @@ struct Worst {
     well_conditioned: f64,
     max_cond: f64,
     /// Largest relative error in platform coordinates: I_P and C_P t_a, then t_a_dot.
+    /// I_P.
     platform: f64,
+    /// C_P t_a, and the same divided by the cancellation of its terms.
+    platform_c_rates: f64,
+    platform_c_rates_over_cancellation: f64,
     platform_step: f64,
     /// The step's error divided by the cancellation of its right side.
     platform_step_over_cancellation: f64,
@@ -80,10 +84,18 @@ macro_rules! compare {
             let p64 = $v::platform::dynamics(&psi64, &rates64);
             let s32 = $v::f32::platform::step(&psi, &rates, &tau).unwrap();
             let s64 = $v::platform::step(&psi64, &rates64, &tau64).unwrap();
-            w.platform = w
-                .platform
-                .max(rel(&p32.inertia, &p64.inertia))
-                .max(rel(&p32.c_rates, &p64.c_rates));
+            w.platform = w.platform.max(rel(&p32.inertia, &p64.inertia));
+            // C_P t_a is itself a sum of rounded terms: where they cancel (1 state in 10^4
+            // or so reaches a factor of 20), its relative error grows by the ratio of the
+            // terms' size, |C_P| |t_a|, to the sum's.
+            let c64 = $v::platform::c_matrix(&psi64, &rates64);
+            let c_terms = c64.abs() * Vector3::from(rates64).abs();
+            let c_cancellation = (c_terms.amax() / p64.c_rates.amax()).max(1.0);
+            let e_c = rel(&p32.c_rates, &p64.c_rates);
+            w.platform_c_rates = w.platform_c_rates.max(e_c);
+            w.platform_c_rates_over_cancellation = w
+                .platform_c_rates_over_cancellation
+                .max(e_c / c_cancellation);
             // The step solves I_P t_a_dot = C_P t_a + tau - Q^T D Q t_a: where the three
             // terms cancel, the relative error of their sum (and so of t_a_dot) grows by
             // the ratio of the terms' size to the sum's, as for any sum of rounded terms.
@@ -139,7 +151,11 @@ fn check(w: &Worst) {
     assert!(w.checked > STATES * 9 / 10, "{w:?}");
     assert!(w.joint <= 1.0, "I or C theta_dot_a beyond the bound: {w:?}");
     assert!(w.joint_qdd <= 1.0, "theta_ddot_a beyond the bound: {w:?}");
-    assert!(w.platform <= 1e-5, "I_P or C_P t_a beyond 1e-5: {w:?}");
+    assert!(w.platform <= 1e-5, "I_P beyond 1e-5: {w:?}");
+    assert!(
+        w.platform_c_rates_over_cancellation <= 1e-5,
+        "C_P t_a beyond 1e-5 times the cancellation of its terms: {w:?}"
+    );
     assert!(
         w.platform_step_over_cancellation <= 1e-5,
         "t_a_dot beyond 1e-5 times the cancellation of its right side: {w:?}"
