@@ -441,3 +441,111 @@ fn a_line_over_the_bound_is_one_error_and_the_next_line_is_answered() {
         assert!(lines[k].len() < 200, "{}", lines[k]);
     }
 }
+
+/// A line's `g_body` (docs/model.md §19): the answer adds Gamma and gamma, qdd includes the
+/// weight, and dqdd_dpsi its derivative. Gamma against the library's (printing costs an ulp);
+/// dqdd_dpsi against central differences of the library's qdd with the weight at each psi,
+/// step 1e-6 (truncation ~1e-12, round-off ~1e-10 of qdd's size; 1e-6 is the bound).
+#[test]
+fn eval_on_a_slope_adds_the_weight_and_its_derivatives() {
+    let v = paper();
+    let reference = Reference::new(&v);
+    let mut rng = rng("paper", 32);
+    let mut states = vec![];
+    while states.len() < 10 {
+        let (psi, rates) = random_state(&mut rng, 4);
+        if reference.cond_jb(&psi) < 1e3 {
+            states.push((psi, rates));
+        }
+    }
+    let g_body = [1.2, -0.7];
+    let tau = [0.3, -0.4, 0.5];
+    let mut input = String::new();
+    for (psi, rates) in &states {
+        input.push_str(&format!(
+            "{{\"psi\": {psi:?}, \"rates\": {rates:?}, \"tau\": {tau:?}, \"g_body\": {g_body:?}}}\n"
+        ));
+    }
+    input.push_str("{\"psi\": [0, 0, 0, 0], \"rates\": [1, 1, 1], \"g_body\": [1]}\n");
+    input.push_str("{\"psi\": [0.1, 0.2, 0.3, 0.4], \"rates\": [1, 1, 1]}\n");
+    for backend in ["generated", "reference"] {
+        for platform in [false, true] {
+            let mut args = vec!["eval", "paper", "--jacobians", "--backend", backend];
+            if platform {
+                args.extend(["--coordinates", "platform"]);
+            }
+            let (ok, lines, err) = wmr_piped(&args, &input);
+            assert!(ok, "{err}");
+            assert_eq!(lines.len(), states.len() + 2);
+            let qdd_at = |psi: &[f64], rates: &[f64; 3]| {
+                let map = if platform {
+                    reference.platform_gravity(psi)
+                } else {
+                    reference.gravity(psi)
+                }
+                .unwrap();
+                let gamma = map * nalgebra::Vector2::from(g_body);
+                let t = [0, 1, 2].map(|k| tau[k] + gamma[k]);
+                let mut j = wmr_model::DynamicsJacobian::new(4);
+                if platform {
+                    reference.platform_dynamics_jacobian(psi, rates, &t, &mut j)
+                } else {
+                    reference.dynamics_jacobian(psi, rates, &t, &mut j)
+                }
+                .unwrap();
+                (map, j.qdd)
+            };
+            for (k, (psi, rates)) in states.iter().enumerate() {
+                let out: Value = serde_json::from_str(&lines[k]).unwrap();
+                let (map, qdd) = qdd_at(psi, rates);
+                let d = rel_diff(&matrix(&out, "Gamma", 3, 2), &row_major(&map));
+                assert!(d < TOL, "{backend} {platform} Gamma: {d:e}");
+                let gamma = map * nalgebra::Vector2::from(g_body);
+                let got: Vec<f64> = out["gamma"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.as_f64().unwrap())
+                    .collect();
+                assert!(
+                    rel_diff(&got, gamma.as_slice()) < TOL,
+                    "{backend} {platform} gamma"
+                );
+                let got: Vec<f64> = out["qdd"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.as_f64().unwrap())
+                    .collect();
+                assert!(
+                    rel_diff(&got, qdd.as_slice()) < 1e-9,
+                    "{backend} {platform} qdd"
+                );
+                let dpsi = matrix(&out, "dqdd_dpsi", 3, 4);
+                let h = 1e-6;
+                for j in 0..4 {
+                    let (mut p, mut m) = (psi.clone(), psi.clone());
+                    p[j] += h;
+                    m[j] -= h;
+                    let fd = (qdd_at(&p, rates).1 - qdd_at(&m, rates).1) / (2.0 * h);
+                    let col: Vec<f64> = (0..3).map(|r| dpsi[4 * r + j]).collect();
+                    let scale = dpsi.iter().fold(1.0f64, |a, x| a.max(x.abs()));
+                    let e = fd
+                        .iter()
+                        .zip(&col)
+                        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()))
+                        / scale;
+                    assert!(e < 1e-6, "{backend} {platform} dqdd_dpsi column {j}: {e:e}");
+                }
+            }
+            let bad: Value = serde_json::from_str(&lines[states.len()]).unwrap();
+            let e = bad["error"].as_str().unwrap();
+            assert!(e.contains("\"g_body\" has 1 numbers, expected 2"), "{e}");
+            let level: Value = serde_json::from_str(&lines[states.len() + 1]).unwrap();
+            assert!(
+                level.get("Gamma").is_none() && level.get("gamma").is_none(),
+                "{level}"
+            );
+        }
+    }
+}

@@ -241,3 +241,58 @@ fn inverse_and_forward_dynamics_on_a_slope_agree() {
         }
     }
 }
+
+/// d gamma / d psi of the generated closed forms (symbolic derivatives) against the
+/// reference's dual numbers through the mass centres, and both against central differences
+/// of gamma itself. Closed forms and dual numbers are exact to round-off (1e-10 relative
+/// leaves room for cond(P_a) up to 1e3 in joint coordinates); the differences, step 1e-6,
+/// carry a truncation error ~1e-12 and round-off ~1e-10 relative, hence 1e-7.
+#[test]
+fn gravity_jacobians_of_both_backends_agree_with_each_other_and_with_differences() {
+    for v in common::vehicles() {
+        let generated = load(&v.name, Backend::Generated).unwrap();
+        let reference = load(&v.name, Backend::Reference).unwrap();
+        let mut rng = common::rng(&v.name, 23);
+        let mut worst = [0.0f64; 2];
+        for _ in 0..500 {
+            let (psi, r) = common::random_state(&mut rng, v.n());
+            let g_body = [r[0], r[1]];
+            let joints = v.independent.is_some()
+                && wmr::reference::Reference::new(&v).cond_jb(&psi) < COND_JOINTS;
+            for platform in [true, false] {
+                if !platform && !joints {
+                    continue;
+                }
+                let jac = |m: &dyn wmr_model::Model, psi: &[f64]| {
+                    if platform {
+                        m.platform_gravity_jacobian(psi, &g_body).unwrap()
+                    } else {
+                        m.gravity_jacobian(psi, &g_body).unwrap()
+                    }
+                };
+                let (gamma, d) = jac(generated.as_ref(), &psi);
+                let (gamma_r, d_r) = jac(reference.as_ref(), &psi);
+                let scale = d.amax().max(gamma.amax()).max(1e-300);
+                let e = (&d - &d_r).amax().max((gamma - gamma_r).amax()) / scale;
+                worst[0] = worst[0].max(e);
+                assert!(e < 1e-10, "{} platform={platform}: {e:e}", v.name);
+                for j in 0..v.n() {
+                    let h = 1e-6;
+                    let mut p = psi.clone();
+                    p[j] += h;
+                    let plus = jac(generated.as_ref(), &p).0;
+                    p[j] -= 2.0 * h;
+                    let minus = jac(generated.as_ref(), &p).0;
+                    let fd = (plus - minus) / (2.0 * h);
+                    let e = (fd - d.column(j)).amax() / scale;
+                    worst[1] = worst[1].max(e);
+                    assert!(e < 1e-7, "{} platform={platform} psi_{j}: {e:e}", v.name);
+                }
+            }
+        }
+        println!(
+            "{}: closed forms vs duals {:.1e}, vs differences {:.1e}",
+            v.name, worst[0], worst[1]
+        );
+    }
+}

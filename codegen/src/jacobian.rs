@@ -19,8 +19,8 @@ pub(crate) struct JointTerms {
     guard: [Guard; 1],
     /// I = Tp^T I_P Tp and C theta_dot_a = Tp^T (C_P t_a + I_P Tp h) in the same graph.
     pub(crate) joint_dynamics: [Mat; 2],
-    /// Gamma = Tp^T Gamma_P (docs/model.md §19) in the same graph.
-    gravity: Mat,
+    /// Gamma = Tp^T Gamma_P (docs/model.md §19) in the same graph, and dGamma/dpsi.
+    gravity: [Mat; 2],
 }
 
 impl JointTerms {
@@ -41,7 +41,9 @@ impl JointTerms {
         let force = j.platform.c_rates.add(g, &ip_tp_h);
         let c_rates = j.tp.transpose().mul(g, &force);
         let joint_dynamics = [inertia, c_rates];
-        let gravity = j.tp.transpose().mul(g, &j.platform.gravity);
+        let gamma = j.tp.transpose().mul(g, &j.platform.gravity);
+        let gravity_d_psi = wmr_derive::mechanics::gravity_d_psi(g, &j.platform.psi, &gamma);
+        let gravity = [gamma, gravity_d_psi];
         Some(JointTerms {
             derivation,
             guard,
@@ -73,9 +75,18 @@ impl JointTerms {
             name: "gravity_map",
             doc: "Gamma = Tp^T Gamma_P (docs/model.md §19): the generalized force of the in-plane weight on a slope, gamma = Gamma g_B.",
             rates: false,
-            outputs: vec![("gravity", "", self.gravity.clone())],
+            outputs: vec![("gravity", "", self.gravity[0].clone())],
             ret: Ret::One,
         }
+    }
+
+    /// `gravity_jacobian`: Gamma and dGamma/dpsi (docs/model.md §13, §19).
+    pub(crate) fn gravity_jacobian_spec(&self) -> Spec {
+        gravity_jacobian_spec(
+            &self.gravity[0],
+            &self.gravity[1],
+            "Gamma = Tp^T Gamma_P (docs/model.md §19) and dGamma/dpsi: what the forward-dynamics Jacobians (§13) add on a slope, sharing every temporary.",
+        )
     }
 
     /// The graph, rates and guard the spec is emitted from.
@@ -258,5 +269,27 @@ pub(crate) fn model_helpers() -> TokenStream {
             out.dqdd_drates = j.dqdd_drates;
             out.dqdd_dtau = j.dqdd_dtau;
         }
+    }
+}
+
+/// `gravity_jacobian` of either coordinate system: a gravity map and its partial derivatives
+/// with respect to psi (docs/model.md §13, §19), with the function's doc.
+pub(crate) fn gravity_jacobian_spec(gravity: &Mat, d_psi: &Mat, doc: &'static str) -> Spec {
+    Spec {
+        name: "gravity_jacobian",
+        doc,
+        rates: false,
+        outputs: vec![
+            ("gravity", "The gravity map, 3 x 2.", gravity.clone()),
+            (
+                "gravity_d_psi",
+                "Column j: the entries of its derivative by psi_j, row by row (6 x n).",
+                d_psi.clone(),
+            ),
+        ],
+        ret: Ret::Struct(
+            "GravityTerms",
+            "A gravity map and its derivative with respect to psi (docs/model.md §19).",
+        ),
     }
 }

@@ -149,6 +149,12 @@ fn model_impl(units: usize, joints: bool) -> TokenStream {
                 Ok(platform::gravity_map(&psi))
             }
 
+            fn platform_gravity_jacobian(&self, psi: &[f64], g_body: &[f64; 2]) -> Result<(::wmr_model::nalgebra::Vector3<f64>, ::wmr_model::nalgebra::DMatrix<f64>), ModelError> {
+                let psi = angles(&self.layout, psi, &[0.0; 3])?;
+                let t = platform::gravity_jacobian(&psi);
+                Ok(::wmr_model::gravity_force(&t.gravity, t.gravity_d_psi.as_slice(), g_body))
+            }
+
             fn platform_dynamics(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformTerms) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, twist)?;
                 if !out.fits(UNITS) {
@@ -210,6 +216,12 @@ fn joint_methods() -> TokenStream {
                 Ok(gravity_map(&psi)?)
             }
 
+            fn gravity_jacobian(&self, psi: &[f64], g_body: &[f64; 2]) -> Result<(::wmr_model::nalgebra::Vector3<f64>, ::wmr_model::nalgebra::DMatrix<f64>), ModelError> {
+                let psi = angles(&self.layout, psi, &[0.0; 3])?;
+                let t = gravity_jacobian(&psi)?;
+                Ok(::wmr_model::gravity_force(&t.gravity, t.gravity_d_psi.as_slice(), g_body))
+            }
+
             fn path_terms(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::PathTerms) -> Result<(), ModelError> {
                 let psi = angles(&self.layout, psi, rates)?;
                 if !out.fits(UNITS) {
@@ -246,6 +258,11 @@ fn no_joint_methods() -> TokenStream {
         }
 
         fn gravity(&self, psi: &[f64]) -> Result<::wmr_model::nalgebra::Matrix3x2<f64>, ModelError> {
+            check_state(&self.layout, psi, &[0.0; 3])?;
+            Err(ModelError::NoIndependentSet)
+        }
+
+        fn gravity_jacobian(&self, psi: &[f64], _g_body: &[f64; 2]) -> Result<(::wmr_model::nalgebra::Vector3<f64>, ::wmr_model::nalgebra::DMatrix<f64>), ModelError> {
             check_state(&self.layout, psi, &[0.0; 3])?;
             Err(ModelError::NoIndependentSet)
         }

@@ -29,6 +29,7 @@ pub(crate) fn joint_functions<'a>(
             }
         })
         .collect();
+    out.push((terms.gravity_jacobian_spec(), terms.source()));
     out.push((terms.spec(), terms.source()));
     out
 }
@@ -69,6 +70,7 @@ pub(crate) fn platform_specs(p: &PlatformDerivation) -> Vec<Spec> {
             ],
             ret: Ret::Struct("Evaluation", "Every platform-coordinate matrix at one state (docs/model.md §10)."),
         },
+        jacobian::gravity_jacobian_spec(&p.gravity, &p.gravity_d_psi, "Gamma_P (docs/model.md §19) and dGamma_P/dpsi: what the forward-dynamics Jacobians (§13) add on a slope, sharing every temporary."),
         jacobian::platform_spec(p),
     ]
 }

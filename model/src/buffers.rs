@@ -355,3 +355,19 @@ impl DynamicsJacobian {
         self.dqdd_dpsi.shape() == (3, units)
     }
 }
+
+/// gamma = Gamma g_B and d gamma / d psi (3 x n) from Gamma (3 x 2) and dGamma/dpsi (6 x n,
+/// column j the entries of dGamma/dpsi_j row by row, as `d_psi` column-major) at g_B
+/// (docs/model.md §19).
+pub fn gravity_force(
+    gravity: &nalgebra::Matrix3x2<f64>,
+    d_psi: &[f64],
+    g_body: &[f64; 2],
+) -> (Vector3<f64>, DMatrix<f64>) {
+    let n = d_psi.len() / 6;
+    let gamma = gravity * nalgebra::Vector2::from(*g_body);
+    let d = DMatrix::from_fn(3, n, |k, j| {
+        d_psi[6 * j + 2 * k] * g_body[0] + d_psi[6 * j + 2 * k + 1] * g_body[1]
+    });
+    (gamma, d)
+}

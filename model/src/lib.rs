@@ -30,8 +30,8 @@ mod trig_f32;
 
 #[cfg(feature = "std")]
 pub use buffers::{
-    damped_force, DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms, PlatformEvaluation,
-    PlatformTerms, StepTerms,
+    damped_force, gravity_force, DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms,
+    PlatformEvaluation, PlatformTerms, StepTerms,
 };
 pub use error::{ModelError, Singular, SINGULAR_RATIO, SINGULAR_RATIO_F32};
 pub use jacobian::{
@@ -111,6 +111,21 @@ pub trait Model: Sync {
     /// Gamma = Tp^T Gamma_P (docs/model.md §19), 3 x 2: the same in joint coordinates,
     /// gamma = Gamma g_B; `Singular` where J_b is, `NoIndependentSet` without an independent set.
     fn gravity(&self, psi: &[f64]) -> Result<nalgebra::Matrix3x2<f64>, ModelError>;
+
+    /// gamma = Gamma g_B (3) and its derivative with respect to psi at fixed g_B (3 x n):
+    /// what the Jacobians of docs/model.md §13 add on a slope (§19), joint coordinates.
+    fn gravity_jacobian(
+        &self,
+        psi: &[f64],
+        g_body: &[f64; 2],
+    ) -> Result<(nalgebra::Vector3<f64>, nalgebra::DMatrix<f64>), ModelError>;
+
+    /// The same in platform coordinates: gamma_P = Gamma_P g_B and d gamma_P / d psi.
+    fn platform_gravity_jacobian(
+        &self,
+        psi: &[f64],
+        g_body: &[f64; 2],
+    ) -> Result<(nalgebra::Vector3<f64>, nalgebra::DMatrix<f64>), ModelError>;
 
     /// What a forward-dynamics step in platform coordinates needs (docs/model.md §10): Q,
     /// I_P and C_P t_a. Fails only on bad input.

@@ -6,13 +6,15 @@
 //! evaluated; the stream goes on either way. With `--coordinates platform` the rates
 //! are t_a = [w, v_Cx, v_Cy] and the output holds Q, T, T_dot, I, C, C_rates of
 //! docs/model.md §10. With `--jacobians` the line may carry `"tau": [3 numbers]` (default
-//! 0) and the output adds qdd, dqdd_dpsi, dqdd_drates, dqdd_dtau (docs/model.md §13).
+//! 0) and the output adds qdd, dqdd_dpsi, dqdd_drates, dqdd_dtau (docs/model.md §13). A line
+//! may carry `"g_body": [2 numbers]`, the in-plane gravity in platform axes on a slope; the
+//! output then adds `Gamma` and `gamma`, and qdd and its Jacobians include the weight (§19).
 //! Every output line carries `"line"`, the 1-based input line; a
 //! blank line is answered with an error.
 
 use std::num::NonZeroUsize;
 
-use nalgebra::{DMatrix, Dim, Matrix, RawStorage};
+use nalgebra::{DMatrix, Dim, Matrix, RawStorage, Vector3};
 use serde::Serialize;
 use serde_json::Value;
 use wmr_model::{DynamicsJacobian, Evaluation, Model, ModelError, PlatformEvaluation};
@@ -58,17 +60,62 @@ struct JacobianOutput {
     dqdd_dtau: Vec<Vec<f64>>,
 }
 
-/// The forward dynamics and its Jacobians of one state (docs/model.md §13), either coordinate system.
+/// The keys a line's `"g_body"` adds (docs/model.md §19): the gravity map and its force.
+#[derive(Serialize)]
+struct GravityOutput {
+    #[serde(rename = "Gamma")]
+    gravity: Vec<Vec<f64>>,
+    gamma: Vec<f64>,
+}
+
+/// The weight's generalized force on one state (docs/model.md §19): the gravity map, gamma
+/// and d gamma / d psi, in the coordinates asked for.
+fn gravity(
+    model: &dyn Model,
+    coordinates: Coordinates,
+    psi: &[f64],
+    g_body: &[f64; 2],
+) -> Result<(GravityOutput, Vector3<f64>, DMatrix<f64>), String> {
+    let (map, jacobian) = match coordinates {
+        Coordinates::Joints => (model.gravity(psi), model.gravity_jacobian(psi, g_body)),
+        Coordinates::Platform => (
+            model.platform_gravity(psi),
+            model.platform_gravity_jacobian(psi, g_body),
+        ),
+    };
+    let singular = |e: ModelError| match e {
+        ModelError::Singular(_) | ModelError::IllConditioned { .. } => {
+            format!("singular or ill-conditioned state: {e}")
+        }
+        other => other.to_string(),
+    };
+    let map = map.map_err(singular)?;
+    let (gamma, d_psi) = jacobian.map_err(singular)?;
+    let output = GravityOutput {
+        gravity: rows(&map),
+        gamma: gamma.iter().copied().collect(),
+    };
+    Ok((output, gamma, d_psi))
+}
+
+/// The forward dynamics and its Jacobians of one state (docs/model.md §13), either coordinate
+/// system; on a slope (a line's `g_body`, §19) with the weight's force `gamma` in the forces
+/// and its derivative `gamma_d_psi` in dqdd/dpsi.
 fn jacobians(
     model: &dyn Model,
     coordinates: Coordinates,
     state: &LineState,
+    weight: Option<(&Vector3<f64>, &DMatrix<f64>)>,
     out: &mut DynamicsJacobian,
 ) -> Result<JacobianOutput, String> {
+    let tau = match weight {
+        Some((gamma, _)) => [0, 1, 2].map(|k| state.tau[k] + gamma[k]),
+        None => state.tau,
+    };
     let result = match coordinates {
-        Coordinates::Joints => model.dynamics_jacobian(&state.psi, &state.rates, &state.tau, out),
+        Coordinates::Joints => model.dynamics_jacobian(&state.psi, &state.rates, &tau, out),
         Coordinates::Platform => {
-            model.platform_dynamics_jacobian(&state.psi, &state.rates, &state.tau, out)
+            model.platform_dynamics_jacobian(&state.psi, &state.rates, &tau, out)
         }
     };
     result.map_err(|e| match e {
@@ -80,6 +127,11 @@ fn jacobians(
         }
         other => other.to_string(),
     })?;
+    // qdd is linear in the forces: at tau + gamma it holds gamma, and d qdd / d psi gains
+    // I^-1 d gamma / d psi = dqdd_dtau d gamma / d psi.
+    if let Some((_, d_gamma)) = weight {
+        out.dqdd_dpsi += out.dqdd_dtau * d_gamma;
+    }
     Ok(JacobianOutput {
         qdd: out.qdd.iter().copied().collect(),
         dqdd_dpsi: rows(&out.dqdd_dpsi),
@@ -114,6 +166,8 @@ struct PlatformOutput {
     #[serde(rename = "C_rates")]
     c_rates: Vec<f64>,
     #[serde(flatten)]
+    gravity: Option<GravityOutput>,
+    #[serde(flatten)]
     jacobians: Option<JacobianOutput>,
 }
 
@@ -146,6 +200,8 @@ struct Output {
     #[serde(rename = "cond_Jb")]
     cond_jb: f64,
     #[serde(flatten)]
+    gravity: Option<GravityOutput>,
+    #[serde(flatten)]
     jacobians: Option<JacobianOutput>,
 }
 
@@ -168,11 +224,13 @@ fn numbers(
     Ok(out)
 }
 
-/// One input line: steering angles, rates and the generalized force (0 when not given).
+/// One input line: steering angles, rates, the generalized force (0 when not given) and the
+/// in-plane gravity in platform axes (docs/model.md §19; level ground when not given).
 struct LineState {
     psi: Vec<f64>,
     rates: [f64; 3],
     tau: [f64; 3],
+    g_body: Option<[f64; 2]>,
 }
 
 /// The state of one input line; `rates_are` says what the rates mean.
@@ -192,10 +250,23 @@ fn parse_state(line: &str, units: usize, rates_are: &str) -> Result<LineState, S
         }
         None => [0.0; 3],
     };
+    let g_body = match obj.get("g_body") {
+        Some(_) => {
+            let g = numbers(
+                obj,
+                "g_body",
+                2,
+                "gravity's in-plane part in platform axes, m/s^2 (docs/model.md §19)",
+            )?;
+            Some([g[0], g[1]])
+        }
+        None => None,
+    };
     Ok(LineState {
         psi,
         rates: [rates[0], rates[1], rates[2]],
         tau,
+        g_body,
     })
 }
 
@@ -231,10 +302,18 @@ fn evaluate_platform_line(
             "the evaluation overflowed (non-finite results): the rates are too large".into(),
         );
     }
+    let weight = state
+        .g_body
+        .map(|g| gravity(model, Coordinates::Platform, psi, &g))
+        .transpose()?;
     let jacobians = jacobian
-        .map(|j| jacobians(model, Coordinates::Platform, &state, j))
+        .map(|j| {
+            let w = weight.as_ref().map(|(_, gamma, d)| (gamma, d));
+            jacobians(model, Coordinates::Platform, &state, w, j)
+        })
         .transpose()?;
     Ok(PlatformOutput {
+        gravity: weight.map(|w| w.0),
         jacobians,
         line: number,
         q: rows(&out.q),
@@ -303,10 +382,18 @@ fn evaluate_line(
             "the evaluation overflowed (non-finite results): the rates are too large".into(),
         );
     }
+    let weight = state
+        .g_body
+        .map(|g| gravity(model, Coordinates::Joints, &state.psi, &g))
+        .transpose()?;
     let jacobians = jacobian
-        .map(|j| jacobians(model, Coordinates::Joints, &state, j))
+        .map(|j| {
+            let w = weight.as_ref().map(|(_, gamma, d)| (gamma, d));
+            jacobians(model, Coordinates::Joints, &state, w, j)
+        })
         .transpose()?;
     Ok(Output {
+        gravity: weight.map(|w| w.0),
         jacobians,
         line: number,
         j_a: rows(&out.j_a),

@@ -37,3 +37,22 @@ pub(super) fn gravity_map(g: &mut Graph, v: &Vehicle, t: &Mat) -> Mat {
         .collect();
     Mat::from_rows(&rows)
 }
+
+/// dGamma/dpsi (docs/model.md §13, §19), 6 x n: column j holds the entries of dGamma/dpsi_j
+/// row by row, (0, 0), (0, 1), (1, 0), ..., (2, 1), for a Gamma over psi alone.
+pub fn gravity_d_psi(g: &mut Graph, psi: &[Id], gravity: &Mat) -> Mat {
+    let entries: Vec<Id> = (0..3)
+        .flat_map(|k| (0..2).map(move |c| (k, c)))
+        .map(|(k, c)| gravity.get(k, c))
+        .collect();
+    let flat = Mat::column(&entries);
+    let cols: Vec<Vec<Id>> = psi
+        .iter()
+        .map(|&p| {
+            super::jacobian::partial_of(g, p, &flat, &[])
+                .entries()
+                .to_vec()
+        })
+        .collect();
+    Mat::from_rows(&cols).transpose()
+}

@@ -27,7 +27,7 @@ pub struct DynamicsDerivatives {
 
 /// The partial derivative of every entry of m with respect to the symbol `sym`, the other
 /// inputs and the symbols `held` (the speeds, which may be bound to expressions in psi) fixed.
-fn partial_of(g: &mut Graph, sym: Id, m: &Mat, held: &[Id]) -> Mat {
+pub(super) fn partial_of(g: &mut Graph, sym: Id, m: &Mat, held: &[Id]) -> Mat {
     let (zero, one) = (g.zero(), g.one());
     let mut d = TimeDerivative::new();
     for &h in held {

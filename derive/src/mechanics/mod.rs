@@ -19,6 +19,7 @@ mod twists;
 use crate::expr::{Graph, Id, Mat, TimeDerivative};
 use crate::vehicle::Vehicle;
 
+pub use gravity::gravity_d_psi;
 pub use jacobian::{DynamicsDerivatives, JointMap};
 pub use kinematics::Pivot;
 pub use platform::{

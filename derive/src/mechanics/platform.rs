@@ -43,6 +43,8 @@ pub struct PlatformDerivation {
     /// Gamma_P (docs/model.md §19), 3 x 2: gamma_P = Gamma_P g_B, the platform generalized
     /// force of the in-plane weight.
     pub gravity: Mat,
+    /// dGamma_P/dpsi (6 x n, [`gravity_d_psi`](super::gravity_d_psi)'s layout).
+    pub gravity_d_psi: Mat,
     /// The partial derivatives of I_P and C_P t_a - Q^T D Q t_a (docs/model.md §13).
     pub derivatives: DynamicsDerivatives,
 }
@@ -145,6 +147,7 @@ fn platform_terms(
     let t = twist_map(&mut g, v, &trig, &q);
     let t_dot = twist_map_rate(&mut g, &t, rates[0], &mut d);
     let gravity = super::gravity::gravity_map(&mut g, v, &t);
+    let gravity_d_psi = super::gravity::gravity_d_psi(&mut g, &psi, &gravity);
     let speeds = Speeds {
         t_a: rates,
         roll: &roll,
@@ -181,6 +184,7 @@ fn platform_terms(
         c: gi.c,
         c_rates: gi.c_rates,
         gravity,
+        gravity_d_psi,
         derivatives,
         graph: g,
     };

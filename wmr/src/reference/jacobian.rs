@@ -23,7 +23,7 @@ type Lane = DualSVec64<LANES>;
 
 /// x = A^-1 b by Gaussian elimination with partial pivoting on the real parts; `None` at a
 /// zero pivot.
-fn solve<D: DualNum<f64> + Copy>(a: &DMatrix<D>, b: &DMatrix<D>) -> Option<DMatrix<D>> {
+pub(super) fn solve<D: DualNum<f64> + Copy>(a: &DMatrix<D>, b: &DMatrix<D>) -> Option<DMatrix<D>> {
     let n = a.nrows();
     let (mut a, mut x) = (a.clone(), b.clone());
     for col in 0..n {

@@ -12,6 +12,7 @@
 //! (Sa, Sb), `inertia` (M, W), `state` (the assembly of every matrix).
 
 pub mod geometry;
+pub mod gravity;
 pub mod inertia;
 pub mod jacobian;
 pub mod kinematics;
@@ -206,6 +207,30 @@ impl Model for Reference {
     fn gravity(&self, psi: &[f64]) -> Result<nalgebra::Matrix3x2<f64>, ModelError> {
         let s = self.state(psi, &[0.0; 3])?;
         Ok(inertia::gravity_map(&self.vehicle, &s.t))
+    }
+
+    fn gravity_jacobian(
+        &self,
+        psi: &[f64],
+        g_body: &[f64; 2],
+    ) -> Result<(nalgebra::Vector3<f64>, DMatrix<f64>), ModelError> {
+        check_state(&self.layout, psi, &[0.0; 3])?;
+        let rows = self
+            .layout
+            .independent()
+            .ok_or(ModelError::NoIndependentSet)?
+            .map(|j| j.canonical());
+        state::check_conditioning(&self.jacobians(psi).1)?;
+        gravity::gravity_jacobian(&self.vehicle, &self.split, psi, g_body, Some(rows))
+    }
+
+    fn platform_gravity_jacobian(
+        &self,
+        psi: &[f64],
+        g_body: &[f64; 2],
+    ) -> Result<(nalgebra::Vector3<f64>, DMatrix<f64>), ModelError> {
+        check_state(&self.layout, psi, &[0.0; 3])?;
+        gravity::gravity_jacobian(&self.vehicle, &self.split, psi, g_body, None)
     }
 
     fn platform_dynamics(
