@@ -1,6 +1,8 @@
 //! `animation.gif`: the run from above. One frame every [`FRAME_INTERVAL`] s of simulated time,
 //! played at [`FPS`] frames per second, so a 60 s manoeuvre plays in 15 s: 151 frames of
-//! [`SIZE`] px, `floor(T / 0.4) + 1` for a run that reaches T seconds.
+//! [`SIZE`] px, `floor(T / 0.4) + 1` for a run that reaches T seconds; a run shorter than
+//! 16 s gets at least [`MIN_FRAMES`] frames where it has the samples (one per sample
+//! at most), so that a short dash is not a slide show of four pictures.
 //!
 //! Each frame is painted with plotters into an RGB buffer and mapped to a fixed palette by
 //! nearest colour: the 6 x 6 x 6 cube of the levels 0, 51, ..., 255, the greys 17 k, and one
@@ -26,10 +28,17 @@ pub const FRAME_INTERVAL: f64 = 0.4;
 /// frames further apart.
 pub const MAX_FRAMES: usize = 600;
 
-/// Simulated time between frames for a run of this length, s: [`FRAME_INTERVAL`], or
-/// longer where that would exceed [`MAX_FRAMES`].
-pub fn frame_interval(duration: f64) -> f64 {
-    FRAME_INTERVAL.max(duration / (MAX_FRAMES - 1) as f64)
+/// The fewest frames of a run that has the samples for them.
+pub const MIN_FRAMES: usize = 40;
+
+/// Simulated time between frames for a run of this length sampled every `dt`, s:
+/// [`FRAME_INTERVAL`], shorter (down to `dt`) where that would give fewer than
+/// [`MIN_FRAMES`], longer where it would exceed [`MAX_FRAMES`].
+pub fn frame_interval(duration: f64, dt: f64) -> f64 {
+    let short = FRAME_INTERVAL
+        .min(duration / (MIN_FRAMES - 1) as f64)
+        .max(dt);
+    short.max(duration / (MAX_FRAMES - 1) as f64)
 }
 
 /// Frames per second when played.
@@ -90,9 +99,9 @@ pub fn frame_samples(sim: &Simulation) -> Vec<usize> {
     let Some(last) = sim.samples.last() else {
         return Vec::new();
     };
-    let interval = frame_interval(last.t);
-    let count = ((last.t / interval + 1e-9).floor() as usize + 1).min(MAX_FRAMES);
     let dt = sim.options.dt;
+    let interval = frame_interval(last.t, dt);
+    let count = ((last.t / interval + 1e-9).floor() as usize + 1).min(MAX_FRAMES);
     (0..count)
         .map(|j| ((j as f64 * interval / dt).round() as usize).min(sim.samples.len() - 1))
         .collect()
@@ -163,6 +172,7 @@ pub fn paint_frame(
     frames: &[Frame],
     reference: &[Point],
     traced: &[Point],
+    ground: &wmr::sim::Ground,
     k: usize,
 ) -> Result<(), DrawFailure> {
     let area = BitMapBackend::with_buffer(buffer, view.size).into_drawing_area();
@@ -179,6 +189,7 @@ pub fn paint_frame(
     )?;
     paint::vehicle(&area, view, &frames[k], false)?;
     paint::clock(&area, view, frames[k].t)?;
+    paint::downhill(&area, ground)?;
     area.present().map_err(|e| DrawFailure(format!("{e:?}")))
 }
 
@@ -223,7 +234,8 @@ pub fn animation(vehicle: &Vehicle, sim: &Simulation) -> Result<Vec<u8>, DrawFai
         let mut rgb = vec![0u8; 3 * w * h];
         let mut previous: Option<Vec<u8>> = None;
         for k in 0..frames.len() {
-            paint_frame(&mut rgb, &view, &frames, &reference, &traced, k)?;
+            let ground = &sim.manoeuvre.ground;
+            paint_frame(&mut rgb, &view, &frames, &reference, &traced, ground, k)?;
             let mut memo = ([0u8; 3], nearest([0; 3]));
             let indices: Vec<u8> = rgb
                 .chunks_exact(3)
@@ -292,5 +304,22 @@ fn changed(prev: &[u8], next: &[u8], w: usize, h: usize, delay: u16) -> gif::Fra
         dispose: gif::DisposalMethod::Keep,
         delay,
         ..gif::Frame::default()
+    }
+}
+
+#[cfg(test)]
+mod frame_tests {
+    use super::*;
+
+    #[test]
+    fn short_runs_get_more_frames_and_long_runs_fewer() {
+        // The paper's 60 s: one frame per 0.4 s.
+        assert_eq!(frame_interval(60.0, 0.1), FRAME_INTERVAL);
+        // A 1.5 s dash: every 0.1 s sample is a frame.
+        assert_eq!(frame_interval(1.5, 0.1), 0.1);
+        // 8 s: 40 frames.
+        assert_eq!(frame_interval(8.0, 0.1), 8.0 / 39.0);
+        // 10,000 s: at most 600 frames.
+        assert_eq!(frame_interval(1e4, 0.1), 1e4 / 599.0);
     }
 }

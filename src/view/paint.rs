@@ -245,3 +245,37 @@ pub fn clock<DB: DrawingBackend>(
     ))
     .map_err(err)
 }
+
+/// The slope's mark in the top-left corner (docs/model.md §19): an arrow pointing downhill
+/// (phi from the X axis, on screen y up), with the slope in degrees; nothing on level ground.
+pub fn downhill<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    ground: &wmr::sim::Ground,
+) -> DrawResult {
+    if ground.is_level() {
+        return Ok(());
+    }
+    let (centre, half) = ((40.0, 44.0), 18.0);
+    let (s, c) = ground.downhill().sin_cos();
+    let at = |along: f64, across: f64| {
+        (
+            (centre.0 + along * c - across * s).round() as i32,
+            (centre.1 - along * s - across * c).round() as i32,
+        )
+    };
+    let style = ShapeStyle::from(colour::INK).stroke_width(2);
+    let (tail, tip) = (at(-half, 0.0), at(half, 0.0));
+    area.draw(&PathElement::new(vec![tail, tip], style))
+        .map_err(err)?;
+    area.draw(&PathElement::new(
+        vec![at(half - 8.0, 6.0), tip, at(half - 8.0, -6.0)],
+        style,
+    ))
+    .map_err(err)?;
+    area.draw(&Text::new(
+        format!("downhill, {} deg", trim(ground.slope_degrees())),
+        (8, 72),
+        ("sans-serif", 14).into_font().color(&colour::INK),
+    ))
+    .map_err(err)
+}

@@ -53,7 +53,22 @@ pub fn summary_rows(summary: &Summary) -> Vec<(String, String)> {
         &summary.open_loop,
         &summary.growth_rate,
     );
+    let ground = if summary.ground.slope_deg == 0.0 {
+        "level".to_string()
+    } else {
+        format!(
+            "{} deg slope, descending towards {} deg from X",
+            super::paint::trim(summary.ground.slope_deg),
+            super::paint::trim(summary.ground.downhill_deg)
+        )
+    };
+    let growth = if g.samples.is_empty() && summary.ground.slope_deg != 0.0 {
+        "not linearised on a slope".to_string()
+    } else {
+        number(g.max_real_part)
+    };
     let mut rows = vec![
+        ("ground".to_string(), ground),
         (
             "closed loop: max |forward - inverse|, rad".to_string(),
             number(c.max_abs_difference_all),
@@ -74,10 +89,7 @@ pub fn summary_rows(summary: &Summary) -> Vec<(String, String)> {
             "open loop: first time above 1e-6 rad".into(),
             time(o.first_above),
         ),
-        (
-            "growth rate: largest real part, 1/s".into(),
-            number(g.max_real_part),
-        ),
+        ("growth rate: largest real part, 1/s".into(), growth),
         ("growth rate: at".into(), format!("{:.3} s", g.at_s)),
     ];
     for (name, v) in &summary.peak_torque.actuators {
@@ -250,6 +262,7 @@ fn embedded_data(page: &Page) -> String {
 /// The animated top-down view: an SVG in N coordinates that the script moves.
 fn animated_view(page: &Page) -> String {
     let Page {
+        sim,
         shape,
         all,
         picks,
@@ -340,9 +353,43 @@ fn animated_view(page: &Page) -> String {
         short(b.max[0] - 12.0 * stroke),
         short(-b.max[1] + 24.0 * stroke)
     );
+    anim.push_str(&downhill_mark(&sim.manoeuvre.ground, b, stroke));
     anim.push_str("</svg>");
 
     anim
+}
+
+/// The slope's mark in the view's top-left corner, unflipped (docs/model.md §19): an arrow
+/// pointing downhill and the slope in degrees; nothing on level ground.
+fn downhill_mark(ground: &wmr::sim::Ground, b: super::scene::Bounds, stroke: f64) -> String {
+    if ground.is_level() {
+        return String::new();
+    }
+    let (s, c) = ground.downhill().sin_cos();
+    let (half, centre) = (
+        22.0 * stroke,
+        [b.min[0] + 40.0 * stroke, -b.max[1] + 40.0 * stroke],
+    );
+    // Screen y points down: the direction (cos phi, sin phi) is drawn as (cos phi, -sin phi).
+    let at = |along: f64, across: f64| {
+        format!(
+            "{},{}",
+            short(centre[0] + along * c - across * s),
+            short(centre[1] - along * s - across * c)
+        )
+    };
+    format!(
+        "<g id=\"downhill\" stroke=\"#000\" stroke-width=\"{0}\" fill=\"none\"><polyline points=\"{1} {2}\"/><polyline points=\"{3} {2} {4}\"/></g><text x=\"{5}\" y=\"{6}\" font-family=\"sans-serif\" font-size=\"{7}\">downhill, {8} deg</text>",
+        short(2.0 * stroke),
+        at(-half, 0.0),
+        at(half, 0.0),
+        at(half - 9.0 * stroke, 7.0 * stroke),
+        at(half - 9.0 * stroke, -7.0 * stroke),
+        short(b.min[0] + 10.0 * stroke),
+        short(centre[1] + 38.0 * stroke),
+        short(15.0 * stroke),
+        super::paint::trim(ground.slope_degrees())
+    )
 }
 
 /// The motor torques over time with the slider's marker.
