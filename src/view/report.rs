@@ -90,8 +90,10 @@ pub fn summary_rows(summary: &Summary) -> Vec<(String, String)> {
             time(o.first_above),
         ),
         ("growth rate: largest real part, 1/s".into(), growth),
-        ("growth rate: at".into(), format!("{:.3} s", g.at_s)),
     ];
+    if !g.samples.is_empty() {
+        rows.push(("growth rate: at".into(), format!("{:.3} s", g.at_s)));
+    }
     for (name, v) in &summary.peak_torque.actuators {
         rows.push((format!("peak |{name}|, N m"), number(*v)));
     }

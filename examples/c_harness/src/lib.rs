@@ -63,6 +63,12 @@ c_functions! {
         /// `wmr_carrier6_platform_step`: as the paper's, with carrier6's joint damping.
         wmr_carrier6_platform_step: f64;
     }
+    (psi => gravity, gravity_d_psi) {
+        /// `wmr_paper_gravity_jacobian`: Gamma (3x2) and dGamma/dpsi (6x4) (docs/model.md §19).
+        wmr_paper_gravity_jacobian: f64;
+        /// `wmr_paper_platform_gravity_jacobian`: Gamma_P (3x2) and dGamma_P/dpsi (6x4).
+        wmr_paper_platform_gravity_jacobian: f64;
+    }
     (psi, rates, tau => theta_ddot_a) {
         /// `wmr_paper_step`: theta_ddot_a (3) of one joint-coordinate step (docs/model.md §16).
         wmr_paper_step: f64;

@@ -123,6 +123,15 @@ fn double_functions_match_the_rust_module() {
         ));
         let p = paper::platform::evaluate_all(&psi, &rates);
         worst = worst.max(worst!(p; q, t, t_dot, inertia, c, c_rates));
+        // The gravity maps of a slope and their derivatives (docs/model.md §19).
+        c_call!(code = wmr_paper_platform_gravity_jacobian(psi => gravity, gravity_d_psi));
+        assert_eq!(code, 0, "platform functions never fail");
+        let g = paper::platform::gravity_jacobian(&psi);
+        worst = worst.max(worst!(g; gravity, gravity_d_psi));
+        c_call!(code = wmr_paper_gravity_jacobian(psi => gravity, gravity_d_psi));
+        assert_eq!(code, 0, "a regular state");
+        let g = paper::gravity_jacobian(&psi).unwrap();
+        worst = worst.max(worst!(g; gravity, gravity_d_psi));
     }
     println!("paper, double: {STATES} states ({singular} singular in both), worst relative difference {worst:.2e}");
     assert!(singular < STATES / 10);
