@@ -47,7 +47,7 @@ struct Worst {
     well_conditioned: f64,
     max_cond: f64,
     /// Largest relative error in platform coordinates: I_P and C_P t_a, then t_a_dot.
-    /// I_P.
+    /// I_P and Gamma_P.
     platform: f64,
     /// C_P t_a, and the same divided by the cancellation of its terms.
     platform_c_rates: f64,
@@ -84,7 +84,12 @@ macro_rules! compare {
             let p64 = $v::platform::dynamics(&psi64, &rates64);
             let s32 = $v::f32::platform::step(&psi, &rates, &tau).unwrap();
             let s64 = $v::platform::step(&psi64, &rates64, &tau64).unwrap();
-            w.platform = w.platform.max(rel(&p32.inertia, &p64.inertia));
+            // I_P and Gamma_P (docs/model.md §19): sums of like-signed mass terms, no
+            // cancellation to speak of.
+            w.platform = w.platform.max(rel(&p32.inertia, &p64.inertia)).max(rel(
+                &$v::f32::platform::gravity_map(&psi),
+                &$v::platform::gravity_map(&psi64),
+            ));
             // C_P t_a is itself a sum of rounded terms: where they cancel (1 state in 10^4
             // or so reaches a factor of 20), its relative error grows by the ratio of the
             // terms' size, |C_P| |t_a|, to the sum's.
@@ -151,7 +156,7 @@ fn check(w: &Worst) {
     assert!(w.checked > STATES * 9 / 10, "{w:?}");
     assert!(w.joint <= 1.0, "I or C theta_dot_a beyond the bound: {w:?}");
     assert!(w.joint_qdd <= 1.0, "theta_ddot_a beyond the bound: {w:?}");
-    assert!(w.platform <= 1e-5, "I_P beyond 1e-5: {w:?}");
+    assert!(w.platform <= 1e-5, "I_P or Gamma_P beyond 1e-5: {w:?}");
     assert!(
         w.platform_c_rates_over_cancellation <= 1e-5,
         "C_P t_a beyond 1e-5 times the cancellation of its terms: {w:?}"
