@@ -11,6 +11,7 @@
 pub mod backend;
 pub mod controller;
 pub mod parallel;
+pub mod plan;
 pub mod reference;
 pub mod sim;
 
