@@ -26,6 +26,8 @@ enum Command {
     Eval(cli::eval::Args),
     /// Inverse kinematics and dynamics, load distribution and forward dynamics of a manoeuvre.
     Simulate(cli::simulate::Args),
+    /// The fastest timing of a manoeuvre's path that no wheel slips on (docs/model.md §20).
+    Plan(cli::plan::Args),
     /// Slip-robust odometry on JSON lines from standard input (docs/model.md §11).
     Odometry(cli::odometry::Args),
     /// Derive and emit a vehicle's model: op counts, timings, generated Rust.
@@ -76,6 +78,7 @@ fn main() {
     let result = match cli.command {
         Command::Eval(a) => cli::eval::run(a),
         Command::Simulate(a) => cli::simulate::run(a),
+        Command::Plan(a) => cli::plan::run(a),
         Command::Odometry(a) => cli::odometry::run(a),
         Command::Derive(a) => cli::derive::run(a),
         Command::Draw(a) => cli::draw::run(a),

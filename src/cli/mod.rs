@@ -5,6 +5,7 @@ pub mod derive;
 pub mod draw;
 pub mod eval;
 pub mod odometry;
+pub mod plan;
 pub mod print;
 pub mod signals;
 pub mod simulate;

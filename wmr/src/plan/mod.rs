@@ -3,6 +3,7 @@
 //! with the full dynamics of section 10, the contact model of section 12 and the slope of
 //! section 19. One second-order cone program over the whole path ([`socp`]).
 
+pub mod output;
 pub mod path;
 pub mod socp;
 

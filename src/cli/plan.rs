@@ -1,0 +1,99 @@
+//! `wmr plan`: the fastest rest-to-rest timing of a manoeuvre's path that no wheel slips on
+//! and no motor or rate limit is exceeded (docs/model.md §20).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use wmr::backend;
+use wmr::plan::{output, plan, DEFAULT_INTERVALS};
+use wmr::sim::ground::GroundError;
+use wmr::sim::{Ground, Manoeuvre};
+
+/// Arguments of `wmr plan`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A bundled vehicle's name (e.g. `paper`) or a vehicle file.
+    pub vehicle: String,
+    /// The manoeuvre whose path is retimed (TOML, see manoeuvres/); default: the paper's.
+    #[arg(long, value_name = "FILE")]
+    pub manoeuvre: Option<PathBuf>,
+    /// Grid intervals K, uniform in arc length.
+    #[arg(long, value_name = "K", default_value_t = DEFAULT_INTERVALS)]
+    pub samples: usize,
+    /// Ground slope, degrees (docs/model.md §19); overrides the manoeuvre file's `[ground]`.
+    #[arg(long, value_name = "DEG")]
+    pub slope: Option<f64>,
+    /// The direction the slope descends towards, degrees from X; overrides the file's.
+    #[arg(long, value_name = "DEG")]
+    pub downhill: Option<f64>,
+    /// Which implementation of the model to use.
+    #[arg(long, value_enum, default_value = "generated")]
+    pub backend: super::choice::Backend,
+    /// Output folder; default out/<vehicle>-<manoeuvre>-plan. Replaced whole, and only when
+    /// absent, empty or an earlier run's (marker `.wmr-output`).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Replace the output folder even when it holds files this program did not write.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The manoeuvre's ground with `--slope` and `--downhill` in place of its own values.
+fn ground(args: &Args, file: &Ground) -> Result<Ground, String> {
+    if args.slope.is_none() && args.downhill.is_none() {
+        return Ok(*file);
+    }
+    let slope = args.slope.unwrap_or(file.slope_degrees());
+    let downhill = args.downhill.unwrap_or(file.downhill_degrees());
+    Ground::from_degrees(slope, downhill).map_err(|e| match e {
+        GroundError::NonFinite { what, .. } => format!("--{what}: {e}"),
+        _ => format!("--slope: {e}"),
+    })
+}
+
+/// Runs `wmr plan`.
+pub fn run(args: Args) -> Result<(), String> {
+    let start = Instant::now();
+    let vehicle = backend::vehicle(&args.vehicle).map_err(|e| e.to_string())?;
+    let model = backend::load(&args.vehicle, args.backend.into()).map_err(|e| e.to_string())?;
+    let mut manoeuvre = match &args.manoeuvre {
+        None => Manoeuvre::paper(),
+        Some(p) => Manoeuvre::from_file(p).map_err(|e| e.to_string())?,
+    };
+    manoeuvre.ground = ground(&args, &manoeuvre.ground)?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("out").join(format!("{}-{}-plan", vehicle.name, manoeuvre.name))
+    });
+    let staging = wmr::sim::output::Staging::new(&out, args.force).map_err(|e| e.to_string())?;
+    let dir = staging.dir().to_path_buf();
+    let p = plan(model.as_ref(), &vehicle, &manoeuvre, args.samples).map_err(|e| e.to_string())?;
+    let summary = output::summary(&p, &vehicle.name, &manoeuvre.name, &manoeuvre.ground);
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n";
+    let mut written = vec![];
+    for (name, text) in [
+        ("plan.csv", output::csv(&p, vehicle.n())),
+        ("summary.json", json),
+    ] {
+        let file = dir.join(name);
+        wmr_files::write_atomic(&file, text.as_bytes()).map_err(|e| e.to_string())?;
+        written.push(name);
+    }
+    let out = staging.commit().map_err(|e| e.to_string())?;
+    let listing: String = written
+        .iter()
+        .map(|name| format!("{}\n", out.join(name).display()))
+        .collect();
+    super::print::out(&listing)?;
+    let [friction, motor, rate] = p.bound_counts();
+    eprintln!(
+        "T = {:.4} s for the path of {} (originally {} s, length {:.4}); bound at {friction} grid points by friction, {motor} by a motor, {rate} by a rate limit of {}; duality gap {:.1e}; {:.3} s",
+        p.time,
+        manoeuvre.name,
+        p.duration,
+        p.length,
+        p.points.len(),
+        p.gap,
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
