@@ -1,4 +1,5 @@
-//! Forward dynamics of the paper manoeuvre on both backends (`paper/simulate/<backend>`).
+//! Forward dynamics of the paper manoeuvre on both backends (`paper/simulate/<backend>`), and
+//! the time-optimal retiming of the lane change (`paper/plan/generated`, K = 400).
 
 use std::path::Path;
 use std::time::Duration;
@@ -64,11 +65,33 @@ fn simulate(c: &mut Criterion) {
     group.finish();
 }
 
+/// The plan of manoeuvres/lane_change.toml with the generated model, K = 400 (docs/model.md
+/// §20): the path by arc length, the assembly of the cone program and Clarabel's solve.
+fn plan(c: &mut Criterion) {
+    let source = wmr_generated::source("paper").expect("the bundled paper vehicle");
+    let vehicle =
+        Vehicle::from_toml(source, Path::new("vehicles/paper.toml"), "paper").expect("valid");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("manoeuvres/lane_change.toml");
+    let manoeuvre = Manoeuvre::from_file(file).expect("the bundled lane change");
+    let generated = wmr_generated::paper::ClosedForm::new();
+    let mut group = c.benchmark_group("paper/plan");
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(10));
+    group.bench_function("generated", |b| {
+        b.iter(|| {
+            let p =
+                wmr::plan::plan(&generated, &vehicle, black_box(&manoeuvre), 400).expect("a plan");
+            black_box(p.time)
+        })
+    });
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default()
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(3));
-    targets = simulate
+    targets = simulate, plan
 }
 criterion_main!(benches);
