@@ -78,10 +78,18 @@ pub fn run(args: Args) -> Result<(), String> {
         wmr_files::write_atomic(&file, text.as_bytes()).map_err(|e| e.to_string())?;
         written.push(name);
     }
+    let figure = wmr_cli::view::plan_plot::write(&dir, &p, &vehicle.name, &manoeuvre.name)
+        .map_err(|e| e.to_string())?;
     let out = staging.commit().map_err(|e| e.to_string())?;
     let listing: String = written
         .iter()
-        .map(|name| format!("{}\n", out.join(name).display()))
+        .map(|name| out.join(name))
+        .chain(
+            figure
+                .iter()
+                .filter_map(|f| f.file_name().map(|n| out.join(n))),
+        )
+        .map(|f| format!("{}\n", f.display()))
         .collect();
     super::print::out(&listing)?;
     let [friction, motor, rate] = p.bound_counts();

@@ -7,6 +7,7 @@ pub mod drawing;
 pub mod gif;
 pub mod paint;
 mod panel;
+pub mod plan_plot;
 pub mod plot;
 pub mod report;
 pub mod scene;

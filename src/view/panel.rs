@@ -22,8 +22,10 @@ pub struct Panel {
     pub log: bool,
     /// A horizontal reference line (value, label).
     pub reference: Option<(f64, String)>,
-    /// The time axis, s.
+    /// The x axis's range: time in s for the run's figures, arc length for a plan's.
     pub t_range: (f64, f64),
+    /// The x axis's label with its unit.
+    pub x_label: &'static str,
     /// Values the y axis shows whatever the curves (so that panels side by side can share a scale).
     pub y_include: Option<(f64, f64)>,
     /// Curves drawn widest first and narrower after, so that coinciding ones stay visible.

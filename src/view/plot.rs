@@ -278,7 +278,7 @@ macro_rules! draw_chart {
             .build_cartesian_2d($x, $y)?;
         chart
             .configure_mesh()
-            .x_desc("t (s)")
+            .x_desc(panel.x_label)
             .y_desc(panel.y_label.as_str())
             .x_label_formatter(&|v| tick(*v))
             .y_label_formatter(&|v| {
@@ -409,6 +409,7 @@ fn time_panel(sim: &Simulation, title: &str, y_label: &str, series: Vec<Series>)
         log: false,
         reference: None,
         t_range: (0.0, sim.manoeuvre.duration),
+        x_label: "t (s)",
         y_include: None,
         layered: false,
     }
@@ -541,6 +542,7 @@ pub fn figure5(sim: &Simulation) -> Vec<Panel> {
             log: true,
             reference,
             t_range: (0.0, sim.manoeuvre.duration),
+            x_label: "t (s)",
             y_include: None,
             layered: false,
         };
@@ -610,24 +612,36 @@ pub fn write_plots(sim: &Simulation, dir: &Path) -> Result<Vec<PathBuf>, PlotErr
     }
     let mut written = Vec::new();
     for (name, title, panels, cols, size) in figures {
-        let png = dir.join(format!("{name}.png"));
-        draw_figure(
-            BitMapBackend::new(&png, size).into_drawing_area(),
-            &title,
-            &panels,
-            cols,
-        )
-        .map_err(|e| backend_error(&png, e.0))?;
-        written.push(png);
-        let svg = dir.join(format!("{name}.svg"));
-        draw_figure(
-            SVGBackend::new(&svg, size).into_drawing_area(),
-            &title,
-            &panels,
-            cols,
-        )
-        .map_err(|e| backend_error(&svg, e.0))?;
-        written.push(svg);
+        written.extend(write_figure(dir, name, &title, &panels, cols, size)?);
     }
     Ok(written)
+}
+
+/// Writes one figure, `name.png` and `name.svg`, of panels in `cols` columns into a folder.
+pub fn write_figure(
+    dir: &Path,
+    name: &str,
+    title: &str,
+    panels: &[Panel],
+    cols: usize,
+    size: (u32, u32),
+) -> Result<Vec<PathBuf>, PlotError> {
+    ensure_font()?;
+    let png = dir.join(format!("{name}.png"));
+    draw_figure(
+        BitMapBackend::new(&png, size).into_drawing_area(),
+        title,
+        panels,
+        cols,
+    )
+    .map_err(|e| backend_error(&png, e.0))?;
+    let svg = dir.join(format!("{name}.svg"));
+    draw_figure(
+        SVGBackend::new(&svg, size).into_drawing_area(),
+        title,
+        panels,
+        cols,
+    )
+    .map_err(|e| backend_error(&svg, e.0))?;
+    Ok(vec![png, svg])
 }

@@ -22,6 +22,7 @@ fn panel(
         log: false,
         reference: Some(line),
         t_range: (0.0, sim.manoeuvre.duration),
+        x_label: "t (s)",
         y_include: None,
         layered: false,
     }

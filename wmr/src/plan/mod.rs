@@ -167,9 +167,39 @@ pub struct Plan {
     pub solve_seconds: f64,
     /// The grid points.
     pub points: Vec<PlanPoint>,
+    /// Each grid point's constraints, for the limit curves.
+    constraints: Vec<PointConstraints>,
 }
 
 impl Plan {
+    /// The largest sdot each family of constraints allows on its own at every grid point
+    /// (friction, motors, rates; a and the internal forces free; infinite where a family does
+    /// not bound it): the limit curves the plan's sdot runs under (docs/model.md §20).
+    pub fn limit_curves(&self) -> [Vec<f64>; 3] {
+        let friction = self
+            .constraints
+            .iter()
+            .map(|c| socp::largest_b(c, 0).sqrt())
+            .collect();
+        let motors = self
+            .constraints
+            .iter()
+            .map(|c| socp::largest_b(c, 1).sqrt())
+            .collect();
+        let rates = self
+            .constraints
+            .iter()
+            .map(|c| {
+                c.rates
+                    .iter()
+                    .filter(|r| r.0 > 0.0)
+                    .map(|&(r2, l2)| (l2 / r2).sqrt())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        [friction, motors, rates]
+    }
+
     /// Grid points at which some friction, motor or rate constraint binds, per family.
     pub fn bound_counts(&self) -> [usize; 3] {
         let mut c = [0; 3];
@@ -449,5 +479,6 @@ pub fn plan(
         assembly_seconds,
         solve_seconds: solution.solve_seconds,
         points: out,
+        constraints,
     })
 }

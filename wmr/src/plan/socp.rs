@@ -257,3 +257,59 @@ pub fn solve(points: &[PointConstraints], internal: usize, ds: f64) -> Result<So
         solve_seconds: s.solve_time,
     })
 }
+
+/// The largest b = sdot^2 that one grid point's friction cones (`family` 0) or motor limits
+/// (`family` 1) allow on their own, a and z free; infinite where they do not bound it.
+pub fn largest_b(point: &PointConstraints, family: usize) -> f64 {
+    let internal = point
+        .friction
+        .first()
+        .map(|c| c[0].z.len())
+        .or_else(|| point.motors.first().map(|m| m.0.z.len()))
+        .unwrap_or(0);
+    let columns = 2 + internal;
+    let mut rows = Rows::default();
+    let affine = |rows: &mut Rows, e: &Affine| {
+        let mut terms = vec![(0, e.a), (1, e.b)];
+        terms.extend(e.z.iter().enumerate().map(|(j, &v)| (2 + j, v)));
+        rows.row(e.c, &terms);
+    };
+    rows.row(0.0, &[(1, 1.0)]);
+    if family == 1 {
+        for (x, limit) in &point.motors {
+            for sign in [1.0, -1.0] {
+                let mut e = x.scaled(-sign);
+                e.c += limit;
+                affine(&mut rows, &e);
+            }
+        }
+    }
+    rows.cones
+        .push(SupportedConeT::NonnegativeConeT(rows.b.len()));
+    if family == 0 {
+        for cone in &point.friction {
+            for e in cone {
+                affine(&mut rows, e);
+            }
+            rows.cones.push(SupportedConeT::SecondOrderConeT(3));
+        }
+    }
+    let mut q = vec![0.0; columns];
+    q[1] = -1.0;
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .build()
+        .expect("valid solver settings");
+    let p = CscMatrix::zeros((columns, columns));
+    let Ok(mut solver) =
+        DefaultSolver::new(&p, &q, &rows.csc(columns), &rows.b, &rows.cones, settings)
+    else {
+        return f64::NAN;
+    };
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => solver.solution.x[1].max(0.0),
+        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => f64::INFINITY,
+        _ => f64::NAN,
+    }
+}
