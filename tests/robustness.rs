@@ -395,6 +395,8 @@ enum Kind {
     Simulate,
     /// `simulate` with plots, animation and report.
     SimulateViews,
+    /// `plan` on a coarse grid, with its figure.
+    Plan,
 }
 
 /// A hang fails the case that hung, by name.
@@ -552,7 +554,10 @@ fn prepare(
     dir: &Path,
     mutated: Mutation,
 ) -> (Vec<String>, String) {
-    let (name, base) = &bases.vehicles[rng.gen_range(0..bases.vehicles.len())];
+    // The planner refuses damped joints (carrier6, tricycle): a plan case's unmutated run
+    // needs the paper vehicle to succeed.
+    let pick = rng.gen_range(0..bases.vehicles.len());
+    let (name, base) = &bases.vehicles[if kind == Kind::Plan { 0 } else { pick }];
     let vehicle = dir.join("veh.toml");
     let manoeuvre = dir.join("m.toml");
     // A mutated case mutates the vehicle, the manoeuvre (simulate) or the lines (streams).
@@ -572,13 +577,14 @@ fn prepare(
         base.clone()
     };
     std::fs::write(&vehicle, &vehicle_text).unwrap();
-    let manoeuvre_text = if mutate_other && matches!(kind, Kind::Simulate | Kind::SimulateViews) {
-        mutated_until(rng, &bases.manoeuvre, |t| {
-            !parsable || Manoeuvre::from_toml(t, Path::new("m.toml"), "m").is_ok()
-        })
-    } else {
-        bases.manoeuvre.clone()
-    };
+    let manoeuvre_text =
+        if mutate_other && matches!(kind, Kind::Simulate | Kind::SimulateViews | Kind::Plan) {
+            mutated_until(rng, &bases.manoeuvre, |t| {
+                !parsable || Manoeuvre::from_toml(t, Path::new("m.toml"), "m").is_ok()
+            })
+        } else {
+            bases.manoeuvre.clone()
+        };
     std::fs::write(&manoeuvre, manoeuvre_text).unwrap();
     let v = vehicle.to_str().unwrap().to_string();
     // An unmutated vehicle goes by its bundled name and the generated backend as often.
@@ -672,6 +678,17 @@ fn prepare(
             }
             (args, String::new())
         }
+        Kind::Plan => {
+            let mut args = s(&["plan", &spec, "--samples", "40", "--out", "run"]);
+            args.extend([
+                "--manoeuvre".to_string(),
+                manoeuvre.to_str().unwrap().into(),
+            ]);
+            if !by_name {
+                args.extend(s(&["--backend", "reference"]));
+            }
+            (args, String::new())
+        }
     }
 }
 
@@ -729,7 +746,7 @@ fn disk_case(
 ) -> Result<Result<Outcome, String>, String> {
     let disk = dir.join("disk");
     std::fs::create_dir(&disk).unwrap();
-    let size = if kind == Kind::SimulateViews {
+    let size = if matches!(kind, Kind::SimulateViews | Kind::Plan) {
         "8m"
     } else {
         "2m"
@@ -811,6 +828,7 @@ fn every_command_on_mutated_input_with_closed_or_full_outputs() {
         (Kind::DrawSvg, [2, 1, 1, 3]),
         (Kind::Simulate, [3, 2, 2, 4]),
         (Kind::SimulateViews, [1, 1, 0, 2]),
+        (Kind::Plan, [2, 1, 1, 2]),
     ];
     let root = std::env::temp_dir().join(format!("wmr-robust-outputs-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
