@@ -12,7 +12,7 @@ use common::paper_text;
 use wmr::reference::Reference;
 use wmr::sim::error::{StepCause, Stop};
 use wmr::sim::integrate::Integrator;
-use wmr::sim::manoeuvre::{InitialSteering, Polynomial, MAX_COEFFICIENTS};
+use wmr::sim::manoeuvre::{InitialSteering, Polynomial, Twist, MAX_COEFFICIENTS};
 use wmr::sim::{simulate, Manoeuvre, Options, SetupError};
 use wmr_derive::Vehicle;
 
@@ -249,11 +249,11 @@ fn tightening() -> Manoeuvre {
         name: "tightening".into(),
         description: String::new(),
         duration: 2.0,
-        twist: [
+        twist: Twist::Polynomials([
             Polynomial::new(vec![0.0, 0.25]),
             Polynomial::new(vec![0.5]),
             Polynomial::new(vec![]),
-        ],
+        ]),
         pose: [0.0; 3],
         steering: InitialSteering::Steady,
         ground: wmr::sim::Ground::LEVEL,

@@ -363,7 +363,10 @@ fn figure_eight_40() -> Manoeuvre {
     let tt: f64 = 40.0;
     let c = 384.0 * std::f64::consts::PI / tt.powi(6);
     man.duration = 10.0;
-    man.twist[0] = wmr::sim::manoeuvre::Polynomial::new(vec![
+    let wmr::sim::manoeuvre::Twist::Polynomials(twist) = &mut man.twist else {
+        panic!("figure_eight.toml gives polynomials");
+    };
+    twist[0] = wmr::sim::manoeuvre::Polynomial::new(vec![
         0.0,
         0.0,
         c * tt.powi(3),

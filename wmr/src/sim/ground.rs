@@ -94,6 +94,11 @@ impl Ground {
         self.downhill.to_degrees()
     }
 
+    /// alpha, rad.
+    pub fn slope(&self) -> f64 {
+        self.slope
+    }
+
     /// phi, rad: the downhill direction in the plane's axes.
     pub fn downhill(&self) -> f64 {
         self.downhill

@@ -31,18 +31,8 @@ use super::error::SteeringError;
 use super::ground::Ground;
 use super::polynomial;
 
-/// The largest magnitude of any number in a manoeuvre file (s, m, rad, m/s, rad/s and
-/// their polynomial coefficients): nothing a vehicle does comes near it.
-pub const LARGEST: f64 = 1e6;
-/// The largest |w| (rad/s), |v_Cx| and |v_Cy| (m/s) a manoeuvre may reach over its
-/// duration: 360 km/h, 16 turns a second.
-pub const LARGEST_RATE: f64 = 100.0;
-/// The largest rate of change of w (rad/s^2), v_Cx and v_Cy (m/s^2) over the duration:
-/// some 100 g.
-pub const LARGEST_ACCELERATION: f64 = 1000.0;
-/// The most coefficients of one twist component (degree 15): the power basis on [0, T]
-/// grows ill-conditioned with the degree, and no drivable motion needs more.
-pub const MAX_COEFFICIENTS: usize = 16;
+pub use super::bounds::{LARGEST, LARGEST_ACCELERATION, LARGEST_RATE, MAX_COEFFICIENTS};
+pub use super::sampled::{Sample, SampleError, Samples};
 
 /// A polynomial `sum_k c_k t^k`.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,6 +66,66 @@ impl Polynomial {
     }
 }
 
+/// How a manoeuvre gives its twist history.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Twist {
+    /// w, v_Cx, v_Cy as polynomials in t (a `[twist]` table).
+    Polynomials([Polynomial; 3]),
+    /// Samples of the twist and its rate, cubic Hermite between them (`[[sample]]` tables,
+    /// docs/model.md §21).
+    Samples(Samples),
+}
+
+impl Twist {
+    /// t_a(t) = [w, v_Cx, v_Cy].
+    pub fn value(&self, t: f64) -> [f64; 3] {
+        match self {
+            Twist::Polynomials(p) => [p[0].value(t), p[1].value(t), p[2].value(t)],
+            Twist::Samples(s) => s.value(t),
+        }
+    }
+
+    /// t_a_dot(t).
+    pub fn derivative(&self, t: f64) -> [f64; 3] {
+        match self {
+            Twist::Polynomials(p) => [
+                p[0].derivative(t),
+                p[1].derivative(t),
+                p[2].derivative(t),
+            ],
+            Twist::Samples(s) => s.derivative(t),
+        }
+    }
+
+    /// The polynomials, if the twist is given so.
+    pub fn polynomials(&self) -> Option<&[Polynomial; 3]> {
+        match self {
+            Twist::Polynomials(p) => Some(p),
+            Twist::Samples(_) => None,
+        }
+    }
+
+    /// The samples, if the twist is given so.
+    pub fn samples(&self) -> Option<&Samples> {
+        match self {
+            Twist::Samples(s) => Some(s),
+            Twist::Polynomials(_) => None,
+        }
+    }
+
+    /// True if the twist is zero throughout (every coefficient, or every sample's values
+    /// and rates).
+    pub fn is_zero(&self) -> bool {
+        match self {
+            Twist::Polynomials(p) => p.iter().all(|p| p.coefficients.iter().all(|c| *c == 0.0)),
+            Twist::Samples(s) => s
+                .samples()
+                .iter()
+                .all(|s| s.twist == [0.0; 3] && s.twist_dot == [0.0; 3]),
+        }
+    }
+}
+
 /// How the initial steering angles are chosen.
 #[derive(Debug, Clone, PartialEq)]
 pub enum InitialSteering {
@@ -94,8 +144,8 @@ pub struct Manoeuvre {
     pub description: String,
     /// Length, s.
     pub duration: f64,
-    /// w(t), v_Cx(t), v_Cy(t) in B components (13).
-    pub twist: [Polynomial; 3],
+    /// w(t), v_Cx(t), v_Cy(t) in B components (13): polynomials or samples.
+    pub twist: Twist,
     /// X, Y (m), beta (rad) at t = 0 (17, 18).
     pub pose: [f64; 3],
     /// The steering angles at t = 0.
@@ -118,50 +168,133 @@ impl Manoeuvre {
             name: "paper".into(),
             description: "Park et al. Figure 3: heading 0 to 2 pi by a quintic in 60 s on a circle of radius 1 m".into(),
             duration: t_end,
-            twist: [
+            twist: Twist::Polynomials([
                 Polynomial::new(w),
                 Polynomial::new(v_x),
                 Polynomial::new(vec![]),
-            ],
+            ]),
             pose: [0.0, 0.0, 0.0],
             steering: InitialSteering::Steady,
             ground: Ground::LEVEL,
         }
     }
 
+    /// A manoeuvre whose twist is given by samples (docs/model.md §21): the duration is the
+    /// last sample's t, the ground level (set `ground` after if it is not). Checks the
+    /// samples as a manoeuvre file's `[[sample]]` tables are checked, the pose and given
+    /// steering angles as the file's `[initial]`.
+    pub fn sampled(
+        name: &str,
+        description: &str,
+        samples: Vec<Sample>,
+        pose: [f64; 3],
+        steering: InitialSteering,
+    ) -> Result<Manoeuvre, SampleError> {
+        let samples = Samples::new(samples)?;
+        let whole = |key, message| SampleError {
+            sample: None,
+            key,
+            message,
+        };
+        check_pose(&pose).map_err(|m| whole("initial.pose", m))?;
+        if let InitialSteering::Given(angles) = &steering {
+            check_angles(angles).map_err(|m| whole("initial.steering", m))?;
+        }
+        let twist = Twist::Samples(samples);
+        if twist.is_zero() && steering == InitialSteering::Steady {
+            return Err(whole("sample", ZERO_TWIST.into()));
+        }
+        Ok(Manoeuvre {
+            name: name.to_string(),
+            description: description.to_string(),
+            duration: twist.samples().map_or(0.0, Samples::duration),
+            twist,
+            pose,
+            steering,
+            ground: Ground::LEVEL,
+        })
+    }
+
     /// t_a(t) = [w, v_Cx, v_Cy] (13), B components.
     pub fn twist(&self, t: f64) -> [f64; 3] {
-        [
-            self.twist[0].value(t),
-            self.twist[1].value(t),
-            self.twist[2].value(t),
-        ]
+        self.twist.value(t)
     }
 
     /// t_a_dot(t), the derivative of the B components (16).
     pub fn twist_dot(&self, t: f64) -> [f64; 3] {
-        [
-            self.twist[0].derivative(t),
-            self.twist[1].derivative(t),
-            self.twist[2].derivative(t),
-        ]
+        self.twist.derivative(t)
     }
 
-    /// The direction of the twist as t -> 0+: the lowest-order nonzero coefficients.
+    /// The direction of the twist as t -> 0+: the lowest-order nonzero coefficients (of
+    /// the polynomials, or of the first Hermite segment's cubics).
     ///
     /// A manoeuvre that starts at rest (like the paper's) still has a turning centre at
     /// t = 0 in the limit; this twist gives it.
     pub fn initial_twist_direction(&self) -> Option<[f64; 3]> {
-        let order = self
-            .twist
+        let twist = match &self.twist {
+            Twist::Polynomials(p) => p,
+            Twist::Samples(s) => return s.initial_direction(),
+        };
+        let order = twist
             .iter()
             .map(|p| p.coefficients.len())
             .max()
             .unwrap_or(0);
         (0..order).find_map(|k| {
-            let c = [0, 1, 2].map(|j| self.twist[j].coefficients.get(k).copied().unwrap_or(0.0));
+            let c = [0, 1, 2].map(|j| twist[j].coefficients.get(k).copied().unwrap_or(0.0));
             (c != [0.0; 3]).then_some(c)
         })
+    }
+
+    /// The manoeuvre as a manoeuvre file that [`Manoeuvre::from_toml`] reads back to this
+    /// manoeuvre exactly (given its name as the stem): numbers in Rust's shortest
+    /// round-trip form, the ground's angles as the degrees that give its radians.
+    pub fn to_toml(&self) -> String {
+        let num = |x: f64| format!("{x:?}");
+        let list = |xs: &[f64]| {
+            let items: Vec<String> = xs.iter().map(|x| num(*x)).collect();
+            format!("[{}]", items.join(", "))
+        };
+        let mut out = String::new();
+        out.push_str(&format!(
+            "description = {}\n",
+            toml::Value::String(self.description.clone())
+        ));
+        out.push_str(&format!("duration = {}\n", num(self.duration)));
+        match &self.twist {
+            Twist::Polynomials(p) => {
+                out.push_str("\n[twist]\n");
+                for (key, p) in ["w", "v_x", "v_y"].iter().zip(p) {
+                    out.push_str(&format!("{key} = {}\n", list(&p.coefficients)));
+                }
+            }
+            Twist::Samples(samples) => {
+                for s in samples.samples() {
+                    out.push_str("\n[[sample]]\n");
+                    for (key, v) in super::sampled::KEYS.iter().zip(s.values()) {
+                        out.push_str(&format!("{key} = {}\n", num(v)));
+                    }
+                }
+            }
+        }
+        out.push_str("\n[initial]\n");
+        out.push_str(&format!("pose = {}\n", list(&self.pose)));
+        match &self.steering {
+            InitialSteering::Steady => out.push_str("steering = \"steady\"\n"),
+            InitialSteering::Given(a) => out.push_str(&format!("steering = {}\n", list(a))),
+        }
+        if !self.ground.is_level() {
+            out.push_str("\n[ground]\n");
+            out.push_str(&format!(
+                "slope = {}\n",
+                num(degrees_of(self.ground.slope()))
+            ));
+            out.push_str(&format!(
+                "downhill = {}\n",
+                num(degrees_of(self.ground.downhill()))
+            ));
+        }
+        out
     }
 
     /// The initial steering angles psi_i(0) for a vehicle (docs/model.md §8 when steady).
@@ -212,50 +345,126 @@ impl Manoeuvre {
                 .unwrap_or_default();
             fail(&field, e.span(), wmr_derive::toml_message(&e))
         })?;
-        let duration = *raw.duration.get_ref();
-        let duration_span = Some(raw.duration.span());
-        if !(duration.is_finite() && duration > 0.0) {
-            return Err(fail(
-                "duration",
-                duration_span,
-                format!("must be a positive number of seconds, got {duration}"),
-            ));
-        }
-        if duration > LARGEST {
-            return Err(fail(
-                "duration",
-                duration_span,
-                format!("{duration:e} s is longer than any manoeuvre; at most {LARGEST:e} s"),
-            ));
-        }
-        let twist_span = raw.twist.span();
-        let raw_twist = raw.twist.into_inner();
-        let mut twist = Vec::with_capacity(3);
-        for (name, unit, c) in [
-            ("twist.w", "rad/s", raw_twist.w),
-            ("twist.v_x", "m/s", raw_twist.v_x),
-            ("twist.v_y", "m/s", raw_twist.v_y),
-        ] {
-            let span = c.as_ref().map(|c| c.span());
-            let c = c.map(Spanned::into_inner).unwrap_or_default();
-            check_component(&c, unit, duration).map_err(|m| fail(name, span, m))?;
-            twist.push(Polynomial::new(c));
-        }
+        let given = match (raw.twist, raw.sample) {
+            (Some(_), Some(samples)) => {
+                let span = samples.get_ref().first().map_or(samples.span(), Spanned::span);
+                return Err(fail(
+                    "sample",
+                    Some(span),
+                    "the twist is given both as [twist] polynomials and as [[sample]] \
+                     tables; give one of them"
+                        .into(),
+                ))
+            }
+            (None, None) => {
+                return Err(fail(
+                    "twist",
+                    None,
+                    "missing: give the twist as [twist] polynomials or as [[sample]] tables"
+                        .into(),
+                ))
+            }
+            (Some(twist), None) => Given::Polynomials(twist),
+            (None, Some(samples)) => Given::Samples(samples),
+        };
+        let (duration, twist, twist_span) = match given {
+            Given::Polynomials(twist) => {
+                let Some(duration) = raw.duration else {
+                    return Err(fail(
+                        "duration",
+                        None,
+                        "missing: the manoeuvre's length in s (a [twist] of polynomials \
+                         needs it)"
+                            .into(),
+                    ));
+                };
+                let duration_span = Some(duration.span());
+                let duration = duration.into_inner();
+                check_duration(duration).map_err(|m| fail("duration", duration_span, m))?;
+                let twist_span = twist.span();
+                let raw_twist = twist.into_inner();
+                let mut twist = Vec::with_capacity(3);
+                for (name, unit, c) in [
+                    ("twist.w", "rad/s", raw_twist.w),
+                    ("twist.v_x", "m/s", raw_twist.v_x),
+                    ("twist.v_y", "m/s", raw_twist.v_y),
+                ] {
+                    let span = c.as_ref().map(|c| c.span());
+                    let c = c.map(Spanned::into_inner).unwrap_or_default();
+                    check_component(&c, unit, duration).map_err(|m| fail(name, span, m))?;
+                    twist.push(Polynomial::new(c));
+                }
+                let twist: [Polynomial; 3] = twist.try_into().expect("three twist components");
+                (duration, Twist::Polynomials(twist), twist_span)
+            }
+            Given::Samples(samples) => {
+                let samples_span = samples.span();
+                let raw_samples = samples.into_inner();
+                let mut spans = Vec::with_capacity(raw_samples.len());
+                let mut list = Vec::with_capacity(raw_samples.len());
+                for (k, raw_sample) in raw_samples.into_iter().enumerate() {
+                    let table_span = raw_sample.span();
+                    let values = raw_sample.into_inner().values();
+                    let mut numbers = [0.0; 7];
+                    let mut key_spans: [Option<Range<usize>>; 7] = Default::default();
+                    for (i, (key, v)) in super::sampled::KEYS.iter().zip(values).enumerate() {
+                        let Some(v) = v else {
+                            return Err(fail(
+                                &format!("sample[{k}].{key}"),
+                                Some(table_span),
+                                format!("missing: every [[sample]] gives {}", KEY_LIST),
+                            ));
+                        };
+                        key_spans[i] = Some(v.span());
+                        numbers[i] = v.into_inner();
+                    }
+                    let [t, w, vx, vy, wd, vxd, vyd] = numbers;
+                    list.push(Sample::new(t, [w, vx, vy], [wd, vxd, vyd]));
+                    spans.push((table_span, key_spans));
+                }
+                let samples = Samples::new(list).map_err(|e| {
+                    // A sample's key where it is given, else its table; the first table
+                    // (or the key `sample`) for the samples as a whole.
+                    let span = match e.sample {
+                        None => spans.first().map_or(samples_span.clone(), |s| s.0.clone()),
+                        Some(k) => {
+                            let (table, keys) = &spans[k];
+                            super::sampled::KEYS
+                                .iter()
+                                .position(|key| *key == e.key)
+                                .and_then(|i| keys[i].clone())
+                                .unwrap_or_else(|| table.clone())
+                        }
+                    };
+                    fail(&e.field(), Some(span), e.message.clone())
+                })?;
+                let last = samples.duration();
+                if let Some(duration) = raw.duration {
+                    let span = Some(duration.span());
+                    let duration = duration.into_inner();
+                    if duration != last {
+                        return Err(fail(
+                            "duration",
+                            span,
+                            format!(
+                                "{duration} s, but the last sample is at t = {last} s: with \
+                                 [[sample]] tables the duration is the last sample's t; leave \
+                                 it out or make the two equal"
+                            ),
+                        ));
+                    }
+                }
+                let span = spans[0].0.clone();
+                (last, Twist::Samples(samples), span)
+            }
+        };
         let initial = raw.initial.unwrap_or_default();
         let pose = match initial.pose {
             None => [0.0; 3],
             Some(p) => {
                 let span = p.span();
                 let p = p.into_inner();
-                if let Some(k) = p.iter().position(|x| !x.is_finite() || x.abs() > LARGEST) {
-                    return Err(fail(
-                        "initial.pose",
-                        Some(span),
-                        format!(
-                            "entry {k} is not a finite number of at most {LARGEST:e} in magnitude"
-                        ),
-                    ));
-                }
+                check_pose(&p).map_err(|m| fail("initial.pose", Some(span), m))?;
                 p
             }
         };
@@ -266,17 +475,12 @@ impl Manoeuvre {
                 steering(s.into_inner()).map_err(|m| fail("initial.steering", span, m))?
             }
         };
-        let twist: [Polynomial; 3] = twist.try_into().expect("three twist components");
-        if twist
-            .iter()
-            .all(|p| p.coefficients.iter().all(|c| *c == 0.0))
-            && steering == InitialSteering::Steady
-        {
-            return Err(fail(
-                "twist",
-                Some(twist_span),
-                "every component is zero: steady initial steering is undefined; give initial.steering".into(),
-            ));
+        if twist.is_zero() && steering == InitialSteering::Steady {
+            let field = match twist {
+                Twist::Polynomials(_) => "twist",
+                Twist::Samples(_) => "sample",
+            };
+            return Err(fail(field, Some(twist_span), ZERO_TWIST.into()));
         }
         let ground = match raw.ground {
             None => Ground::LEVEL,
@@ -307,6 +511,72 @@ impl Manoeuvre {
             ground,
         })
     }
+}
+
+/// What a manoeuvre that never moves lacks.
+const ZERO_TWIST: &str =
+    "every component is zero: steady initial steering is undefined; give initial.steering";
+
+/// The keys every `[[sample]]` table gives, for messages.
+const KEY_LIST: &str = "t, w, v_x, v_y, w_dot, v_x_dot and v_y_dot";
+
+/// A `[twist]` table or `[[sample]]` tables, as read.
+enum Given {
+    Polynomials(Spanned<RawTwist>),
+    Samples(Spanned<Vec<Spanned<RawSample>>>),
+}
+
+/// A positive duration of at most `LARGEST` s.
+fn check_duration(duration: f64) -> Result<(), String> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(format!(
+            "must be a positive number of seconds, got {duration}"
+        ));
+    }
+    if duration > LARGEST {
+        return Err(format!(
+            "{duration:e} s is longer than any manoeuvre; at most {LARGEST:e} s"
+        ));
+    }
+    Ok(())
+}
+
+/// An initial pose of finite numbers of at most `LARGEST`.
+fn check_pose(p: &[f64; 3]) -> Result<(), String> {
+    match p.iter().position(|x| !x.is_finite() || x.abs() > LARGEST) {
+        Some(k) => Err(format!(
+            "entry {k} is not a finite number of at most {LARGEST:e} in magnitude"
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Given steering angles: finite and of at most `LARGEST` rad.
+fn check_angles(a: &[f64]) -> Result<(), String> {
+    match a.iter().position(|x| !x.is_finite() || x.abs() > LARGEST) {
+        Some(k) => Err(format!(
+            "angle {k} is not a finite number of at most {LARGEST:e} rad"
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The degrees that give exactly these radians by `f64::to_radians` (the nearest such
+/// to `rad.to_degrees()`), so that a ground written in degrees reads back the same.
+fn degrees_of(rad: f64) -> f64 {
+    let d = rad.to_degrees();
+    let (mut below, mut above) = (d, d);
+    for _ in 0..64 {
+        if below.to_radians() == rad {
+            return below;
+        }
+        if above.to_radians() == rad {
+            return above;
+        }
+        below = below.next_down();
+        above = above.next_up();
+    }
+    d
 }
 
 /// Checks one twist component's coefficients, degree and magnitudes over `[0, duration]`.
@@ -357,14 +627,7 @@ fn steering(raw: RawSteering) -> Result<InitialSteering, String> {
         RawSteering::Word(w) => Err(format!(
             "must be \"steady\" or a list of angles in rad, got \"{w}\""
         )),
-        RawSteering::Angles(a) => {
-            match a.iter().position(|x| !x.is_finite() || x.abs() > LARGEST) {
-                Some(k) => Err(format!(
-                    "angle {k} is not a finite number of at most {LARGEST:e} rad"
-                )),
-                None => Ok(InitialSteering::Given(a)),
-            }
-        }
+        RawSteering::Angles(a) => check_angles(&a).map(|()| InitialSteering::Given(a)),
     }
 }
 
@@ -419,8 +682,9 @@ pub type ManoeuvreError = FileError;
 #[serde(deny_unknown_fields)]
 struct RawManoeuvre {
     description: Option<String>,
-    duration: Spanned<f64>,
-    twist: Spanned<RawTwist>,
+    duration: Option<Spanned<f64>>,
+    twist: Option<Spanned<RawTwist>>,
+    sample: Option<Spanned<Vec<Spanned<RawSample>>>>,
     initial: Option<RawInitial>,
     ground: Option<RawGround>,
 }
@@ -438,6 +702,33 @@ struct RawTwist {
     w: Option<Spanned<Vec<f64>>>,
     v_x: Option<Spanned<Vec<f64>>>,
     v_y: Option<Spanned<Vec<f64>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSample {
+    t: Option<Spanned<f64>>,
+    w: Option<Spanned<f64>>,
+    v_x: Option<Spanned<f64>>,
+    v_y: Option<Spanned<f64>>,
+    w_dot: Option<Spanned<f64>>,
+    v_x_dot: Option<Spanned<f64>>,
+    v_y_dot: Option<Spanned<f64>>,
+}
+
+impl RawSample {
+    /// The values in the order of `sampled::KEYS`.
+    fn values(self) -> [Option<Spanned<f64>>; 7] {
+        [
+            self.t,
+            self.w,
+            self.v_x,
+            self.v_y,
+            self.w_dot,
+            self.v_x_dot,
+            self.v_y_dot,
+        ]
+    }
 }
 
 #[derive(Deserialize, Default)]

@@ -3,6 +3,7 @@
 //! stability, and the CSV, JSON and plot outputs. Everything runs over
 //! `&dyn wmr_model::Model`, so either backend drives it.
 
+mod bounds;
 pub mod contact;
 pub mod contact_output;
 pub mod coordinates;
@@ -20,6 +21,7 @@ pub mod output;
 pub mod polynomial;
 pub mod run;
 mod sample;
+pub mod sampled;
 pub mod stability;
 pub mod state;
 pub mod tracked;

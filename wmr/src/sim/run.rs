@@ -14,7 +14,7 @@ use super::dynamics::{Drive, ForwardDynamics, InverseDynamics};
 use super::error::{SetupError, SimError, StepCause, Stop, STEP_COND_LIMIT};
 use super::integrate::{dopri5, integrate, Flow, Halt, Integrator, Stats, Tolerances, RK4_STABLE};
 use super::kinematics::InverseKinematics;
-use super::manoeuvre::Manoeuvre;
+use super::manoeuvre::{Manoeuvre, Twist};
 use super::stability::{linearise, Linearisation};
 use super::state::StateLayout;
 
@@ -506,19 +506,26 @@ fn check_trail(opts: &Options, vehicle: &Vehicle, manoeuvre: &Manoeuvre) -> Resu
         .iter()
         .map(|u| u.axis[0].hypot(u.axis[1]))
         .fold(0.0, f64::max);
-    // The wheel speed bound |v_C| + |w| reach, integrated by the midpoint rule on 1000
-    // intervals (the twist is a polynomial of degree at most 15).
-    let pieces = 1000;
-    let dt = manoeuvre.duration / pieces as f64;
+    // The wheel speed bound |v_C| + |w| reach, integrated by the midpoint rule: on 1000
+    // intervals of the whole duration for polynomials (of degree at most 15), on at least 4
+    // intervals of each Hermite segment (cubics) for samples, 1000 in all when they are few.
+    let intervals: Vec<(f64, f64)> = match &manoeuvre.twist {
+        Twist::Polynomials(_) => vec![(0.0, manoeuvre.duration)],
+        Twist::Samples(s) => s.segments().collect(),
+    };
+    let pieces = (1000 / intervals.len()).max(4);
     let speed = |t: f64| {
         let [w, vx, vy] = manoeuvre.twist(t);
         vx.hypot(vy) + w.abs() * reach
     };
     let (mut path, mut peak) = (0.0, 0.0_f64);
-    for k in 0..pieces {
-        let v = speed((k as f64 + 0.5) * dt);
-        path += v * dt;
-        peak = peak.max(v);
+    for (t0, t1) in intervals {
+        let dt = (t1 - t0) / pieces as f64;
+        for k in 0..pieces {
+            let v = speed(t0 + (k as f64 + 0.5) * dt);
+            path += v * dt;
+            peak = peak.max(v);
+        }
     }
     let rate = peak / trail;
     let steps = path / (DOPRI5_STABLE * trail);
