@@ -43,14 +43,8 @@ fn sampled_copy(m: &Manoeuvre, pieces: usize) -> Manoeuvre {
             Sample::new(t, m.twist(t), m.twist_dot(t))
         })
         .collect();
-    let mut s = Manoeuvre::sampled(
-        &m.name,
-        &m.description,
-        samples,
-        m.pose,
-        m.steering.clone(),
-    )
-    .unwrap();
+    let mut s =
+        Manoeuvre::sampled(&m.name, &m.description, samples, m.pose, m.steering.clone()).unwrap();
     s.ground = m.ground;
     s
 }
@@ -87,7 +81,11 @@ fn the_interpolant_is_c1() {
         let (before, after) = (s.t - delta, s.t + delta);
         for j in 0..3 {
             let jump = samples.value(after)[j] - samples.value(before)[j];
-            assert!(jump.abs() < 2.0 * delta * 1.0 + 1e-14, "value at {}: {jump}", s.t);
+            assert!(
+                jump.abs() < 2.0 * delta * 1.0 + 1e-14,
+                "value at {}: {jump}",
+                s.t
+            );
             let jump = samples.derivative(after)[j] - samples.derivative(before)[j];
             assert!(jump.abs() < 2.0 * delta * 1000.0, "rate at {}: {jump}", s.t);
         }
@@ -151,9 +149,13 @@ fn a_sampled_start_at_rest_steers_steady() {
 }
 
 /// The lane change sampled every 0.05 s (201 samples, exact rates) against its quintic w:
-/// the Hermite error is h^4 / 384 max|w''''| = 0.05^4 / 384 * 0.138 = 2.3e-9 rad/s, the
-/// heading's of the order of that times the 10 s; the inverse-kinematics path, the
-/// inverse-dynamics torques and the closed loop agree to well within 1e-7.
+/// the Hermite error is at most h^4 / 384 max|w''''| = 0.05^4 / 384 * 0.138 = 2.25e-9
+/// rad/s (w'''' = 3b (120 T - 240 t), largest at the ends); measured 2.24e-9. Of one sign
+/// on each segment, it moves the heading by far less than that times the 10 s. Measured
+/// on the reference backend at the default tolerances: pose 9.2e-9, angles 1.3e-8,
+/// torques 1.3e-9, closed loop 1.3e-8: within the integrators' tolerances, which the
+/// twist's kinks in rate at the knots change the steps of; held to 5e-8 (3e-8 for the
+/// pose, 1e-8 for the torques).
 #[test]
 fn a_sampled_lane_change_drives_as_the_polynomial_one() {
     let poly = manoeuvre("lane_change");
@@ -165,7 +167,7 @@ fn a_sampled_lane_change_drives_as_the_polynomial_one() {
             worst_twist = worst_twist.max((sampled.twist(t)[j] - poly.twist(t)[j]).abs());
         }
     }
-    assert!(worst_twist < 2.4e-9, "{worst_twist:e}");
+    assert!(worst_twist < 2.3e-9, "{worst_twist:e}");
     let v = vehicle("paper");
     let model = Reference::new(&v);
     let opts = Options::default();
@@ -193,10 +195,10 @@ fn a_sampled_lane_change_drives_as_the_polynomial_one() {
     eprintln!(
         "twist {worst_twist:.2e}, pose {pose:.2e}, angles {angle:.2e}, tau {tau:.2e}, closed {closed:.2e}"
     );
-    assert!(pose < 1e-7, "pose {pose:e}");
-    assert!(angle < 1e-7, "angles {angle:e}");
-    assert!(tau < 1e-7, "tau {tau:e}");
-    assert!(closed < 1e-7, "closed loop {closed:e}");
+    assert!(pose < 3e-8, "pose {pose:e}");
+    assert!(angle < 5e-8, "angles {angle:e}");
+    assert!(tau < 1e-8, "tau {tau:e}");
+    assert!(closed < 5e-8, "closed loop {closed:e}");
 }
 
 /// `wmr simulate paper --manoeuvre FILE` runs a sampled file.
@@ -306,7 +308,12 @@ fn with(sample: usize, key: &str, line: &str) -> String {
 /// The 1-based line of `key = ` in the sample-th table of GOOD.
 fn line_of(sample: usize, key: &str) -> usize {
     // Each table is a header, 7 keys and a blank line; the description is line 1.
-    2 + 9 * sample + 1 + wmr::sim::sampled::KEYS.iter().position(|k| *k == key).unwrap()
+    2 + 9 * sample
+        + 1
+        + wmr::sim::sampled::KEYS
+            .iter()
+            .position(|k| *k == key)
+            .unwrap()
 }
 
 fn refused(text: &str, field: &str, line: usize, words: &str) {
@@ -326,7 +333,10 @@ fn the_good_file_reads() {
     let m = parse(GOOD).unwrap();
     assert_eq!(m.duration, 2.0);
     let [w, vx, vy] = m.twist(1.5);
-    assert!((w - 0.15).abs() < 1e-15 && vx == 0.5 && vy == 0.0, "{w} {vx} {vy}");
+    assert!(
+        (w - 0.15).abs() < 1e-15 && vx == 0.5 && vy == 0.0,
+        "{w} {vx} {vy}"
+    );
     assert_eq!(m.initial_twist_direction(), Some([0.0, 0.5, 0.0]));
     // The same with the duration given, equal to the last t.
     assert_eq!(parse(&format!("duration = 2.0\n{GOOD}")).unwrap(), m);
@@ -466,7 +476,11 @@ fn neither_twist_nor_samples_is_refused() {
     let e = parse("duration = 2.0\n[initial]\nsteering = \"steady\"\n").unwrap_err();
     assert_eq!(e.field, "twist");
     assert_eq!(e.line, None);
-    assert!(e.message.contains("missing: give the twist as [twist] polynomials or as [[sample]] tables"), "{e}");
+    assert!(
+        e.message
+            .contains("missing: give the twist as [twist] polynomials or as [[sample]] tables"),
+        "{e}"
+    );
     assert!(e.to_string().starts_with("s.toml: field `twist`"), "{e}");
 }
 
@@ -500,11 +514,27 @@ fn the_constructor_refuses_bad_samples() {
     list[3].t = list[2].t;
     let e = Manoeuvre::sampled("x", "", list, [0.0; 3], InitialSteering::Steady).unwrap_err();
     assert_eq!(e.field(), "sample[3].t");
-    assert!(e.to_string().starts_with("field `sample[3].t`: t = 0.35 s is not after"), "{e}");
-    let e = Manoeuvre::sampled("x", "", irregular(), [f64::NAN, 0.0, 0.0], InitialSteering::Steady)
-        .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("field `sample[3].t`: t = 0.35 s is not after"),
+        "{e}"
+    );
+    let e = Manoeuvre::sampled(
+        "x",
+        "",
+        irregular(),
+        [f64::NAN, 0.0, 0.0],
+        InitialSteering::Steady,
+    )
+    .unwrap_err();
     assert_eq!(e.field(), "initial.pose");
-    let e = Manoeuvre::sampled("x", "", irregular()[..1].to_vec(), [0.0; 3], InitialSteering::Steady)
-        .unwrap_err();
+    let e = Manoeuvre::sampled(
+        "x",
+        "",
+        irregular()[..1].to_vec(),
+        [0.0; 3],
+        InitialSteering::Steady,
+    )
+    .unwrap_err();
     assert_eq!(e.field(), "sample");
 }

@@ -472,7 +472,12 @@ fn a_singular_stretch_of_the_path_stops_the_run_and_keeps_the_samples() {
 #[test]
 fn bad_manoeuvre_files_name_the_file_and_the_field() {
     let cases = [
-        ("no_duration.toml", "[twist]\nw = [0.1]\n", "", "duration"),
+        (
+            "no_duration.toml",
+            "[twist]\nw = [0.1]\n",
+            "duration",
+            "missing",
+        ),
         (
             "negative.toml",
             "duration = -1.0\n[twist]\nw = [0.1]\n",

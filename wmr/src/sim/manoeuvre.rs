@@ -18,6 +18,31 @@
 //! slope = 10.0                       # deg, 0 <= slope < 45
 //! downhill = 90.0                    # deg: the direction it descends towards, from X
 //! ```
+//!
+//! Or it gives the twist as samples (docs/model.md §21), cubic Hermite between them
+//! ([`Samples`]): `[[sample]]` tables, each with all of `t`, `w`, `v_x`, `v_y`, `w_dot`,
+//! `v_x_dot`, `v_y_dot`; at least two, the first at t = 0, t strictly increasing. The
+//! duration is then the last sample's t: `duration` may be left out, and if given must
+//! equal it. A file gives `[twist]` or `[[sample]]`, never both.
+//!
+//! ```toml
+//! [[sample]]
+//! t = 0.0
+//! w = 0.0
+//! v_x = 0.5
+//! v_y = 0.0
+//! w_dot = 0.1
+//! v_x_dot = 0.0
+//! v_y_dot = 0.0
+//! [[sample]]
+//! t = 2.0
+//! w = 0.2
+//! v_x = 0.5
+//! v_y = 0.0
+//! w_dot = 0.1
+//! v_x_dot = 0.0
+//! v_y_dot = 0.0
+//! ```
 
 use std::f64::consts::PI;
 use std::ops::Range;
@@ -88,11 +113,7 @@ impl Twist {
     /// t_a_dot(t).
     pub fn derivative(&self, t: f64) -> [f64; 3] {
         match self {
-            Twist::Polynomials(p) => [
-                p[0].derivative(t),
-                p[1].derivative(t),
-                p[2].derivative(t),
-            ],
+            Twist::Polynomials(p) => [p[0].derivative(t), p[1].derivative(t), p[2].derivative(t)],
             Twist::Samples(s) => s.derivative(t),
         }
     }
@@ -347,21 +368,23 @@ impl Manoeuvre {
         })?;
         let given = match (raw.twist, raw.sample) {
             (Some(_), Some(samples)) => {
-                let span = samples.get_ref().first().map_or(samples.span(), Spanned::span);
+                let span = samples
+                    .get_ref()
+                    .first()
+                    .map_or(samples.span(), Spanned::span);
                 return Err(fail(
                     "sample",
                     Some(span),
                     "the twist is given both as [twist] polynomials and as [[sample]] \
                      tables; give one of them"
                         .into(),
-                ))
+                ));
             }
             (None, None) => {
                 return Err(fail(
                     "twist",
                     None,
-                    "missing: give the twist as [twist] polynomials or as [[sample]] tables"
-                        .into(),
+                    "missing: give the twist as [twist] polynomials or as [[sample]] tables".into(),
                 ))
             }
             (Some(twist), None) => Given::Polynomials(twist),

@@ -227,7 +227,12 @@ impl Samples {
         let (a, b) = (&self.samples[k], &self.samples[k + 1]);
         let h = b.t - a.t;
         // q(s) = p(t_k + s h) = b0 + b1 s + b2 s^2 + b3 s^3 on [0, 1].
-        let (y0, y1, d0, d1) = (a.twist[j], b.twist[j], h * a.twist_dot[j], h * b.twist_dot[j]);
+        let (y0, y1, d0, d1) = (
+            a.twist[j],
+            b.twist[j],
+            h * a.twist_dot[j],
+            h * b.twist_dot[j],
+        );
         let b1 = d0;
         let b2 = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
         let b3 = 2.0 * (y0 - y1) + d0 + d1;
@@ -241,7 +246,12 @@ impl Samples {
     pub fn segment_rate_peak(&self, k: usize, j: usize) -> (f64, f64) {
         let (a, b) = (&self.samples[k], &self.samples[k + 1]);
         let h = b.t - a.t;
-        let (y0, y1, d0, d1) = (a.twist[j], b.twist[j], h * a.twist_dot[j], h * b.twist_dot[j]);
+        let (y0, y1, d0, d1) = (
+            a.twist[j],
+            b.twist[j],
+            h * a.twist_dot[j],
+            h * b.twist_dot[j],
+        );
         let b2 = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
         let b3 = 2.0 * (y0 - y1) + d0 + d1;
         let mut candidates = vec![0.0, 1.0];
