@@ -221,6 +221,7 @@ impl Manoeuvre {
         if let InitialSteering::Given(angles) = &steering {
             check_angles(angles).map_err(|m| whole("initial.steering", m))?;
         }
+        let duration = samples.duration();
         let twist = Twist::Samples(samples);
         if twist.is_zero() && steering == InitialSteering::Steady {
             return Err(whole("sample", ZERO_TWIST.into()));
@@ -228,7 +229,7 @@ impl Manoeuvre {
         Ok(Manoeuvre {
             name: name.to_string(),
             description: description.to_string(),
-            duration: twist.samples().map_or(0.0, Samples::duration),
+            duration,
             twist,
             pose,
             steering,

@@ -195,6 +195,10 @@ impl Samples {
     /// The power coefficients of segment k in `tau = t - t_k`, lowest first, for each of
     /// the three components: `[y_k, y'_k, (3 D - 2 y'_k - y'_k+1) / h,
     /// (y'_k + y'_k+1 - 2 D) / h^2]` with `D = (y_k+1 - y_k) / h`.
+    ///
+    /// # Panics
+    ///
+    /// If k is not a segment: `k + 1` must be below the number of samples.
     pub fn taylor(&self, k: usize) -> [[f64; 4]; 3] {
         let (a, b) = (&self.samples[k], &self.samples[k + 1]);
         let h = b.t - a.t;
@@ -221,8 +225,8 @@ impl Samples {
         })
     }
 
-    /// The largest |component j| over segment k, and where: the ends and the interior
-    /// zeros of its derivative (a quadratic) are the candidates.
+    /// The largest |component j| over segment k, and where (value, t): the ends and the
+    /// interior zeros of its derivative (a quadratic) are the candidates.
     pub fn segment_peak(&self, k: usize, j: usize) -> (f64, f64) {
         let (a, b) = (&self.samples[k], &self.samples[k + 1]);
         let h = b.t - a.t;
@@ -241,8 +245,8 @@ impl Samples {
         self.largest(k, &candidates, |t| self.value(t)[j])
     }
 
-    /// The largest |d component j / dt| over segment k, and where: the ends and the
-    /// vertex of the quadratic.
+    /// The largest |d component j / dt| over segment k, and where (value, t): the ends
+    /// and the vertex of the quadratic.
     pub fn segment_rate_peak(&self, k: usize, j: usize) -> (f64, f64) {
         let (a, b) = (&self.samples[k], &self.samples[k + 1]);
         let h = b.t - a.t;
