@@ -363,7 +363,10 @@ fn figure_eight_40() -> Manoeuvre {
     let tt: f64 = 40.0;
     let c = 384.0 * std::f64::consts::PI / tt.powi(6);
     man.duration = 10.0;
-    man.twist[0] = wmr::sim::manoeuvre::Polynomial::new(vec![
+    let wmr::sim::manoeuvre::Twist::Polynomials(twist) = &mut man.twist else {
+        panic!("figure_eight.toml gives polynomials");
+    };
+    twist[0] = wmr::sim::manoeuvre::Polynomial::new(vec![
         0.0,
         0.0,
         c * tt.powi(3),
@@ -469,7 +472,12 @@ fn a_singular_stretch_of_the_path_stops_the_run_and_keeps_the_samples() {
 #[test]
 fn bad_manoeuvre_files_name_the_file_and_the_field() {
     let cases = [
-        ("no_duration.toml", "[twist]\nw = [0.1]\n", "", "duration"),
+        (
+            "no_duration.toml",
+            "[twist]\nw = [0.1]\n",
+            "duration",
+            "missing",
+        ),
         (
             "negative.toml",
             "duration = -1.0\n[twist]\nw = [0.1]\n",
