@@ -124,14 +124,16 @@ fn the_plan_does_not_depend_on_the_original_speed() {
     let m = common::manoeuvre("lane_change");
     let mut slow = m.clone();
     slow.duration = 2.0 * m.duration;
-    for (p, q) in slow.twist.iter_mut().zip(&m.twist) {
-        p.coefficients = q
+    let original = m.twist.polynomials().expect("a polynomial manoeuvre");
+    slow.twist = wmr::sim::manoeuvre::Twist::Polynomials(original.clone().map(|p| {
+        let halved = p
             .coefficients
             .iter()
             .enumerate()
             .map(|(k, c)| 0.5 * c * 0.5f64.powi(k as i32))
             .collect();
-    }
+        wmr::sim::manoeuvre::Polynomial::new(halved)
+    }));
     let (a, b) = (plan_of(&v, &m, 200), plan_of(&v, &slow, 200));
     println!(
         "T {} vs {} (length {} vs {})",
