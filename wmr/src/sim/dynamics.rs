@@ -7,6 +7,7 @@ use wmr_model::{
 
 use super::coordinates::Coordinates;
 use super::damping::{platform_force, Damping};
+use super::distribute::Distribution;
 use super::ground::platform_weight;
 use super::integrate::System;
 use super::manoeuvre::Manoeuvre;
@@ -292,6 +293,42 @@ impl<'a> ForwardStep<'a> {
         }
     }
 
+    /// The generalized force of the motor torques x (canonical order) at the last evaluated
+    /// state: in platform coordinates `Q^T x`, in joint coordinates `E^T x` (B = E^T, 37),
+    /// computed as `P_a^-T Q^T x` since E = Q Tp and Tp = P_a^-1 (docs/model.md §6, §10).
+    pub fn motor_force(&self, torques: &[f64]) -> Result<Vector3<f64>, SimError> {
+        let q = match self.coordinates {
+            Coordinates::Joints => &self.step.q,
+            Coordinates::Platform => &self.platform.q,
+        };
+        let mut tau_p = Vector3::zeros();
+        for (j, x) in torques.iter().enumerate() {
+            for k in 0..3 {
+                tau_p[k] += q[(j, k)] * x;
+            }
+        }
+        match self.coordinates {
+            Coordinates::Joints => Ok(solve_tp(&self.step.pa.transpose(), &tau_p)?),
+            Coordinates::Platform => Ok(tau_p),
+        }
+    }
+
+    /// [`step_on_slope`](Self::step_on_slope) driven by the 2n motor torques x (canonical
+    /// order) rather than by generalized forces: the force is [`motor_force`](Self::motor_force)
+    /// at this state.
+    pub fn step_motors_on_slope(
+        &mut self,
+        psi: &[f64],
+        speeds: &[f64; 3],
+        torques: &[f64],
+        g_body: &[f64; 2],
+    ) -> Result<Vector3<f64>, SimError> {
+        self.evaluate(psi, speeds)?;
+        let tau = self.motor_force(torques)?;
+        let weight = platform_weight(self.model, psi, g_body)?;
+        self.accelerations_with(&tau, weight)
+    }
+
     /// The platform twist t_a at the last evaluated state: Tp theta_dot_a (13), or the speeds.
     pub fn twist(&self, speeds: &[f64; 3]) -> [f64; 3] {
         match self.coordinates {
@@ -322,8 +359,12 @@ impl<'a> ForwardStep<'a> {
 /// How forward dynamics is driven (docs/model.md §8).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Drive {
-    /// tau = tau_ID(t).
+    /// tau = tau_ID(t): the generalized forces held as functions of time.
     OpenLoop,
+    /// The 2n motor torques x(t) of the split held as functions of time; the generalized
+    /// force on the run is `B(psi) x(t)` at the run's own steering psi: `E(psi)^T x(t)`, or
+    /// `Q(psi)^T x(t)` in platform coordinates (docs/model.md §8, §21).
+    OpenLoopMotors,
     /// tau = tau_ID(t) + I(psi) (Kp (theta_a_ref - theta_a) + Kd (theta_dot_a_ref - theta_dot_a));
     /// in platform coordinates the error is the pose's, in B components (docs/model.md §10).
     ComputedTorque {
@@ -343,6 +384,7 @@ pub enum Drive {
 pub struct ForwardDynamics<'a> {
     manoeuvre: &'a Manoeuvre,
     drive: Drive,
+    distribution: Distribution,
     tracked: TrackedPath<'a>,
     forward: ForwardStep<'a>,
     run: StateLayout,
@@ -372,11 +414,19 @@ impl<'a> ForwardDynamics<'a> {
         ForwardDynamics {
             manoeuvre,
             drive,
+            distribution: Distribution::MinimumNorm,
             tracked: TrackedPath::new(coordinates, model, damping),
             forward: ForwardStep::in_coordinates(coordinates, model, damping),
             run: StateLayout::forward(n),
             path: StateLayout::path(n),
         }
+    }
+
+    /// The split that gives the motor torques of [`Drive::OpenLoopMotors`] (default the
+    /// minimum-norm split, 38).
+    pub fn with_distribution(mut self, distribution: Distribution) -> Self {
+        self.distribution = distribution;
+        self
     }
 
     /// The computed-torque correction u (docs/model.md §8): I^-1 (tau_ID + I u + ...) =
@@ -459,12 +509,19 @@ impl System for ForwardDynamics<'_> {
         self.path.set_joint_rates(dik, self.tracked.joint_rates());
         // The forward run.
         let rates = self.run.speeds(fd);
-        let acc = self.forward.step_on_slope(
-            self.run.psi(fd),
-            &rates,
-            &Vector3::from(point.tau),
-            &ground.g_body(self.run.pose(fd)[2]),
-        )? + Vector3::from(self.correction(fd, ik, &rates, &point));
+        let g_run = ground.g_body(self.run.pose(fd)[2]);
+        let acc = if self.drive == Drive::OpenLoopMotors {
+            let torques = self.tracked.torques(&self.distribution)?;
+            self.forward
+                .step_motors_on_slope(self.run.psi(fd), &rates, torques.as_slice(), &g_run)?
+        } else {
+            self.forward.step_on_slope(
+                self.run.psi(fd),
+                &rates,
+                &Vector3::from(point.tau),
+                &g_run,
+            )? + Vector3::from(self.correction(fd, ik, &rates, &point))
+        };
         let ta = self.forward.twist(&rates);
         // Both poses' rates (17, 18).
         self.path

@@ -119,6 +119,34 @@ pub fn reduced_jacobian(
     Ok(out)
 }
 
+/// d z_dot / d z of the reduced forward dynamics under motor torques x held (canonical order):
+/// the generalized force `X(psi)^T x` moves with psi, so column k of the accelerations' rows
+/// gains `dqdd/dtau (dX/dpsi_k)^T x` (docs/model.md §8, §21), X = Q Tp = E (joint
+/// coordinates) or Q (platform coordinates), dX/dpsi_k in closed form as in [`Maps`].
+pub fn reduced_jacobian_motors(
+    coordinates: Coordinates,
+    model: &dyn Model,
+    psi: &[f64],
+    speeds: &[f64; 3],
+    torques: &[f64],
+) -> Result<DMatrix<f64>, SimError> {
+    let n = model.layout().units();
+    let maps = Maps::new(coordinates, model, psi)?;
+    let x = DVector::from_column_slice(torques);
+    let tau = maps.x.transpose() * &x;
+    let tau = [tau[0], tau[1], tau[2]];
+    let mut out = reduced_jacobian(coordinates, model, psi, speeds, &tau)?;
+    let j = accelerations(coordinates, model, psi, speeds, &tau)?;
+    for k in 0..n {
+        let dtau = maps.x_d[k].transpose() * &x;
+        let col = j.dqdd_dtau * Vector3::new(dtau[0], dtau[1], dtau[2]);
+        for r in 0..3 {
+            out[(n + r, k)] += col[r];
+        }
+    }
+    Ok(out)
+}
+
 /// The model's Jacobians in the given coordinates (docs/model.md §13).
 fn accelerations(
     coordinates: Coordinates,

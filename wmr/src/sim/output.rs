@@ -8,7 +8,9 @@ use serde::Serialize;
 
 use super::coordinates::Coordinates;
 use super::integrate::Stats;
+use super::error::Stop;
 use super::run::{ForwardRun, Simulation};
+use super::stability::Linearisation;
 
 /// Figures of the summary as JSON: a finite number as a number, an infinite or undefined
 /// one as the string `"inf"`, `"-inf"` or `"nan"` (JSON has no such numbers, and `null`
@@ -113,17 +115,27 @@ pub fn csv_header_in(n: usize, coordinates: Coordinates) -> Vec<String> {
 }
 
 /// The time series as CSV text: one row per inverse-kinematics sample; forward-dynamics
-/// columns are empty after a run stopped.
+/// columns are empty after a run stopped, and `ol_err_*` where the generalized forces' open
+/// loop is not run. The motors' open-loop differences `olm_err_*` come last, where that open
+/// loop is run.
 pub fn csv(sim: &Simulation) -> String {
     let n = sim.units;
     let mut header = csv_header_in(n, sim.coordinates);
     if sim.contact.is_some() {
         header.extend(super::contact_output::header(n));
     }
+    if sim.open_motors.is_some() {
+        header.extend(angle_names(n).iter().map(|s| format!("olm_err_{s}")));
+    }
     let mut out = header.join(",");
     out.push('\n');
     let closed = sim.closed.differences(&sim.samples);
-    let open = sim.open.differences(&sim.samples);
+    let differences = |run: &Option<ForwardRun>| {
+        run.as_ref()
+            .map(|r| r.differences(&sim.samples))
+            .unwrap_or_default()
+    };
+    let (open, motors) = (differences(&sim.open), differences(&sim.open_motors));
     for (k, s) in sim.samples.iter().enumerate() {
         let mut row: Vec<String> = Vec::with_capacity(8 * n + 14);
         row.push(format!("{}", s.t));
@@ -146,6 +158,9 @@ pub fn csv(sim: &Simulation) -> String {
         row.extend(cell(open.get(k)));
         if let Some(c) = &sim.contact {
             row.extend(super::contact_output::cells(&c.contacts[k]));
+        }
+        if sim.open_motors.is_some() {
+            row.extend(cell(motors.get(k)));
         }
         let _ = writeln!(out, "{}", row.join(","));
     }
@@ -341,10 +356,18 @@ pub struct Summary {
     pub inverse_kinematics: IkSummary,
     /// Closed-loop forward dynamics.
     pub closed_loop: RunSummary,
-    /// Open-loop forward dynamics.
-    pub open_loop: RunSummary,
-    /// The growth rate of the linearised open loop.
-    pub growth_rate: GrowthSummary,
+    /// Open-loop forward dynamics with the generalized forces held (docs/model.md §8), where run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub open_loop: Option<RunSummary>,
+    /// Open-loop forward dynamics with the 2n motor torques held (docs/model.md §21), where run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub open_loop_motors: Option<RunSummary>,
+    /// The growth rate of the linearised open loop with the generalized forces held, where run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub growth_rate: Option<GrowthSummary>,
+    /// The growth rate of the linearised open loop with the motor torques held, where run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub growth_rate_motors: Option<GrowthSummary>,
     /// Peak torques.
     pub peak_torque: PeakTorques,
     /// Wall times of the phases and of the whole command, s.
@@ -353,6 +376,34 @@ pub struct Summary {
     /// Contact figures (docs/model.md §12), where the vehicle file has their keys.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub traction: Option<super::contact_output::TractionSummary>,
+}
+
+/// The growth rates of one open loop's linearisations.
+fn growth_summary(sim: &Simulation, stability: &[Linearisation], halt: &Option<Stop>) -> GrowthSummary {
+    let growth: Vec<[f64; 2]> = stability.iter().map(|l| [l.t, l.growth_rate]).collect();
+    let (at, max_re) = growth.iter().fold((0.0, f64::NEG_INFINITY), |acc, g| {
+        if g[1] > acc.1 {
+            (g[0], g[1])
+        } else {
+            acc
+        }
+    });
+    GrowthSummary {
+        max_real_part: max_re,
+        at_s: at,
+        min_over_path: growth.iter().map(|g| g[1]).fold(f64::INFINITY, f64::min),
+        samples: growth,
+        stopped: match halt {
+            Some(h) => Some(h.to_string()),
+            None if !sim.manoeuvre.ground.is_level() => Some(
+                "not linearised on a slope: the heading enters the dynamics through g_B \
+                 (docs/model.md §19)"
+                    .into(),
+            ),
+            None => None,
+        },
+        run_time_s: sim.stability_seconds,
+    }
 }
 
 /// The summary of a simulation.
@@ -375,18 +426,15 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
             format!("tau_steer_{}", c / 2 + 1)
         }
     });
-    let growth: Vec<[f64; 2]> = sim.stability.iter().map(|l| [l.t, l.growth_rate]).collect();
-    let (at, max_re) = growth.iter().fold((0.0, f64::NEG_INFINITY), |acc, g| {
-        if g[1] > acc.1 {
-            (g[0], g[1])
-        } else {
-            acc
-        }
-    });
     let mut times = BTreeMap::new();
     times.insert("inverse".to_string(), sim.ik_seconds);
     times.insert("closed_loop".to_string(), sim.closed.seconds);
-    times.insert("open_loop".to_string(), sim.open.seconds);
+    if let Some(open) = &sim.open {
+        times.insert("open_loop".to_string(), open.seconds);
+    }
+    if let Some(open) = &sim.open_motors {
+        times.insert("open_loop_motors".to_string(), open.seconds);
+    }
     times.insert("stability".to_string(), sim.stability_seconds);
     let o = &sim.options;
     Summary {
@@ -413,23 +461,15 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
             run_time_s: sim.ik_seconds,
         },
         closed_loop: run_summary(sim, &sim.closed),
-        open_loop: run_summary(sim, &sim.open),
-        growth_rate: GrowthSummary {
-            max_real_part: max_re,
-            at_s: at,
-            min_over_path: growth.iter().map(|g| g[1]).fold(f64::INFINITY, f64::min),
-            samples: growth,
-            stopped: match &sim.stability_halt {
-                Some(h) => Some(h.to_string()),
-                None if !sim.manoeuvre.ground.is_level() => Some(
-                    "not linearised on a slope: the heading enters the dynamics through g_B \
-                     (docs/model.md §19)"
-                        .into(),
-                ),
-                None => None,
-            },
-            run_time_s: sim.stability_seconds,
-        },
+        open_loop: sim.open.as_ref().map(|run| run_summary(sim, run)),
+        open_loop_motors: sim.open_motors.as_ref().map(|run| run_summary(sim, run)),
+        growth_rate: sim
+            .open
+            .is_some()
+            .then(|| growth_summary(sim, &sim.stability, &sim.stability_halt)),
+        growth_rate_motors: sim.open_motors.is_some().then(|| {
+            growth_summary(sim, &sim.stability_motors, &sim.stability_motors_halt)
+        }),
         peak_torque: PeakTorques {
             independent: sim
                 .coordinates

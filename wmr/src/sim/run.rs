@@ -15,11 +15,34 @@ use super::error::{SetupError, SimError, StepCause, Stop, STEP_COND_LIMIT};
 use super::integrate::{dopri5, integrate, Flow, Halt, Integrator, Stats, Tolerances, RK4_STABLE};
 use super::kinematics::InverseKinematics;
 use super::manoeuvre::Manoeuvre;
-use super::stability::{linearise, Linearisation};
+use super::stability::{linearise, linearise_motors, Linearisation};
 use super::state::StateLayout;
 
 pub use super::integrate::DOPRI5_STABLE;
 pub use super::sample::Sample;
+
+/// Which open loops a simulation runs (docs/model.md §8, §21).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OpenLoops {
+    /// The generalized forces tau_ID(t) held (the paper's Figure 5).
+    Generalized,
+    /// The 2n motor torques x(t) of the split held.
+    Motors,
+    /// Both.
+    Both,
+}
+
+impl OpenLoops {
+    /// Whether the generalized forces' open loop runs.
+    pub fn generalized(self) -> bool {
+        matches!(self, OpenLoops::Generalized | OpenLoops::Both)
+    }
+
+    /// Whether the motors' open loop runs.
+    pub fn motors(self) -> bool {
+        matches!(self, OpenLoops::Motors | OpenLoops::Both)
+    }
+}
 
 /// Settings of a simulation.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,6 +79,8 @@ pub struct Options {
     pub distribution: Distribution,
     /// Which generalized speeds to use (docs/model.md §10).
     pub coordinates: CoordinateChoice,
+    /// Which open loops to run, each with its linearisations (docs/model.md §8, §21).
+    pub open_loops: OpenLoops,
     /// Run the closed-loop, open-loop and stability passes on threads of their own; the
     /// results are the same as in turn.
     pub parallel: bool,
@@ -97,6 +122,7 @@ impl Default for Options {
             stability_interval: 1.0,
             distribution: Distribution::MinimumNorm,
             coordinates: CoordinateChoice::Auto,
+            open_loops: OpenLoops::Both,
             parallel: true,
         }
     }
@@ -164,12 +190,19 @@ pub struct Simulation {
     pub ik_seconds: f64,
     /// Closed-loop forward dynamics.
     pub closed: ForwardRun,
-    /// Open-loop forward dynamics.
-    pub open: ForwardRun,
-    /// Linearisations along the path.
+    /// Open-loop forward dynamics with the generalized forces held, where run.
+    pub open: Option<ForwardRun>,
+    /// Open-loop forward dynamics with the motor torques held, where run.
+    pub open_motors: Option<ForwardRun>,
+    /// Linearisations along the path of the generalized forces' open loop (empty where it
+    /// is not run).
     pub stability: Vec<Linearisation>,
     /// Why a linearisation failed, if one did.
     pub stability_halt: Option<Stop>,
+    /// Linearisations along the path of the motors' open loop (empty where it is not run).
+    pub stability_motors: Vec<Linearisation>,
+    /// Why a linearisation of the motors' open loop failed, if one did.
+    pub stability_motors_halt: Option<Stop>,
     /// Wall time of the linearisations, s.
     pub stability_seconds: f64,
     /// Contact forces, normal loads and utilisation (docs/model.md §12), where the vehicle
@@ -632,7 +665,8 @@ fn forward_run(
         &setup.damping,
         setup.manoeuvre,
         drive,
-    );
+    )
+    .with_distribution(setup.opts.distribution.clone());
     let state = sys.forward_state();
     let mut angles: Vec<Vec<f64>> = Vec::with_capacity(reached.len());
     let mut poses: Vec<[f64; 3]> = Vec::with_capacity(reached.len());
@@ -668,7 +702,8 @@ fn forward_run(
             angles.push(a);
             poses.push(state.pose(y));
             progress(phase, t / setup.duration());
-            if drive == Drive::OpenLoop && (worst.is_nan() || worst > opts.divergence) {
+            let open = matches!(drive, Drive::OpenLoop | Drive::OpenLoopMotors);
+            if open && (worst.is_nan() || worst > opts.divergence) {
                 diverged = Some(Stop::Diverged {
                     t,
                     difference: worst,
@@ -700,10 +735,12 @@ fn forward_run(
     }
 }
 
-/// The linearised growth rate at path samples `stability_interval` apart, and the last one.
+/// The linearised growth rate at path samples `stability_interval` apart, and the last one:
+/// of the motors' open loop where `motors`, else of the generalized forces' one.
 fn linearisations(
     setup: &Setup,
     samples: &[Sample],
+    motors: bool,
     progress: &mut dyn FnMut(&str, f64),
 ) -> (Vec<Linearisation>, Option<Stop>) {
     let opts = setup.opts;
@@ -726,14 +763,27 @@ fn linearisations(
     }
     for k in picks {
         let s = &samples[k];
-        match linearise(
-            setup.coordinates,
-            setup.model,
-            &setup.damping,
-            setup.manoeuvre,
-            s.t,
-            &s.angles[n..],
-        ) {
+        let result = if motors {
+            linearise_motors(
+                setup.coordinates,
+                setup.model,
+                &setup.damping,
+                setup.manoeuvre,
+                &opts.distribution,
+                s.t,
+                &s.angles[n..],
+            )
+        } else {
+            linearise(
+                setup.coordinates,
+                setup.model,
+                &setup.damping,
+                setup.manoeuvre,
+                s.t,
+                &s.angles[n..],
+            )
+        };
+        match result {
             Ok(l) => out.push(l),
             Err(error) => return (out, Some(Stop::Failed { t: s.t, error })),
         }
@@ -742,30 +792,60 @@ fn linearisations(
     (out, None)
 }
 
-/// The passes that only read the path: the closed-loop and open-loop runs and the
-/// linearisations with their wall time. With `opts.parallel` each runs on a scoped thread
-/// and sends its progress to the calling thread, which reports it; otherwise in turn.
+/// What the passes that only read the path computed.
+struct Passes {
+    closed: ForwardRun,
+    open: Option<ForwardRun>,
+    open_motors: Option<ForwardRun>,
+    stability: (Vec<Linearisation>, Option<Stop>),
+    stability_motors: (Vec<Linearisation>, Option<Stop>),
+    stability_seconds: f64,
+}
+
+/// The passes that only read the path: the closed-loop run, the open-loop runs the options
+/// ask for, and their linearisations with their wall time. With `opts.parallel` each run and
+/// the linearisations go on a scoped thread and send their progress to the calling thread,
+/// which reports it; otherwise in turn.
 fn passes(
     setup: &Setup,
     samples: &[Sample],
     closed_loop: Drive,
     progress: &mut dyn FnMut(&str, f64),
-) -> (
-    ForwardRun,
-    ForwardRun,
-    (Vec<Linearisation>, Option<Stop>),
-    f64,
-) {
+) -> Passes {
+    let loops = setup.opts.open_loops;
     let stability = |progress: &mut dyn FnMut(&str, f64)| {
         let start = Instant::now();
-        let result = linearisations(setup, samples, progress);
-        (result, start.elapsed().as_secs_f64())
+        let none = || (Vec::new(), None);
+        let generalized = if loops.generalized() {
+            linearisations(setup, samples, false, progress)
+        } else {
+            none()
+        };
+        let motors = if loops.motors() {
+            linearisations(setup, samples, true, progress)
+        } else {
+            none()
+        };
+        (generalized, motors, start.elapsed().as_secs_f64())
     };
     if !setup.opts.parallel {
         let closed = forward_run(setup, samples, closed_loop, "closed loop", progress);
-        let open = forward_run(setup, samples, Drive::OpenLoop, "open loop", progress);
-        let (lin, seconds) = stability(progress);
-        return (closed, open, lin, seconds);
+        let open = loops
+            .generalized()
+            .then(|| forward_run(setup, samples, Drive::OpenLoop, "open loop", progress));
+        let open_motors = loops.motors().then(|| {
+            let phase = "open loop (motors)";
+            forward_run(setup, samples, Drive::OpenLoopMotors, phase, progress)
+        });
+        let (generalized, motors, seconds) = stability(progress);
+        return Passes {
+            closed,
+            open,
+            open_motors,
+            stability: generalized,
+            stability_motors: motors,
+            stability_seconds: seconds,
+        };
     }
     std::thread::scope(|scope| {
         let (tx, rx) = std::sync::mpsc::channel::<(String, f64)>();
@@ -780,7 +860,12 @@ fn passes(
             scope.spawn(move || forward_run(setup, samples, drive, phase, &mut report))
         };
         let closed = run(closed_loop, "closed loop");
-        let open = run(Drive::OpenLoop, "open loop");
+        let open = loops
+            .generalized()
+            .then(|| run(Drive::OpenLoop, "open loop"));
+        let open_motors = loops
+            .motors()
+            .then(|| run(Drive::OpenLoopMotors, "open loop (motors)"));
         let mut report = reporter(tx);
         let lin = scope.spawn(move || stability(&mut report));
         for (phase, fraction) in rx {
@@ -789,9 +874,18 @@ fn passes(
         let join = |h: std::thread::ScopedJoinHandle<'_, ForwardRun>| {
             h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
         };
-        let (closed, open) = (join(closed), join(open));
-        let (lin, seconds) = lin.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
-        (closed, open, lin, seconds)
+        let closed = join(closed);
+        let (open, open_motors) = (open.map(join), open_motors.map(join));
+        let (generalized, motors, seconds) =
+            lin.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+        Passes {
+            closed,
+            open,
+            open_motors,
+            stability: generalized,
+            stability_motors: motors,
+            stability_seconds: seconds,
+        }
     })
 }
 
@@ -886,8 +980,14 @@ pub fn simulate(
         kp: opts.kp,
         kd: opts.kd,
     };
-    let (closed, open, (stability, stability_halt), stability_seconds) =
-        passes(&setup, &samples, closed_loop, progress);
+    let Passes {
+        closed,
+        open,
+        open_motors,
+        stability: (stability, stability_halt),
+        stability_motors: (stability_motors, stability_motors_halt),
+        stability_seconds,
+    } = passes(&setup, &samples, closed_loop, progress);
     Ok(Simulation {
         coordinates: setup.coordinates,
         vehicle: vehicle.name.clone(),
@@ -905,8 +1005,11 @@ pub fn simulate(
         ik_seconds,
         closed,
         open,
+        open_motors,
         stability,
         stability_halt,
+        stability_motors,
+        stability_motors_halt,
         stability_seconds,
         contact,
     })

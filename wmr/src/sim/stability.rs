@@ -6,13 +6,18 @@
 //! (docs/model.md §13, `linear::reduced_jacobian`); the largest real part of the
 //! Jacobian's eigenvalues is the local growth rate. `numeric_jacobian` is the same by
 //! central differences of z_dot, kept to check it.
+//!
+//! The motors' open loop holds the 2n motor torques x instead (docs/model.md §8, §21): the
+//! generalized force B(psi) x then moves with the steering, and its Jacobian gains the
+//! derivative of B(psi) x (`linearise_motors`, `numeric_jacobian_motors`).
 
 use nalgebra::{Complex, DMatrix, Vector3};
 use wmr_model::{JointKind, Model};
 
 use super::coordinates::Coordinates;
+use super::distribute::Distribution;
 use super::dynamics::{ForwardStep, InverseDynamics, PathPoint};
-use super::linear::reduced_jacobian;
+use super::linear::{reduced_jacobian, reduced_jacobian_motors};
 use super::manoeuvre::Manoeuvre;
 use super::SimError;
 
@@ -59,6 +64,52 @@ pub fn linearise(
     growth(t, jac)
 }
 
+/// The motor torques x (canonical order) of the path point at time t with steering psi, split
+/// as `distribution` says over the path's B, with the point.
+fn path_torques(
+    coordinates: Coordinates,
+    model: &dyn Model,
+    damping: &[f64],
+    manoeuvre: &Manoeuvre,
+    distribution: &Distribution,
+    (t, psi): (f64, &[f64]),
+) -> Result<(PathPoint, Vec<f64>), SimError> {
+    let mut inverse = InverseDynamics::in_coordinates(coordinates, model, damping);
+    let point = inverse.solve(&manoeuvre.twist(t), &manoeuvre.twist_dot(t), psi)?;
+    let x = distribution.split(&inverse.b_matrix(), &Vector3::from(point.tau))?;
+    Ok((point, x.iter().copied().collect()))
+}
+
+/// Linearises the motors' open loop (docs/model.md §8, §21) about the path point at time t
+/// with steering psi: the 2n motor torques of the split are held, so the generalized force
+/// B(psi) x moves with the steering (`linear::reduced_jacobian_motors`).
+pub fn linearise_motors(
+    coordinates: Coordinates,
+    model: &dyn Model,
+    damping: &[f64],
+    manoeuvre: &Manoeuvre,
+    distribution: &Distribution,
+    t: f64,
+    psi: &[f64],
+) -> Result<Linearisation, SimError> {
+    let (point, x) = path_torques(
+        coordinates,
+        model,
+        damping,
+        manoeuvre,
+        distribution,
+        (t, psi),
+    )?;
+    let jac = reduced_jacobian_motors(coordinates, model, psi, &point.rates, &x)?;
+    growth(t, jac)
+}
+
+/// What a linearisation holds fixed: the generalized forces or the motor torques.
+enum Held {
+    Forces(Vector3<f64>),
+    Motors(Vec<f64>),
+}
+
 /// d z_dot / d z at the path point by central differences, steps `1e-6 max(1, |z_j|)`:
 /// truncation error O(h^2) ~ 1e-12 relative, round-off ~ 1e-16 / 1e-6 = 1e-10 relative.
 pub fn numeric_jacobian(
@@ -69,9 +120,43 @@ pub fn numeric_jacobian(
     t: f64,
     psi: &[f64],
 ) -> Result<DMatrix<f64>, SimError> {
-    let n = psi.len();
     let point = path_point(coordinates, model, damping, manoeuvre, t, psi)?;
-    let tau = Vector3::from(point.tau);
+    let held = Held::Forces(Vector3::from(point.tau));
+    differences(coordinates, model, damping, &point, held, psi)
+}
+
+/// [`numeric_jacobian`] of the motors' open loop: the motor torques of the split held, the
+/// generalized force B(psi) x re-formed at every perturbed state.
+pub fn numeric_jacobian_motors(
+    coordinates: Coordinates,
+    model: &dyn Model,
+    damping: &[f64],
+    manoeuvre: &Manoeuvre,
+    distribution: &Distribution,
+    t: f64,
+    psi: &[f64],
+) -> Result<DMatrix<f64>, SimError> {
+    let (point, x) = path_torques(
+        coordinates,
+        model,
+        damping,
+        manoeuvre,
+        distribution,
+        (t, psi),
+    )?;
+    differences(coordinates, model, damping, &point, Held::Motors(x), psi)
+}
+
+/// Central differences of z_dot about (psi, the point's speeds) with `held` fixed.
+fn differences(
+    coordinates: Coordinates,
+    model: &dyn Model,
+    damping: &[f64],
+    point: &PathPoint,
+    held: Held,
+    psi: &[f64],
+) -> Result<DMatrix<f64>, SimError> {
+    let n = psi.len();
     let mut forward = ForwardStep::in_coordinates(coordinates, model, damping);
     let steer: Vec<usize> = (0..2 * n)
         .filter(|c| wmr_model::Joint::from_canonical(*c).kind == JointKind::Steer)
@@ -85,6 +170,10 @@ pub fn numeric_jacobian(
         for (i, c) in steer.iter().enumerate() {
             out[i] = forward.joint_rates()[*c];
         }
+        let tau = match &held {
+            Held::Forces(tau) => *tau,
+            Held::Motors(x) => forward.motor_force(x)?,
+        };
         let a = forward.accelerations(&tau)?;
         out[n..].copy_from_slice(a.as_slice());
         Ok(())

@@ -4,11 +4,12 @@
 //! (P_a = Tp^-1 holds the rows of Q of the independent joints). The same forces as
 //! [`InverseDynamics`](super::dynamics::InverseDynamics), at a third of its operations.
 
-use nalgebra::Matrix3;
+use nalgebra::{DVector, Matrix3, Vector3};
 use wmr_model::{Model, ModelError, PlatformTerms};
 
 use super::coordinates::Coordinates;
 use super::damping::{platform_force, Damping};
+use super::distribute::Distribution;
 use super::twist::solve_tp;
 use super::SimError;
 
@@ -28,6 +29,8 @@ pub struct TrackedPath<'a> {
     damping: Damping,
     platform: PlatformTerms,
     joint_rates: Vec<f64>,
+    /// tau_P of the last solve.
+    tau_p: Vector3<f64>,
     /// The canonical indices of the independent joints, in their order.
     independent: Option<[usize; 3]>,
 }
@@ -43,6 +46,7 @@ impl<'a> TrackedPath<'a> {
             damping: Damping::new(layout, damping),
             platform: PlatformTerms::new(layout.units()),
             joint_rates: vec![0.0; layout.joints()],
+            tau_p: Vector3::zeros(),
             independent: layout.independent().map(|set| set.map(|j| j.canonical())),
         }
     }
@@ -76,6 +80,7 @@ impl<'a> TrackedPath<'a> {
             psi,
             g_body,
         )?;
+        self.tau_p = tau_p;
         match self.coordinates {
             Coordinates::Platform => Ok(TrackedPoint {
                 rates: *twist,
@@ -98,5 +103,17 @@ impl<'a> TrackedPath<'a> {
     /// All joint rates of the last [`solve`](Self::solve), canonical order.
     pub fn joint_rates(&self) -> &[f64] {
         &self.joint_rates
+    }
+
+    /// The 2n motor torques x (canonical order) of the last [`solve`](Self::solve), split as
+    /// `distribution` says (docs/model.md §6, §10): `Q^T x = tau_P` at the path's steering.
+    ///
+    /// In joint coordinates this is the split of tau over B = E^T, since `E^T = P_a^-T Q^T`
+    /// and `tau = P_a^-T tau_P`: both constraints hold for the same x, and the minimum-norm
+    /// and weighted splits depend on that set alone. The traction split of a run's samples
+    /// is an optimisation along the path; here it is its starting point, the minimum-norm
+    /// split.
+    pub fn torques(&self, distribution: &Distribution) -> Result<DVector<f64>, SimError> {
+        Ok(distribution.split(&self.platform.q.transpose(), &self.tau_p)?)
     }
 }
