@@ -72,9 +72,9 @@ fn check_returns_to_path(sims: &[(&str, Simulation)], what: &str) {
             s.closed_loop.max_abs_difference_all
         );
         assert!(
-            s.open_loop.max_abs_difference_first_5s <= 1e-8,
+            s.open_loop.as_ref().unwrap().max_abs_difference_first_5s <= 1e-8,
             "{what} on {backend}: open loop {:e} rad over 5 s",
-            s.open_loop.max_abs_difference_first_5s
+            s.open_loop.as_ref().unwrap().max_abs_difference_first_5s
         );
         // The differences are those of two independent integrations, not identically zero.
         assert!(s.closed_loop.max_abs_difference_all > 0.0);
@@ -137,14 +137,14 @@ fn the_paper_open_loop_diverges_at_the_linearised_growth_rate() {
             mid.iter().all(|g| *g > 0.3),
             "{backend}: growth rates {mid:?}"
         );
-        assert!(s.growth_rate.max_real_part < 5.0);
+        assert!(s.growth_rate.as_ref().unwrap().max_real_part < 5.0);
         // The open loop leaves the path after the first 5 s.
-        let t_above = s.open_loop.first_above.expect("the open loop diverges");
+        let t_above = s.open_loop.as_ref().unwrap().first_above.expect("the open loop diverges");
         assert!(t_above > 5.0, "{backend}: above 1e-6 rad at {t_above} s");
         // Its observed exponential rate, between 1e-9 and 1e-3 rad, lies within the range
         // of the linearised growth rates over that time (halved and 1.5 times for slack:
         // the largest mode is not the only one excited).
-        let diffs = sim.open.differences(&sim.samples);
+        let diffs = sim.open.as_ref().unwrap().differences(&sim.samples);
         let worst: Vec<(f64, f64)> = diffs
             .iter()
             .zip(&sim.samples)

@@ -54,8 +54,9 @@ fn at_rest_on_a_slope_the_minimum_norm_torques_hold_the_vehicle() {
         };
         let sim = simulate(model.as_ref(), &v, &m, &opts, &mut |_, _| {}).unwrap();
         assert!(sim.failure().is_none(), "{:?}", sim.failure());
-        let pose_moved = sim.open.pose_differences(&sim.samples);
-        let angles_moved = sim.open.angles.iter().zip(&sim.samples).flat_map(|(a, s)| {
+        let open = sim.open.as_ref().unwrap();
+        let pose_moved = open.pose_differences(&sim.samples);
+        let angles_moved = open.angles.iter().zip(&sim.samples).flat_map(|(a, s)| {
             a.iter()
                 .zip(&s.angles)
                 .map(|(x, y)| x - y)

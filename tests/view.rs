@@ -103,14 +103,14 @@ fn report_is_self_contained_and_complete() {
         assert!(!html.contains(attr), "{attr}");
     }
     let c = &summary.closed_loop;
-    let o = &summary.open_loop;
+    let o = summary.open_loop.as_ref().unwrap();
     let mut figures = vec![
         report::number(c.max_abs_difference_all),
         report::number(o.max_abs_difference_first_5s),
         report::number(o.max_abs_difference_all),
         report::time(o.first_above),
         report::time(c.first_above),
-        report::number(summary.growth_rate.max_real_part),
+        report::number(summary.growth_rate.as_ref().unwrap().max_real_part),
     ];
     figures.extend(
         summary

@@ -60,3 +60,15 @@ mirror! {
         Auto,
     }
 }
+
+mirror! {
+    /// Which open loops a simulation runs (docs/model.md §8, §21).
+    OpenLoops => wmr::sim::run::OpenLoops {
+        /// The generalized forces of the inverse dynamics held as functions of time.
+        Generalized,
+        /// All 2n motor torques of the split held as functions of time.
+        Motors,
+        /// Both.
+        Both,
+    }
+}

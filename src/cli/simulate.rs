@@ -65,6 +65,10 @@ pub struct Args {
     /// J_b stays well conditioned along the path; docs/model.md §10).
     #[arg(long, value_enum, default_value_t = choice::CoordinateChoice::from(Options::default().coordinates))]
     pub coordinates: choice::CoordinateChoice,
+    /// Which open loops to run (docs/model.md §8, §21): the generalized forces of the
+    /// inverse dynamics held, the 2n motor torques of the split held, or both.
+    #[arg(long, value_enum, default_value_t = choice::OpenLoops::from(Options::default().open_loops))]
+    pub open_loop: choice::OpenLoops,
     /// How the generalized forces are split over the 2n motors (docs/model.md §6, §12).
     #[arg(long, value_enum, default_value = "minimum-norm")]
     pub distribution: DistributionChoice,
@@ -257,6 +261,7 @@ fn options(args: &Args, vehicle: &wmr_derive::Vehicle) -> Options {
         integrator: args.integrator.into(),
         step: args.step,
         coordinates: args.coordinates.into(),
+        open_loops: args.open_loop.into(),
         distribution: args.distribution.distribution(vehicle),
         parallel: !args.serial,
         ..Options::default()
@@ -326,28 +331,39 @@ fn report(sim: &wmr::sim::Simulation, summary: &output::Summary, start: Instant)
         }
     }
     let c = &summary.closed_loop;
-    let o = &summary.open_loop;
-    let growth = if summary.growth_rate.samples.is_empty() {
-        "no growth rate (not linearised on a slope)".to_string()
-    } else {
+    let growth = |g: &output::GrowthSummary| {
+        if g.samples.is_empty() {
+            "no growth rate (not linearised on a slope)".to_string()
+        } else {
+            format!("growth rate up to {:.3} 1/s", g.max_real_part)
+        }
+    };
+    let open = |what: &str, o: &output::RunSummary, g: &Option<output::GrowthSummary>| {
         format!(
-            "growth rate up to {:.3} 1/s",
-            summary.growth_rate.max_real_part
+            "; {what}: {:.3e} over the first {} s, above {:.0e} {}{}",
+            o.max_abs_difference_first_5s,
+            output::OPEN_LOOP_HORIZON,
+            output::OPEN_LOOP_THRESHOLD,
+            o.first_above
+                .map(|t| format!("from t = {t:.2} s"))
+                .unwrap_or_else(|| "never".into()),
+            g.as_ref().map(|g| format!("; {}", growth(g))).unwrap_or_default()
         )
     };
+    let mut loops = String::new();
+    if let Some(o) = &summary.open_loop {
+        loops += &open("open loop", o, &summary.growth_rate);
+    }
+    if let Some(o) = &summary.open_loop_motors {
+        loops += &open("motors' open loop", o, &summary.growth_rate_motors);
+    }
     eprintln!(
-        "{} coordinates; closed loop: max |forward - inverse| = {:.3e}; open loop: {:.3e} over the first {} s, above {:.0e} {}; {growth}; {:.3} s",
+        "{} coordinates; closed loop: max |forward - inverse| = {:.3e}{loops}; {:.3} s",
         match sim.coordinates {
             wmr::sim::coordinates::Coordinates::Joints => "joint (rad)",
             wmr::sim::coordinates::Coordinates::Platform => "platform (rad, m)",
         },
         c.max_abs_difference_all,
-        o.max_abs_difference_first_5s,
-        output::OPEN_LOOP_HORIZON,
-        output::OPEN_LOOP_THRESHOLD,
-        o.first_above
-            .map(|t| format!("from t = {t:.2} s"))
-            .unwrap_or_else(|| "never".into()),
         start.elapsed().as_secs_f64()
     );
 }

@@ -13,7 +13,8 @@ use plotters::prelude::*;
 use wmr::sim::coordinates::Coordinates;
 use wmr::sim::error::Stop;
 use wmr::sim::output::{angle_names, OPEN_LOOP_THRESHOLD};
-use wmr::sim::run::Simulation;
+use wmr::sim::distribute::Distribution;
+use wmr::sim::run::{ForwardRun, Simulation};
 
 pub use super::panel::{Panel, Series};
 
@@ -519,7 +520,9 @@ pub fn figure4(sim: &Simulation) -> Vec<Panel> {
     ]
 }
 
-/// The paper's Figure 5: |forward - inverse| per angle, closed loop and open loop, log scale.
+/// The paper's Figure 5: |forward - inverse| per angle, closed loop and each open loop run
+/// (the generalized forces held, the motor torques held), log scale; where both open loops
+/// are drawn their panels share one scale.
 pub fn figure5(sim: &Simulation) -> Vec<Panel> {
     let n = sim.units;
     let names = angle_names(n);
@@ -544,36 +547,62 @@ pub fn figure5(sim: &Simulation) -> Vec<Panel> {
             y_include: None,
             layered: false,
         };
-    vec![
-        diff_panel(
-            format!("Closed loop (computed torque, Kp = {kp} 1/s^2, Kd = {kd} 1/s)"),
-            sim.closed.differences(&sim.samples),
-            None,
-        ),
-        diff_panel(
-            {
-                let reached = sim
-                    .open
-                    .angles
-                    .len()
-                    .checked_sub(1)
-                    .and_then(|k| sim.samples.get(k))
-                    .map_or(0.0, |s| s.t);
-                match &sim.open.halt {
-                    Some(Stop::Diverged { .. }) => format!(
-                        "Open loop (tau = tau_ID(t)): off the path by {} rad at t = {reached:.1} s",
-                        sim.options.divergence
-                    ),
-                    Some(_) => {
-                        format!("Open loop (tau = tau_ID(t)): stopped at t = {reached:.1} s")
-                    }
-                    None => "Open loop (tau = tau_ID(t))".into(),
-                }
-            },
-            sim.open.differences(&sim.samples),
-            Some((OPEN_LOOP_THRESHOLD, "1e-6 rad".into())),
-        ),
-    ]
+    let open_title = |run: &ForwardRun, what: &str| {
+        let reached = run
+            .angles
+            .len()
+            .checked_sub(1)
+            .and_then(|k| sim.samples.get(k))
+            .map_or(0.0, |s| s.t);
+        match &run.halt {
+            Some(Stop::Diverged { .. }) => format!(
+                "{what}: off the path by {} rad at t = {reached:.1} s",
+                sim.options.divergence
+            ),
+            Some(_) => format!("{what}: stopped at t = {reached:.1} s"),
+            None => what.to_string(),
+        }
+    };
+    let mut panels = vec![diff_panel(
+        format!("Closed loop (computed torque, Kp = {kp} 1/s^2, Kd = {kd} 1/s)"),
+        sim.closed.differences(&sim.samples),
+        None,
+    )];
+    let threshold = || Some((OPEN_LOOP_THRESHOLD, "1e-6 rad".into()));
+    if let Some(run) = &sim.open {
+        panels.push(diff_panel(
+            open_title(run, "Open loop (tau = tau_ID(t))"),
+            run.differences(&sim.samples),
+            threshold(),
+        ));
+    }
+    if let Some(run) = &sim.open_motors {
+        let split = match sim.options.distribution {
+            Distribution::Weighted(_) => "weighted",
+            _ => "minimum-norm",
+        };
+        panels.push(diff_panel(
+            open_title(
+                run,
+                &format!("Open loop, motors (x = {split} split of tau_ID(t), {} motors)", 2 * n),
+            ),
+            run.differences(&sim.samples),
+            threshold(),
+        ));
+    }
+    if sim.open.is_some() && sim.open_motors.is_some() {
+        // One scale for both open loops, so that their panels compare at a glance.
+        let values = panels[1..]
+            .iter()
+            .flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1)))
+            .chain([OPEN_LOOP_THRESHOLD])
+            .filter(|v| *v > 0.0 && v.is_finite());
+        let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        for p in &mut panels[1..] {
+            p.y_include = Some((lo, hi));
+        }
+    }
+    panels
 }
 
 /// A backend's failure on `file`: the system's error when its report holds one.
@@ -601,9 +630,12 @@ pub fn write_plots(sim: &Simulation, dir: &Path) -> Result<Vec<PathBuf>, PlotErr
         "Figure 5. Manoeuvre {}, vehicle {}: forward dynamics driven by the inverse-dynamics torques",
         sim.manoeuvre.name, sim.vehicle
     );
+    let panels5 = figure5(sim);
+    // Side by side: 800 px a panel, as many columns as panels (two or three).
+    let cols5 = panels5.len().max(2);
     let mut figures = vec![
         ("figure4", title4, figure4(sim), 2usize, (1600u32, 2000u32)),
-        ("figure5", title5, figure5(sim), 2, (1600, 650)),
+        ("figure5", title5, panels5, cols5, (800 * cols5 as u32, 650)),
     ];
     if let Some((title, panels)) = super::traction_plot::figure(sim) {
         figures.push(("traction", title, panels, 2, (1600, 1300)));

@@ -48,11 +48,7 @@ pub fn escape(s: &str) -> String {
 
 /// The rows of the summary table: (quantity, value).
 pub fn summary_rows(summary: &Summary) -> Vec<(String, String)> {
-    let (c, o, g) = (
-        &summary.closed_loop,
-        &summary.open_loop,
-        &summary.growth_rate,
-    );
+    let c = &summary.closed_loop;
     let ground = if summary.ground.slope_deg == 0.0 {
         "level".to_string()
     } else {
@@ -61,11 +57,6 @@ pub fn summary_rows(summary: &Summary) -> Vec<(String, String)> {
             super::paint::trim(summary.ground.slope_deg),
             super::paint::trim(summary.ground.downhill_deg)
         )
-    };
-    let growth = if g.samples.is_empty() && summary.ground.slope_deg != 0.0 {
-        "not linearised on a slope".to_string()
-    } else {
-        number(g.max_real_part)
     };
     let mut rows = vec![
         ("ground".to_string(), ground),
@@ -77,22 +68,42 @@ pub fn summary_rows(summary: &Summary) -> Vec<(String, String)> {
             "closed loop: first time above 1e-6 rad".into(),
             time(c.first_above),
         ),
-        (
-            "open loop: max |forward - inverse| over the first 5 s, rad".into(),
-            number(o.max_abs_difference_first_5s),
-        ),
-        (
-            "open loop: max |forward - inverse| over the run, rad".into(),
-            number(o.max_abs_difference_all),
-        ),
-        (
-            "open loop: first time above 1e-6 rad".into(),
-            time(o.first_above),
-        ),
-        ("growth rate: largest real part, 1/s".into(), growth),
     ];
-    if !g.samples.is_empty() {
-        rows.push(("growth rate: at".into(), format!("{:.3} s", g.at_s)));
+    let loops = [
+        ("open loop", "growth rate", &summary.open_loop, &summary.growth_rate),
+        (
+            "motors' open loop",
+            "motors' growth rate",
+            &summary.open_loop_motors,
+            &summary.growth_rate_motors,
+        ),
+    ];
+    for (what, rate, o, g) in loops {
+        let Some(o) = o else { continue };
+        rows.extend([
+            (
+                format!("{what}: max |forward - inverse| over the first 5 s, rad"),
+                number(o.max_abs_difference_first_5s),
+            ),
+            (
+                format!("{what}: max |forward - inverse| over the run, rad"),
+                number(o.max_abs_difference_all),
+            ),
+            (
+                format!("{what}: first time above 1e-6 rad"),
+                time(o.first_above),
+            ),
+        ]);
+        let Some(g) = g else { continue };
+        let growth = if g.samples.is_empty() && summary.ground.slope_deg != 0.0 {
+            "not linearised on a slope".to_string()
+        } else {
+            number(g.max_real_part)
+        };
+        rows.push((format!("{rate}: largest real part, 1/s"), growth));
+        if !g.samples.is_empty() {
+            rows.push((format!("{rate}: at"), format!("{:.3} s", g.at_s)));
+        }
     }
     for (name, v) in &summary.peak_torque.actuators {
         rows.push((format!("peak |{name}|, N m"), number(*v)));
