@@ -11,9 +11,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use wmr::sim::coordinates::Coordinates;
+use wmr::sim::distribute::Distribution;
 use wmr::sim::error::Stop;
 use wmr::sim::output::{angle_names, OPEN_LOOP_THRESHOLD};
-use wmr::sim::distribute::Distribution;
 use wmr::sim::run::{ForwardRun, Simulation};
 
 pub use super::panel::{Panel, Series};
@@ -571,7 +571,14 @@ pub fn figure5(sim: &Simulation) -> Vec<Panel> {
     let threshold = || Some((OPEN_LOOP_THRESHOLD, "1e-6 rad".into()));
     if let Some(run) = &sim.open {
         panels.push(diff_panel(
-            open_title(run, "Open loop (tau = tau_ID(t))"),
+            open_title(
+                run,
+                if sim.open_motors.is_some() {
+                    "Open loop, generalized forces (tau = tau_ID(t))"
+                } else {
+                    "Open loop (tau = tau_ID(t))"
+                },
+            ),
             run.differences(&sim.samples),
             threshold(),
         ));
@@ -584,7 +591,10 @@ pub fn figure5(sim: &Simulation) -> Vec<Panel> {
         panels.push(diff_panel(
             open_title(
                 run,
-                &format!("Open loop, motors (x = {split} split of tau_ID(t), {} motors)", 2 * n),
+                &format!(
+                    "Open loop, motors (x = {split} split of tau_ID(t), {} motors)",
+                    2 * n
+                ),
             ),
             run.differences(&sim.samples),
             threshold(),
@@ -597,7 +607,9 @@ pub fn figure5(sim: &Simulation) -> Vec<Panel> {
             .flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1)))
             .chain([OPEN_LOOP_THRESHOLD])
             .filter(|v| *v > 0.0 && v.is_finite());
-        let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
         for p in &mut panels[1..] {
             p.y_include = Some((lo, hi));
         }
