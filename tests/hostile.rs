@@ -194,7 +194,10 @@ fn row_17_non_finite_figures_are_strings_not_null() {
     };
     let sim = simulate(&model, &v, &m, &opts, &mut |_, _| {}).unwrap();
     let summary = wmr::sim::output::summary(&sim, "reference");
-    assert_eq!(summary.growth_rate.as_ref().unwrap().max_real_part, f64::NEG_INFINITY);
+    assert_eq!(
+        summary.growth_rate.as_ref().unwrap().max_real_part,
+        f64::NEG_INFINITY
+    );
     let json = serde_json::to_value(&summary).unwrap();
     assert_eq!(json["growth_rate"]["max_real_part"], "-inf");
     assert_eq!(json["growth_rate"]["min_over_path"], "inf");

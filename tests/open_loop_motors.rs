@@ -1,4 +1,4 @@
-//! The two open loops (docs/model.md §8, §21): the generalized forces of the inverse dynamics
+//! The two open loops (docs/model.md §8): the generalized forces of the inverse dynamics
 //! held, or all 2n motor torques of the split held. For the paper run the first leaves the
 //! path, the second stays on it; at rest on a slope both hold still; the motors' linearisation
 //! against central differences; `--open-loop` on the command line.
@@ -31,10 +31,20 @@ fn holding_the_motor_torques_keeps_the_paper_run_on_its_path_while_holding_tau_l
     let man = Manoeuvre::paper();
     for backend in [Backend::Generated, Backend::Reference] {
         let model = load("paper", backend).unwrap();
-        let sim = simulate(model.as_ref(), &v, &man, &Options::default(), &mut |_, _| {}).unwrap();
+        let sim = simulate(
+            model.as_ref(),
+            &v,
+            &man,
+            &Options::default(),
+            &mut |_, _| {},
+        )
+        .unwrap();
         assert!(sim.failure().is_none(), "{backend:?}: {:?}", sim.failure());
         assert_eq!(sim.coordinates, Coordinates::Joints);
-        let motors = sim.open_motors.as_ref().expect("the motors' open loop runs");
+        let motors = sim
+            .open_motors
+            .as_ref()
+            .expect("the motors' open loop runs");
         let open = sim.open.as_ref().expect("the generalized open loop runs");
         assert!(motors.halt.is_none(), "{backend:?}: {:?}", motors.halt);
         assert_eq!(motors.angles.len(), sim.samples.len(), "{backend:?}");
@@ -193,7 +203,13 @@ fn at_rest_on_a_slope_both_open_loops_stay_at_rest() {
 fn run_cli(name: &str, extra: &[&str]) -> std::path::PathBuf {
     let out = common::scratch(name).join("out");
     let status = common::wmr_command()
-        .args(["simulate", "paper", "--no-plots", "--no-animation", "--no-report"])
+        .args([
+            "simulate",
+            "paper",
+            "--no-plots",
+            "--no-animation",
+            "--no-report",
+        ])
         .arg("--out")
         .arg(&out)
         .args(extra)

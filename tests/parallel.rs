@@ -16,7 +16,10 @@ use wmr::sim::{simulate, Manoeuvre, Options, Simulation};
 fn without_times(mut sim: Simulation) -> Simulation {
     sim.ik_seconds = 0.0;
     sim.closed.seconds = 0.0;
-    for run in [sim.open.as_mut(), sim.open_motors.as_mut()].into_iter().flatten() {
+    for run in [sim.open.as_mut(), sim.open_motors.as_mut()]
+        .into_iter()
+        .flatten()
+    {
         run.seconds = 0.0;
     }
     sim.stability_seconds = 0.0;

@@ -139,7 +139,12 @@ fn the_paper_open_loop_diverges_at_the_linearised_growth_rate() {
         );
         assert!(s.growth_rate.as_ref().unwrap().max_real_part < 5.0);
         // The open loop leaves the path after the first 5 s.
-        let t_above = s.open_loop.as_ref().unwrap().first_above.expect("the open loop diverges");
+        let t_above = s
+            .open_loop
+            .as_ref()
+            .unwrap()
+            .first_above
+            .expect("the open loop diverges");
         assert!(t_above > 5.0, "{backend}: above 1e-6 rad at {t_above} s");
         // Its observed exponential rate, between 1e-9 and 1e-3 rad, lies within the range
         // of the linearised growth rates over that time (halved and 1.5 times for slack:

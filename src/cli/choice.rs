@@ -62,7 +62,7 @@ mirror! {
 }
 
 mirror! {
-    /// Which open loops a simulation runs (docs/model.md §8, §21).
+    /// Which open loops a simulation runs (docs/model.md §8).
     OpenLoops => wmr::sim::run::OpenLoops {
         /// The generalized forces of the inverse dynamics held as functions of time.
         Generalized,

@@ -65,7 +65,7 @@ pub struct Args {
     /// J_b stays well conditioned along the path; docs/model.md §10).
     #[arg(long, value_enum, default_value_t = choice::CoordinateChoice::from(Options::default().coordinates))]
     pub coordinates: choice::CoordinateChoice,
-    /// Which open loops to run (docs/model.md §8, §21): the generalized forces of the
+    /// Which open loops to run (docs/model.md §8): the generalized forces of the
     /// inverse dynamics held, the 2n motor torques of the split held, or both.
     #[arg(long, value_enum, default_value_t = choice::OpenLoops::from(Options::default().open_loops))]
     pub open_loop: choice::OpenLoops,
@@ -347,7 +347,9 @@ fn report(sim: &wmr::sim::Simulation, summary: &output::Summary, start: Instant)
             o.first_above
                 .map(|t| format!("from t = {t:.2} s"))
                 .unwrap_or_else(|| "never".into()),
-            g.as_ref().map(|g| format!("; {}", growth(g))).unwrap_or_default()
+            g.as_ref()
+                .map(|g| format!("; {}", growth(g)))
+                .unwrap_or_default()
         )
     };
     let mut loops = String::new();

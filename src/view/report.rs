@@ -70,7 +70,12 @@ pub fn summary_rows(summary: &Summary) -> Vec<(String, String)> {
         ),
     ];
     let loops = [
-        ("open loop", "growth rate", &summary.open_loop, &summary.growth_rate),
+        (
+            "open loop",
+            "growth rate",
+            &summary.open_loop,
+            &summary.growth_rate,
+        ),
         (
             "motors' open loop",
             "motors' growth rate",

@@ -363,7 +363,7 @@ pub enum Drive {
     OpenLoop,
     /// The 2n motor torques x(t) of the split held as functions of time; the generalized
     /// force on the run is `B(psi) x(t)` at the run's own steering psi: `E(psi)^T x(t)`, or
-    /// `Q(psi)^T x(t)` in platform coordinates (docs/model.md §8, §21).
+    /// `Q(psi)^T x(t)` in platform coordinates (docs/model.md §8).
     OpenLoopMotors,
     /// tau = tau_ID(t) + I(psi) (Kp (theta_a_ref - theta_a) + Kd (theta_dot_a_ref - theta_dot_a));
     /// in platform coordinates the error is the pose's, in B components (docs/model.md §10).
@@ -512,8 +512,12 @@ impl System for ForwardDynamics<'_> {
         let g_run = ground.g_body(self.run.pose(fd)[2]);
         let acc = if self.drive == Drive::OpenLoopMotors {
             let torques = self.tracked.torques(&self.distribution)?;
-            self.forward
-                .step_motors_on_slope(self.run.psi(fd), &rates, torques.as_slice(), &g_run)?
+            self.forward.step_motors_on_slope(
+                self.run.psi(fd),
+                &rates,
+                torques.as_slice(),
+                &g_run,
+            )?
         } else {
             self.forward.step_on_slope(
                 self.run.psi(fd),

@@ -121,8 +121,8 @@ pub fn reduced_jacobian(
 
 /// d z_dot / d z of the reduced forward dynamics under motor torques x held (canonical order):
 /// the generalized force `X(psi)^T x` moves with psi, so column k of the accelerations' rows
-/// gains `dqdd/dtau (dX/dpsi_k)^T x` (docs/model.md §8, §21), X = Q Tp = E (joint
-/// coordinates) or Q (platform coordinates), dX/dpsi_k in closed form as in [`Maps`].
+/// gains `dqdd/dtau (dX/dpsi_k)^T x` (docs/model.md §8), X = Q Tp = E (joint
+/// coordinates) or Q (platform coordinates), dX/dpsi_k in closed form (the module's dQ/dpsi).
 pub fn reduced_jacobian_motors(
     coordinates: Coordinates,
     model: &dyn Model,

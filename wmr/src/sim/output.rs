@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::coordinates::Coordinates;
-use super::integrate::Stats;
 use super::error::Stop;
+use super::integrate::Stats;
 use super::run::{ForwardRun, Simulation};
 use super::stability::Linearisation;
 
@@ -359,7 +359,7 @@ pub struct Summary {
     /// Open-loop forward dynamics with the generalized forces held (docs/model.md §8), where run.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub open_loop: Option<RunSummary>,
-    /// Open-loop forward dynamics with the 2n motor torques held (docs/model.md §21), where run.
+    /// Open-loop forward dynamics with the 2n motor torques held (docs/model.md §8), where run.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub open_loop_motors: Option<RunSummary>,
     /// The growth rate of the linearised open loop with the generalized forces held, where run.
@@ -379,7 +379,11 @@ pub struct Summary {
 }
 
 /// The growth rates of one open loop's linearisations.
-fn growth_summary(sim: &Simulation, stability: &[Linearisation], halt: &Option<Stop>) -> GrowthSummary {
+fn growth_summary(
+    sim: &Simulation,
+    stability: &[Linearisation],
+    halt: &Option<Stop>,
+) -> GrowthSummary {
     let growth: Vec<[f64; 2]> = stability.iter().map(|l| [l.t, l.growth_rate]).collect();
     let (at, max_re) = growth.iter().fold((0.0, f64::NEG_INFINITY), |acc, g| {
         if g[1] > acc.1 {
@@ -467,9 +471,10 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
             .open
             .is_some()
             .then(|| growth_summary(sim, &sim.stability, &sim.stability_halt)),
-        growth_rate_motors: sim.open_motors.is_some().then(|| {
-            growth_summary(sim, &sim.stability_motors, &sim.stability_motors_halt)
-        }),
+        growth_rate_motors: sim
+            .open_motors
+            .is_some()
+            .then(|| growth_summary(sim, &sim.stability_motors, &sim.stability_motors_halt)),
         peak_torque: PeakTorques {
             independent: sim
                 .coordinates

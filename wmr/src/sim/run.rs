@@ -21,7 +21,7 @@ use super::state::StateLayout;
 pub use super::integrate::DOPRI5_STABLE;
 pub use super::sample::Sample;
 
-/// Which open loops a simulation runs (docs/model.md §8, §21).
+/// Which open loops a simulation runs (docs/model.md §8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OpenLoops {
     /// The generalized forces tau_ID(t) held (the paper's Figure 5).
@@ -79,7 +79,7 @@ pub struct Options {
     pub distribution: Distribution,
     /// Which generalized speeds to use (docs/model.md §10).
     pub coordinates: CoordinateChoice,
-    /// Which open loops to run, each with its linearisations (docs/model.md §8, §21).
+    /// Which open loops to run, each with its linearisations (docs/model.md §8).
     pub open_loops: OpenLoops,
     /// Run the closed-loop, open-loop and stability passes on threads of their own; the
     /// results are the same as in turn.

@@ -7,7 +7,7 @@
 //! Jacobian's eigenvalues is the local growth rate. `numeric_jacobian` is the same by
 //! central differences of z_dot, kept to check it.
 //!
-//! The motors' open loop holds the 2n motor torques x instead (docs/model.md §8, §21): the
+//! The motors' open loop holds the 2n motor torques x instead (docs/model.md §8): the
 //! generalized force B(psi) x then moves with the steering, and its Jacobian gains the
 //! derivative of B(psi) x (`linearise_motors`, `numeric_jacobian_motors`).
 
@@ -80,7 +80,7 @@ fn path_torques(
     Ok((point, x.iter().copied().collect()))
 }
 
-/// Linearises the motors' open loop (docs/model.md §8, §21) about the path point at time t
+/// Linearises the motors' open loop (docs/model.md §8) about the path point at time t
 /// with steering psi: the 2n motor torques of the split are held, so the generalized force
 /// B(psi) x moves with the steering (`linear::reduced_jacobian_motors`).
 pub fn linearise_motors(
