@@ -562,6 +562,12 @@ fn the_command_writes_its_files() {
     // The paper vehicle has the traction keys: the contact columns follow (docs/model.md §12).
     let mut header = csv_header(4);
     header.extend(wmr::sim::contact_output::header(4));
+    // Then the motors' open-loop differences (docs/model.md §8), last.
+    header.extend(
+        wmr::sim::output::angle_names(4)
+            .iter()
+            .map(|s| format!("olm_err_{s}")),
+    );
     assert_eq!(lines.next().unwrap(), header.join(","));
     assert_eq!(
         csv_header(4).len(),
