@@ -242,3 +242,61 @@ fn a_path_through_a_singular_choice_of_joints_is_planned() {
         p.gap
     );
 }
+
+/// The check that closes the loop (docs/model.md §20): the planned run, a sampled manoeuvre,
+/// driven through the full model with the traction split, keeps every wheel and motor within
+/// its limits up to the discretisation error, which shrinks as K grows. Between grid points
+/// nothing is constrained and the plan's twist is a Hermite cubic, and the simulation's
+/// samples (every 0.02 s) fall between them. Samples at which the traction split's own cone
+/// solver does not converge (it then keeps the minimum-norm split, section 12) say nothing
+/// about the plan: they are counted and left out.
+#[test]
+fn the_planned_run_keeps_its_limits_up_to_the_discretisation() {
+    let v = common::vehicle("paper");
+    let model = load("paper", Backend::Generated).unwrap();
+    let m = common::manoeuvre("lane_change");
+    let mut excess = vec![];
+    for k in [100, 200, 400] {
+        let p = plan(model.as_ref(), &v, &m, k).unwrap();
+        let planned = p.manoeuvre(&m).unwrap();
+        // The file round trip: what `wmr simulate --manoeuvre planned.toml` reads.
+        let text = planned.to_toml();
+        let read = Manoeuvre::from_toml(&text, Path::new("planned.toml"), "planned").unwrap();
+        let opts = wmr::sim::Options {
+            dt: 0.02,
+            distribution: wmr::sim::distribute::Distribution::Traction,
+            coordinates: wmr::sim::coordinates::CoordinateChoice::Platform,
+            ..wmr::sim::Options::default()
+        };
+        let sim = wmr::sim::simulate(model.as_ref(), &v, &read, &opts, &mut |_, _| {}).unwrap();
+        let contact = sim.contact.as_ref().unwrap();
+        let unsolved: Vec<f64> = contact
+            .findings
+            .iter()
+            .filter(|f| matches!(f.finding, wmr::sim::loads::Finding::NotSolved))
+            .map(|f| f.t)
+            .collect();
+        let limits = v.torque_limits();
+        let (mut util, mut torque) = (0.0f64, 0.0f64);
+        for (c, s) in contact.contacts.iter().zip(&sim.samples) {
+            if unsolved.iter().any(|t| (t - s.t).abs() < 1e-9) {
+                continue;
+            }
+            util = util.max(peak_utilisation(c));
+            for (x, l) in s.split.iter().zip(&limits) {
+                torque = torque.max(x.abs() / l.unwrap());
+            }
+        }
+        println!(
+            "K = {k}: T = {:.5} s, peak util {util:.5}, peak |x| / limit {torque:.5} ({} of {} samples unsolved by the traction split)",
+            p.time,
+            unsolved.len(),
+            sim.samples.len()
+        );
+        assert!(unsolved.len() * 20 < sim.samples.len(), "{unsolved:?}");
+        excess.push((util - 1.0).max(torque - 1.0));
+    }
+    println!("excess over the limits at K = 100, 200, 400: {excess:?}");
+    assert!(excess[2] < 0.01, "{excess:?}");
+    assert!(excess[2] < excess[0], "{excess:?}");
+}

@@ -69,10 +69,15 @@ pub fn run(args: Args) -> Result<(), String> {
     let p = plan(model.as_ref(), &vehicle, &manoeuvre, args.samples).map_err(|e| e.to_string())?;
     let summary = output::summary(&p, &vehicle.name, &manoeuvre.name, &manoeuvre.ground);
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n";
+    let planned = p
+        .manoeuvre(&manoeuvre)
+        .map_err(|e| e.to_string())?
+        .to_toml();
     let mut written = vec![];
     for (name, text) in [
         ("plan.csv", output::csv(&p, vehicle.n())),
         ("summary.json", json),
+        ("planned.toml", planned),
     ] {
         let file = dir.join(name);
         wmr_files::write_atomic(&file, text.as_bytes()).map_err(|e| e.to_string())?;

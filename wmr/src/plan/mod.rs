@@ -482,3 +482,46 @@ pub fn plan(
         constraints,
     })
 }
+
+impl Plan {
+    /// The retimed run as a sampled manoeuvre (docs/model.md §21): the plan's twist at every
+    /// grid point, from the original's initial pose and steering, on its ground. The plan's
+    /// sddot is constant on each interval and jumps at the grid points (where a bound
+    /// switches, from the largest acceleration to the largest deceleration); a C1 Hermite run
+    /// takes at each interior grid point the mean of the two intervals' twist rates, so that
+    /// its cubics pass between them rather than overshoot.
+    pub fn manoeuvre(&self, original: &Manoeuvre) -> Result<Manoeuvre, PlanError> {
+        let last = self.points.len() - 1;
+        let samples = self
+            .points
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let rate = if k == 0 || k == last {
+                    p.twist_dot
+                } else {
+                    let before = &self.points[k - 1];
+                    // The previous interval's sddot at this point: t_hat' b_k + t_hat a_(k-1).
+                    let th = p.twist.map(|x| x / p.sdot.max(f64::MIN_POSITIVE));
+                    [0, 1, 2].map(|c| p.twist_dot[c] + 0.5 * th[c] * (before.sddot - p.sddot))
+                };
+                crate::sim::manoeuvre::Sample::new(p.t, p.twist, rate)
+            })
+            .collect();
+        let first = self.points.first().ok_or(PlanError::EmptyPath)?;
+        let description = format!(
+            "the path of {} retimed by wmr plan: {:.4} s instead of {} s, K = {}",
+            original.name, self.time, self.duration, self.intervals
+        );
+        let mut m = Manoeuvre::sampled(
+            &format!("{}_planned", original.name),
+            &description,
+            samples,
+            original.pose,
+            crate::sim::manoeuvre::InitialSteering::Given(first.psi.clone()),
+        )
+        .map_err(|e| PlanError::Path(format!("the planned run is no manoeuvre: {e}")))?;
+        m.ground = original.ground;
+        Ok(m)
+    }
+}
