@@ -5,7 +5,7 @@
 
 use wmr_model::{Model, PlatformTerms};
 
-use super::PlanError;
+use super::error::PlanError;
 use crate::sim::integrate::{dopri5, Flow, System, Tolerances};
 use crate::sim::Manoeuvre;
 
@@ -13,8 +13,7 @@ use crate::sim::Manoeuvre;
 /// accurate to far below the planner's tolerances.
 const OUTPUTS_PER_INTERVAL: usize = 16;
 
-/// Below this fraction of its peak rho-norm, a twist strictly inside the duration is a stop.
-pub const STOP_FRACTION: f64 = 1e-6;
+pub use super::error::STOP_FRACTION;
 
 /// The path at the grid points.
 #[derive(Debug, Clone)]

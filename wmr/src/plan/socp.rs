@@ -13,7 +13,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
-use super::PlanError;
+use super::error::PlanError;
 
 /// An affine expression `c + a * sddot + b * sdot^2 + z . zeta` of one grid point.
 #[derive(Debug, Clone, PartialEq)]
