@@ -73,13 +73,11 @@ fn recheck(v: &Vehicle, m: &Manoeuvre, p: &Plan, speedup: f64) -> (f64, f64, boo
             worst = worst.max(util);
             violated |= util > 1.0 + 1e-6 || matches!(s.outcome, Outcome::Infeasible { .. });
         }
-        for (i, u) in v.units.iter().enumerate() {
-            for (j, l) in [(2 * i, u.drive_rate_limit), (2 * i + 1, u.steer_rate_limit)] {
-                if let Some(l) = l {
-                    let r = (pt.joint_rates[j] * speedup).abs() / l;
-                    worst = worst.max(r);
-                    violated |= r > 1.0 + 1e-6;
-                }
+        for (j, l) in v.rate_limits().into_iter().enumerate() {
+            if let Some(l) = l {
+                let r = (pt.joint_rates[j] * speedup).abs() / l;
+                worst = worst.max(r);
+                violated |= r > 1.0 + 1e-6;
             }
         }
     }

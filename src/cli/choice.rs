@@ -72,3 +72,21 @@ mirror! {
         Both,
     }
 }
+
+/// A manoeuvre's ground with `--slope` and `--downhill` (degrees) in place of its own values
+/// where given (docs/model.md §19); an error names the option.
+pub fn ground(
+    slope: Option<f64>,
+    downhill: Option<f64>,
+    file: &wmr::sim::Ground,
+) -> Result<wmr::sim::Ground, String> {
+    if slope.is_none() && downhill.is_none() {
+        return Ok(*file);
+    }
+    let slope = slope.unwrap_or(file.slope_degrees());
+    let downhill = downhill.unwrap_or(file.downhill_degrees());
+    wmr::sim::Ground::from_degrees(slope, downhill).map_err(|e| match e {
+        wmr::sim::ground::GroundError::NonFinite { what, .. } => format!("--{what}: {e}"),
+        _ => format!("--slope: {e}"),
+    })
+}

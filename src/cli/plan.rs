@@ -6,8 +6,7 @@ use std::time::Instant;
 
 use wmr::backend;
 use wmr::plan::{output, plan, DEFAULT_INTERVALS};
-use wmr::sim::ground::GroundError;
-use wmr::sim::{Ground, Manoeuvre};
+use wmr::sim::Manoeuvre;
 
 /// Arguments of `wmr plan`.
 #[derive(Debug, clap::Args)]
@@ -38,19 +37,6 @@ pub struct Args {
     pub force: bool,
 }
 
-/// The manoeuvre's ground with `--slope` and `--downhill` in place of its own values.
-fn ground(args: &Args, file: &Ground) -> Result<Ground, String> {
-    if args.slope.is_none() && args.downhill.is_none() {
-        return Ok(*file);
-    }
-    let slope = args.slope.unwrap_or(file.slope_degrees());
-    let downhill = args.downhill.unwrap_or(file.downhill_degrees());
-    Ground::from_degrees(slope, downhill).map_err(|e| match e {
-        GroundError::NonFinite { what, .. } => format!("--{what}: {e}"),
-        _ => format!("--slope: {e}"),
-    })
-}
-
 /// Runs `wmr plan`.
 pub fn run(args: Args) -> Result<(), String> {
     let start = Instant::now();
@@ -60,7 +46,7 @@ pub fn run(args: Args) -> Result<(), String> {
         None => Manoeuvre::paper(),
         Some(p) => Manoeuvre::from_file(p).map_err(|e| e.to_string())?,
     };
-    manoeuvre.ground = ground(&args, &manoeuvre.ground)?;
+    manoeuvre.ground = super::choice::ground(args.slope, args.downhill, &manoeuvre.ground)?;
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(format!("{}-{}-plan", vehicle.name, manoeuvre.name))
     });

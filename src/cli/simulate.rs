@@ -8,8 +8,7 @@ use std::time::Instant;
 use wmr::backend::{self, Backend};
 use wmr::reference::Reference;
 use wmr::sim::distribute::Distribution;
-use wmr::sim::ground::GroundError;
-use wmr::sim::{output, simulate, Ground, Manoeuvre, Options};
+use wmr::sim::{output, simulate, Manoeuvre, Options};
 use wmr_cli::view::{self, plot};
 
 use super::choice;
@@ -168,7 +167,7 @@ pub fn run(args: Args) -> Result<(), String> {
         Some(p) if p.as_os_str() == "paper" && !p.exists() => Manoeuvre::paper(),
         Some(p) => Manoeuvre::from_file(p).map_err(|e| e.to_string())?,
     };
-    manoeuvre.ground = ground(&args, &manoeuvre.ground)?;
+    manoeuvre.ground = super::choice::ground(args.slope, args.downhill, &manoeuvre.ground)?;
     let options = options(&args, &vehicle);
     let out = args.out.clone().unwrap_or_else(|| {
         if manoeuvre.name == "paper" {
@@ -216,19 +215,6 @@ pub fn run(args: Args) -> Result<(), String> {
     super::print::out(&listing)?;
     report(&sim, &summary, start);
     Ok(())
-}
-
-/// The manoeuvre's ground with `--slope` and `--downhill` in place of its own values.
-fn ground(args: &Args, file: &Ground) -> Result<Ground, String> {
-    if args.slope.is_none() && args.downhill.is_none() {
-        return Ok(*file);
-    }
-    let slope = args.slope.unwrap_or(file.slope_degrees());
-    let downhill = args.downhill.unwrap_or(file.downhill_degrees());
-    Ground::from_degrees(slope, downhill).map_err(|e| match e {
-        GroundError::NonFinite { what, .. } => format!("--{what}: {e}"),
-        _ => format!("--slope: {e}"),
-    })
 }
 
 /// The model of the chosen backend.

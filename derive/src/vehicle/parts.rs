@@ -118,6 +118,15 @@ impl Vehicle {
             .collect()
     }
 
+    /// The joint rate limits in canonical joint order (drive, steer, unit by unit), rad/s;
+    /// `None` for a joint without one.
+    pub fn rate_limits(&self) -> Vec<Option<f64>> {
+        self.units
+            .iter()
+            .flat_map(|u| [u.drive_rate_limit, u.steer_rate_limit])
+            .collect()
+    }
+
     /// The viscous damping of every joint in canonical order (drive, steer, unit by unit),
     /// N m s (docs/model.md §5).
     pub fn damping(&self) -> Vec<f64> {

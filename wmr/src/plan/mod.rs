@@ -305,13 +305,11 @@ fn point(
     let joint_rates: Vec<f64> = (0..2 * n)
         .map(|j| (0..3).map(|c| q[(j, c)] * th[c]).sum())
         .collect();
-    for (i, u) in vehicle.units.iter().enumerate() {
-        for (j, limit) in [(2 * i, u.drive_rate_limit), (2 * i + 1, u.steer_rate_limit)] {
-            if let Some(limit) = limit {
-                constraints
-                    .rates
-                    .push((joint_rates[j] * joint_rates[j], limit * limit));
-            }
+    for (j, limit) in vehicle.rate_limits().into_iter().enumerate() {
+        if let Some(limit) = limit {
+            constraints
+                .rates
+                .push((joint_rates[j] * joint_rates[j], limit * limit));
         }
     }
     Ok(Point {
@@ -383,11 +381,9 @@ pub fn plan(
             }
         }
         let joint_rates: Vec<f64> = p.joint_rates.iter().map(|r| r * sdot).collect();
-        for (i, u) in vehicle.units.iter().enumerate() {
-            for (j, limit) in [(2 * i, u.drive_rate_limit), (2 * i + 1, u.steer_rate_limit)] {
-                if limit.is_some_and(|l| joint_rates[j].abs() >= (1.0 - BINDING) * l) {
-                    binding.push(Binding::Rate(j));
-                }
+        for (j, limit) in vehicle.rate_limits().into_iter().enumerate() {
+            if limit.is_some_and(|l| joint_rates[j].abs() >= (1.0 - BINDING) * l) {
+                binding.push(Binding::Rate(j));
             }
         }
         out.push(PlanPoint {
