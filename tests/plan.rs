@@ -298,3 +298,36 @@ fn the_planned_run_keeps_its_limits_up_to_the_discretisation() {
     assert!(excess[2] < 0.01, "{excess:?}");
     assert!(excess[2] < excess[0], "{excess:?}");
 }
+
+/// The comparison model (`--model point-mass`, docs/model.md §20): the common planner's point
+/// mass with massless wheels finds a faster timing of every bundled path, and that timing,
+/// driven through the full model, slips a wheel even with the best split of the internal
+/// forces (the traction split): the price of the simplification.
+#[test]
+fn the_point_mass_plan_is_faster_and_slips_in_the_full_model() {
+    let v = common::vehicle("paper");
+    let model = load("paper", Backend::Generated).unwrap();
+    for name in MANOEUVRES {
+        let m = common::manoeuvre(name);
+        let full = plan(model.as_ref(), &v, &m, 200).unwrap();
+        let pm = wmr::plan::plan_with(model.as_ref(), &v, &m, 200, wmr::plan::PlanModel::PointMass)
+            .unwrap();
+        let util = pm
+            .points
+            .iter()
+            .flat_map(|p| p.util.iter().copied())
+            .fold(0.0, f64::max);
+        let util_mn = pm
+            .points
+            .iter()
+            .flat_map(|p| p.util_minimum_norm.iter().copied())
+            .fold(0.0, f64::max);
+        println!(
+            "{name}: T full {:.4} s, point mass {:.4} s; in the full model peak util {util:.3} (traction), {util_mn:.3} (minimum-norm)",
+            full.time, pm.time
+        );
+        assert!(pm.gap < 1e-7, "{name}: gap {}", pm.gap);
+        assert!(pm.time < full.time, "{name}: {} vs {}", pm.time, full.time);
+        assert!(util > 1.01 && util_mn > 1.01, "{name}: {util} {util_mn}");
+    }
+}

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use wmr::backend;
-use wmr::plan::{output, plan, DEFAULT_INTERVALS};
+use wmr::plan::{output, plan_with, PlanModel, DEFAULT_INTERVALS};
 use wmr::sim::Manoeuvre;
 
 /// Arguments of `wmr plan`.
@@ -25,6 +25,10 @@ pub struct Args {
     /// The direction the slope descends towards, degrees from X; overrides the file's.
     #[arg(long, value_name = "DEG")]
     pub downhill: Option<f64>,
+    /// The model planned with: the full dynamics, or the common planner's point mass with
+    /// massless wheels (then evaluated in the full model; docs/model.md §20).
+    #[arg(long, value_enum, default_value = "full")]
+    pub model: ModelChoice,
     /// Which implementation of the model to use.
     #[arg(long, value_enum, default_value = "generated")]
     pub backend: super::choice::Backend,
@@ -35,6 +39,15 @@ pub struct Args {
     /// Replace the output folder even when it holds files this program did not write.
     #[arg(long)]
     pub force: bool,
+}
+
+/// The planning models of the command line (docs/model.md §20).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelChoice {
+    /// Sections 10, 12 and 19: full dynamics, contact model, internal forces.
+    Full,
+    /// The whole mass at C, massless wheels, each with mu m g cos(alpha) / n of friction.
+    PointMass,
 }
 
 /// Runs `wmr plan`.
@@ -52,8 +65,19 @@ pub fn run(args: Args) -> Result<(), String> {
     });
     let staging = wmr::sim::output::Staging::new(&out, args.force).map_err(|e| e.to_string())?;
     let dir = staging.dir().to_path_buf();
-    let p = plan(model.as_ref(), &vehicle, &manoeuvre, args.samples).map_err(|e| e.to_string())?;
-    let summary = output::summary(&p, &vehicle.name, &manoeuvre.name, &manoeuvre.ground);
+    let which = match args.model {
+        ModelChoice::Full => PlanModel::Full,
+        ModelChoice::PointMass => PlanModel::PointMass,
+    };
+    let p = plan_with(model.as_ref(), &vehicle, &manoeuvre, args.samples, which)
+        .map_err(|e| e.to_string())?;
+    let limits = vehicle.torque_limits();
+    let summary = output::summary(
+        &p,
+        (&vehicle.name, &limits),
+        &manoeuvre.name,
+        &manoeuvre.ground,
+    );
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n";
     let planned = p
         .manoeuvre(&manoeuvre)
@@ -83,6 +107,20 @@ pub fn run(args: Args) -> Result<(), String> {
         .map(|f| format!("{}\n", f.display()))
         .collect();
     super::print::out(&listing)?;
+    if let Some(f) = &summary.in_full_model {
+        let fmt = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x:.3}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        eprintln!(
+            "the point-mass plan in the full model: peak util per wheel {} (traction split), {} (minimum-norm split); peak |torque| / limit per motor {}",
+            fmt(&f.peak_util_traction),
+            fmt(&f.peak_util_minimum_norm),
+            fmt(&f.peak_torque_over_limit)
+        );
+    }
     let [friction, motor, rate] = p.bound_counts();
     eprintln!(
         "T = {:.4} s for the path of {} (originally {} s, length {:.4}); bound at {friction} grid points by friction, {motor} by a motor, {rate} by a rate limit of {}; duality gap {:.1e}; {:.3} s",

@@ -6,6 +6,7 @@
 mod error;
 pub mod output;
 pub mod path;
+pub mod point_mass;
 pub mod socp;
 
 pub use error::PlanError;
@@ -75,8 +76,11 @@ pub struct PlanPoint {
     pub torques: Vec<f64>,
     /// Normal loads, N.
     pub normals: Vec<f64>,
-    /// Friction utilisations.
+    /// Friction utilisations (of the traction split in the full model, for a point-mass plan).
     pub util: Vec<f64>,
+    /// A point-mass plan's utilisations in the full model with the minimum-norm split; empty
+    /// for a full plan.
+    pub util_minimum_norm: Vec<f64>,
     /// The constraints binding here.
     pub binding: Vec<Binding>,
 }
@@ -94,6 +98,8 @@ pub struct Plan {
     pub rho: f64,
     /// Grid intervals K.
     pub intervals: usize,
+    /// The model the plan was made with.
+    pub model: PlanModel,
     /// The solver's relative duality gap.
     pub gap: f64,
     /// The solver's status.
@@ -322,12 +328,34 @@ fn point(
     })
 }
 
+/// Which model a plan is made with (docs/model.md §20).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanModel {
+    /// Sections 10, 12 and 19: the full dynamics, the contact model, the internal forces.
+    Full,
+    /// The common planner's model ([`point_mass`]); its plan is then evaluated in the full model.
+    PointMass,
+}
+
 /// The fastest rest-to-rest timing of a manoeuvre's path (docs/model.md §20) on K intervals.
 pub fn plan(
     model: &dyn Model,
     vehicle: &Vehicle,
     manoeuvre: &Manoeuvre,
     intervals: usize,
+) -> Result<Plan, PlanError> {
+    plan_with(model, vehicle, manoeuvre, intervals, PlanModel::Full)
+}
+
+/// [`plan`] with the chosen model. With [`PlanModel::PointMass`] the plan's torques, normal
+/// loads and utilisations are those of its motion in the full model with the traction split
+/// (and `util_minimum_norm` with the minimum-norm split); no constraint is marked binding.
+pub fn plan_with(
+    model: &dyn Model,
+    vehicle: &Vehicle,
+    manoeuvre: &Manoeuvre,
+    intervals: usize,
+    which: PlanModel,
 ) -> Result<Plan, PlanError> {
     let start = Instant::now();
     if intervals < 2 {
@@ -347,9 +375,21 @@ pub fn plan(
     let points: Vec<Point> = (0..=intervals)
         .map(|k| point(model, vehicle, &contact, manoeuvre, &grid, k, &mut terms))
         .collect::<Result<_, _>>()?;
-    let constraints: Vec<PointConstraints> = points.iter().map(|p| p.constraints.clone()).collect();
+    let (constraints, internal): (Vec<PointConstraints>, usize) = match which {
+        PlanModel::Full => (
+            points.iter().map(|p| p.constraints.clone()).collect(),
+            2 * vehicle.n() - 3,
+        ),
+        PlanModel::PointMass => (
+            (0..=intervals)
+                .map(|k| point_mass::constraints(vehicle, manoeuvre, &grid, k))
+                .collect(),
+            2 * vehicle.n(),
+        ),
+    };
     let assembly_seconds = start.elapsed().as_secs_f64();
-    let solution = socp::solve(&constraints, 2 * vehicle.n() - 3, ds)?;
+    let solution = socp::solve(&constraints, internal, ds)?;
+    let mut traction = crate::sim::traction::Traction::new(&vehicle.torque_limits());
     let b = &solution.b;
     let a_at = |k: usize| {
         let j = k.min(intervals - 1);
@@ -364,25 +404,43 @@ pub fn plan(
         let (a, bk, z) = (a_at(k), b[k], &solution.z[k]);
         let sdot = bk.sqrt();
         let (th, thp) = (grid.t_hat[k], grid.t_hat_prime[k]);
-        let torques: Vec<f64> = p.torques.iter().map(|e| e.at(a, bk, z)).collect();
-        let normals: Vec<f64> = p.normals.iter().map(|e| e.at(a, bk, z)).collect();
+        let twist = th.map(|x| x * sdot);
+        let twist_dot = [0, 1, 2].map(|c| thp[c] * bk + th[c] * a);
         let mut binding = vec![];
-        let mut util = vec![];
-        for (i, f) in p.forces.iter().enumerate() {
-            let force = f[0].at(a, bk, z).hypot(f[1].at(a, bk, z));
-            util.push(utilisation(force, p.mu[i], normals[i]));
-            if force >= (1.0 - BINDING) * p.mu[i] * normals[i] && normals[i] > 0.0 {
-                binding.push(Binding::Friction(i));
+        let (torques, normals, util, util_minimum_norm) = if which == PlanModel::PointMass {
+            let f = point_mass::in_full_model(
+                model,
+                vehicle,
+                &contact,
+                manoeuvre,
+                (&grid.psi[k], grid.pose[k][2]),
+                (twist, twist_dot),
+                &mut traction,
+            )?;
+            (f.torques, f.normals, f.util, f.util_minimum_norm)
+        } else {
+            let torques: Vec<f64> = p.torques.iter().map(|e| e.at(a, bk, z)).collect();
+            let normals: Vec<f64> = p.normals.iter().map(|e| e.at(a, bk, z)).collect();
+            let mut util = vec![];
+            for (i, f) in p.forces.iter().enumerate() {
+                let force = f[0].at(a, bk, z).hypot(f[1].at(a, bk, z));
+                util.push(utilisation(force, p.mu[i], normals[i]));
+                if force >= (1.0 - BINDING) * p.mu[i] * normals[i] && normals[i] > 0.0 {
+                    binding.push(Binding::Friction(i));
+                }
             }
-        }
-        for (j, limit) in vehicle.torque_limits().iter().enumerate() {
-            if limit.is_some_and(|l| torques[j].abs() >= (1.0 - BINDING) * l) {
-                binding.push(Binding::Motor(j));
+            for (j, limit) in vehicle.torque_limits().iter().enumerate() {
+                if limit.is_some_and(|l| torques[j].abs() >= (1.0 - BINDING) * l) {
+                    binding.push(Binding::Motor(j));
+                }
             }
-        }
+            (torques, normals, util, vec![])
+        };
         let joint_rates: Vec<f64> = p.joint_rates.iter().map(|r| r * sdot).collect();
         for (j, limit) in vehicle.rate_limits().into_iter().enumerate() {
-            if limit.is_some_and(|l| joint_rates[j].abs() >= (1.0 - BINDING) * l) {
+            if which == PlanModel::Full
+                && limit.is_some_and(|l| joint_rates[j].abs() >= (1.0 - BINDING) * l)
+            {
                 binding.push(Binding::Rate(j));
             }
         }
@@ -393,12 +451,13 @@ pub fn plan(
             sddot: a,
             psi: grid.psi[k].clone(),
             pose: grid.pose[k],
-            twist: th.map(|x| x * sdot),
-            twist_dot: [0, 1, 2].map(|c| thp[c] * bk + th[c] * a),
+            twist,
+            twist_dot,
             joint_rates,
             torques,
             normals,
             util,
+            util_minimum_norm,
             binding,
         });
     }
@@ -408,6 +467,7 @@ pub fn plan(
         length: grid.length,
         rho,
         intervals,
+        model: which,
         gap: solution.gap,
         status: solution.status,
         iterations: solution.iterations,

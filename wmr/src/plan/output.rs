@@ -90,12 +90,53 @@ pub struct PlanSummary {
     pub assembly_time_s: f64,
     /// Wall time of the solve, s.
     pub solve_time_s: f64,
-    /// Grid points bound by each family of constraints.
+    /// Grid points bound by each family of constraints (0 for a point-mass plan).
     pub bound_points: BoundPoints,
+    /// `full` or `point-mass` (docs/model.md §20).
+    pub model: &'static str,
+    /// A point-mass plan in the full model: what its simplification costs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub in_full_model: Option<InFullModel>,
 }
 
-/// The summary of a plan of `manoeuvre` for `vehicle` on `ground`.
-pub fn summary(plan: &Plan, vehicle: &str, manoeuvre: &str, ground: &Ground) -> PlanSummary {
+/// A point-mass plan's motion in the full model (docs/model.md §20): per wheel the peak
+/// utilisation with the traction and with the minimum-norm split, per motor the peak torque of
+/// the traction split over its limit.
+#[derive(Debug, Clone, Serialize)]
+pub struct InFullModel {
+    /// Peak util_i, traction split.
+    pub peak_util_traction: Vec<f64>,
+    /// Peak util_i, minimum-norm split.
+    pub peak_util_minimum_norm: Vec<f64>,
+    /// Peak |x_j| / limit_j of the traction split, canonical order.
+    pub peak_torque_over_limit: Vec<f64>,
+}
+
+/// The full-model figures of a point-mass plan; `None` for a full plan.
+pub fn in_full_model(plan: &Plan, limits: &[Option<f64>]) -> Option<InFullModel> {
+    if plan.model != super::PlanModel::PointMass {
+        return None;
+    }
+    let n = plan.points.first().map_or(0, |p| p.util.len());
+    let peak = |f: &dyn Fn(&super::PlanPoint) -> f64| plan.points.iter().map(f).fold(0.0, f64::max);
+    Some(InFullModel {
+        peak_util_traction: (0..n).map(|i| peak(&|p| p.util[i])).collect(),
+        peak_util_minimum_norm: (0..n).map(|i| peak(&|p| p.util_minimum_norm[i])).collect(),
+        peak_torque_over_limit: limits
+            .iter()
+            .enumerate()
+            .map(|(j, l)| peak(&|p| p.torques[j].abs() / l.unwrap_or(f64::INFINITY)))
+            .collect(),
+    })
+}
+
+/// The summary of a plan of `manoeuvre` for `vehicle` (with its torque limits) on `ground`.
+pub fn summary(
+    plan: &Plan,
+    (vehicle, limits): (&str, &[Option<f64>]),
+    manoeuvre: &str,
+    ground: &Ground,
+) -> PlanSummary {
     let [friction, motor, rate] = plan.bound_counts();
     PlanSummary {
         vehicle: vehicle.to_string(),
@@ -117,5 +158,10 @@ pub fn summary(plan: &Plan, vehicle: &str, manoeuvre: &str, ground: &Ground) -> 
             motor,
             rate,
         },
+        model: match plan.model {
+            super::PlanModel::Full => "full",
+            super::PlanModel::PointMass => "point-mass",
+        },
+        in_full_model: in_full_model(plan, limits),
     }
 }

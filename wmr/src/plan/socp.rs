@@ -54,6 +54,8 @@ pub struct PointConstraints {
     pub motors: Vec<(Affine, f64)>,
     /// Per limited joint: (|r_hat_j|^2, limit_j^2), `|r_hat_j|^2 b <= limit_j^2`.
     pub rates: Vec<(f64, f64)>,
+    /// Expressions held at zero (the point-mass model's equations of motion).
+    pub equalities: Vec<Affine>,
 }
 
 /// The solved program: b and z per grid point, the solver's figures.
@@ -167,7 +169,14 @@ pub fn solve(points: &[PointConstraints], internal: usize, ds: f64) -> Result<So
             &[(l.b(k + 1), 1.0), (l.b(k), -1.0), (l.a(k), -2.0 * ds)],
         );
     }
-    rows.cones.push(SupportedConeT::ZeroConeT(2 + last));
+    let mut zero = 2 + last;
+    for (k, p) in points.iter().enumerate() {
+        for e in &p.equalities {
+            rows.affine(&l, k, e);
+            zero += 1;
+        }
+    }
+    rows.cones.push(SupportedConeT::ZeroConeT(zero));
     // Linear inequalities, each row >= 0.
     let start = rows.b.len();
     for k in 1..last {
