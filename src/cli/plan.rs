@@ -50,6 +50,42 @@ pub enum ModelChoice {
     PointMass,
 }
 
+/// Runs `work`, with a line on a terminal's standard error that counts the seconds once it
+/// takes more than one (the cone program is solved in one call: there is no fraction to show).
+fn with_progress<T>(work: impl FnOnce() -> T) -> T {
+    use std::io::{IsTerminal, Write};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    if !std::io::stderr().is_terminal() {
+        return work();
+    }
+    let done = AtomicBool::new(false);
+    let start = Instant::now();
+    std::thread::scope(|scope| {
+        let shown = scope.spawn(|| {
+            let mut shown = false;
+            while !done.load(Ordering::Relaxed) {
+                std::thread::sleep(std::time::Duration::from_millis(100));
+                let seconds = start.elapsed().as_secs_f64();
+                if seconds > 1.0 && !done.load(Ordering::Relaxed) {
+                    let mut err = std::io::stderr().lock();
+                    let _ = write!(err, "\r\x1b[2Kplanning: {seconds:.1} s");
+                    let _ = err.flush();
+                    shown = true;
+                }
+            }
+            shown
+        });
+        let result = work();
+        done.store(true, Ordering::Relaxed);
+        if shown.join().unwrap_or(false) {
+            let mut err = std::io::stderr().lock();
+            let _ = write!(err, "\r\x1b[2K");
+            let _ = err.flush();
+        }
+        result
+    })
+}
+
 /// Runs `wmr plan`.
 pub fn run(args: Args) -> Result<(), String> {
     let start = Instant::now();
@@ -69,7 +105,7 @@ pub fn run(args: Args) -> Result<(), String> {
         ModelChoice::Full => PlanModel::Full,
         ModelChoice::PointMass => PlanModel::PointMass,
     };
-    let p = plan_with(model.as_ref(), &vehicle, &manoeuvre, args.samples, which)
+    let p = with_progress(|| plan_with(model.as_ref(), &vehicle, &manoeuvre, args.samples, which))
         .map_err(|e| e.to_string())?;
     let limits = vehicle.torque_limits();
     let summary = output::summary(
