@@ -91,16 +91,27 @@ enum Want {
     Error(&'static [&'static str]),
 }
 
-/// The test input for a vehicle of 4 units: good lines, every kind of bad line, a good line last.
-fn paper_input(refm: &Reference) -> Vec<(String, Want)> {
-    let mut rng = rng("eval", 30);
-    let mut good = Vec::new();
-    while good.len() < 4 {
+/// `count` seeded random states of the paper vehicle (the generator of `stream`) at which
+/// cond(J_b) < 1e3, where every printed matrix is within TOL of the library's.
+fn well_conditioned(
+    reference: &Reference,
+    stream: (&str, u64),
+    count: usize,
+) -> Vec<(Vec<f64>, [f64; 3])> {
+    let mut rng = rng(stream.0, stream.1);
+    let mut states = Vec::with_capacity(count);
+    while states.len() < count {
         let (psi, rates) = random_state(&mut rng, 4);
-        if refm.cond_jb(&psi) < 1e3 {
-            good.push((psi, rates));
+        if reference.cond_jb(&psi) < 1e3 {
+            states.push((psi, rates));
         }
     }
+    states
+}
+
+/// The test input for a vehicle of 4 units: good lines, every kind of bad line, a good line last.
+fn paper_input(refm: &Reference) -> Vec<(String, Want)> {
+    let good = well_conditioned(refm, ("eval", 30), 4);
     let line =
         |psi: &[f64], rates: &[f64]| serde_json::json!({"psi": psi, "rates": rates}).to_string();
     // J_b is singular at psi = (0, 0, pi/2, 0) (argument in tests/reference_identities.rs).
@@ -330,14 +341,7 @@ fn platform_coordinates_answer_every_state_on_both_backends() {
 fn eval_jacobians_match_the_library() {
     let v = paper();
     let reference = Reference::new(&v);
-    let mut rng = rng("paper", 31);
-    let mut states = vec![];
-    while states.len() < 20 {
-        let (psi, rates) = random_state(&mut rng, 4);
-        if reference.cond_jb(&psi) < 1e3 {
-            states.push((psi, rates));
-        }
-    }
+    let states = well_conditioned(&reference, ("paper", 31), 20);
     let taus = |k: usize| [0.5 * k as f64, -1.0, 2.0];
     let mut input = String::new();
     for (k, (psi, rates)) in states.iter().enumerate() {
@@ -450,14 +454,7 @@ fn a_line_over_the_bound_is_one_error_and_the_next_line_is_answered() {
 fn eval_on_a_slope_adds_the_weight_and_its_derivatives() {
     let v = paper();
     let reference = Reference::new(&v);
-    let mut rng = rng("paper", 32);
-    let mut states = vec![];
-    while states.len() < 10 {
-        let (psi, rates) = random_state(&mut rng, 4);
-        if reference.cond_jb(&psi) < 1e3 {
-            states.push((psi, rates));
-        }
-    }
+    let states = well_conditioned(&reference, ("paper", 32), 10);
     let g_body = [1.2, -0.7];
     let tau = [0.3, -0.4, 0.5];
     let mut input = String::new();

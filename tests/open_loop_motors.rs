@@ -146,25 +146,13 @@ fn the_motors_linearisation_matches_central_differences() {
     }
 }
 
-/// The paper vehicle standing still for 2 s with its wheels turned, on 10 deg towards +y.
-const AT_REST: &str = r#"
-description = "standing on a slope"
-duration = 2.0
-[twist]
-[initial]
-steering = [0.3, -0.2, 0.1, 0.5]
-[ground]
-slope = 10.0
-downhill = 90.0
-"#;
-
 /// Holding still on a slope takes torque; held either way, as generalized forces or as the
 /// motors' torques, it holds the vehicle: both open loops stay at rest (round-off of
 /// I_P^-1 (tau_P + gamma_P), ~1e-15 m/s^2, moves it by far less than 1e-12).
 #[test]
 fn at_rest_on_a_slope_both_open_loops_stay_at_rest() {
     let v = common::paper();
-    let man = Manoeuvre::from_toml(AT_REST, Path::new("rest.toml"), "rest").unwrap();
+    let man = common::at_rest_on_a_slope(2.0);
     for backend in [Backend::Generated, Backend::Reference] {
         let model = load("paper", backend).unwrap();
         for coordinates in [CoordinateChoice::Platform, CoordinateChoice::Joints] {

@@ -14,18 +14,6 @@ use wmr::sim::integrate::{dopri5, Flow, System, Tolerances};
 use wmr::sim::{simulate, Ground, Manoeuvre, Options};
 use wmr_derive::Vehicle;
 
-/// The paper vehicle standing still for 1 s with its wheels turned, on 10 deg towards +y.
-const AT_REST: &str = r#"
-description = "standing on a slope"
-duration = 1.0
-[twist]
-[initial]
-steering = [0.3, -0.2, 0.1, 0.5]
-[ground]
-slope = 10.0
-downhill = 90.0
-"#;
-
 fn manoeuvre(text: &str) -> Manoeuvre {
     Manoeuvre::from_toml(text, Path::new("test.toml"), "test").unwrap()
 }
@@ -46,7 +34,7 @@ fn total_mass(v: &Vehicle) -> f64 {
 fn at_rest_on_a_slope_the_minimum_norm_torques_hold_the_vehicle() {
     let v = common::paper();
     let model = load("paper", Backend::Generated).unwrap();
-    let m = manoeuvre(AT_REST);
+    let m = common::at_rest_on_a_slope(1.0);
     for coordinates in [CoordinateChoice::Platform, CoordinateChoice::Joints] {
         let opts = Options {
             coordinates,

@@ -342,3 +342,12 @@ impl Drop for Tmpfs {
         let _ = Command::new("umount").arg(&self.0).status();
     }
 }
+
+/// The paper vehicle standing still for `duration` s with its wheels turned, on a 10 deg slope
+/// descending towards +y (docs/model.md §19).
+pub fn at_rest_on_a_slope(duration: f64) -> wmr::sim::Manoeuvre {
+    let text = format!(
+        "description = \"standing on a slope\"\nduration = {duration:?}\n[twist]\n[initial]\nsteering = [0.3, -0.2, 0.1, 0.5]\n[ground]\nslope = 10.0\ndownhill = 90.0\n"
+    );
+    wmr::sim::Manoeuvre::from_toml(&text, Path::new("rest.toml"), "rest").unwrap()
+}

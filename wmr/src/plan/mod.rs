@@ -389,7 +389,7 @@ pub fn plan_with(
     };
     let assembly_seconds = start.elapsed().as_secs_f64();
     let solution = socp::solve(&constraints, internal, ds)?;
-    let mut traction = crate::sim::traction::Traction::new(&vehicle.torque_limits());
+    let mut full = point_mass::FullModel::new(model, vehicle, contact.clone());
     let b = &solution.b;
     let a_at = |k: usize| {
         let j = k.min(intervals - 1);
@@ -409,13 +409,10 @@ pub fn plan_with(
         let mut binding = vec![];
         let (torques, normals, util, util_minimum_norm) = if which == PlanModel::PointMass {
             let f = point_mass::in_full_model(
-                model,
-                vehicle,
-                &contact,
+                &mut full,
                 manoeuvre,
                 (&grid.psi[k], grid.pose[k][2]),
                 (twist, twist_dot),
-                &mut traction,
             )?;
             (f.torques, f.normals, f.util, f.util_minimum_norm)
         } else {

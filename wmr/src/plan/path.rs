@@ -7,6 +7,7 @@ use wmr_model::{Model, PlatformTerms};
 
 use super::error::PlanError;
 use crate::sim::integrate::{dopri5, Flow, System, Tolerances};
+use crate::sim::sampled::hermite;
 use crate::sim::Manoeuvre;
 
 /// Integrated states per grid interval: the Hermite interpolation between them is then
@@ -76,15 +77,6 @@ impl System for Original<'_> {
         dy[3 + n] = norm(&twist, self.rho);
         Ok(())
     }
-}
-
-/// Cubic Hermite interpolation on [0, 1] of values y0, y1 with derivatives (times the step) m0, m1.
-fn hermite(y0: f64, m0: f64, y1: f64, m1: f64, u: f64) -> f64 {
-    let (u2, u3) = (u * u, u * u * u);
-    (2.0 * u3 - 3.0 * u2 + 1.0) * y0
-        + (u3 - 2.0 * u2 + u) * m0
-        + (-2.0 * u3 + 3.0 * u2) * y1
-        + (u3 - u2) * m1
 }
 
 /// The integrated run: times, states and their rates.

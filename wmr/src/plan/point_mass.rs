@@ -129,19 +129,35 @@ pub struct FullModelPoint {
     pub util_minimum_norm: Vec<f64>,
 }
 
+/// The full model of a vehicle as a point-mass plan is evaluated in, with its buffers: the
+/// platform-coordinate inverse dynamics and the traction split.
+pub struct FullModel<'a> {
+    inverse: InverseDynamics<'a>,
+    traction: Traction,
+    contact: ContactModel,
+}
+
+impl<'a> FullModel<'a> {
+    /// The full model of an undamped vehicle (the planner refuses damping).
+    pub fn new(model: &'a dyn Model, vehicle: &Vehicle, contact: ContactModel) -> Self {
+        let damping = vec![0.0; 2 * vehicle.n()];
+        FullModel {
+            inverse: InverseDynamics::in_coordinates(Coordinates::Platform, model, &damping),
+            traction: Traction::new(&vehicle.torque_limits()),
+            contact,
+        }
+    }
+}
+
 /// The full model's forces for the twist and its rate at a grid point (sections 10, 12, 19).
 pub fn in_full_model(
-    model: &dyn Model,
-    vehicle: &Vehicle,
-    contact: &ContactModel,
+    full: &mut FullModel,
     manoeuvre: &Manoeuvre,
     (psi, beta): (&[f64], f64),
     (twist, twist_dot): ([f64; 3], [f64; 3]),
-    traction: &mut Traction,
 ) -> Result<FullModelPoint, PlanError> {
     let fail = |e: String| PlanError::Model(e);
-    let damping = vec![0.0; 2 * vehicle.n()];
-    let mut inverse = InverseDynamics::in_coordinates(Coordinates::Platform, model, &damping);
+    let (inverse, traction, contact) = (&mut full.inverse, &mut full.traction, &full.contact);
     let ground = &manoeuvre.ground;
     let tau = inverse
         .solve_on_slope(&twist, &twist_dot, psi, &ground.g_body(beta))

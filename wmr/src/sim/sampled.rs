@@ -164,16 +164,14 @@ impl Samples {
         let (a, b) = (&self.samples[k], &self.samples[k + 1]);
         let h = b.t - a.t;
         let s = (t - a.t) / h;
-        let (s2, s3) = (s * s, s * s * s);
-        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
-        let h10 = s3 - 2.0 * s2 + s;
-        let h01 = -2.0 * s3 + 3.0 * s2;
-        let h11 = s3 - s2;
         [0, 1, 2].map(|j| {
-            h00 * a.twist[j]
-                + h10 * (h * a.twist_dot[j])
-                + h01 * b.twist[j]
-                + h11 * (h * b.twist_dot[j])
+            hermite(
+                a.twist[j],
+                h * a.twist_dot[j],
+                b.twist[j],
+                h * b.twist_dot[j],
+                s,
+            )
         })
     }
 
@@ -225,21 +223,29 @@ impl Samples {
         })
     }
 
-    /// The largest |component j| over segment k, and where (value, t): the ends and the
-    /// interior zeros of its derivative (a quadratic) are the candidates.
-    pub fn segment_peak(&self, k: usize, j: usize) -> (f64, f64) {
+    /// Segment k's component j as `q(s) = b0 + b1 s + b2 s^2 + b3 s^3` on s in [0, 1]
+    /// (t = t_k + s h): [b0, b1, b2, b3].
+    fn unit_cubic(&self, k: usize, j: usize) -> [f64; 4] {
         let (a, b) = (&self.samples[k], &self.samples[k + 1]);
         let h = b.t - a.t;
-        // q(s) = p(t_k + s h) = b0 + b1 s + b2 s^2 + b3 s^3 on [0, 1].
         let (y0, y1, d0, d1) = (
             a.twist[j],
             b.twist[j],
             h * a.twist_dot[j],
             h * b.twist_dot[j],
         );
-        let b1 = d0;
-        let b2 = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
-        let b3 = 2.0 * (y0 - y1) + d0 + d1;
+        [
+            y0,
+            d0,
+            3.0 * (y1 - y0) - 2.0 * d0 - d1,
+            2.0 * (y0 - y1) + d0 + d1,
+        ]
+    }
+
+    /// The largest |component j| over segment k, and where (value, t): the ends and the
+    /// interior zeros of its derivative (a quadratic) are the candidates.
+    pub fn segment_peak(&self, k: usize, j: usize) -> (f64, f64) {
+        let [_, b1, b2, b3] = self.unit_cubic(k, j);
         let mut candidates = vec![0.0, 1.0];
         candidates.extend(quadratic_roots(3.0 * b3, 2.0 * b2, b1));
         self.largest(k, &candidates, |t| self.value(t)[j])
@@ -248,16 +254,7 @@ impl Samples {
     /// The largest |d component j / dt| over segment k, and where (value, t): the ends
     /// and the vertex of the quadratic.
     pub fn segment_rate_peak(&self, k: usize, j: usize) -> (f64, f64) {
-        let (a, b) = (&self.samples[k], &self.samples[k + 1]);
-        let h = b.t - a.t;
-        let (y0, y1, d0, d1) = (
-            a.twist[j],
-            b.twist[j],
-            h * a.twist_dot[j],
-            h * b.twist_dot[j],
-        );
-        let b2 = 3.0 * (y1 - y0) - 2.0 * d0 - d1;
-        let b3 = 2.0 * (y0 - y1) + d0 + d1;
+        let [_, _, b2, b3] = self.unit_cubic(k, j);
         let mut candidates = vec![0.0, 1.0];
         if b3 != 0.0 {
             candidates.push(-b2 / (3.0 * b3));
@@ -314,6 +311,17 @@ impl Samples {
         }
         Ok(())
     }
+}
+
+/// The cubic Hermite interpolant on s in [0, 1] of the values y0, y1 and the derivatives
+/// (with respect to s, i.e. times the step) m0, m1: `h00 y0 + h10 m0 + h01 y1 + h11 m1`.
+pub fn hermite(y0: f64, m0: f64, y1: f64, m1: f64, s: f64) -> f64 {
+    let (s2, s3) = (s * s, s * s * s);
+    let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+    let h10 = s3 - 2.0 * s2 + s;
+    let h01 = -2.0 * s3 + 3.0 * s2;
+    let h11 = s3 - s2;
+    h00 * y0 + h10 * m0 + h01 * y1 + h11 * m1
 }
 
 /// The real roots of `a s^2 + b s + c` (a linear or constant one when a = 0).
