@@ -34,6 +34,8 @@ enum Command {
     Derive(cli::derive::Args),
     /// Draw a vehicle's geometry from above (SVG or PNG).
     Draw(cli::draw::Args),
+    /// Write a vehicle as a model other engines load: MuJoCo's MJCF or URDF (docs/model.md §22).
+    Export(cli::export::Args),
 }
 
 /// The last line of defence: a panic of `print!` on a failed standard output or error
@@ -82,6 +84,7 @@ fn main() {
         Command::Odometry(a) => cli::odometry::run(a),
         Command::Derive(a) => cli::derive::run(a),
         Command::Draw(a) => cli::draw::run(a),
+        Command::Export(a) => cli::export::run(a),
     };
     if let Err(e) = result {
         cli::print::err_line(format!("error: {e}"));

@@ -90,3 +90,13 @@ pub fn ground(
         _ => format!("--slope: {e}"),
     })
 }
+
+mirror! {
+    /// A model format of another engine (docs/model.md §22).
+    ExportFormat => wmr::export::Format {
+        /// MuJoCo's MJCF.
+        Mjcf,
+        /// URDF (a floating base).
+        Urdf,
+    }
+}

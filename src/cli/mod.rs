@@ -4,6 +4,7 @@ pub mod choice;
 pub mod derive;
 pub mod draw;
 pub mod eval;
+pub mod export;
 pub mod odometry;
 pub mod plan;
 pub mod print;

@@ -1,7 +1,8 @@
 //! wmr: kinematics and dynamics of redundantly actuated wheeled mobile robots.
 //!
 //! The library that sits on top of the generated models: the numeric reference path
-//! (`reference`), the choice of backend (`backend`), the simulator (`sim`), the
+//! (`reference`), the choice of backend (`backend`), the simulator (`sim`), export to
+//! other engines' model formats (`export`), the
 //! kinematics a controller calls every cycle and slip-robust odometry (`controller`), and
 //! order-keeping parallel evaluation of many inputs (`parallel`). It depends on no
 //! command-line, plotting or font crate: the `wmr` program (package `wmr-cli`) adds those.
@@ -10,6 +11,7 @@
 
 pub mod backend;
 pub mod controller;
+pub mod export;
 pub mod parallel;
 pub mod plan;
 pub mod reference;
