@@ -908,7 +908,8 @@ fn the_command_reports_infeasible_samples_and_exits_0() {
 
 /// A run whose split predicts slip says so on standard error and in the report: the
 /// accelerating turn's minimum-norm split reaches utilisation 1.03 (unit 1) and 1.09
-/// (unit 3); the traction split keeps every wheel below 1 and warns of nothing.
+/// (unit 3), first at t = 3 s, also in summary.json; the traction split keeps every wheel
+/// below 1, and warns only of the minimum-norm split it is compared with.
 #[test]
 fn predicted_slip_is_reported_on_stderr_and_in_the_report() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -934,13 +935,24 @@ fn predicted_slip_is_reported_on_stderr_and_in_the_report() {
     };
     let (stderr, report) = run("minimum-norm");
     for unit in ["unit 1", "unit 3"] {
-        let line = format!("minimum-norm split: {unit} slips");
-        assert!(stderr.contains(&line), "{stderr}");
+        let line = format!("{unit} slips with the minimum-norm split: friction utilisation at least 1 from t = 3.00 s (1 sample), peak");
+        assert!(stderr.contains(&format!("warning: {line}")), "{stderr}");
         assert!(report.contains(&line), "the report warns of {unit}");
     }
     assert!(!stderr.contains("unit 2 slips") && !stderr.contains("unit 4 slips"));
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let slip = summary["traction"]["slip"].as_array().unwrap();
+    let units: Vec<&str> = slip.iter().map(|w| w["unit"].as_str().unwrap()).collect();
+    assert_eq!(units, ["unit_1", "unit_3"]);
+    assert!(slip
+        .iter()
+        .all(|w| w["in_use"] == true && w["first_s"] == 3.0));
+    assert!((slip[1]["peak"].as_f64().unwrap() - 1.085).abs() < 1e-3);
+    // The traction split slips no wheel; the minimum-norm split it is compared with would.
     let (stderr, report) = run("traction");
-    assert!(!stderr.contains("slips"), "{stderr}");
-    assert!(!report.contains("class=\"warn\""));
+    assert!(!stderr.contains(" slips "), "{stderr}");
+    assert!(stderr.contains("warning: unit 3 would slip with the minimum-norm split"));
+    assert!(report.contains("unit 3 would slip with the minimum-norm split"));
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -313,7 +313,7 @@ fn write_outputs(
 fn report(sim: &wmr::sim::Simulation, summary: &output::Summary, start: Instant) {
     if let Some(t) = &summary.traction {
         for line in wmr::sim::contact_output::report_lines(t) {
-            eprintln!("{line}");
+            eprintln!("warning: {line}");
         }
     }
     let c = &summary.closed_loop;

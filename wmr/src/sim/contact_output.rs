@@ -129,6 +129,62 @@ pub struct TractionSummary {
     /// Wall time of the contact pass, s.
     #[serde(serialize_with = "figure")]
     pub run_time_s: f64,
+    /// Every wheel that a split drives to util >= 1 (predicted slip), split in use first.
+    pub slip: Vec<Slip>,
+}
+
+/// A wheel that a split drives to a friction utilisation of 1 or more (predicted slip).
+#[derive(Debug, Clone, Serialize)]
+pub struct Slip {
+    /// The split: `minimum-norm`, `weighted` or `traction`.
+    pub split: String,
+    /// Whether it is the split the run used (else computed for comparison only).
+    pub in_use: bool,
+    /// `unit_i`.
+    pub unit: String,
+    /// The first sample time with util_i >= 1, s.
+    #[serde(serialize_with = "figure")]
+    pub first_s: f64,
+    /// The number of samples with util_i >= 1.
+    pub samples: usize,
+    /// The largest util_i (`"inf"` where the wheel lifts off).
+    #[serde(serialize_with = "figure")]
+    pub peak: f64,
+    /// Its sample time, s.
+    #[serde(serialize_with = "figure")]
+    pub peak_s: f64,
+}
+
+/// The wheels of one split's contacts (`contacts[k]` at `times[k]`) at util >= 1.
+fn slips(split: &str, in_use: bool, times: &[f64], contacts: &[Vec<Contact>]) -> Vec<Slip> {
+    let n = contacts.first().map_or(0, Vec::len);
+    (0..n)
+        .filter_map(|i| {
+            let over: Vec<(f64, f64)> = contacts
+                .iter()
+                .zip(times)
+                .map(|(c, &t)| (t, c[i].util))
+                .filter(|&(_, u)| u >= 1.0)
+                .collect();
+            let &(first_s, _) = over.first()?;
+            let (peak_s, peak) = over
+                .iter()
+                .copied()
+                .fold(
+                    (first_s, f64::NEG_INFINITY),
+                    |a, p| if p.1 > a.1 { p } else { a },
+                );
+            Some(Slip {
+                split: split.into(),
+                in_use,
+                unit: format!("unit_{}", i + 1),
+                first_s,
+                samples: over.len(),
+                peak,
+                peak_s,
+            })
+        })
+        .collect()
 }
 
 /// Peaks of one split: `splits[k]` and `contacts[k]` at sample time `times[k]`.
@@ -204,8 +260,9 @@ pub fn summary(sim: &Simulation, run: &ContactRun) -> TractionSummary {
         let x: Vec<&[f64]> = mn.splits.iter().map(Vec::as_slice).collect();
         peaks(&times, &x, &mn.contacts, &run.limits)
     });
+    let name = distribution_name(&sim.options.distribution);
     TractionSummary {
-        distribution: distribution_name(&sim.options.distribution).into(),
+        distribution: name.into(),
         peaks: peaks(&times, &splits, &run.contacts, &run.limits),
         minimum_norm,
         limit_exceeded: occurrences(&run.findings, |f| match *f {
@@ -229,29 +286,55 @@ pub fn summary(sim: &Simulation, run: &ContactRun) -> TractionSummary {
             .count(),
         max_duality_gap: run.max_gap,
         run_time_s: run.seconds,
+        slip: slips(name, true, &times, &run.contacts)
+            .into_iter()
+            .chain(run.minimum_norm.iter().flat_map(|mn| {
+                slips(
+                    distribution_name(&Distribution::MinimumNorm),
+                    false,
+                    &times,
+                    &mn.contacts,
+                )
+            }))
+            .collect(),
     }
 }
 
-/// Lines for standard error on what the contact pass found: limits exceeded, infeasible
-/// samples, lift-off (docs/model.md §12); none when nothing was found.
+/// One line on a wheel driven to util >= 1: when first, how often, the peak and when.
+fn slip_line(s: &TractionSummary, w: &Slip) -> String {
+    let unit = w.unit.replace('_', " ");
+    let hint = if w.in_use && s.distribution != "traction" {
+        "; the traction split (--distribution traction) may keep it from slipping".to_string()
+    } else if w.in_use {
+        String::new()
+    } else {
+        let kept = s
+            .peaks
+            .peak_utilisation
+            .get(&w.unit)
+            .map_or(f64::NAN, |p| p.value);
+        format!(
+            "; the {} split in use keeps it at {kept:.3}",
+            s.distribution
+        )
+    };
+    format!(
+        "{unit} {} with the {} split{}: friction utilisation at least 1 from t = {:.2} s ({} sample{}), peak {:.3} at t = {:.2} s{hint}",
+        if w.in_use { "slips" } else { "would slip" },
+        w.split,
+        if w.in_use { "" } else { " (computed for comparison)" },
+        w.first_s,
+        w.samples,
+        if w.samples == 1 { "" } else { "s" },
+        w.peak,
+        w.peak_s
+    )
+}
+
+/// Lines for standard error on what the contact pass found: wheels slipping, limits
+/// exceeded, infeasible samples, lift-off (docs/model.md §12); none when nothing was found.
 pub fn report_lines(s: &TractionSummary) -> Vec<String> {
-    let mut out = Vec::new();
-    for (unit, peak) in &s.peaks.peak_utilisation {
-        if peak.value > 1.0 {
-            let hint = if s.distribution == "traction" {
-                ""
-            } else {
-                "; the traction split (--distribution traction) may keep it from slipping"
-            };
-            out.push(format!(
-                "{} split: {} slips: its friction utilisation reaches {:.3} at t = {:.2} s{hint}",
-                s.distribution,
-                unit.replace('_', " "),
-                peak.value,
-                peak.t_s
-            ));
-        }
-    }
+    let mut out: Vec<String> = s.slip.iter().map(|w| slip_line(s, w)).collect();
     for o in &s.limit_exceeded {
         out.push(format!(
             "{} split: {} exceeds its limit at {} samples from t = {:.2} s, by up to {:.4} N m at t = {:.2} s",
