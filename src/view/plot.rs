@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use wmr::sim::coordinates::Coordinates;
@@ -209,164 +210,347 @@ fn range(panel: &Panel) -> (f64, f64, f64, f64) {
         let span = y.1 - y.0;
         let pad = if span > 1e-12 * y.1.abs().max(y.0.abs()) && span > 0.0 {
             0.06 * span
+        } else if y.0 != 0.0 {
+            0.5 * y.0.abs()
         } else {
-            0.5 * y.0.abs().max(1e-3)
+            1.0
         };
         (x.0, x.1, y.0 - pad, y.1 + pad)
     }
 }
 
-/// A tick label: up to six decimals, trailing zeros dropped, no "-0".
-fn tick(v: f64) -> String {
-    if v == 0.0 || v.abs() < 1e-12 {
-        return "0".into();
+/// The decimals of an axis's tick labels: enough for its finest step (about a twentieth of
+/// its span), the same for every label of the axis.
+fn decimals(span: f64) -> usize {
+    if span.is_finite() && span > 0.0 {
+        (-(span / 20.0).log10()).ceil().clamp(0.0, 12.0) as usize
+    } else {
+        0
     }
-    if v.abs() < 1e-3 || v.abs() >= 1e6 {
-        return format!("{v:.1e}");
-    }
-    let s = format!("{v:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    s.to_string()
 }
 
-/// The corner whose legend box would cover the fewest data points.
-fn legend_corner(panel: &Panel, x: (f64, f64), y: (f64, f64)) -> SeriesLabelPosition {
-    let rows = panel.series.len() + usize::from(panel.reference.is_some());
-    let height = (0.06 * rows as f64 + 0.04).min(0.9);
-    let width = 0.28;
-    let corners = [
-        (SeriesLabelPosition::UpperLeft, false, true),
-        (SeriesLabelPosition::UpperRight, true, true),
-        (SeriesLabelPosition::LowerLeft, false, false),
-        (SeriesLabelPosition::LowerRight, true, false),
-    ];
-    let mut best = (usize::MAX, SeriesLabelPosition::UpperLeft);
-    for (pos, right, upper) in corners {
-        let mut count = 0;
-        for s in &panel.series {
-            for &(px, py) in &s.points {
-                let py = if panel.log {
-                    if py <= 0.0 {
-                        continue;
-                    }
-                    py.log10()
-                } else {
-                    py
-                };
-                let u = (px - x.0) / (x.1 - x.0);
-                let v = (py - y.0) / (y.1 - y.0);
-                let in_x = if right { u > 1.0 - width } else { u < width };
-                let in_y = if upper { v > 1.0 - height } else { v < height };
-                count += usize::from(in_x && in_y);
-            }
-        }
-        if count < best.0 {
-            best = (count, pos);
-        }
+/// A tick label of an axis with `d` decimals (see [`decimals`]); no "-0".
+fn tick(v: f64, d: usize) -> String {
+    let s = format!("{v:.d$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        return if d == 0 {
+            "0".into()
+        } else {
+            format!("{:.d$}", 0.0)
+        };
     }
-    best.1
+    s
 }
 
-macro_rules! draw_chart {
-    ($area:expr, $panel:expr, $x:expr, $y:expr, $x_range:expr, $y_range:expr) => {{
-        let panel: &Panel = $panel;
-        let log_floor = 10f64.powf($y_range.0);
-        let mut chart = ChartBuilder::on($area)
-            .caption(&panel.title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(96)
-            .build_cartesian_2d($x, $y)?;
-        chart
-            .configure_mesh()
-            .x_desc(panel.x_label)
-            .y_desc(panel.y_label.as_str())
-            .x_label_formatter(&|v| tick(*v))
-            .y_label_formatter(&|v| {
-                if panel.log {
-                    format!("{:.0e}", v)
-                } else {
-                    tick(*v)
-                }
-            })
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 17))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()?;
-        let n = panel.series.len();
-        for (i, s) in panel.series.iter().enumerate() {
-            let colour = COLOURS[i % COLOURS.len()];
+/// How one curve is drawn: its colour, width, dashes (on, off; px) and legend entry.
+struct Style {
+    colour: RGBColor,
+    width: u32,
+    dash: Option<(u32, u32)>,
+    label: String,
+}
+
+/// Dashes of the curves drawn over an earlier one they coincide with, in turn.
+const DASHES: [(u32, u32); 4] = [(12, 8), (5, 5), (18, 6), (2, 5)];
+
+/// Whether two curves are one line on the panel: the same times, and values within
+/// `tolerance` everywhere.
+fn coincide(a: &Series, b: &Series, tolerance: f64) -> bool {
+    a.points.len() == b.points.len()
+        && a.points
+            .iter()
+            .zip(&b.points)
+            .all(|(p, q)| p.0 == q.0 && (p.1 == q.1 || (p.1 - q.1).abs() <= tolerance))
+}
+
+/// The styles of a panel's curves: a curve that coincides with an earlier one (within
+/// 1/500 of the y span, linear panels) is dashed over it and says so in its legend entry;
+/// a curve that is zero throughout says so.
+fn styles(panel: &Panel, span: f64) -> Vec<Style> {
+    let n = panel.series.len();
+    let mut lead: Vec<usize> = (0..n).collect();
+    let mut rank = vec![0usize; n];
+    for i in 0..n {
+        if panel.log {
+            break;
+        }
+        if let Some(j) = (0..i)
+            .find(|&j| lead[j] == j && coincide(&panel.series[i], &panel.series[j], 2e-3 * span))
+        {
+            lead[i] = j;
+            rank[i] = (0..i).filter(|&k| lead[k] == j && k != j).count() + 1;
+        }
+    }
+    (0..n)
+        .map(|i| {
+            let s = &panel.series[i];
+            let zero = !s.points.is_empty() && s.points.iter().all(|p| p.1.abs() <= 1e-9 * span);
+            let label = if zero && !panel.log {
+                format!("{} = 0", s.label)
+            } else if lead[i] != i {
+                // The curve it lies on by its name alone, without a parenthesis.
+                let on = &panel.series[lead[i]].label;
+                format!("{} = {}", s.label, on.split(" (").next().unwrap_or(on))
+            } else {
+                s.label.clone()
+            };
             let width = if panel.layered {
                 (2 + 2 * (n - 1 - i) as u32).min(8)
             } else {
                 2
             };
-            let finite = s
-                .points
-                .iter()
-                .copied()
-                .filter(|p| p.1.is_finite() && (!panel.log || p.1 > 0.0));
-            // A log panel (deviations) keeps each run's peak, drawn no lower than the axis'
-            // floor; a linear one each run's extremes.
-            let points: Vec<(f64, f64)> = if panel.log {
-                thin_to_peaks(finite.map(|p| (p.0, p.1.max(log_floor))), MAX_POINTS / 2)
-            } else {
-                thin(finite, MAX_POINTS)
-            };
-            chart
-                .draw_series(LineSeries::new(points, colour.stroke_width(width)))?
-                .label(s.label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
-                });
-        }
-        if let Some((value, label)) = &panel.reference {
-            let (x0, x1) = panel.t_range;
-            if x0.is_finite() && x1.is_finite() {
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        vec![(x0, *value), (x1, *value)],
-                        8,
-                        6,
-                        BLACK.stroke_width(1),
-                    ))?
-                    .label(label.as_str())
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(1))
-                    });
+            Style {
+                colour: COLOURS[i % COLOURS.len()],
+                width: if rank[i] > 0 { width.max(3) } else { width },
+                dash: (rank[i] > 0).then(|| DASHES[(rank[i] - 1) % DASHES.len()]),
+                label,
             }
-        }
-        chart
-            .configure_series_labels()
-            .position(legend_corner(panel, $x_range, $y_range))
-            .label_font(("sans-serif", 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .draw()?;
-    }};
+        })
+        .collect()
 }
 
+/// A short horizontal stroke at (x, y), solid or dashed, as in a legend.
+fn legend_stroke<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (x, y): (i32, i32),
+    colour: RGBColor,
+    width: u32,
+    dash: Option<(u32, u32)>,
+) -> Result<(), BackendFailure>
+where
+    DB::ErrorType: 'static,
+{
+    let style = colour.stroke_width(width.min(4));
+    let line = vec![(x, y), (x + 36, y)];
+    match dash {
+        Some((on, off)) => area.draw(&DashedPathElement::new(
+            line,
+            on.min(9) as i32,
+            off.min(6) as i32,
+            style,
+        ))?,
+        None => area.draw(&PathElement::new(line, style))?,
+    }
+    Ok(())
+}
+
+/// The width of a legend strip for these entries, px (about 7.6 px a character at 14 px).
+fn legend_width(entries: &[Entry]) -> u32 {
+    let chars = entries
+        .iter()
+        .map(|e| e.0.chars().count())
+        .max()
+        .unwrap_or(0);
+    if entries.is_empty() {
+        0
+    } else {
+        58 + (7.6 * chars as f64) as u32
+    }
+}
+
+/// Draws the legend entries in a strip beside the chart, each stroke styled as its curve.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[Entry],
+) -> Result<(), BackendFailure>
+where
+    DB::ErrorType: 'static,
+{
+    for (row, (label, colour, width, dash)) in entries.iter().enumerate() {
+        let y = 26 + 21 * row as i32;
+        legend_stroke(area, (6, y), *colour, *width, *dash)?;
+        area.draw(&Text::new(
+            label.clone(),
+            (48, y - 8),
+            ("sans-serif", 14).into_font().color(&BLACK),
+        ))?;
+    }
+    Ok(())
+}
+
+/// Draws a panel's chart on `area` over x in `x` and y in `y`; a log panel is drawn on a
+/// linear axis of log10 of its values (`y` in decades), labelled `1e-12` and so on, each
+/// decade with its label.
+fn draw_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    styles: &[Style],
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Result<(), BackendFailure>
+where
+    DB::ErrorType: 'static,
+{
+    let (xd, yd) = (decimals(x.1 - x.0), decimals(y.1 - y.0));
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .margin_right(4)
+        .x_label_area_size(44)
+        .y_label_area_size(96)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)?;
+    let decades = (y.1 - y.0).round() as usize;
+    let x_format = |v: &f64| tick(*v, xd);
+    let y_format = |v: &f64| {
+        if !panel.log {
+            tick(*v, yd)
+        } else if (v - v.round()).abs() < 1e-6 {
+            format!("1e{}", v.round())
+        } else {
+            String::new()
+        }
+    };
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_label)
+        .y_desc(panel.y_label.as_str())
+        .x_label_formatter(&x_format)
+        .y_label_formatter(&y_format)
+        .y_labels(if panel.log { decades + 1 } else { 10 })
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(RGBColor(244, 244, 244))
+        .x_max_light_lines(2)
+        .y_max_light_lines(if panel.log { 0 } else { 2 })
+        .draw()?;
+    let at = |v: f64| if panel.log { v.log10() } else { v };
+    for (s, style) in panel.series.iter().zip(styles) {
+        let finite = s
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.1.is_finite() && (!panel.log || p.1 > 0.0));
+        // A log panel (deviations) keeps each run's peak, drawn no lower than the axis'
+        // floor; a linear one each run's extremes.
+        let points: Vec<(f64, f64)> = if panel.log {
+            thin_to_peaks(finite.map(|p| (p.0, at(p.1).max(y.0))), MAX_POINTS / 2)
+        } else {
+            thin(finite, MAX_POINTS)
+        };
+        let stroke = style.colour.stroke_width(style.width);
+        match style.dash {
+            Some((on, off)) => {
+                chart.draw_series(DashedLineSeries::new(points, on as i32, off as i32, stroke))?
+            }
+            None => chart.draw_series(LineSeries::new(points, stroke))?,
+        };
+    }
+    if let Some((value, _)) = &panel.reference {
+        let (x0, x1) = panel.t_range;
+        if x0.is_finite() && x1.is_finite() {
+            chart.draw_series(DashedLineSeries::new(
+                vec![(x0, at(*value)), (x1, at(*value))],
+                8,
+                6,
+                BLACK.stroke_width(1),
+            ))?;
+        }
+    }
+    Ok(())
+}
+
+/// A legend entry: the label, and the colour, width and dashes of its stroke.
+type Entry = (String, RGBColor, u32, Option<(u32, u32)>);
+
+/// A panel's curve styles and legend entries (the reference line last).
+fn legend(panel: &Panel) -> (Vec<Style>, Vec<Entry>) {
+    let (_, _, y0, y1) = range(panel);
+    let styles = styles(panel, y1 - y0);
+    let mut entries: Vec<Entry> = styles
+        .iter()
+        .map(|s| (s.label.clone(), s.colour, s.width, s.dash))
+        .collect();
+    if let Some((_, label)) = &panel.reference {
+        entries.push((label.clone(), BLACK, 1, Some((8, 6))));
+    }
+    (styles, entries)
+}
+
+/// Draws a panel: its title over the whole area, the chart, and beside it a legend strip
+/// `strip` px wide.
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
+    strip: u32,
 ) -> Result<(), BackendFailure>
 where
     DB::ErrorType: 'static,
 {
     let (x0, x1, y0, y1) = range(panel);
-    if panel.log {
-        draw_chart!(
-            area,
-            panel,
-            x0..x1,
-            (y0..y1).log_scale(),
-            (x0, x1),
-            (y0.log10(), y1.log10())
-        );
+    let (styles, entries) = legend(panel);
+    let area = area.titled(&plain(&panel.title), ("sans-serif", 22))?;
+    let (w, _) = area.dim_in_pixel();
+    let strip = strip.min(w * 2 / 5);
+    let (chart_area, legend_area) = area.split_horizontally(w - strip);
+    draw_legend(&legend_area, &entries)?;
+    let y = if panel.log {
+        (y0.log10(), y1.log10())
     } else {
-        draw_chart!(area, panel, x0..x1, y0..y1, (x0, x1), (y0, y1));
-    }
+        (y0, y1)
+    };
+    draw_chart(&chart_area, panel, &styles, (x0, x1), y)?;
     Ok(())
+}
+
+/// The unit a torque axis whose largest |value| is `peak` N m is drawn in, and its factor.
+fn torque_scale(peak: f64) -> (&'static str, f64) {
+    if peak > 0.0 && peak < 1e-4 {
+        ("uN m", 1e6)
+    } else if peak > 0.0 && peak < 0.1 {
+        ("mN m", 1e3)
+    } else {
+        ("N m", 1.0)
+    }
+}
+
+/// A torque in N m as text in its own unit, three significant figures: `4.56 mN m`.
+pub fn torque_text(v: f64) -> String {
+    let (unit, k) = torque_scale(v.abs());
+    let x = v * k;
+    let d = if x.abs() >= 100.0 {
+        0
+    } else if x.abs() >= 10.0 {
+        1
+    } else {
+        2
+    };
+    format!("{x:.d$} {unit}")
+}
+
+/// A panel whose y axis is in N m (its label ends in `(N m)`) in the run's own unit: mN m
+/// or uN m where every |value| is small; other panels as they are.
+pub fn in_torque_unit(mut panel: Panel) -> Panel {
+    let Some(stem) = panel.y_label.strip_suffix("(N m)") else {
+        return panel;
+    };
+    let peak = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1.abs()))
+        .chain(panel.reference.iter().map(|r| r.0.abs()))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let (unit, k) = torque_scale(peak);
+    if k != 1.0 {
+        panel.y_label = format!("{stem}({unit})");
+        for s in &mut panel.series {
+            for p in &mut s.points {
+                p.1 *= k;
+            }
+        }
+        if let Some(r) = &mut panel.reference {
+            r.0 *= k;
+        }
+    }
+    panel
+}
+
+/// A title without Markdown: backticks and asterisks dropped.
+pub fn plain(title: &str) -> String {
+    title.chars().filter(|c| !matches!(c, '`' | '*')).collect()
 }
 
 fn draw_figure<DB: DrawingBackend>(
@@ -379,11 +563,17 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
-    let root = root.titled(title, ("sans-serif", 28))?;
+    let root = root.titled(&plain(title), ("sans-serif", 28))?;
     let rows = panels.len().div_ceil(cols);
     let areas = root.split_evenly((rows, cols));
+    // One legend strip's width for every panel, so that the charts line up.
+    let strip = panels
+        .iter()
+        .map(|p| legend_width(&legend(p).1))
+        .max()
+        .unwrap_or(0);
     for (area, panel) in areas.iter().zip(panels) {
-        draw_panel(area, panel)?;
+        draw_panel(area, panel, strip)?;
     }
     root.present()?;
     Ok(())
@@ -416,66 +606,79 @@ fn time_panel(sim: &Simulation, title: &str, y_label: &str, series: Vec<Series>)
     }
 }
 
-/// The generalized accelerations: of the independent joints (16), or t_a_dot.
-fn accelerations_panel(sim: &Simulation) -> Panel {
+/// The generalized accelerations: of the independent joints (16); or t_a_dot, the angular
+/// and the linear components in panels of their own units.
+fn accelerations_panels(sim: &Simulation) -> Vec<Panel> {
     let s = &sim.samples;
-    let (title, unit, labels): (&str, &str, Vec<String>) = match sim.coordinates {
-        Coordinates::Joints => (
+    let of = |j: usize, label: String| series(sim, label, |k| s[k].point.accelerations[j]);
+    match sim.coordinates {
+        Coordinates::Joints => vec![time_panel(
+            sim,
             "Accelerations of the independent joints (16)",
             "acceleration (rad/s^2)",
             (0..3)
-                .map(|j| format!("d2{}/dt2", sim.independent[j]))
+                .map(|j| of(j, format!("d2{}/dt2", sim.independent[j])))
                 .collect(),
-        ),
-        Coordinates::Platform => (
-            "Platform accelerations t_a_dot (B components)",
-            "rad/s^2, m/s^2",
-            ["dw/dt", "dv_Cx/dt", "dv_Cy/dt"].map(String::from).to_vec(),
-        ),
-    };
-    let series = labels
-        .into_iter()
-        .enumerate()
-        .map(|(j, label)| series(sim, label, |k| s[k].point.accelerations[j]))
-        .collect();
-    time_panel(sim, title, unit, series)
+        )],
+        Coordinates::Platform => vec![
+            time_panel(
+                sim,
+                "Platform angular acceleration (t_a_dot)",
+                "dw/dt (rad/s^2)",
+                vec![of(0, "dw/dt".into())],
+            ),
+            time_panel(
+                sim,
+                "Platform acceleration of C (t_a_dot, B components)",
+                "acceleration (m/s^2)",
+                vec![of(1, "dv_Cx/dt".into()), of(2, "dv_Cy/dt".into())],
+            ),
+        ],
+    }
 }
 
-/// The generalized forces: tau of the independent joints (32), or tau_P.
-fn forces_panel(sim: &Simulation) -> Panel {
+/// The generalized forces: tau of the independent joints (32); or tau_P, its torque and its
+/// forces in panels of their own units.
+fn forces_panels(sim: &Simulation) -> Vec<Panel> {
     let s = &sim.samples;
     let names = sim.coordinates.force_names();
-    let (title, unit, labels): (&str, &str, Vec<String>) = match sim.coordinates {
-        Coordinates::Joints => (
+    let of = |j: usize, label: String| series(sim, label, |k| s[k].point.tau[j]);
+    match sim.coordinates {
+        Coordinates::Joints => vec![time_panel(
+            sim,
             "Independent torques tau (32)",
             "torque (N m)",
             (0..3)
-                .map(|j| format!("{} ({})", names[j], sim.independent[j]))
+                .map(|j| of(j, format!("{} ({})", names[j], sim.independent[j])))
                 .collect(),
-        ),
-        Coordinates::Platform => (
-            "Platform generalized forces tau_P",
-            "N m, N",
-            names.map(String::from).to_vec(),
-        ),
-    };
-    let series = labels
-        .into_iter()
-        .enumerate()
-        .map(|(j, label)| series(sim, label, |k| s[k].point.tau[j]))
-        .collect();
-    time_panel(sim, title, unit, series)
+        )],
+        Coordinates::Platform => vec![
+            time_panel(
+                sim,
+                "Platform generalized torque tau_P",
+                "torque (N m)",
+                vec![of(0, names[0].into())],
+            ),
+            time_panel(
+                sim,
+                "Platform generalized forces tau_P",
+                "force (N)",
+                vec![of(1, names[1].into()), of(2, names[2].into())],
+            ),
+        ],
+    }
 }
 
-/// The eight panels of the paper's Figure 4: angles, steering, rates, w, accelerations (16),
-/// torques (32), the split (38) on drives and on steers.
+/// The panels of the paper's Figure 4: angles, steering, rates, w, accelerations (16),
+/// torques (32), the split (38) on drives and on steers; ten in platform coordinates,
+/// whose accelerations and forces are split by unit. Torques in the run's own unit.
 pub fn figure4(sim: &Simulation) -> Vec<Panel> {
     let n = sim.units;
     let s = &sim.samples;
     let names = angle_names(n);
     let panel =
         |title: &str, y_label: &str, series: Vec<Series>| time_panel(sim, title, y_label, series);
-    vec![
+    let mut panels = vec![
         panel(
             "Wheel joint angles",
             "angle (rad)",
@@ -502,8 +705,10 @@ pub fn figure4(sim: &Simulation) -> Vec<Panel> {
             "w (rad/s)",
             vec![series(sim, "w".into(), |k| s[k].w)],
         ),
-        accelerations_panel(sim),
-        forces_panel(sim),
+    ];
+    panels.extend(accelerations_panels(sim));
+    panels.extend(forces_panels(sim));
+    panels.extend([
         panel(
             "Distributed drive torques (38)",
             "torque (N m)",
@@ -518,7 +723,8 @@ pub fn figure4(sim: &Simulation) -> Vec<Panel> {
                 .map(|i| series(sim, format!("steer {}", i + 1), |k| s[k].split[2 * i + 1]))
                 .collect(),
         ),
-    ]
+    ]);
+    panels.into_iter().map(in_torque_unit).collect()
 }
 
 /// The paper's Figure 5: |forward - inverse| per angle, closed loop and each open loop run
@@ -565,12 +771,16 @@ pub fn figure5(sim: &Simulation) -> Vec<Panel> {
             None => what.to_string(),
         }
     };
-    let mut panels = vec![diff_panel(
-        format!("Closed loop (computed torque, Kp = {kp} 1/s^2, Kd = {kd} 1/s)"),
-        sim.closed.differences(&sim.samples),
-        None,
-    )];
     let threshold = || Some((OPEN_LOOP_THRESHOLD, "1e-6 rad".into()));
+    let closed = sim.closed.differences(&sim.samples);
+    let worst = closed.iter().flatten().map(|d| d.abs()).fold(0.0, f64::max);
+    // Far below the threshold the closed loop's deviation is the integrator's noise.
+    let title = if worst < 1e-3 * OPEN_LOOP_THRESHOLD {
+        format!("Closed loop (Kp = {kp} 1/s^2, Kd = {kd} 1/s): max {worst:.1e} rad, noise")
+    } else {
+        format!("Closed loop (computed torque, Kp = {kp} 1/s^2, Kd = {kd} 1/s)")
+    };
+    let mut panels = vec![diff_panel(title, closed, threshold())];
     if let Some(run) = &sim.open {
         panels.push(diff_panel(
             open_title(
@@ -647,12 +857,20 @@ pub fn write_plots(sim: &Simulation, dir: &Path) -> Result<Vec<PathBuf>, PlotErr
     let panels5 = figure5(sim);
     // Side by side: 800 px a panel, as many columns as panels (two or three).
     let cols5 = panels5.len().max(2);
+    let panels4 = figure4(sim);
+    let rows4 = panels4.len().div_ceil(2) as u32;
     let mut figures = vec![
-        ("figure4", title4, figure4(sim), 2usize, (1600u32, 2000u32)),
+        ("figure4", title4, panels4, 2usize, (1600u32, 500 * rows4)),
         ("figure5", title5, panels5, cols5, (800 * cols5 as u32, 650)),
     ];
     if let Some((title, panels)) = super::traction_plot::figure(sim) {
-        figures.push(("traction", title, panels, 2, (1600, 1300)));
+        // Three panels (one split) in a column, four (traction against minimum-norm) in two.
+        let (cols, size) = if panels.len() == 3 {
+            (1, (1400, 1500))
+        } else {
+            (2, (1600, 1300))
+        };
+        figures.push(("traction", title, panels, cols, size));
     }
     let mut written = Vec::new();
     for (name, title, panels, cols, size) in figures {
