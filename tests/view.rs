@@ -61,12 +61,18 @@ fn animation_decodes_with_the_documented_frames() {
     assert_eq!(count, expected);
     assert_eq!(count, anim::frame_samples(sim).len());
 
-    // The pixel at C (the origin at t = 0) is the platform's fill.
+    // Beside C (the origin at t = 0) the platform's fill; from C the heading arrow along
+    // the platform's x axis, to the right at beta = 0.
     let view = anim::viewport(&Shape::new(vehicle), sim, anim::SIZE);
     let (x, y) = view.pixel([sim.samples[0].pose[0], sim.samples[0].pose[1]]);
-    let i = 4 * (y as usize * first.width as usize + x as usize);
-    let fill = colour::PLATFORM_FILL;
-    assert_eq!(&first.buffer[i..i + 3], &[fill.0, fill.1, fill.2]);
+    let at = |x: i32, y: i32| {
+        let i = 4 * (y as usize * first.width as usize + x as usize);
+        [first.buffer[i], first.buffer[i + 1], first.buffer[i + 2]]
+    };
+    let (fill, edge) = (colour::PLATFORM_FILL, colour::PLATFORM_EDGE);
+    assert_eq!(at(x, y - 6), [fill.0, fill.1, fill.2]);
+    assert_eq!(at(x + 20, y), [edge.0, edge.1, edge.2]);
+    assert_eq!(at(x - 20, y), [fill.0, fill.1, fill.2]);
 }
 
 #[test]

@@ -179,7 +179,7 @@ pub fn paint_frame(
     area.fill(&paint::colour::BACKGROUND)
         .map_err(|e| format!("{e:?}"))?;
     paint::ground(&area, view)?;
-    paint::path(&area, view, reference, paint::colour::REFERENCE, 1)?;
+    paint::dashed_path(&area, view, reference, paint::colour::REFERENCE, 2)?;
     paint::path(
         &area,
         view,
@@ -189,6 +189,7 @@ pub fn paint_frame(
     )?;
     paint::vehicle(&area, view, &frames[k], false)?;
     paint::clock(&area, view, frames[k].t)?;
+    paint::key(&area, view)?;
     paint::downhill(&area, ground)?;
     area.present().map_err(|e| DrawFailure(format!("{e:?}")))
 }

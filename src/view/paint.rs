@@ -3,6 +3,7 @@
 
 use crate::view::DrawFailure;
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use super::scene::{grid_step, load_colour, Bounds, Frame, Point};
@@ -126,6 +127,56 @@ pub fn path<DB: DrawingBackend>(
     .map_err(err)
 }
 
+/// A dashed polyline of ground points (dashes of 8 px, gaps of 6 px).
+pub fn dashed_path<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    view: &Viewport,
+    points: &[Point],
+    colour: RGBColor,
+    width: u32,
+) -> DrawResult {
+    if points.len() < 2 {
+        return Ok(());
+    }
+    let px: Vec<(i32, i32)> = points.iter().map(|&p| view.pixel(p)).collect();
+    area.draw(&DashedPathElement::new(
+        px,
+        8,
+        6,
+        ShapeStyle::from(colour).stroke_width(width),
+    ))
+    .map_err(err)
+}
+
+/// An arrow from `from` to `to` (pixels) with a head of `head` px.
+pub fn arrow<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    from: (i32, i32),
+    to: (i32, i32),
+    head: f64,
+    style: ShapeStyle,
+) -> DrawResult {
+    let (dx, dy) = ((to.0 - from.0) as f64, (to.1 - from.1) as f64);
+    let len = dx.hypot(dy);
+    area.draw(&PathElement::new(vec![from, to], style))
+        .map_err(err)?;
+    if len < 1.0 {
+        return Ok(());
+    }
+    let (ux, uy) = (dx / len, dy / len);
+    let wing = |side: f64| {
+        (
+            (to.0 as f64 - head * ux - side * 0.5 * head * uy).round() as i32,
+            (to.1 as f64 - head * uy + side * 0.5 * head * ux).round() as i32,
+        )
+    };
+    area.draw(&Polygon::new(
+        vec![wing(1.0), to, wing(-1.0)],
+        style.color.filled(),
+    ))
+    .map_err(err)
+}
+
 fn polygon<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     view: &Viewport,
@@ -145,7 +196,7 @@ fn polygon<DB: DrawingBackend>(
     .map_err(err)
 }
 
-/// The vehicle: platform, then per unit the trail, the wheel (coloured by its drive load) and
+/// The vehicle: platform with its heading (an arrow along its x axis from C), then per unit the trail, the wheel (coloured by its drive load) and
 /// the steering axis; the mass centre if asked; the instantaneous centre where it is in view.
 pub fn vehicle<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -159,6 +210,15 @@ pub fn vehicle<DB: DrawingBackend>(
         &frame.outline,
         colour::PLATFORM_FILL,
         colour::PLATFORM_EDGE,
+    )?;
+    // The heading: the platform frame's x axis from C to the front.
+    let edge = ShapeStyle::from(colour::PLATFORM_EDGE).stroke_width(2);
+    arrow(
+        area,
+        view.pixel(frame.c),
+        view.pixel(frame.nose),
+        10.0,
+        edge,
     )?;
     let ink = ShapeStyle::from(colour::INK).stroke_width(1);
     let dot = (0.06 * view.scale()).clamp(2.0, 5.0) as i32;
@@ -210,6 +270,49 @@ pub fn vehicle<DB: DrawingBackend>(
         .map_err(err)?;
     }
     Ok(())
+}
+
+/// The key in the lower-right corner: the reference path dashed grey, the traced path
+/// blue, and the wheels' colour ramp of drive torque relative to that motor's peak.
+pub fn key<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, view: &Viewport) -> DrawResult {
+    let (w, h) = (view.size.0 as i32, view.size.1 as i32);
+    let font = ("sans-serif", 13).into_font().color(&colour::INK);
+    let (x0, y1, y2) = (w - 300, h - 40, h - 18);
+    area.draw(&DashedPathElement::new(
+        vec![(x0, y1), (x0 + 28, y1)],
+        8,
+        6,
+        ShapeStyle::from(colour::REFERENCE).stroke_width(2),
+    ))
+    .map_err(err)?;
+    area.draw(&Text::new("reference", (x0 + 34, y1 - 7), font.clone()))
+        .map_err(err)?;
+    area.draw(&PathElement::new(
+        vec![(x0 + 120, y1), (x0 + 148, y1)],
+        ShapeStyle::from(colour::PATH).stroke_width(2),
+    ))
+    .map_err(err)?;
+    area.draw(&Text::new("closed loop", (x0 + 154, y1 - 7), font.clone()))
+        .map_err(err)?;
+    let (bx, bw) = (w - 96, 64);
+    area.draw(&Text::new(
+        "wheel: |drive torque| / peak",
+        (x0, y2 - 7),
+        font.clone(),
+    ))
+    .map_err(err)?;
+    area.draw(&Text::new("0", (bx - 11, y2 - 7), font.clone()))
+        .map_err(err)?;
+    for i in 0..bw {
+        let [r, g, b] = load_colour(i as f64 / (bw - 1) as f64);
+        area.draw(&Rectangle::new(
+            [(bx + i, y2 - 6), (bx + i + 1, y2 + 6)],
+            RGBColor(r, g, b).filled(),
+        ))
+        .map_err(err)?;
+    }
+    area.draw(&Text::new("1", (bx + bw + 4, y2 - 7), font))
+        .map_err(err)
 }
 
 /// A clock face with one hand turning once per minute and the time, in the upper-right corner.

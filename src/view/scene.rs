@@ -71,6 +71,15 @@ impl Shape {
         }
     }
 
+    /// How far the platform reaches ahead of C on its x axis, at least a wheel radius, m.
+    pub fn front(&self) -> f64 {
+        self.outline
+            .iter()
+            .map(|p| p[0])
+            .chain(self.units.iter().map(|u| u.radius))
+            .fold(0.0, f64::max)
+    }
+
     /// The radius of a circle about C that holds the whole vehicle at any steering angle, m.
     pub fn reach(&self) -> f64 {
         let outline = self.outline.iter().map(|p| p[0].hypot(p[1]));
@@ -152,6 +161,8 @@ pub struct Frame {
     pub outline: Vec<Point>,
     /// The platform's mass centre.
     pub mass_centre: Point,
+    /// The platform's front on its x axis (the heading from C), at least a wheel radius ahead.
+    pub nose: Point,
     /// The wheel units.
     pub units: Vec<UnitFrame>,
     /// The instantaneous centre of rotation, when |w| is not tiny.
@@ -206,6 +217,7 @@ impl Frame {
             c: [pose[0], pose[1]],
             outline: shape.outline.iter().map(|&p| place.to_ground(p)).collect(),
             mass_centre: place.to_ground(shape.mass_centre),
+            nose: place.to_ground([shape.front(), 0.0]),
             units,
             icr,
         }
