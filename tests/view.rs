@@ -284,3 +284,104 @@ fn long_series_are_thinned_to_their_envelope() {
     assert!(peaks.windows(2).all(|w| w[0].0 < w[1].0));
     assert_eq!(max(&peaks), max(&points));
 }
+
+/// A vehicle of `n` identical units evenly on a circle of radius 0.5 m, named `unit_i`.
+fn ring(n: usize) -> Vehicle {
+    let text = common::paper_text();
+    let head = &text[..text.find("[[unit]]").unwrap()];
+    let unit = &text[text.find("[[unit]]").unwrap()..];
+    let unit = &unit[..unit[1..].find("[[unit]]").unwrap() + 1];
+    let mut out = head
+        .replace("independent = [\"theta_1\", \"theta_2\", \"psi_3\"]\n", "")
+        .replace("Park et al.", "a ring");
+    for i in 0..n {
+        let a = std::f64::consts::TAU * i as f64 / n as f64;
+        let (y, x) = a.sin_cos();
+        out += &unit
+            .replace("rear_left", &format!("unit_{}", i + 1))
+            .replace("[-0.4, 0.4]", &format!("[{:.4}, {:.4}]", 0.5 * x, 0.5 * y));
+    }
+    let file = common::temp_file(&format!("ring{n}.toml"), &out);
+    let vehicle = backend::vehicle(file.to_str().unwrap()).unwrap();
+    let _ = std::fs::remove_file(&file);
+    vehicle
+}
+
+/// The box of each text of an SVG the drawing writes, estimated from its anchor, font size
+/// and length (0.6 em a character, 1 em high): [x0, y0, x1, y1].
+fn text_boxes(svg: &str) -> Vec<(String, [f64; 4])> {
+    let attr = |tag: &str, name: &str| -> Option<String> {
+        let at = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+        Some(tag[at..].split('"').next()?.to_string())
+    };
+    let mut out = Vec::new();
+    let mut rest = svg;
+    while let Some(start) = rest.find("<text") {
+        let tag_end = start + rest[start..].find('>').unwrap();
+        let tag = &rest[start..tag_end];
+        let body_end = tag_end + rest[tag_end..].find("</text>").unwrap();
+        let text = rest[tag_end + 1..body_end].trim().to_string();
+        let num = |name: &str| attr(tag, name).unwrap().parse::<f64>().unwrap();
+        let (x, y, size) = (num("x"), num("y"), num("font-size"));
+        let w = 0.6 * size * text.chars().count() as f64;
+        let x0 = match attr(tag, "text-anchor").as_deref() {
+            Some("middle") => x - 0.5 * w,
+            Some("end") => x - w,
+            _ => x,
+        };
+        let y0 = match attr(tag, "dy").as_deref() {
+            Some("0.76em") => y,
+            Some("0.5ex") => y - 0.5 * size,
+            Some("-0.5ex") => y - size,
+            _ => y - 0.8 * size,
+        };
+        out.push((text, [x0, y0, x0 + w, y0 + size]));
+        rest = &rest[body_end..];
+    }
+    out
+}
+
+/// The drawing of each bundled vehicle, of 3- and 6-unit rings, and of the paper's vehicle
+/// steered, numbers every unit (the order of --psi), draws the frame's axes, and sets no
+/// text over another or outside the picture.
+#[test]
+fn drawing_texts_do_not_overlap() {
+    let mut cases: Vec<(Vehicle, Vec<f64>)> = ["paper", "tricycle", "carrier6"]
+        .iter()
+        .map(|name| (backend::vehicle(name).unwrap(), vec![]))
+        .collect();
+    cases.push((ring(3), vec![]));
+    cases.push((ring(6), vec![0.3; 6]));
+    cases.push((
+        backend::vehicle("paper").unwrap(),
+        vec![0.1, -0.2, 0.0, 0.4],
+    ));
+    for (vehicle, psi) in &cases {
+        let svg = drawing::svg(vehicle, psi).unwrap();
+        let boxes = text_boxes(&svg);
+        let texts: Vec<&str> = boxes.iter().map(|b| b.0.as_str()).collect();
+        for (i, u) in vehicle.units.iter().enumerate() {
+            let name = format!("{} {}", i + 1, u.name);
+            assert!(
+                texts.contains(&name.as_str()),
+                "{}: {name} in {texts:?}",
+                vehicle.name
+            );
+        }
+        for axis in ["x", "y", "C"] {
+            assert!(texts.contains(&axis), "{}: axis {axis}", vehicle.name);
+        }
+        let (w, h) = (drawing::SIZE.0 as f64, drawing::SIZE.1 as f64);
+        for (k, (a, p)) in boxes.iter().enumerate() {
+            assert!(
+                p[0] >= 0.0 && p[1] >= 0.0 && p[2] <= w && p[3] <= h,
+                "{}: {a} at {p:?} leaves the picture",
+                vehicle.name
+            );
+            for (b, q) in &boxes[k + 1..] {
+                let apart = p[2] <= q[0] || q[2] <= p[0] || p[3] <= q[1] || q[3] <= p[1];
+                assert!(apart, "{}: {a} {p:?} overlaps {b} {q:?}", vehicle.name);
+            }
+        }
+    }
+}
