@@ -102,7 +102,8 @@ fn report_is_self_contained_and_complete() {
     let (vehicle, sim) = paper();
     let summary = output::summary(sim, "generated");
     let text = backend::vehicle_text("paper").unwrap();
-    let html = report::html(vehicle, &text, sim, &summary, &[]).unwrap();
+    let origin = report::Origin::default();
+    let html = report::html(vehicle, &text, sim, &summary, &origin, &Default::default()).unwrap();
     assert!(html.len() < 2_000_000, "{} bytes", html.len());
     assert!(!html.contains("http://") && !html.contains("https://"));
     for attr in ["src=\"", "href=\""] {
@@ -135,6 +136,17 @@ fn report_is_self_contained_and_complete() {
         assert!(html.contains(&u.name), "{}", u.name);
     }
     assert!(html.contains(&vehicle.name) && html.contains(&sim.manoeuvre.description));
+    // The title names the vehicle and the manoeuvre; the first paragraphs say what happened.
+    assert!(html.contains("<h1>Vehicle paper (bundled) on manoeuvre paper (built in"));
+    assert!(html.contains("<p>The closed loop follows the path: max |forward - inverse|"));
+    assert!(html.contains("The open loop (generalized forces held) leaves the path"));
+    assert!(html.contains("No wheel slips with the minimum-norm split"));
+    // The vehicle has friction data: the traction table, with the motors against their limits.
+    assert!(html.contains("<h2>Traction</h2>") && html.contains("% of the limit 2.00 N m"));
+    assert!(
+        html.contains(">torque (mN m)</text>"),
+        "the torque plot's axis in mN m"
+    );
     assert!(html.contains("id=\"slider\"") && html.contains("id=\"marker\""));
     // The embedded samples parse as JSON.
     let start = html

@@ -289,7 +289,14 @@ fn write_outputs(
     }
     if !args.no_report {
         let text = backend::vehicle_text(&args.vehicle).unwrap_or_default();
-        match view::report::write_report(vehicle, &text, sim, &summary, dir) {
+        let origin = view::report::Origin {
+            vehicle: args.vehicle.clone(),
+            manoeuvre: args
+                .manoeuvre
+                .clone()
+                .filter(|p| p.as_os_str() != "paper" || p.exists()),
+        };
+        match view::report::write_report(vehicle, &text, sim, &summary, &origin, dir) {
             Ok(p) => written.push(p),
             Err(e) => view_error = view_error.or(Some(e)),
         }

@@ -496,7 +496,7 @@ where
 }
 
 /// The unit a torque axis whose largest |value| is `peak` N m is drawn in, and its factor.
-fn torque_scale(peak: f64) -> (&'static str, f64) {
+pub(crate) fn torque_scale(peak: f64) -> (&'static str, f64) {
     if peak > 0.0 && peak < 1e-4 {
         ("uN m", 1e6)
     } else if peak > 0.0 && peak < 0.1 {

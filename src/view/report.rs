@@ -182,7 +182,7 @@ fn layout<'a>(vehicle: &Vehicle, sim: &'a Simulation) -> Page<'a> {
     let view = viewport(&shape, sim, (600, 600));
     let b = view.bounds;
     let (bw, bh) = (b.max[0] - b.min[0], b.max[1] - b.min[1]);
-    let (pw, ph, pad) = (560.0, 220.0, 64.0);
+    let (pw, ph, pad) = (560.0, 240.0, 64.0);
     let duration = sim.samples.last().map_or(0.0, |s| s.t).max(1e-9);
     let peak = sim
         .samples
@@ -337,6 +337,19 @@ fn animated_view(page: &Page) -> String {
         outline.join(" "),
         short(stroke)
     );
+    // The heading: the platform frame's x axis from C to the front, as in the animation.
+    let (front, head) = (shape.front(), 10.0 * stroke);
+    let _ = write!(
+        anim,
+        "<g id=\"heading\" stroke=\"#333399\" fill=\"#333399\" stroke-width=\"{}\"><line x1=\"0\" y1=\"0\" x2=\"{}\" y2=\"0\"/><polygon points=\"{},{} {},0 {},{}\"/></g>",
+        short(2.0 * stroke),
+        short(front - head),
+        short(front - head),
+        short(0.5 * head),
+        short(front),
+        short(front - head),
+        short(-0.5 * head)
+    );
     for (i, u) in shape.units.iter().enumerate() {
         let (r, w) = (u.radius, 0.5 * super::scene::WHEEL_WIDTH * u.radius);
         let _ = write!(
@@ -424,17 +437,35 @@ fn torque_plot(page: &Page) -> String {
         ..
     } = page;
     let (n, pw, ph, pad, duration, peak) = (*n, *pw, *ph, *pad, *duration, *peak);
+    let bottom = ph - 46.0;
+    // y: a whole number of tick steps either side of 0, in the run's own unit of torque.
+    let step = grid_step(peak, 2.5);
+    let top = (peak / step).ceil().max(1.0) * step;
+    let (unit, k) = super::plot::torque_scale(top);
     let px = |t: f64| pad + (pw - pad - 10.0) * t / duration;
-    let py = |v: f64| 10.0 + (ph - 40.0) * 0.5 * (1.0 - v / peak);
-    // The torque plot with its marker.
+    let py = |v: f64| 10.0 + (bottom - 10.0) * 0.5 * (1.0 - v / top);
     let mut plot = String::new();
     let _ = write!(
         plot,
         "<svg id=\"torques\" viewBox=\"0 0 {pw} {ph}\" width=\"{pw}\" height=\"{ph}\" font-family=\"sans-serif\" font-size=\"11\">"
     );
-    let _ = write!(plot, "<line x1=\"{pad}\" y1=\"{0}\" x2=\"{1}\" y2=\"{0}\" stroke=\"#999\"/><line x1=\"{pad}\" y1=\"10\" x2=\"{pad}\" y2=\"{2}\" stroke=\"#999\"/>", py(0.0), pw - 10.0, ph - 30.0);
-    let _ = write!(plot, "<text x=\"{}\" y=\"14\" text-anchor=\"end\">{}</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">0</text>", pad - 4.0, number(peak), pad - 4.0, ph - 30.0, number(-peak), pad - 4.0, py(0.0) + 4.0);
-    let _ = write!(plot, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">t (s), 0 to {}; motor torques (N m): solid drive, dashed steer</text>", pw / 2.0, ph - 8.0, short(duration));
+    let decimals = |step: f64| (-step.log10()).ceil().max(0.0) as usize;
+    let (yd, ticks) = (decimals(step * k), (top / step).round() as i32);
+    for j in -ticks..=ticks {
+        let v = j as f64 * step;
+        let y = py(v);
+        let _ = write!(plot, "<line x1=\"{pad}\" y1=\"{y:.1}\" x2=\"{0}\" y2=\"{y:.1}\" stroke=\"{1}\"/><text x=\"{2}\" y=\"{3:.1}\" text-anchor=\"end\">{4:.yd$}</text>", pw - 10.0, if j == 0 { "#999" } else { "#eee" }, pad - 4.0, y + 4.0, v * k);
+    }
+    let t_step = grid_step(duration, 6.0);
+    let td = decimals(t_step);
+    let mut t = 0.0;
+    while t <= duration * (1.0 + 1e-9) {
+        let x = px(t);
+        let _ = write!(plot, "<line x1=\"{x:.1}\" y1=\"{bottom}\" x2=\"{x:.1}\" y2=\"{0}\" stroke=\"#999\"/><text x=\"{x:.1}\" y=\"{1}\" text-anchor=\"middle\">{t:.td$}</text>", bottom + 4.0, bottom + 16.0);
+        t += t_step;
+    }
+    let _ = write!(plot, "<line x1=\"{pad}\" y1=\"10\" x2=\"{pad}\" y2=\"{bottom}\" stroke=\"#999\"/><text x=\"12\" y=\"{0}\" transform=\"rotate(-90 12 {0})\" text-anchor=\"middle\">torque ({unit})</text>", 0.5 * (10.0 + bottom));
+    let _ = write!(plot, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">t (s); motor torques: solid drive, dashed steer</text>", pw / 2.0, ph - 8.0);
     for m in 0..2 * n {
         let points: Vec<String> = picks
             .iter()
@@ -457,8 +488,165 @@ fn torque_plot(page: &Page) -> String {
             m / 2 + 1
         );
     }
-    let _ = write!(plot, "<line id=\"marker\" x1=\"{pad}\" y1=\"10\" x2=\"{pad}\" y2=\"{}\" stroke=\"#000\" stroke-width=\"1.5\"/></svg>", ph - 30.0);
+    let _ = write!(plot, "<line id=\"marker\" x1=\"{pad}\" y1=\"10\" x2=\"{pad}\" y2=\"{bottom}\" stroke=\"#000\" stroke-width=\"1.5\"/></svg>");
     plot
+}
+
+/// Where the run's inputs came from, for the page's title: the vehicle as given (a bundled
+/// name or a file) and the manoeuvre file, if any (else the paper's built-in manoeuvre).
+#[derive(Debug, Clone, Default)]
+pub struct Origin {
+    /// The vehicle argument: a bundled vehicle's name or a file.
+    pub vehicle: String,
+    /// The manoeuvre file; `None` for the paper's built-in manoeuvre.
+    pub manoeuvre: Option<PathBuf>,
+}
+
+/// The figures the page embeds, as SVG text.
+#[derive(Debug, Clone, Default)]
+pub struct Figures {
+    /// Figures 4 and 5.
+    pub main: Vec<String>,
+    /// The traction figure, where the vehicle has friction data.
+    pub traction: Option<String>,
+    /// The plan's figure, for a run of a planned manoeuvre beside its plan.
+    pub plan: Option<String>,
+}
+
+/// One sentence on a forward run against the threshold 1e-6 rad.
+fn run_sentence(what: &str, o: &wmr::sim::output::RunSummary) -> String {
+    let worst = o.max_abs_difference_all;
+    match o.first_above {
+        Some(t) => format!(
+            "{what} leaves the path: |forward - inverse| exceeds 1e-6 rad from t = {t:.2} s (max {} rad{}).",
+            number(worst),
+            o.stopped
+                .as_ref()
+                .map(|s| format!("; stopped: {s}"))
+                .unwrap_or_default()
+        ),
+        None if worst < 1e-9 => format!(
+            "{what} follows the path: max |forward - inverse| {} rad, numerical noise (threshold 1e-6 rad).",
+            number(worst)
+        ),
+        None => format!(
+            "{what} stays within 1e-6 rad of the path (max {} rad).",
+            number(worst)
+        ),
+    }
+}
+
+/// The page's first paragraphs: what happened (the closed loop, the open loops, slip,
+/// limits) and what to look at first.
+fn findings(summary: &Summary) -> String {
+    let mut lines = vec![run_sentence("The closed loop", &summary.closed_loop)];
+    if let Some(o) = &summary.open_loop {
+        lines.push(run_sentence("The open loop (generalized forces held)", o));
+    }
+    if let Some(o) = &summary.open_loop_motors {
+        lines.push(run_sentence("The open loop (motor torques held)", o));
+    }
+    let mut out: String = lines
+        .iter()
+        .map(|l| format!("<p>{}</p>\n", escape(l)))
+        .collect();
+    let warnings = summary
+        .traction
+        .as_ref()
+        .map(wmr::sim::contact_output::report_lines)
+        .unwrap_or_default();
+    for w in &warnings {
+        let _ = writeln!(out, "<p class=\"warn\">&#9888; {}</p>", escape(w));
+    }
+    let first = match &summary.traction {
+        None => "The vehicle file has no friction data, so no slip is predicted. Look first at Figure 5 (how far the forward runs stay from the path), then at the run from above and Figure 4.".to_string(),
+        Some(t) => {
+            let (unit, peak) = t
+                .peaks
+                .peak_utilisation
+                .iter()
+                .fold(("", f64::NEG_INFINITY), |a, (u, p)| {
+                    if p.value > a.1 { (u.as_str(), p.value) } else { a }
+                });
+            let slipping = t.slip.iter().any(|w| w.in_use);
+            if slipping || !warnings.is_empty() {
+                format!("Look first at the warnings above and the traction figure; then at Figure 5 and the run from above. Peak friction utilisation of the {} split: {peak:.3} ({}).", t.distribution, unit.replace('_', " "))
+            } else {
+                format!("No wheel slips with the {} split (peak friction utilisation {peak:.3}, {}) and no motor exceeds its limit. Look first at Figure 5 (how far the forward runs stay from the path), then at the run from above and Figure 4.", t.distribution, unit.replace('_', " "))
+            }
+        }
+    };
+    let _ = writeln!(out, "<p><b>{}</b></p>", escape(&first));
+    out
+}
+
+/// The traction section: per wheel the peak utilisation, per motor the peak torque against
+/// its limit, and the traction figure; empty without friction data.
+fn traction_section(summary: &Summary, figure: Option<&String>) -> String {
+    let Some(t) = &summary.traction else {
+        return String::new();
+    };
+    let mut rows = String::new();
+    for (unit, p) in &t.peaks.peak_utilisation {
+        let mn = t
+            .minimum_norm
+            .as_ref()
+            .and_then(|m| m.peak_utilisation.get(unit))
+            .map(|q| format!("; minimum-norm split {:.3} at {:.2} s", q.value, q.t_s))
+            .unwrap_or_default();
+        let _ = write!(
+            rows,
+            "<tr><td>{}: peak friction utilisation ({} split){}</td><td>{:.3} at {:.2} s</td></tr>",
+            escape(&unit.replace('_', " ")),
+            escape(&t.distribution),
+            escape(&mn),
+            p.value,
+            p.t_s
+        );
+    }
+    for (motor, p) in &t.peaks.peak_torque {
+        let limit = p.limit.map_or_else(
+            || "no limit".to_string(),
+            |l| {
+                format!(
+                    "{:.1} % of the limit {}",
+                    100.0 * p.torque / l,
+                    super::plot::torque_text(l)
+                )
+            },
+        );
+        let _ = write!(
+            rows,
+            "<tr><td>peak |{}|</td><td>{} at {:.2} s, {}</td></tr>",
+            escape(motor),
+            escape(&super::plot::torque_text(p.torque)),
+            p.t_s,
+            escape(&limit)
+        );
+    }
+    format!(
+        "<h2>Traction</h2>\n<table>{rows}</table>\n{}",
+        figure
+            .map(|f| format!("<div class=\"figure\">{}</div>", inline_svg(f)))
+            .unwrap_or_default()
+    )
+}
+
+/// The page's title: the vehicle and the manoeuvre, each with where it came from.
+fn title(vehicle: &Vehicle, sim: &Simulation, origin: &Origin) -> String {
+    let vsource = if origin.vehicle.is_empty() || origin.vehicle == vehicle.name {
+        "bundled".to_string()
+    } else {
+        origin.vehicle.clone()
+    };
+    let msource = origin.manoeuvre.as_ref().map_or_else(
+        || "built in, docs/model.md §8".to_string(),
+        |p| p.display().to_string(),
+    );
+    format!(
+        "Vehicle {} ({vsource}) on manoeuvre {} ({msource})",
+        vehicle.name, sim.manoeuvre.name
+    )
 }
 
 /// The page's style sheet; `RAMP` stands for the load colours' gradient stops.
@@ -513,13 +701,42 @@ slider.oninput = () => { playing = false; button.textContent = "Play"; show(+sli
 show(0);
 "#;
 
+/// The units' colours in the torque plot, with their indices and names.
+fn unit_legend(shape: &Shape) -> String {
+    shape
+        .units
+        .iter()
+        .enumerate()
+        .map(|(i, u)| {
+            format!(
+                "<span style=\"color:{}\">&#9644; {} {}</span> ",
+                COLOURS[i % COLOURS.len()],
+                i + 1,
+                escape(&u.name)
+            )
+        })
+        .collect()
+}
+
+/// The style sheet with the load colours' gradient.
+fn style_sheet() -> String {
+    let ramp: Vec<String> = (0..=4)
+        .map(|i| {
+            let [r, g, b] = load_colour(i as f64 / 4.0);
+            format!("#{r:02x}{g:02x}{b:02x}")
+        })
+        .collect();
+    STYLE.replace("RAMP", &ramp.join(", "))
+}
+
 /// The page's HTML.
 pub fn html(
     vehicle: &Vehicle,
     vehicle_text: &str,
     sim: &Simulation,
     summary: &Summary,
-    figures: &[String],
+    origin: &Origin,
+    figures: &Figures,
 ) -> Result<String, DrawFailure> {
     let page = layout(vehicle, sim);
     let data = embedded_data(&page);
@@ -531,51 +748,33 @@ pub fn html(
     let n = *n;
 
     let drawing = inline_svg(&drawing::svg(vehicle, &[])?);
-    let independent = match &vehicle.independent {
-        Some(joints) => joints
-            .iter()
-            .map(|j| j.to_string())
-            .collect::<Vec<_>>()
-            .join(", "),
-        None => "none (platform coordinates)".into(),
-    };
-    let legend: String = (0..n)
-        .map(|i| {
+    let independent = vehicle.independent.as_ref().map_or_else(
+        || "none (platform coordinates)".to_string(),
+        |joints| {
+            joints
+                .iter()
+                .map(|j| j.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        },
+    );
+    let legend = unit_legend(shape);
+    let rows: String = summary_rows(summary)
+        .iter()
+        .map(|(q, v)| format!("<tr><td>{}</td><td>{}</td></tr>", escape(q), escape(v)))
+        .collect();
+    let embed = |f: &String| format!("<div class=\"figure\">{}</div>", inline_svg(f));
+    let main: String = figures.main.iter().map(embed).collect();
+    let plan = figures
+        .plan
+        .as_ref()
+        .map(|f| {
             format!(
-                "<span style=\"color:{}\">&#9644; {} {}</span> ",
-                COLOURS[i % COLOURS.len()],
-                i + 1,
-                escape(&shape.units[i].name)
+                "<h2>Plan</h2>\n<p>The plan this manoeuvre was timed by (wmr plan).</p>\n{}",
+                embed(f)
             )
         })
-        .collect();
-    let mut rows = String::new();
-    for (q, v) in summary_rows(summary) {
-        let _ = write!(
-            rows,
-            "<tr><td>{}</td><td>{}</td></tr>",
-            escape(&q),
-            escape(&v)
-        );
-    }
-    let ramp_css: Vec<String> = (0..=4)
-        .map(|i| {
-            let [r, g, b] = load_colour(i as f64 / 4.0);
-            format!("#{r:02x}{g:02x}{b:02x}")
-        })
-        .collect();
-    let warnings: String = summary
-        .traction
-        .as_ref()
-        .map(wmr::sim::contact_output::report_lines)
-        .unwrap_or_default()
-        .iter()
-        .map(|l| format!("<p class=\"warn\">&#9888; {}</p>\n", escape(l)))
-        .collect();
-    let figures: String = figures
-        .iter()
-        .map(|f| format!("<div class=\"figure\">{}</div>", inline_svg(f)))
-        .collect();
+        .unwrap_or_default();
     let m = &sim.manoeuvre;
     let page = format!(
         r#"<!DOCTYPE html>
@@ -583,10 +782,8 @@ pub fn html(
 <title>wmr: {vname} / {mname}</title>
 <style>
 {style}</style></head><body>
-<h1>Vehicle {vname} on manoeuvre {mname}</h1>
-<p>Look first at the summary (how far the forward runs stay from the path, and any warning below it),
-then at the run from above and Figure 4 (angles, rates and torques over time).</p>
-<h2>Vehicle</h2>
+<h1>{title}</h1>
+{findings}<h2>Vehicle</h2>
 <div class="row"><div>{drawing}</div><div>
 <p><b>{vname}</b>: {vdesc}</p>
 <p>{units} wheel units: {unit_names}</p>
@@ -597,7 +794,6 @@ then at the run from above and Figure 4 (angles, rates and torques over time).</
 <p><b>{mname}</b>: {mdesc}. Duration {duration} s, samples every {dt} s, backend {backend}.</p>
 <h2>Summary</h2>
 <table>{rows}</table>
-{warnings}
 <h2>The run from above</h2>
 <p><button id="play">Play</button> <input id="slider" type="range" min="0" max="{last}" value="0" style="width:480px"> <span id="time">t = 0.0 s</span></p>
 <div class="row" style="flex-wrap: nowrap"><div>{anim}</div><div>
@@ -605,13 +801,18 @@ then at the run from above and Figure 4 (angles, rates and torques over time).</
 magenta cross: the instantaneous centre of rotation. Wheel colour: drive torque relative to that motor's peak,
 0 <span id="ramp"></span> 1.</p>
 {plot}<p>{legend}</p></div></div>
+{traction}
 <h2>Figures</h2>
-{figures}
+{main}
+{plan}
 <script type="application/json" id="data">{data}</script>
 <script>
 {script}</script>
 </body></html>
 "#,
+        title = escape(&title(vehicle, sim, origin)),
+        findings = findings(summary),
+        traction = traction_section(summary, figures.traction.as_ref()),
         vname = escape(&vehicle.name),
         mname = escape(&m.name),
         vdesc = escape(&vehicle.description),
@@ -632,7 +833,7 @@ magenta cross: the instantaneous centre of rotation. Wheel colour: drive torque 
         duration = short(m.duration),
         dt = short(sim.options.dt),
         backend = escape(&summary.backend),
-        style = STYLE.replace("RAMP", &ramp_css.join(", ")),
+        style = style_sheet(),
         script = SCRIPT,
         last = picks.len().saturating_sub(1),
     );
@@ -640,24 +841,37 @@ magenta cross: the instantaneous centre of rotation. Wheel colour: drive torque 
 }
 
 /// Writes `report.html` into the folder of the run's other outputs, embedding the
-/// `figure4.svg` and `figure5.svg` found there.
+/// `figure4.svg`, `figure5.svg` and `traction.svg` found there, and the `plan.svg` beside
+/// a planned manoeuvre's file (`planned.toml`, as `wmr plan` writes it).
 pub fn write_report(
     vehicle: &Vehicle,
     vehicle_text: &str,
     sim: &Simulation,
     summary: &Summary,
+    origin: &Origin,
     dir: &Path,
 ) -> Result<PathBuf, ViewError> {
     let file = dir.join("report.html");
-    let figures: Vec<String> = ["figure4.svg", "figure5.svg"]
-        .iter()
-        .filter_map(|f| std::fs::read_to_string(dir.join(f)).ok())
-        .collect();
-    let page =
-        html(vehicle, vehicle_text, sim, summary, &figures).map_err(|reason| ViewError::Draw {
+    let read = |f: &Path| std::fs::read_to_string(f).ok();
+    let figures = Figures {
+        main: ["figure4.svg", "figure5.svg"]
+            .iter()
+            .filter_map(|f| read(&dir.join(f)))
+            .collect(),
+        traction: read(&dir.join("traction.svg")),
+        // `wmr plan` writes planned.toml beside plan.svg.
+        plan: origin
+            .manoeuvre
+            .as_ref()
+            .filter(|m| m.file_name().is_some_and(|f| f == "planned.toml"))
+            .and_then(|m| read(&m.with_file_name("plan.svg"))),
+    };
+    let page = html(vehicle, vehicle_text, sim, summary, origin, &figures).map_err(|reason| {
+        ViewError::Draw {
             file: file.clone(),
             reason: reason.0,
-        })?;
+        }
+    })?;
     wmr_files::write_atomic(&file, page.as_bytes()).map_err(super::io_error)?;
     Ok(file)
 }
