@@ -219,17 +219,51 @@ fn range(panel: &Panel) -> (f64, f64, f64, f64) {
     }
 }
 
-/// The decimals of an axis's tick labels: enough for its finest step (about a twentieth of
-/// its span), the same for every label of the axis.
-fn decimals(span: f64) -> usize {
-    if span.is_finite() && span > 0.0 {
-        (-(span / 20.0).log10()).ceil().clamp(0.0, 12.0) as usize
-    } else {
-        0
+/// The step between the labels plotters sets on an axis from `lo` to `hi` with at most
+/// `max` labels (steps of 1, 2 or 5 times a power of ten, as its key points).
+fn label_step(lo: f64, hi: f64, max: usize) -> f64 {
+    let span = hi - lo;
+    if !(span.is_finite() && span > 0.0) {
+        return 1.0;
     }
+    let rem = |a: f64, b: f64| {
+        let r = a - (a / b).floor() * b;
+        if (r - b).abs() < f64::EPSILON {
+            0.0
+        } else {
+            r
+        }
+    };
+    let mut scale = 10f64.powf(span.log10().floor());
+    if 1 + (span / scale).floor() as usize > max {
+        scale *= 10.0;
+    }
+    // At most 40 rounds: 10^-40 of the span is far below any label.
+    for _ in 0..40 {
+        let old = scale;
+        for nxt in [2.0, 5.0, 10.0] {
+            let mut left = lo - rem(lo, old / nxt);
+            if left < lo {
+                left += old / nxt;
+            }
+            let right = hi - rem(hi, old / nxt);
+            if (1.0 + (right - left) / old * nxt).round() as usize > max {
+                return scale;
+            }
+            scale = old / nxt;
+        }
+    }
+    scale
 }
 
-/// A tick label of an axis with `d` decimals (see [`decimals`]); no "-0".
+/// The decimals of the tick labels of an axis from `lo` to `hi` with at most `max`
+/// labels: those of its label step, the same for every label.
+fn decimals(lo: f64, hi: f64, max: usize) -> usize {
+    let step = label_step(lo, hi, max);
+    (-step.log10() - 1e-9).ceil().clamp(0.0, 12.0) as usize
+}
+
+/// A tick label with `d` decimals (see [`decimals`]); no "-0".
 fn tick(v: f64, d: usize) -> String {
     let s = format!("{v:.d$}");
     if s.trim_start_matches('-')
@@ -384,7 +418,8 @@ fn draw_chart<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let (xd, yd) = (decimals(x.1 - x.0), decimals(y.1 - y.0));
+    // plotters' default of x labels, and the y labels set below.
+    let (xd, yd) = (decimals(x.0, x.1, 11), decimals(y.0, y.1, 10));
     let mut chart = ChartBuilder::on(area)
         .margin(12)
         .margin_right(4)
