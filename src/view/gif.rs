@@ -107,7 +107,8 @@ pub fn frame_samples(sim: &Simulation) -> Vec<usize> {
         .collect()
 }
 
-/// The frames of a run: the vehicle at each sample, loads relative to each drive's peak.
+/// The frames of a run: the vehicle at each sample, loads relative to each drive's peak,
+/// the wheels the split in use drives to util >= 1 marked as slipping.
 pub fn frames(shape: &Shape, sim: &Simulation) -> Vec<Frame> {
     let n = sim.units;
     let peaks: Vec<f64> = (0..n)
@@ -130,14 +131,20 @@ pub fn frames(shape: &Shape, sim: &Simulation) -> Vec<Frame> {
                     }
                 })
                 .collect();
-            Frame::new(
+            let mut frame = Frame::new(
                 shape,
                 s.t,
                 s.pose,
                 &s.angles[n..],
                 &loads,
                 sim.manoeuvre.twist(s.t),
-            )
+            );
+            if let Some(contacts) = sim.contact.as_ref().and_then(|c| c.contacts.get(k)) {
+                for (u, c) in frame.units.iter_mut().zip(contacts) {
+                    u.slip = c.util >= 1.0;
+                }
+            }
+            frame
         })
         .collect()
 }

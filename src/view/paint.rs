@@ -27,7 +27,7 @@ pub mod colour {
     pub const REFERENCE: RGBColor = RGBColor(153, 153, 153);
     /// The instantaneous centre of rotation.
     pub const ICR: RGBColor = RGBColor(204, 0, 204);
-    /// The platform's mass centre.
+    /// The platform's mass centre, and a slipping wheel's outline.
     pub const MASS_CENTRE: RGBColor = RGBColor(204, 0, 0);
 }
 
@@ -196,7 +196,8 @@ fn polygon<DB: DrawingBackend>(
     .map_err(err)
 }
 
-/// The vehicle: platform with its heading (an arrow along its x axis from C), then per unit the trail, the wheel (coloured by its drive load) and
+/// The vehicle: platform with its heading (an arrow along its x axis from C), then per unit
+/// the trail, a slipping wheel ringed in red, the wheel (coloured by its drive load) and
 /// the steering axis; the mass centre if asked; the instantaneous centre where it is in view.
 pub fn vehicle<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -230,6 +231,23 @@ pub fn vehicle<DB: DrawingBackend>(
         .map_err(err)?;
         let [r, g, b] = load_colour(u.load);
         polygon(area, view, &u.wheel, RGBColor(r, g, b), colour::INK)?;
+        if u.slip {
+            // A slipping wheel: ringed in red and named so.
+            let (x, y) = view.pixel(u.centre);
+            let reach = u.wheel.iter().map(|&p| {
+                let q = view.pixel(p);
+                (((q.0 - x) as f64).hypot((q.1 - y) as f64)).round() as i32
+            });
+            let radius = reach.max().unwrap_or(0) + 5;
+            let red = ShapeStyle::from(colour::MASS_CENTRE).stroke_width(2);
+            area.draw(&Circle::new((x, y), radius, red)).map_err(err)?;
+            area.draw(&Text::new(
+                "slip",
+                (x + radius - 2, y - radius - 12),
+                ("sans-serif", 14).into_font().color(&colour::MASS_CENTRE),
+            ))
+            .map_err(err)?;
+        }
         area.draw(&Circle::new(view.pixel(u.axis), dot, colour::INK.filled()))
             .map_err(err)?;
     }

@@ -148,6 +148,8 @@ pub struct UnitFrame {
     pub wheel: [Point; 4],
     /// The drive torque relative to that motor's peak over the run, in [0, 1].
     pub load: f64,
+    /// Whether the split in use drives the wheel to a friction utilisation of 1 or more.
+    pub slip: bool,
 }
 
 /// Everything drawn for one instant, in N coordinates.
@@ -202,6 +204,7 @@ impl Frame {
                     centre: place.to_ground(o),
                     wheel: [corner(-l, -w), corner(l, -w), corner(l, w), corner(-l, w)],
                     load: loads.get(i).copied().unwrap_or(0.0).clamp(0.0, 1.0),
+                    slip: false,
                 }
             })
             .collect();
