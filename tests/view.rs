@@ -397,3 +397,48 @@ fn drawing_texts_do_not_overlap() {
         }
     }
 }
+
+/// The figures of the paper's run show every curve: the wheels that turn alike are named
+/// as lying on one another, zero curves say so, torques are in mN m, every decade of a log
+/// axis is labelled, the closed loop's deviation is named noise, and the traction figure's
+/// utilisation fits its peak of 0.009.
+#[test]
+fn figures_name_coinciding_curves_and_fit_their_axes() {
+    let (_, sim) = paper();
+    let dir = scratch("view-figures");
+    wmr_cli::view::plot::write_plots(sim, &dir).unwrap();
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+    let texts =
+        |svg: &str| -> Vec<String> { text_boxes(svg).into_iter().map(|(t, _)| t).collect() };
+    let four = texts(&read("figure4.svg"));
+    for label in [
+        "theta_3 = theta_1",
+        "theta_4 = theta_2",
+        "dtheta_3/dt = dtheta_1/dt",
+        "dpsi_1/dt = 0",
+        "d2psi_3/dt2 = 0",
+        "torque (mN m)",
+    ] {
+        assert!(
+            four.iter().any(|t| t == label),
+            "figure 4: {label} in {four:?}"
+        );
+    }
+    assert!(four.iter().all(|t| !t.contains('`')));
+    let five = texts(&read("figure5.svg"));
+    for decade in -16..=-7 {
+        let label = format!("1e{decade}");
+        assert!(five.contains(&label), "figure 5: {label}");
+    }
+    assert!(five.iter().any(|t| t.ends_with("rad, noise")), "{five:?}");
+    let traction = texts(&read("traction.svg"));
+    assert!(
+        traction
+            .iter()
+            .any(|t| t.ends_with("peak 0.009, slip at 1")),
+        "{traction:?}"
+    );
+    assert!(!traction.iter().any(|t| t == "util = 1 (slip)"));
+    assert!(traction.iter().any(|t| t == "drive 4 (peak 4.56 mN m)"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
