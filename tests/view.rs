@@ -61,12 +61,18 @@ fn animation_decodes_with_the_documented_frames() {
     assert_eq!(count, expected);
     assert_eq!(count, anim::frame_samples(sim).len());
 
-    // The pixel at C (the origin at t = 0) is the platform's fill.
+    // Beside C (the origin at t = 0) the platform's fill; from C the heading arrow along
+    // the platform's x axis, to the right at beta = 0.
     let view = anim::viewport(&Shape::new(vehicle), sim, anim::SIZE);
     let (x, y) = view.pixel([sim.samples[0].pose[0], sim.samples[0].pose[1]]);
-    let i = 4 * (y as usize * first.width as usize + x as usize);
-    let fill = colour::PLATFORM_FILL;
-    assert_eq!(&first.buffer[i..i + 3], &[fill.0, fill.1, fill.2]);
+    let at = |x: i32, y: i32| {
+        let i = 4 * (y as usize * first.width as usize + x as usize);
+        [first.buffer[i], first.buffer[i + 1], first.buffer[i + 2]]
+    };
+    let (fill, edge) = (colour::PLATFORM_FILL, colour::PLATFORM_EDGE);
+    assert_eq!(at(x, y - 6), [fill.0, fill.1, fill.2]);
+    assert_eq!(at(x + 20, y), [edge.0, edge.1, edge.2]);
+    assert_eq!(at(x - 20, y), [fill.0, fill.1, fill.2]);
 }
 
 #[test]
@@ -96,7 +102,8 @@ fn report_is_self_contained_and_complete() {
     let (vehicle, sim) = paper();
     let summary = output::summary(sim, "generated");
     let text = backend::vehicle_text("paper").unwrap();
-    let html = report::html(vehicle, &text, sim, &summary, &[]).unwrap();
+    let origin = report::Origin::default();
+    let html = report::html(vehicle, &text, sim, &summary, &origin, &Default::default()).unwrap();
     assert!(html.len() < 2_000_000, "{} bytes", html.len());
     assert!(!html.contains("http://") && !html.contains("https://"));
     for attr in ["src=\"", "href=\""] {
@@ -129,6 +136,17 @@ fn report_is_self_contained_and_complete() {
         assert!(html.contains(&u.name), "{}", u.name);
     }
     assert!(html.contains(&vehicle.name) && html.contains(&sim.manoeuvre.description));
+    // The title names the vehicle and the manoeuvre; the first paragraphs say what happened.
+    assert!(html.contains("<h1>Vehicle paper (bundled) on manoeuvre paper (built in"));
+    assert!(html.contains("<p>The closed loop follows the path: max |forward - inverse|"));
+    assert!(html.contains("The open loop (generalized forces held) leaves the path"));
+    assert!(html.contains("No wheel slips with the minimum-norm split"));
+    // The vehicle has friction data: the traction table, with the motors against their limits.
+    assert!(html.contains("<h2>Traction</h2>") && html.contains("% of the limit 2.00 N m"));
+    assert!(
+        html.contains(">torque (mN m)</text>"),
+        "the torque plot's axis in mN m"
+    );
     assert!(html.contains("id=\"slider\"") && html.contains("id=\"marker\""));
     // The embedded samples parse as JSON.
     let start = html
@@ -277,4 +295,150 @@ fn long_series_are_thinned_to_their_envelope() {
     assert_eq!(peaks.len(), MAX_POINTS / 2);
     assert!(peaks.windows(2).all(|w| w[0].0 < w[1].0));
     assert_eq!(max(&peaks), max(&points));
+}
+
+/// A vehicle of `n` identical units evenly on a circle of radius 0.5 m, named `unit_i`.
+fn ring(n: usize) -> Vehicle {
+    let text = common::paper_text();
+    let head = &text[..text.find("[[unit]]").unwrap()];
+    let unit = &text[text.find("[[unit]]").unwrap()..];
+    let unit = &unit[..unit[1..].find("[[unit]]").unwrap() + 1];
+    let mut out = head
+        .replace("independent = [\"theta_1\", \"theta_2\", \"psi_3\"]\n", "")
+        .replace("Park et al.", "a ring");
+    for i in 0..n {
+        let a = std::f64::consts::TAU * i as f64 / n as f64;
+        let (y, x) = a.sin_cos();
+        out += &unit
+            .replace("rear_left", &format!("unit_{}", i + 1))
+            .replace("[-0.4, 0.4]", &format!("[{:.4}, {:.4}]", 0.5 * x, 0.5 * y));
+    }
+    let file = common::temp_file(&format!("ring{n}.toml"), &out);
+    let vehicle = backend::vehicle(file.to_str().unwrap()).unwrap();
+    let _ = std::fs::remove_file(&file);
+    vehicle
+}
+
+/// The box of each text of an SVG the drawing writes, estimated from its anchor, font size
+/// and length (0.6 em a character, 1 em high): [x0, y0, x1, y1].
+fn text_boxes(svg: &str) -> Vec<(String, [f64; 4])> {
+    let attr = |tag: &str, name: &str| -> Option<String> {
+        let at = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+        Some(tag[at..].split('"').next()?.to_string())
+    };
+    let mut out = Vec::new();
+    let mut rest = svg;
+    while let Some(start) = rest.find("<text") {
+        let tag_end = start + rest[start..].find('>').unwrap();
+        let tag = &rest[start..tag_end];
+        let body_end = tag_end + rest[tag_end..].find("</text>").unwrap();
+        let text = rest[tag_end + 1..body_end].trim().to_string();
+        let num = |name: &str| attr(tag, name).unwrap().parse::<f64>().unwrap();
+        let (x, y, size) = (num("x"), num("y"), num("font-size"));
+        let w = 0.6 * size * text.chars().count() as f64;
+        let x0 = match attr(tag, "text-anchor").as_deref() {
+            Some("middle") => x - 0.5 * w,
+            Some("end") => x - w,
+            _ => x,
+        };
+        let y0 = match attr(tag, "dy").as_deref() {
+            Some("0.76em") => y,
+            Some("0.5ex") => y - 0.5 * size,
+            Some("-0.5ex") => y - size,
+            _ => y - 0.8 * size,
+        };
+        out.push((text, [x0, y0, x0 + w, y0 + size]));
+        rest = &rest[body_end..];
+    }
+    out
+}
+
+/// The drawing of each bundled vehicle, of 3- and 6-unit rings, and of the paper's vehicle
+/// steered, numbers every unit (the order of --psi), draws the frame's axes, and sets no
+/// text over another or outside the picture.
+#[test]
+fn drawing_texts_do_not_overlap() {
+    let mut cases: Vec<(Vehicle, Vec<f64>)> = ["paper", "tricycle", "carrier6"]
+        .iter()
+        .map(|name| (backend::vehicle(name).unwrap(), vec![]))
+        .collect();
+    cases.push((ring(3), vec![]));
+    cases.push((ring(6), vec![0.3; 6]));
+    cases.push((
+        backend::vehicle("paper").unwrap(),
+        vec![0.1, -0.2, 0.0, 0.4],
+    ));
+    for (vehicle, psi) in &cases {
+        let svg = drawing::svg(vehicle, psi).unwrap();
+        let boxes = text_boxes(&svg);
+        let texts: Vec<&str> = boxes.iter().map(|b| b.0.as_str()).collect();
+        for (i, u) in vehicle.units.iter().enumerate() {
+            let name = format!("{} {}", i + 1, u.name);
+            assert!(
+                texts.contains(&name.as_str()),
+                "{}: {name} in {texts:?}",
+                vehicle.name
+            );
+        }
+        for axis in ["x", "y", "C"] {
+            assert!(texts.contains(&axis), "{}: axis {axis}", vehicle.name);
+        }
+        let (w, h) = (drawing::SIZE.0 as f64, drawing::SIZE.1 as f64);
+        for (k, (a, p)) in boxes.iter().enumerate() {
+            assert!(
+                p[0] >= 0.0 && p[1] >= 0.0 && p[2] <= w && p[3] <= h,
+                "{}: {a} at {p:?} leaves the picture",
+                vehicle.name
+            );
+            for (b, q) in &boxes[k + 1..] {
+                let apart = p[2] <= q[0] || q[2] <= p[0] || p[3] <= q[1] || q[3] <= p[1];
+                assert!(apart, "{}: {a} {p:?} overlaps {b} {q:?}", vehicle.name);
+            }
+        }
+    }
+}
+
+/// The figures of the paper's run show every curve: the wheels that turn alike are named
+/// as lying on one another, zero curves say so, torques are in mN m, every decade of a log
+/// axis is labelled, the closed loop's deviation is named noise, and the traction figure's
+/// utilisation fits its peak of 0.009.
+#[test]
+fn figures_name_coinciding_curves_and_fit_their_axes() {
+    let (_, sim) = paper();
+    let dir = scratch("view-figures");
+    wmr_cli::view::plot::write_plots(sim, &dir).unwrap();
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+    let texts =
+        |svg: &str| -> Vec<String> { text_boxes(svg).into_iter().map(|(t, _)| t).collect() };
+    let four = texts(&read("figure4.svg"));
+    for label in [
+        "theta_3 = theta_1",
+        "theta_4 = theta_2",
+        "dtheta_3/dt = dtheta_1/dt",
+        "dpsi_1/dt = 0",
+        "d2psi_3/dt2 = 0",
+        "torque (mN m)",
+    ] {
+        assert!(
+            four.iter().any(|t| t == label),
+            "figure 4: {label} in {four:?}"
+        );
+    }
+    assert!(four.iter().all(|t| !t.contains('`')));
+    let five = texts(&read("figure5.svg"));
+    for decade in -16..=-7 {
+        let label = format!("1e{decade}");
+        assert!(five.contains(&label), "figure 5: {label}");
+    }
+    assert!(five.iter().any(|t| t.ends_with("rad, noise")), "{five:?}");
+    let traction = texts(&read("traction.svg"));
+    assert!(
+        traction
+            .iter()
+            .any(|t| t.ends_with("peak 0.009, slip at 1")),
+        "{traction:?}"
+    );
+    assert!(!traction.iter().any(|t| t == "util = 1 (slip)"));
+    assert!(traction.iter().any(|t| t == "drive 4 (peak 4.56 mN m)"));
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -71,6 +71,15 @@ impl Shape {
         }
     }
 
+    /// How far the platform reaches ahead of C on its x axis, at least a wheel radius, m.
+    pub fn front(&self) -> f64 {
+        self.outline
+            .iter()
+            .map(|p| p[0])
+            .chain(self.units.iter().map(|u| u.radius))
+            .fold(0.0, f64::max)
+    }
+
     /// The radius of a circle about C that holds the whole vehicle at any steering angle, m.
     pub fn reach(&self) -> f64 {
         let outline = self.outline.iter().map(|p| p[0].hypot(p[1]));
@@ -139,6 +148,8 @@ pub struct UnitFrame {
     pub wheel: [Point; 4],
     /// The drive torque relative to that motor's peak over the run, in [0, 1].
     pub load: f64,
+    /// Whether the split in use drives the wheel to a friction utilisation of 1 or more.
+    pub slip: bool,
 }
 
 /// Everything drawn for one instant, in N coordinates.
@@ -152,6 +163,8 @@ pub struct Frame {
     pub outline: Vec<Point>,
     /// The platform's mass centre.
     pub mass_centre: Point,
+    /// The platform's front on its x axis (the heading from C), at least a wheel radius ahead.
+    pub nose: Point,
     /// The wheel units.
     pub units: Vec<UnitFrame>,
     /// The instantaneous centre of rotation, when |w| is not tiny.
@@ -191,6 +204,7 @@ impl Frame {
                     centre: place.to_ground(o),
                     wheel: [corner(-l, -w), corner(l, -w), corner(l, w), corner(-l, w)],
                     load: loads.get(i).copied().unwrap_or(0.0).clamp(0.0, 1.0),
+                    slip: false,
                 }
             })
             .collect();
@@ -206,6 +220,7 @@ impl Frame {
             c: [pose[0], pose[1]],
             outline: shape.outline.iter().map(|&p| place.to_ground(p)).collect(),
             mass_centre: place.to_ground(shape.mass_centre),
+            nose: place.to_ground([shape.front(), 0.0]),
             units,
             icr,
         }
