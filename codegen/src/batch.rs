@@ -1,23 +1,21 @@
 //! The batch module of a vehicle: `dynamics` and `step` of four states at once, two pairs of
 //! states with one state per lane of `f64x2` vectors (a vector register without target
-//! flags), from the statements of the scalar `dynamics` (11, 13, 28) and `step_terms` (§16).
+//! flags), from the plans of the scalar `dynamics` (11, 13, 28) and `step_terms` (§16)
+//! emitted through the lane printer (`target::RustLanes`).
 //!
-//! The scalar statements are kept as they are (every operation is lane-wise and in the
-//! same order, so each lane is bit for bit the scalar result) except for two kinds: the
-//! sin_cos prologue takes the lane-wise sin_cos, and a pivot check becomes a lane mask;
-//! a lane that fails it is answered by the scalar function, which reports the error.
+//! Every operation is lane-wise and in the scalar order, so each lane is bit for bit the
+//! scalar result; only the sin_cos prologue (lane-wise) and the pivot checks (a lane mask)
+//! differ, and a lane that fails a check is answered by the scalar function, which reports
+//! the error.
 
 use std::fmt;
 
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
-use syn::{Block, Expr, Pat, Stmt, UnOp};
 
-/// Why the batch module cannot be formed from the scalar statements: a generator bug.
+/// Why the batch module cannot be formed from the scalar functions' outputs: a generator bug.
 #[derive(Debug)]
 pub enum BatchError {
-    /// The scalar statements do not parse as a block.
-    Parse(syn::Error),
     /// A field the batch step reads is not among the outputs.
     MissingOutput(String),
 }
@@ -25,65 +23,12 @@ pub enum BatchError {
 impl fmt::Display for BatchError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            BatchError::Parse(e) => write!(f, "the scalar statements do not parse: {e}"),
             BatchError::MissingOutput(field) => write!(f, "no output {field}"),
         }
     }
 }
 
-impl std::error::Error for BatchError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            BatchError::Parse(e) => Some(e),
-            BatchError::MissingOutput(_) => None,
-        }
-    }
-}
-
-/// The statements with the checks as masks and the lane-wise sin_cos (the others as they
-/// are); an error if they do not parse.
-fn lane_statements(statements: &TokenStream) -> Result<TokenStream, BatchError> {
-    let block: Block = syn::parse2(quote! { { #statements } }).map_err(BatchError::Parse)?;
-    let mut out = TokenStream::new();
-    for stmt in block.stmts {
-        match &stmt {
-            Stmt::Local(local) => {
-                let init = local.init.as_ref().map(|i| &*i.expr);
-                match (&local.pat, init) {
-                    (Pat::Ident(p), Some(Expr::Binary(b))) if p.ident == "well_conditioned" => {
-                        let (l, r) = (&b.left, &b.right);
-                        out.extend(quote! { regular &= (#l).cmp_gt(#r); });
-                    }
-                    (Pat::Tuple(t), Some(Expr::Call(call))) if is_call(call, "sin_cos") => {
-                        let (s, c) = (&t.elems[0], &t.elems[1]);
-                        let arg = &call.args[0];
-                        out.extend(quote! { let ([#s], [#c]) = sin_cos_x2([#arg]); });
-                    }
-                    (pat, Some(Expr::Call(call))) if is_call(call, "sin_cos_array") => {
-                        let args = &call.args;
-                        out.extend(quote! { let #pat = sin_cos_x2(#args); });
-                    }
-                    _ => out.extend(quote! { #stmt }),
-                }
-            }
-            // The early return of a failed check: the mask holds it.
-            Stmt::Expr(Expr::If(i), _) if is_not_well_conditioned(&i.cond) => {}
-            _ => out.extend(quote! { #stmt }),
-        }
-    }
-    Ok(out)
-}
-
-/// Whether a call's function path ends in `name`.
-fn is_call(call: &syn::ExprCall, name: &str) -> bool {
-    matches!(&*call.func, Expr::Path(p) if p.path.segments.last().is_some_and(|s| s.ident == name))
-}
-
-/// Whether `cond` is `!well_conditioned`.
-fn is_not_well_conditioned(cond: &Expr) -> bool {
-    matches!(cond, Expr::Unary(u) if matches!(u.op, UnOp::Not(_))
-        && matches!(&*u.expr, Expr::Path(p) if p.path.is_ident("well_conditioned")))
-}
+impl std::error::Error for BatchError {}
 
 /// One output of the batch function: its field, rows, columns and value tokens.
 pub struct Output<'a> {
@@ -97,9 +42,9 @@ pub struct Output<'a> {
     pub value: &'a TokenStream,
 }
 
-/// The statements and outputs of one scalar function the batch evaluates lane-wise.
+/// The lane statements and outputs of one scalar function the batch evaluates lane-wise.
 pub struct Lanes<'a> {
-    /// The scalar function's statements.
+    /// The function's statements, emitted over lanes.
     pub statements: &'a TokenStream,
     /// Its outputs, in the order of its return struct.
     pub outputs: &'a [Output<'a>],
@@ -108,8 +53,8 @@ pub struct Lanes<'a> {
 impl Lanes<'_> {
     /// `fn #name`: the outputs of two states, one per lane, and the regular lanes (bit l of
     /// the mask: lane l passed every check).
-    fn function(&self, name: &str, units: usize) -> Result<TokenStream, BatchError> {
-        let body = lane_statements(self.statements)?;
+    fn function(&self, name: &str, units: usize) -> TokenStream {
+        let body = self.statements;
         let name = quote::format_ident!("{}", name);
         let nn = Literal::usize_unsuffixed(units);
         let names = self.names();
@@ -127,7 +72,7 @@ impl Lanes<'_> {
             let (r, c) = dims(o);
             quote! { SMatrix<f64x2, #r, #c> }
         });
-        Ok(quote! {
+        quote! {
             #[inline(always)]
             #[allow(clippy::type_complexity)]
             fn #name(psi: &[[f64; #nn]; 2], rates: &[[f64; 3]; 2]) -> (i32, #(#types),*) {
@@ -142,7 +87,7 @@ impl Lanes<'_> {
                 #(#lets)*
                 (regular.move_mask(), #(#names),*)
             }
-        })
+        }
     }
 
     fn names(&self) -> Vec<syn::Ident> {
@@ -177,8 +122,8 @@ impl Lanes<'_> {
 /// over lanes.
 pub fn module(units: usize, dynamics: &Lanes, step: &Lanes) -> Result<TokenStream, BatchError> {
     let nn = Literal::usize_unsuffixed(units);
-    let dynamics_lanes = dynamics.function("lanes", units)?;
-    let step_lanes = step.function("step_lanes", units)?;
+    let dynamics_lanes = dynamics.function("lanes", units);
+    let step_lanes = step.function("step_lanes", units);
     // Each lane's result written out (no closure: the results are built in place).
     let bit = |lane: usize| Literal::i32_unsuffixed(1 << lane);
     let terms = (0..2usize).map(|lane| {
@@ -270,32 +215,4 @@ pub fn module(units: usize, dynamics: &Lanes, step: &Lanes) -> Result<TokenStrea
             #step_lanes
         }
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn checks_become_masks_and_sin_cos_takes_four_lanes() {
-        let statements = quote! {
-            let ([s1, s2], [c1, c2]) = ::wmr_model::__private::sin_cos_array([psi[0], psi[1]]);
-            let (s3, c3) = sin_cos(psi[2]);
-            let t1 = s1 * c2 - s3;
-            let well_conditioned = t1 * t1 > SINGULAR_RATIO_SQ * c1;
-            if !well_conditioned {
-                return Err(Singular { what: "x", pivot: t1, scale: c1 });
-            }
-            let t2 = 1.0 / t1;
-        };
-        let got = lane_statements(&statements).unwrap().to_string();
-        let want = quote! {
-            let ([s1, s2], [c1, c2]) = sin_cos_x2([psi[0], psi[1]]);
-            let ([s3], [c3]) = sin_cos_x2([psi[2]]);
-            let t1 = s1 * c2 - s3;
-            regular &= (t1 * t1).cmp_gt(SINGULAR_RATIO_SQ * c1);
-            let t2 = 1.0 / t1;
-        };
-        assert_eq!(got, want.to_string());
-    }
 }

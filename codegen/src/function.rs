@@ -11,7 +11,7 @@ use crate::emit::Emitter;
 use crate::ops::Ops;
 use crate::plan::{Guard, Plan};
 use crate::spec::{specs, Ret, Source, Spec};
-use crate::target::{Precision, Rust};
+use crate::target::{Precision, Printer, Rust, RustLanes};
 
 /// A generated function's name and operation counts.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -28,10 +28,9 @@ pub(crate) const SINGULAR_WHAT: &str = "J_b (det P_a, Tp = P_a^-1)";
 /// The f64 Rust target.
 pub(crate) const RUST_F64: Rust = Rust(Precision::F64);
 
-fn mat_type(m: &Mat, t: Rust) -> TokenStream {
+fn mat_type(m: &Mat, s: &TokenStream) -> TokenStream {
     let r = Literal::usize_unsuffixed(m.rows());
     let c = Literal::usize_unsuffixed(m.cols());
-    let s = t.scalar();
     quote! { SMatrix<#s, #r, #c> }
 }
 
@@ -82,8 +81,14 @@ pub(crate) fn plan(spec: &Spec, src: Source) -> Result<(Plan, bool), FunctionErr
     Ok((plan, uses_rates))
 }
 
-/// Plans and emits one spec's statements and output matrices.
-fn body(spec: &Spec, src: Source, t: Rust) -> Result<Body, FunctionError> {
+/// Plans and emits one spec's statements and output matrices through a Rust printer
+/// whose scalar type is `scalar`.
+fn body<P: Printer<Code = TokenStream>>(
+    spec: &Spec,
+    src: Source,
+    t: P,
+    scalar: &TokenStream,
+) -> Result<Body, FunctionError> {
     let (plan, uses_rates) = plan(spec, src)?;
     let mut em = Emitter::new(src.graph, &plan, t);
     let statements = em.statements(SINGULAR_WHAT);
@@ -98,7 +103,7 @@ fn body(spec: &Spec, src: Source, t: Rust) -> Result<Body, FunctionError> {
             })
             .collect();
         values.push(quote! { SMatrix::from_array_storage(ArrayStorage([#(#cols),*])) });
-        types.push(mat_type(m, t));
+        types.push(mat_type(m, scalar));
     }
     Ok(Body {
         statements,
@@ -177,8 +182,9 @@ pub(crate) fn batch_module(
         .into_iter()
         .find(|s| s.name == "dynamics")
         .expect("a dynamics spec");
-    let step_body = body(step.0, step.1, RUST_F64)?;
-    let body = body(&spec, Source::joints(d, guard), RUST_F64)?;
+    let lanes = quote! { f64x2 };
+    let step_body = body(step.0, step.1, RustLanes, &lanes)?;
+    let body = body(&spec, Source::joints(d, guard), RustLanes, &lanes)?;
     let outputs = batch_outputs(&spec, &body);
     let step_outputs = batch_outputs(step.0, &step_body);
     let lanes = |statements, outputs| batch::Lanes {
@@ -214,8 +220,8 @@ pub(crate) fn function_inlined(
     t: Rust,
     inline: TokenStream,
 ) -> Result<(TokenStream, FunctionStats), FunctionError> {
-    let body = body(spec, src, t)?;
     let s = t.scalar();
+    let body = body(spec, src, t, &s)?;
     let (item, ret_ty, ret_val) = return_type(spec, &body);
     let name = format_ident!("{}", spec.name);
     let nn = Literal::usize_unsuffixed(units);
@@ -296,7 +302,8 @@ mod tests {
         let d = derivation();
         let specs = specs(&d);
         let spec = specs.iter().find(|s| s.name == "path_terms").unwrap();
-        let body = body(spec, Source::joints(&d, &[Guard::of(&d.pivot)]), RUST_F64).unwrap();
+        let guard = [Guard::of(&d.pivot)];
+        let body = body(spec, Source::joints(&d, &guard), RUST_F64, &quote! { f64 }).unwrap();
         assert!(body.fallible && body.uses_rates);
         let (item, ty, val) = return_type(spec, &body);
         assert!(item.to_string().contains("pub struct PathTerms"));

@@ -1,6 +1,6 @@
 //! The Jacobians of the forward dynamics (docs/model.md §13) in a generated module: the
 //! spec of the closed-form terms, the function that combines them with I^-1 computed
-//! once, and the `Model` methods over it.
+//! once.
 
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
@@ -216,58 +216,6 @@ pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
                     ::wmr_model::joint_jacobian(&inputs, &map, tau).ok_or(ModelError::NonFinite { what: "result", index: 0 })
                 }
             }
-        }
-    }
-}
-
-/// The `Model` methods `dynamics_jacobian` and `platform_dynamics_jacobian` of `ClosedForm`.
-pub(crate) fn model_methods(joints: bool) -> TokenStream {
-    let joint = if joints {
-        quote! {
-            let j = dynamics_jacobian(&psi, rates, tau)?;
-            copy_jacobian(&j, out);
-            Ok(())
-        }
-    } else {
-        quote! {
-            let _ = (psi, out);
-            Err(ModelError::NoIndependentSet)
-        }
-    };
-    quote! {
-        fn dynamics_jacobian(&self, psi: &[f64], rates: &[f64; 3], tau: &[f64; 3], out: &mut ::wmr_model::DynamicsJacobian) -> Result<(), ModelError> {
-            let psi = jacobian_state(&self.layout, psi, rates, tau, out)?;
-            #joint
-        }
-
-        fn platform_dynamics_jacobian(&self, psi: &[f64], twist: &[f64; 3], tau: &[f64; 3], out: &mut ::wmr_model::DynamicsJacobian) -> Result<(), ModelError> {
-            let psi = jacobian_state(&self.layout, psi, twist, tau, out)?;
-            let j = platform::dynamics_jacobian(&psi, twist, tau).ok_or(ModelError::NonFinite { what: "result", index: 0 })?;
-            copy_jacobian(&j, out);
-            Ok(())
-        }
-    }
-}
-
-/// The helpers of the `Model` methods: the input checks and the copy into the buffer.
-pub(crate) fn model_helpers() -> TokenStream {
-    quote! {
-        fn jacobian_state(layout: &Layout, psi: &[f64], rates: &[f64; 3], tau: &[f64; 3], out: &::wmr_model::DynamicsJacobian) -> Result<[f64; UNITS], ModelError> {
-            let psi = angles(layout, psi, rates)?;
-            if let Some(index) = tau.iter().position(|x| !x.is_finite()) {
-                return Err(ModelError::NonFinite { what: "tau", index });
-            }
-            if !out.fits(UNITS) {
-                return Err(ModelError::Length { what: "dynamics Jacobian buffer (units)", expected: UNITS, got: out.units() });
-            }
-            Ok(psi)
-        }
-
-        fn copy_jacobian(j: &::wmr_model::ForwardJacobian<UNITS>, out: &mut ::wmr_model::DynamicsJacobian) {
-            out.qdd = j.qdd;
-            out.dqdd_dpsi.as_mut_slice().copy_from_slice(j.dqdd_dpsi.as_slice());
-            out.dqdd_drates = j.dqdd_drates;
-            out.dqdd_dtau = j.dqdd_dtau;
         }
     }
 }

@@ -20,6 +20,7 @@
 
 mod batch;
 mod c;
+mod closed_form;
 mod emit;
 mod function;
 mod jacobian;

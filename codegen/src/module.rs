@@ -6,6 +6,7 @@ use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 use wmr_derive::vehicle::JointKind;
 use wmr_derive::Vehicle;
 
+use crate::closed_form;
 use crate::function::{
     batch_module, function, function_inlined, FunctionError, FunctionStats, RUST_F64,
 };
@@ -65,210 +66,6 @@ fn header(v: &Vehicle, source: &str) -> TokenStream {
     }
 }
 
-/// The `ClosedForm` type and its `wmr_model::Model` impl over the fused functions.
-fn model_impl(units: usize, joints: bool) -> TokenStream {
-    let nn = Literal::usize_unsuffixed(units);
-    let joint_methods = if joints {
-        joint_methods()
-    } else {
-        no_joint_methods()
-    };
-    let jacobian_methods = jacobian::model_methods(joints);
-    let step_method = step::model_method(joints);
-    let jacobian_helpers = jacobian::model_helpers();
-    let step_helper = if joints {
-        step::model_helper()
-    } else {
-        quote! {}
-    };
-    quote! {
-        /// This vehicle's closed-form model, as a `wmr_model::Model`.
-        #[derive(Debug, Clone)]
-        pub struct ClosedForm {
-            layout: Layout,
-        }
-
-        impl ClosedForm {
-            /// The model, with its joint layout.
-            pub fn new() -> Self {
-                ClosedForm {
-                    layout: Layout::new(UNIT_NAMES.iter().map(|s| s.to_string()).collect(), INDEPENDENT),
-                }
-            }
-        }
-
-        impl Default for ClosedForm {
-            fn default() -> Self {
-                Self::new()
-            }
-        }
-
-        fn angles(layout: &Layout, psi: &[f64], rates: &[f64; 3]) -> Result<[f64; #nn], ModelError> {
-            check_state(layout, psi, rates)?;
-            let mut a = [0.0; #nn];
-            a.copy_from_slice(psi);
-            Ok(a)
-        }
-
-        #jacobian_helpers
-
-        #step_helper
-
-        impl ::wmr_model::Model for ClosedForm {
-            fn name(&self) -> &str {
-                NAME
-            }
-
-            fn layout(&self) -> &Layout {
-                &self.layout
-            }
-
-            #joint_methods
-
-            #jacobian_methods
-
-            #step_method
-
-            fn platform_evaluate(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformEvaluation) -> Result<(), ModelError> {
-                let psi = angles(&self.layout, psi, twist)?;
-                if !out.fits(UNITS) {
-                    return Err(ModelError::Length { what: "platform evaluation buffer (units)", expected: UNITS, got: out.units() });
-                }
-                let e = platform::evaluate_all(&psi, twist);
-                out.q.as_mut_slice().copy_from_slice(e.q.as_slice());
-                out.t.as_mut_slice().copy_from_slice(e.t.as_slice());
-                out.t_dot.as_mut_slice().copy_from_slice(e.t_dot.as_slice());
-                out.inertia = e.inertia;
-                out.c = e.c;
-                out.c_rates = e.c_rates.column(0).into_owned();
-                Ok(())
-            }
-
-            fn platform_gravity(&self, psi: &[f64]) -> Result<::wmr_model::nalgebra::Matrix3x2<f64>, ModelError> {
-                let psi = angles(&self.layout, psi, &[0.0; 3])?;
-                Ok(platform::gravity_map(&psi))
-            }
-
-            fn platform_gravity_jacobian(&self, psi: &[f64], g_body: &[f64; 2]) -> Result<(::wmr_model::nalgebra::Vector3<f64>, ::wmr_model::nalgebra::DMatrix<f64>), ModelError> {
-                let psi = angles(&self.layout, psi, &[0.0; 3])?;
-                let t = platform::gravity_jacobian(&psi);
-                Ok(::wmr_model::gravity_force(&t.gravity, t.gravity_d_psi.as_slice(), g_body))
-            }
-
-            fn platform_dynamics(&self, psi: &[f64], twist: &[f64; 3], out: &mut ::wmr_model::PlatformTerms) -> Result<(), ModelError> {
-                let psi = angles(&self.layout, psi, twist)?;
-                if !out.fits(UNITS) {
-                    return Err(ModelError::Length { what: "platform dynamics buffer (units)", expected: UNITS, got: out.units() });
-                }
-                let d = platform::dynamics(&psi, twist);
-                out.q.as_mut_slice().copy_from_slice(d.q.as_slice());
-                out.inertia = d.inertia;
-                out.c_rates = d.c_rates.column(0).into_owned();
-                Ok(())
-            }
-        }
-    }
-}
-
-/// The joint-coordinate trait methods: the generated `evaluate_all`, `dynamics`, `path_terms`.
-fn joint_methods() -> TokenStream {
-    quote! {
-            fn evaluate(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::Evaluation) -> Result<(), ModelError> {
-                let psi = angles(&self.layout, psi, rates)?;
-                if !out.fits(UNITS) {
-                    return Err(ModelError::Length { what: "evaluation buffer (units)", expected: UNITS, got: out.units() });
-                }
-                let a = evaluate_all(&psi, rates)?;
-                out.j_a.as_mut_slice().copy_from_slice(a.j_a.as_slice());
-                out.j_b.as_mut_slice().copy_from_slice(a.j_b.as_slice());
-                out.g.as_mut_slice().copy_from_slice(a.g.as_slice());
-                out.h.as_mut_slice().copy_from_slice(a.h.as_slice());
-                out.tp = a.tp;
-                out.tp_dot = a.tp_dot;
-                out.t.as_mut_slice().copy_from_slice(a.t.as_slice());
-                out.t_dot.as_mut_slice().copy_from_slice(a.t_dot.as_slice());
-                out.inertia = a.inertia;
-                out.c = a.c;
-                out.c_rates = a.c_rates.column(0).into_owned();
-                Ok(())
-            }
-
-            fn dynamics(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::DynamicsTerms) -> Result<(), ModelError> {
-                let psi = angles(&self.layout, psi, rates)?;
-                if !out.fits(UNITS) {
-                    return Err(ModelError::Length { what: "dynamics buffer (units)", expected: UNITS, got: out.units() });
-                }
-                let d = dynamics(&psi, rates)?;
-                out.g.as_mut_slice().copy_from_slice(d.g.as_slice());
-                out.tp = d.tp;
-                out.inertia = d.inertia;
-                out.c_rates = d.c_rates.column(0).into_owned();
-                Ok(())
-            }
-
-            fn tp(&self, psi: &[f64], _scratch: &mut ::wmr_model::DynamicsTerms) -> Result<::wmr_model::nalgebra::Matrix3<f64>, ModelError> {
-                let psi = angles(&self.layout, psi, &[0.0; 3])?;
-                Ok(tp(&psi)?)
-            }
-
-            fn gravity(&self, psi: &[f64]) -> Result<::wmr_model::nalgebra::Matrix3x2<f64>, ModelError> {
-                let psi = angles(&self.layout, psi, &[0.0; 3])?;
-                Ok(gravity_map(&psi)?)
-            }
-
-            fn gravity_jacobian(&self, psi: &[f64], g_body: &[f64; 2]) -> Result<(::wmr_model::nalgebra::Vector3<f64>, ::wmr_model::nalgebra::DMatrix<f64>), ModelError> {
-                let psi = angles(&self.layout, psi, &[0.0; 3])?;
-                let t = gravity_jacobian(&psi)?;
-                Ok(::wmr_model::gravity_force(&t.gravity, t.gravity_d_psi.as_slice(), g_body))
-            }
-
-            fn path_terms(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::PathTerms) -> Result<(), ModelError> {
-                let psi = angles(&self.layout, psi, rates)?;
-                if !out.fits(UNITS) {
-                    return Err(ModelError::Length { what: "path-terms buffer (units)", expected: UNITS, got: out.units() });
-                }
-                let p = path_terms(&psi, rates)?;
-                out.g.as_mut_slice().copy_from_slice(p.g.as_slice());
-                out.tp = p.tp;
-                out.tp_dot = p.tp_dot;
-                out.inertia = p.inertia;
-                out.c_rates = p.c_rates.column(0).into_owned();
-                Ok(())
-            }
-    }
-}
-
-/// The joint-coordinate trait methods of a vehicle without an independent set: each checks
-/// its input and answers `NoIndependentSet`.
-fn no_joint_methods() -> TokenStream {
-    quote! {
-        fn evaluate(&self, psi: &[f64], rates: &[f64; 3], _out: &mut ::wmr_model::Evaluation) -> Result<(), ModelError> {
-            check_state(&self.layout, psi, rates)?;
-            Err(ModelError::NoIndependentSet)
-        }
-
-        fn dynamics(&self, psi: &[f64], rates: &[f64; 3], _out: &mut ::wmr_model::DynamicsTerms) -> Result<(), ModelError> {
-            check_state(&self.layout, psi, rates)?;
-            Err(ModelError::NoIndependentSet)
-        }
-
-        fn path_terms(&self, psi: &[f64], rates: &[f64; 3], _out: &mut ::wmr_model::PathTerms) -> Result<(), ModelError> {
-            check_state(&self.layout, psi, rates)?;
-            Err(ModelError::NoIndependentSet)
-        }
-
-        fn gravity(&self, psi: &[f64]) -> Result<::wmr_model::nalgebra::Matrix3x2<f64>, ModelError> {
-            check_state(&self.layout, psi, &[0.0; 3])?;
-            Err(ModelError::NoIndependentSet)
-        }
-
-        fn gravity_jacobian(&self, psi: &[f64], _g_body: &[f64; 2]) -> Result<(::wmr_model::nalgebra::Vector3<f64>, ::wmr_model::nalgebra::DMatrix<f64>), ModelError> {
-            check_state(&self.layout, psi, &[0.0; 3])?;
-            Err(ModelError::NoIndependentSet)
-        }
-    }
-}
-
 /// The tokens of one vehicle's module and the op counts of its functions.
 pub fn module(
     v: &Vehicle,
@@ -303,24 +100,11 @@ pub fn module(
             v.n(),
         )?);
     }
-    let model = model_impl(v.n(), d.is_some());
     let cfg = match std_feature {
         Some(f) => quote! { #[cfg(feature = #f)] },
         None => quote! {},
     };
-    items.extend(quote! {
-        /// The `wmr_model::Model` implementation (needs `std`: its buffers are dynamically sized).
-        #cfg
-        mod closed_form {
-            #[allow(unused_imports)]
-            use super::*;
-            use ::wmr_model::Layout;
-            use ::wmr_model::__private::check_state;
-            #model
-        }
-        #cfg
-        pub use closed_form::ClosedForm;
-    });
+    items.extend(closed_form::items(v.n(), d.is_some(), &cfg));
     let (platform, platform_stats) = platform_module(v, p)?;
     items.extend(platform);
     stats.extend(platform_stats);
@@ -378,26 +162,5 @@ mod tests {
         let h = header(&v, TRICYCLE).to_string();
         assert!(h.contains("SINGULAR_RATIO_SQ : f64 = 1e-24"), "{h}");
         assert!(h.contains(":: wmr_model :: nalgebra"));
-    }
-
-    #[test]
-    fn the_model_impl_implements_every_trait_method() {
-        for joints in [true, false] {
-            let m = model_impl(3, joints).to_string();
-            for method in [
-                "fn evaluate",
-                "fn dynamics",
-                "fn path_terms",
-                "fn platform_evaluate",
-                "fn platform_dynamics",
-                "fn gravity",
-                "fn platform_gravity",
-            ] {
-                assert!(m.contains(method), "{method}");
-            }
-            assert!(m.contains("impl :: wmr_model :: Model for ClosedForm"));
-            // Without an independent set the joint methods answer NoIndependentSet.
-            assert_eq!(m.contains("NoIndependentSet"), !joints);
-        }
     }
 }

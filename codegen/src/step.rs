@@ -1,5 +1,5 @@
 //! The forward-dynamics step in joint coordinates through the platform terms (docs/model.md
-//! §16): the spec of `step_terms`, the generated `step` over it and its `Model` method.
+//! §16): the spec of `step_terms` and the generated `step` over it.
 
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
@@ -114,58 +114,6 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
             } else {
                 Err(ModelError::NonFinite { what: "result", index: 0 })
             }
-        }
-    }
-}
-
-/// The `Model` methods `step_terms` and `step` of `ClosedForm`: the generated terms into the
-/// buffer (and the step over them, fused), or `NoIndependentSet`.
-pub(crate) fn model_method(joints: bool) -> TokenStream {
-    if !joints {
-        return quote! {
-            fn step_terms(&self, psi: &[f64], rates: &[f64; 3], _out: &mut ::wmr_model::StepTerms) -> Result<(), ModelError> {
-                check_state(&self.layout, psi, rates)?;
-                Err(ModelError::NoIndependentSet)
-            }
-        };
-    }
-    quote! {
-        fn step_terms(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::StepTerms) -> Result<(), ModelError> {
-            step_terms_into(&self.layout, psi, rates, out).map(|_| ())
-        }
-
-        fn step(&self, psi: &[f64], rates: &[f64; 3], tau: &[f64; 3], damping: &[f64], out: &mut ::wmr_model::StepTerms) -> Result<::wmr_model::nalgebra::Vector3<f64>, ModelError> {
-            if !damping.is_empty() && damping.len() != 2 * UNITS {
-                return Err(ModelError::Length { what: "damping", expected: 2 * UNITS, got: damping.len() });
-            }
-            let t = step_terms_into(&self.layout, psi, rates, out)?;
-            let c = &t.c_rates;
-            let force = ::wmr_model::damped_force([c[0], c[1], c[2]], damping, t.joint_rates.as_slice(), |j, k| t.q[(j, k)]);
-            ::wmr_model::joint_step(&t.inertia, &SMatrix::from(force), &t.pa, &t.turning, tau)
-                .ok_or(ModelError::NonFinite { what: "result", index: 0 })
-        }
-    }
-}
-
-/// The helper of the `Model` methods: the checked `step_terms` written into the buffer and
-/// returned.
-pub(crate) fn model_helper() -> TokenStream {
-    quote! {
-        #[inline(always)]
-        fn step_terms_into(layout: &Layout, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::StepTerms) -> Result<StepTerms, ModelError> {
-            let psi = angles(layout, psi, rates)?;
-            if !out.fits(UNITS) {
-                return Err(ModelError::Length { what: "step-terms buffer (units)", expected: UNITS, got: out.units() });
-            }
-            let t = step_terms(&psi, rates)?;
-            out.twist = t.twist.column(0).into_owned();
-            out.joint_rates.copy_from_slice(t.joint_rates.as_slice());
-            out.q.as_mut_slice().copy_from_slice(t.q.as_slice());
-            out.inertia = t.inertia;
-            out.c_rates = t.c_rates.column(0).into_owned();
-            out.pa = t.pa;
-            out.turning = t.turning.column(0).into_owned();
-            Ok(t)
         }
     }
 }

@@ -1,4 +1,5 @@
-//! What the emitter prints into: Rust tokens in f64 or f32, or C text in double or float.
+//! What the emitter prints into: Rust tokens in f64 or f32, Rust tokens over `f64x2` lanes,
+//! or C text in double or float.
 //!
 //! The emitter walks a function's plan once (emit.rs) and asks a [`Printer`] for each
 //! piece of syntax; a printer knows only its language's spelling of literals, names,
@@ -173,6 +174,66 @@ impl Printer for Rust {
     }
 }
 
+/// Rust tokens over `f64x2`, one state per lane (the batch module): the f64 statements
+/// with the lane-wise sin_cos, and each pivot check a lane mask `regular` (a lane that
+/// fails it is answered by the scalar function, which reports the error).
+#[derive(Debug, Clone, Copy)]
+pub struct RustLanes;
+
+/// The f64 spelling the lanes share: every operation is lane-wise and in the same order,
+/// so each lane is bit for bit the scalar result.
+const LANE_SCALAR: Rust = Rust(Precision::F64);
+
+impl Printer for RustLanes {
+    type Code = TokenStream;
+
+    fn literal(&self, x: f64) -> TokenStream {
+        LANE_SCALAR.literal(x)
+    }
+
+    fn name(&self, name: &str) -> TokenStream {
+        LANE_SCALAR.name(name)
+    }
+
+    fn input(&self, array: &str, k: usize) -> TokenStream {
+        LANE_SCALAR.input(array, k)
+    }
+
+    fn neg(&self, x: TokenStream) -> TokenStream {
+        LANE_SCALAR.neg(x)
+    }
+
+    fn paren(&self, x: TokenStream) -> TokenStream {
+        LANE_SCALAR.paren(x)
+    }
+
+    fn binary(&self, a: TokenStream, op: Op, b: TokenStream) -> TokenStream {
+        LANE_SCALAR.binary(a, op, b)
+    }
+
+    fn sin_cos(&self, angles: &[usize]) -> TokenStream {
+        if angles.is_empty() {
+            return TokenStream::new();
+        }
+        let sines = angles.iter().map(|s| format_ident!("s{}", s + 1));
+        let cosines = angles.iter().map(|s| format_ident!("c{}", s + 1));
+        let idx = angles.iter().map(|&s| Literal::usize_unsuffixed(s));
+        quote! { let ([#(#sines),*], [#(#cosines),*]) = sin_cos_x2([#(psi[#idx]),*]); }
+    }
+
+    fn let_(&self, name: &str, value: TokenStream) -> TokenStream {
+        LANE_SCALAR.let_(name, value)
+    }
+
+    fn guard(&self, p: TokenStream, s: TokenStream, _what: &str) -> TokenStream {
+        quote! { regular &= (#p * #p).cmp_gt(SINGULAR_RATIO_SQ * #s); }
+    }
+
+    fn then(&self, a: &mut TokenStream, b: TokenStream) {
+        a.extend(b);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -193,5 +254,24 @@ mod tests {
         let s = t.to_string();
         assert!(s.contains("t1 * t1 > SINGULAR_RATIO_SQ * t2"), "{s}");
         assert!(s.contains("pivot : t1 as f64"), "{s}");
+    }
+
+    #[test]
+    fn lanes_check_by_masks_and_take_the_lane_wise_sin_cos() {
+        let l = RustLanes;
+        assert_eq!(
+            l.sin_cos(&[0, 2]).to_string(),
+            quote! { let ([s1, s3], [c1, c3]) = sin_cos_x2([psi[0], psi[2]]); }.to_string()
+        );
+        assert_eq!(
+            l.sin_cos(&[1]).to_string(),
+            quote! { let ([s2], [c2]) = sin_cos_x2([psi[1]]); }.to_string()
+        );
+        assert!(l.sin_cos(&[]).is_empty());
+        assert_eq!(
+            l.guard(quote! { t1 }, quote! { t2 }, "the pivot")
+                .to_string(),
+            quote! { regular &= (t1 * t1).cmp_gt(SINGULAR_RATIO_SQ * t2); }.to_string()
+        );
     }
 }

@@ -18,6 +18,8 @@
 
 #[cfg(feature = "std")]
 mod buffers;
+#[cfg(feature = "std")]
+mod closed_form;
 mod error;
 mod jacobian;
 mod joint;
@@ -33,6 +35,8 @@ pub use buffers::{
     damped_force, gravity_force, DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms,
     PlatformEvaluation, PlatformTerms, StepTerms,
 };
+#[cfg(feature = "std")]
+pub use closed_form::{ClosedForm, Expressions};
 pub use error::{ModelError, Singular, SINGULAR_RATIO, SINGULAR_RATIO_F32};
 pub use jacobian::{
     forward_jacobian, joint_jacobian, ForwardJacobian, JacobianInputs, JointMapInputs,
