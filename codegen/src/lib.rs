@@ -27,6 +27,7 @@ mod jacobian;
 mod module;
 mod ops;
 mod order;
+mod origin;
 mod plan;
 mod rust_f32;
 mod spec;
@@ -163,9 +164,15 @@ impl From<VehicleError> for Error {
 }
 
 /// Derives and emits one parsed vehicle; `toml` is the file's text, kept in the module
-/// (`Config::new().emit(vehicle, toml)`).
+/// (`Config::new().emit(vehicle, toml)`); the `@generated` line names the vehicle.
 pub fn emit_vehicle(vehicle: &Vehicle, toml: &str) -> Result<Module, Error> {
     emit_vehicle_with(vehicle, toml, None)
+}
+
+/// As [`emit_vehicle`], the `@generated` line naming the vehicle file `file` (its folder's
+/// name and its own) that `toml` was read from.
+pub fn emit_vehicle_from(vehicle: &Vehicle, toml: &str, file: &Path) -> Result<Module, Error> {
+    emit(vehicle, toml, &Options::default(), &origin::of_file(file))
 }
 
 /// As [`emit_vehicle`], with the `wmr_model::Model` implementation behind
@@ -182,6 +189,7 @@ pub fn emit_vehicle_with(
             std_feature: std_feature.map(str::to_string),
             f32: false,
         },
+        &origin::of_vehicle(&vehicle.name),
     )
 }
 
@@ -205,7 +213,8 @@ fn check_name(vehicle: &Vehicle) -> Result<(), Error> {
     }
 }
 
-fn emit(vehicle: &Vehicle, toml: &str, options: &Options) -> Result<Module, Error> {
+/// Derives and emits one vehicle, the `@generated` line naming `origin`.
+fn emit(vehicle: &Vehicle, toml: &str, options: &Options, origin: &str) -> Result<Module, Error> {
     check_name(vehicle)?;
     let t0 = Instant::now();
     let d = wmr_derive::mechanics::derive(vehicle);
@@ -230,7 +239,7 @@ fn emit(vehicle: &Vehicle, toml: &str, options: &Options) -> Result<Module, Erro
         function: None,
         reason: e.to_string(),
     })?;
-    let source = prettyplease::unparse(&file);
+    let source = origin::line(origin) + &prettyplease::unparse(&file);
     Ok(Module {
         name: vehicle.name.clone(),
         source,
@@ -242,8 +251,9 @@ fn emit(vehicle: &Vehicle, toml: &str, options: &Options) -> Result<Module, Erro
 
 /// Reads, derives and emits one vehicle file (`Config::new().emit_file(path)`).
 pub fn emit_file(path: impl AsRef<Path>) -> Result<Module, Error> {
-    let (vehicle, text) = read_vehicle(path.as_ref())?;
-    emit(&vehicle, &text, &Options::default())
+    let path = path.as_ref();
+    let (vehicle, text) = read_vehicle(path)?;
+    emit(&vehicle, &text, &Options::default(), &origin::of_file(path))
 }
 
 /// Reads (at most `wmr_derive::vehicle::MAX_FILE_BYTES`) and parses a vehicle file (its
@@ -252,12 +262,24 @@ pub fn read_vehicle(path: &Path) -> Result<(Vehicle, String), Error> {
     Ok(Vehicle::read(path)?)
 }
 
-/// Derives one parsed vehicle and emits it as C99 (`<name>.h`, `<name>.c`), double and float.
+/// Derives one parsed vehicle and emits it as C99 (`<name>.h`, `<name>.c`), double and
+/// float; the `@generated` lines name the vehicle.
 pub fn emit_c(vehicle: &Vehicle) -> Result<CModule, Error> {
+    c_module(vehicle, &origin::of_vehicle(&vehicle.name))
+}
+
+/// As [`emit_c`], the `@generated` lines naming the vehicle file `file` (its folder's name
+/// and its own).
+pub fn emit_c_from(vehicle: &Vehicle, file: &Path) -> Result<CModule, Error> {
+    c_module(vehicle, &origin::of_file(file))
+}
+
+/// Derives and emits one vehicle as C99, the `@generated` lines naming `origin`.
+fn c_module(vehicle: &Vehicle, origin: &str) -> Result<CModule, Error> {
     check_name(vehicle)?;
     let d = wmr_derive::mechanics::derive(vehicle);
     let p = wmr_derive::mechanics::derive_platform(vehicle);
-    c::module(vehicle, d.as_ref(), &p).map_err(|e| Error::Emit {
+    c::module(vehicle, d.as_ref(), &p, origin).map_err(|e| Error::Emit {
         vehicle: vehicle.name.clone(),
         function: Some(e.function),
         reason: e.reason,
@@ -266,7 +288,8 @@ pub fn emit_c(vehicle: &Vehicle) -> Result<CModule, Error> {
 
 /// Reads, derives and emits one vehicle file as C99.
 pub fn emit_c_file(path: impl AsRef<Path>) -> Result<CModule, Error> {
-    emit_c(&read_vehicle(path.as_ref())?.0)
+    let path = path.as_ref();
+    emit_c_from(&read_vehicle(path)?.0, path)
 }
 
 /// Writes a C module's `<name>.h` and `<name>.c` into a folder (unchanged files are left
@@ -334,15 +357,22 @@ impl Default for Config {
 
 impl Config {
     /// Derives and emits one parsed vehicle with this configuration's options (the std
-    /// feature, the f32 module); `toml` is the file's text, kept in the module.
+    /// feature, the f32 module); `toml` is the file's text, kept in the module; the
+    /// `@generated` line names the vehicle.
     pub fn emit(&self, vehicle: &Vehicle, toml: &str) -> Result<Module, Error> {
-        emit(vehicle, toml, &self.options)
+        emit(
+            vehicle,
+            toml,
+            &self.options,
+            &origin::of_vehicle(&vehicle.name),
+        )
     }
 
     /// Reads, derives and emits one vehicle file with this configuration's options.
     pub fn emit_file(&self, path: impl AsRef<Path>) -> Result<Module, Error> {
-        let (vehicle, text) = read_vehicle(path.as_ref())?;
-        self.emit(&vehicle, &text)
+        let path = path.as_ref();
+        let (vehicle, text) = read_vehicle(path)?;
+        emit(&vehicle, &text, &self.options, &origin::of_file(path))
     }
 
     /// Derives one parsed vehicle and emits it as C99 (`<name>.h`, `<name>.c`), double
@@ -442,10 +472,11 @@ impl Config {
         }
         let mut modules = vec![];
         let mut c_modules = vec![];
-        for (_, vehicle, text) in &vehicles {
-            modules.push(emit(vehicle, text, &self.options)?);
+        for (path, vehicle, text) in &vehicles {
+            let from = origin::of_file(path);
+            modules.push(emit(vehicle, text, &self.options, &from)?);
             if self.c {
-                c_modules.push(emit_c(vehicle)?);
+                c_modules.push(c_module(vehicle, &from)?);
             }
         }
         for m in &c_modules {
@@ -455,9 +486,13 @@ impl Config {
             let p = out.join(format!("{}.rs", m.name));
             write_if_changed(&p, &m.source)?;
         }
+        let from: Vec<String> = vehicles
+            .iter()
+            .map(|(p, _, _)| origin::of_file(p))
+            .collect();
         write_if_changed(
             &out.join("vehicles.rs"),
-            &index(&modules, self.options.std_feature.as_deref()),
+            &index(&modules, &from, self.options.std_feature.as_deref()),
         )?;
         Ok(modules)
     }
@@ -509,10 +544,10 @@ fn write_if_changed(path: &Path, text: &str) -> Result<(), Error> {
         .map_err(io_error)
 }
 
-/// The index file: one `pub mod` per vehicle and lookups by name.
-fn index(modules: &[Module], std_feature: Option<&str>) -> String {
-    let mut s =
-        String::from("// Generated by wmr-codegen from the vehicle files; do not edit.\n\n");
+/// The index file: one `pub mod` per vehicle and lookups by name; `from` names the vehicle
+/// files.
+fn index(modules: &[Module], from: &[String], std_feature: Option<&str>) -> String {
+    let mut s = origin::line(&from.join(", ")) + "\n";
     for m in modules {
         s += &format!(
             "#[doc = \"The `{0}` vehicle, generated from its vehicle file.\"]\npub mod {0} {{\n    include!(concat!(env!(\"OUT_DIR\"), \"/{0}.rs\"));\n}}\n\n",

@@ -103,7 +103,16 @@ fn with_progress<T>(what: &str, work: impl FnOnce() -> T) -> T {
 /// Derives and emits a vehicle: a bundled one by name, or a vehicle file (`wmr::backend::resolve`).
 pub fn derive(spec: &str) -> Result<Module, String> {
     let (vehicle, text) = vehicle(spec)?;
-    wmr_codegen::emit_vehicle(&vehicle, &text).map_err(|e| e.to_string())
+    wmr_codegen::emit_vehicle_from(&vehicle, &text, &vehicle_file(spec)).map_err(|e| e.to_string())
+}
+
+/// The vehicle file a spec names, for the generated files' `@generated` line: a bundled
+/// vehicle's `vehicles/<name>.toml`, or the path.
+fn vehicle_file(spec: &str) -> PathBuf {
+    match wmr::backend::resolve(spec) {
+        wmr::backend::Source::Bundled(name) => PathBuf::from(format!("vehicles/{name}.toml")),
+        wmr::backend::Source::File(path) => path.to_path_buf(),
+    }
 }
 
 /// A vehicle and its text, named as every command names one (`wmr::backend::resolve`).
@@ -116,8 +125,9 @@ fn vehicle(spec: &str) -> Result<(Vehicle, String), String> {
 /// failure (e.g. a full disk) leaves the earlier pair byte for byte and no temporary behind.
 fn emit_c(spec: &str, dir: &Path) -> Result<(), String> {
     let (vehicle, _) = vehicle(spec)?;
-    let module =
-        with_progress(spec, || wmr_codegen::emit_c(&vehicle)).map_err(|e| e.to_string())?;
+    let file = vehicle_file(spec);
+    let module = with_progress(spec, || wmr_codegen::emit_c_from(&vehicle, &file))
+        .map_err(|e| e.to_string())?;
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot write {}: {e}", dir.display()))?;
     let paths = wmr_codegen::write_c(&module, dir).map_err(|e| match e {
         wmr_codegen::Error::Io(file, error) => format!("cannot write {}: {error}", file.display()),
