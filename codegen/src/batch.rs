@@ -76,11 +76,7 @@ impl Lanes<'_> {
             #[inline(always)]
             #[allow(clippy::type_complexity)]
             fn #name(psi: &[[f64; #nn]; 2], rates: &[[f64; 3]; 2]) -> (i32, #(#types),*) {
-                let (psi_lanes, rates_lanes) = (psi, rates);
-                let psi: [f64x2; #nn] =
-                    core::array::from_fn(|i| f64x2::new([psi_lanes[0][i], psi_lanes[1][i]]));
-                let rates: [f64x2; 3] =
-                    core::array::from_fn(|i| f64x2::new([rates_lanes[0][i], rates_lanes[1][i]]));
+                let (psi, rates) = (into_lanes(psi), into_lanes(rates));
                 // Both lanes regular until a check fails (all bits set: the mask's "true").
                 let mut regular = f64x2::splat(f64::from_bits(u64::MAX));
                 #body
@@ -141,20 +137,12 @@ pub fn module(units: usize, dynamics: &Lanes, step: &Lanes) -> Result<TokenStrea
         .map(|field| step.index(field))
         .into_iter()
         .collect::<Result<Vec<_>, _>>()?;
-    let steps = (0..2usize).map(|lane| {
-        let (l, bit) = (Literal::usize_unsuffixed(lane), bit(lane));
-        quote! {
-            (regular & #bit != 0).then(|| {
-                SMatrix::from([x[0].to_array()[#l], x[1].to_array()[#l], x[2].to_array()[#l]])
-            })
-        }
-    });
     Ok(quote! {
         /// Four states at once (sampling-based control, Monte Carlo over initial states):
         /// each function gives, state by state, bit for bit what the scalar one gives.
         pub mod batch {
             use super::{DynamicsTerms, Singular, SINGULAR_RATIO_SQ};
-            use ::wmr_model::__private::{f64x2, sin_cos_x2, CmpGt};
+            use ::wmr_model::__private::{f64x2, into_lanes, lane_steps, sin_cos_x2, CmpGt};
             use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
 
             /// The states of one batch.
@@ -204,10 +192,8 @@ pub fn module(units: usize, dynamics: &Lanes, step: &Lanes) -> Result<TokenStrea
                 tau: &[[f64; 3]; 2],
             ) -> [Option<SMatrix<f64, 3, 1>>; 2] {
                 let t = step_lanes(psi, rates);
-                let tau: [f64x2; 3] = core::array::from_fn(|k| f64x2::new([tau[0][k], tau[1][k]]));
-                let (x, step_regular) = super::step_from_terms(#(&t.#args,)* tau);
-                let regular = t.0 & step_regular.move_mask();
-                [#(#steps),*]
+                let (x, regular) = super::step_from_terms(#(&t.#args,)* into_lanes(tau));
+                lane_steps(&x, t.0 & regular.move_mask())
             }
 
             #dynamics_lanes

@@ -25,6 +25,7 @@ mod jacobian;
 mod joint;
 #[cfg(feature = "std")]
 mod layout;
+mod pairs;
 mod solve;
 mod sqrt;
 mod trig;
@@ -203,6 +204,7 @@ pub mod __private {
     #[cfg(feature = "std")]
     use crate::{Layout, ModelError};
 
+    pub use crate::pairs::{into_lanes, lane_steps};
     pub use crate::sqrt::sqrt;
     pub use crate::trig::{sin_cos, sin_cos_array, sin_cos_x2};
     pub use crate::trig_f32::sin_cos_f32;
