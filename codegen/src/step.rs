@@ -32,7 +32,7 @@ pub(crate) fn spec(j: &JointJacobianDerivation) -> Spec {
 }
 
 /// `step_from_terms` (the vehicle's damping -Q^T D q_dot, only its non-zero joints, unrolled,
-/// and `wmr_model::joint_step_lanes`, for one state or one state per lane) and
+/// and `wmr_model::joint_step_terms`, for one state or one state per lane) and
 /// `step(psi, rates, tau)` over `step_terms`.
 pub(crate) fn combine(v: &Vehicle) -> TokenStream {
     let t = Rust(Precision::F64);
@@ -58,7 +58,7 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
     quote! {
         /// theta_ddot_a from the terms of one state, or of one state per lane (33, docs/model.md
         /// §16): the vehicle's damping -Q^T D q_dot joins C_P t_a, then
-        /// `wmr_model::joint_step_lanes`; the result and where it is regular.
+        /// `wmr_model::joint_step_terms`; the result and where it is regular.
         #[inline(always)]
         #[allow(clippy::too_many_arguments)]
         fn step_from_terms<L: ::wmr_model::Lane>(
@@ -75,14 +75,7 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
         {
             let #mutable force = [c_rates[0], c_rates[1], c_rates[2]];
             #(#damping)*
-            let i = inertia;
-            ::wmr_model::joint_step_lanes(
-                [i[(0, 0)], i[(1, 0)], i[(2, 0)], i[(1, 1)], i[(2, 1)], i[(2, 2)]],
-                force,
-                core::array::from_fn(|r| [pa[(r, 0)], pa[(r, 1)], pa[(r, 2)]]),
-                [turning[0], turning[1], turning[2]],
-                tau,
-            )
+            ::wmr_model::joint_step_terms(inertia, force, pa, turning, tau)
         }
 
         /// One forward-dynamics step in joint coordinates (33) through the platform terms
@@ -93,12 +86,7 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
         #[inline]
         pub fn step(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3]) -> Result<SMatrix<f64, 3, 1>, ModelError> {
             let t = step_terms(psi, rates)?;
-            let (x, regular) = step_from_terms(&t.inertia, &t.c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau);
-            if regular {
-                Ok(SMatrix::from(x))
-            } else {
-                Err(ModelError::NonFinite { what: "result", index: 0 })
-            }
+            ::wmr_model::__private::regular_step(step_from_terms(&t.inertia, &t.c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau))
         }
 
         /// One forward-dynamics step on a slope (33, docs/model.md §19): as `step`, with the
@@ -108,12 +96,7 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
         pub fn step_on_slope(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3], g_body: &[f64; 2]) -> Result<SMatrix<f64, 3, 1>, ModelError> {
             let t = step_terms(psi, rates)?;
             let c_rates = t.c_rates + platform::gravity_map(psi) * SMatrix::<f64, 2, 1>::from(*g_body);
-            let (x, regular) = step_from_terms(&t.inertia, &c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau);
-            if regular {
-                Ok(SMatrix::from(x))
-            } else {
-                Err(ModelError::NonFinite { what: "result", index: 0 })
-            }
+            ::wmr_model::__private::regular_step(step_from_terms(&t.inertia, &c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau))
         }
     }
 }

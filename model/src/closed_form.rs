@@ -18,9 +18,9 @@ use crate::{
 /// functions answer [`ModelError::NoIndependentSet`] unless a vehicle with an independent set
 /// implements them.
 pub trait Expressions<const N: usize> {
-    /// The vehicle's name.
+    /// The vehicle's name (docs/model.md §2).
     const NAME: &'static str;
-    /// The wheel units' names, in unit order.
+    /// The wheel units' names, in unit order (docs/model.md §2).
     const UNIT_NAMES: [&'static str; N];
     /// theta_dot_a: the independent joints, in the vehicle file's order (docs/model.md §3).
     const INDEPENDENT: Option<[Joint; 3]>;
@@ -43,7 +43,7 @@ pub trait Expressions<const N: usize> {
         Err(ModelError::NoIndependentSet)
     }
 
-    /// Tp (13).
+    /// Tp (13, docs/model.md §4).
     fn tp(_psi: &[f64; N]) -> Result<Matrix3<f64>, ModelError> {
         Err(ModelError::NoIndependentSet)
     }

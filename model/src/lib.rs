@@ -47,7 +47,8 @@ pub use joint::{Joint, JointKind};
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
 pub use solve::{
-    cofactor_solve3, cofactor_solve_lanes, joint_step, joint_step_lanes, ldlt_solve3, Lane, Real,
+    cofactor_solve3, cofactor_solve_lanes, joint_step, joint_step_lanes, joint_step_terms,
+    ldlt_solve3, Lane, Real,
 };
 pub use trig::{sin_cos, sin_cos_array};
 
@@ -205,6 +206,7 @@ pub mod __private {
     use crate::{Layout, ModelError};
 
     pub use crate::pairs::{into_lanes, lane_steps};
+    pub use crate::solve::regular_step;
     pub use crate::sqrt::sqrt;
     pub use crate::trig::{sin_cos, sin_cos_array, sin_cos_x2};
     pub use crate::trig_f32::sin_cos_f32;

@@ -6,6 +6,8 @@ use core::ops::{Add, BitAnd, Div, Mul, Sub};
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::ModelError;
+
 /// The scalars a generated model computes in: f64, or f32 (docs/model.md §14).
 pub trait Real:
     nalgebra::Scalar
@@ -167,14 +169,41 @@ pub fn joint_step<T: Real>(
     turning: &Vector3<T>,
     tau: &[T; 3],
 ) -> Option<Vector3<T>> {
-    let (x, ok) = joint_step_lanes(
+    let (x, ok) = joint_step_terms(inertia, [force[0], force[1], force[2]], pa, turning, *tau);
+    ok.then(|| Vector3::from(x))
+}
+
+/// [`joint_step_lanes`] over the matrices of the step terms (docs/model.md §16), for one
+/// state or one state per lane: I_P, P_a and h as `step_terms` gives them.
+#[inline(always)]
+pub fn joint_step_terms<L: Lane>(
+    inertia: &Matrix3<L>,
+    force: [L; 3],
+    pa: &Matrix3<L>,
+    turning: &Vector3<L>,
+    tau: [L; 3],
+) -> ([L; 3], L::Mask) {
+    joint_step_lanes(
         lower(inertia),
-        [force[0], force[1], force[2]],
+        force,
         core::array::from_fn(|r| [pa[(r, 0)], pa[(r, 1)], pa[(r, 2)]]),
         [turning[0], turning[1], turning[2]],
-        *tau,
-    );
-    ok.then(|| Vector3::from(x))
+        tau,
+    )
+}
+
+/// A joint step of one state as a result (docs/model.md §16): theta_ddot_a, or `NonFinite`
+/// where it is not regular (I_P not positive definite or a result not finite).
+#[inline(always)]
+pub fn regular_step((x, regular): ([f64; 3], bool)) -> Result<Vector3<f64>, ModelError> {
+    if regular {
+        Ok(Vector3::from(x))
+    } else {
+        Err(ModelError::NonFinite {
+            what: "result",
+            index: 0,
+        })
+    }
 }
 
 /// [`joint_step`] lane by lane: I_P as its lower triangle, P_a by rows; theta_ddot_a and where
