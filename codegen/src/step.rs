@@ -1,5 +1,5 @@
 //! The forward-dynamics step in joint coordinates through the platform terms (docs/model.md
-//! §16): the spec of `step_terms`, the generated `step` over it and its `Model` method.
+//! §16): the spec of `step_terms` and the generated `step` over it.
 
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
@@ -32,7 +32,7 @@ pub(crate) fn spec(j: &JointJacobianDerivation) -> Spec {
 }
 
 /// `step_from_terms` (the vehicle's damping -Q^T D q_dot, only its non-zero joints, unrolled,
-/// and `wmr_model::joint_step_lanes`, for one state or one state per lane) and
+/// and `wmr_model::joint_step_terms`, for one state or one state per lane) and
 /// `step(psi, rates, tau)` over `step_terms`.
 pub(crate) fn combine(v: &Vehicle) -> TokenStream {
     let t = Rust(Precision::F64);
@@ -58,7 +58,7 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
     quote! {
         /// theta_ddot_a from the terms of one state, or of one state per lane (33, docs/model.md
         /// §16): the vehicle's damping -Q^T D q_dot joins C_P t_a, then
-        /// `wmr_model::joint_step_lanes`; the result and where it is regular.
+        /// `wmr_model::joint_step_terms`; the result and where it is regular.
         #[inline(always)]
         #[allow(clippy::too_many_arguments)]
         fn step_from_terms<L: ::wmr_model::Lane>(
@@ -75,14 +75,7 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
         {
             let #mutable force = [c_rates[0], c_rates[1], c_rates[2]];
             #(#damping)*
-            let i = inertia;
-            ::wmr_model::joint_step_lanes(
-                [i[(0, 0)], i[(1, 0)], i[(2, 0)], i[(1, 1)], i[(2, 1)], i[(2, 2)]],
-                force,
-                core::array::from_fn(|r| [pa[(r, 0)], pa[(r, 1)], pa[(r, 2)]]),
-                [turning[0], turning[1], turning[2]],
-                tau,
-            )
+            ::wmr_model::joint_step_terms(inertia, force, pa, turning, tau)
         }
 
         /// One forward-dynamics step in joint coordinates (33) through the platform terms
@@ -93,12 +86,7 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
         #[inline]
         pub fn step(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3]) -> Result<SMatrix<f64, 3, 1>, ModelError> {
             let t = step_terms(psi, rates)?;
-            let (x, regular) = step_from_terms(&t.inertia, &t.c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau);
-            if regular {
-                Ok(SMatrix::from(x))
-            } else {
-                Err(ModelError::NonFinite { what: "result", index: 0 })
-            }
+            ::wmr_model::__private::regular_step(step_from_terms(&t.inertia, &t.c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau))
         }
 
         /// One forward-dynamics step on a slope (33, docs/model.md §19): as `step`, with the
@@ -108,64 +96,7 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
         pub fn step_on_slope(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3], g_body: &[f64; 2]) -> Result<SMatrix<f64, 3, 1>, ModelError> {
             let t = step_terms(psi, rates)?;
             let c_rates = t.c_rates + platform::gravity_map(psi) * SMatrix::<f64, 2, 1>::from(*g_body);
-            let (x, regular) = step_from_terms(&t.inertia, &c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau);
-            if regular {
-                Ok(SMatrix::from(x))
-            } else {
-                Err(ModelError::NonFinite { what: "result", index: 0 })
-            }
-        }
-    }
-}
-
-/// The `Model` methods `step_terms` and `step` of `ClosedForm`: the generated terms into the
-/// buffer (and the step over them, fused), or `NoIndependentSet`.
-pub(crate) fn model_method(joints: bool) -> TokenStream {
-    if !joints {
-        return quote! {
-            fn step_terms(&self, psi: &[f64], rates: &[f64; 3], _out: &mut ::wmr_model::StepTerms) -> Result<(), ModelError> {
-                check_state(&self.layout, psi, rates)?;
-                Err(ModelError::NoIndependentSet)
-            }
-        };
-    }
-    quote! {
-        fn step_terms(&self, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::StepTerms) -> Result<(), ModelError> {
-            step_terms_into(&self.layout, psi, rates, out).map(|_| ())
-        }
-
-        fn step(&self, psi: &[f64], rates: &[f64; 3], tau: &[f64; 3], damping: &[f64], out: &mut ::wmr_model::StepTerms) -> Result<::wmr_model::nalgebra::Vector3<f64>, ModelError> {
-            if !damping.is_empty() && damping.len() != 2 * UNITS {
-                return Err(ModelError::Length { what: "damping", expected: 2 * UNITS, got: damping.len() });
-            }
-            let t = step_terms_into(&self.layout, psi, rates, out)?;
-            let c = &t.c_rates;
-            let force = ::wmr_model::damped_force([c[0], c[1], c[2]], damping, t.joint_rates.as_slice(), |j, k| t.q[(j, k)]);
-            ::wmr_model::joint_step(&t.inertia, &SMatrix::from(force), &t.pa, &t.turning, tau)
-                .ok_or(ModelError::NonFinite { what: "result", index: 0 })
-        }
-    }
-}
-
-/// The helper of the `Model` methods: the checked `step_terms` written into the buffer and
-/// returned.
-pub(crate) fn model_helper() -> TokenStream {
-    quote! {
-        #[inline(always)]
-        fn step_terms_into(layout: &Layout, psi: &[f64], rates: &[f64; 3], out: &mut ::wmr_model::StepTerms) -> Result<StepTerms, ModelError> {
-            let psi = angles(layout, psi, rates)?;
-            if !out.fits(UNITS) {
-                return Err(ModelError::Length { what: "step-terms buffer (units)", expected: UNITS, got: out.units() });
-            }
-            let t = step_terms(&psi, rates)?;
-            out.twist = t.twist.column(0).into_owned();
-            out.joint_rates.copy_from_slice(t.joint_rates.as_slice());
-            out.q.as_mut_slice().copy_from_slice(t.q.as_slice());
-            out.inertia = t.inertia;
-            out.c_rates = t.c_rates.column(0).into_owned();
-            out.pa = t.pa;
-            out.turning = t.turning.column(0).into_owned();
-            Ok(t)
+            ::wmr_model::__private::regular_step(step_from_terms(&t.inertia, &c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau))
         }
     }
 }

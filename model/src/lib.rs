@@ -18,11 +18,14 @@
 
 #[cfg(feature = "std")]
 mod buffers;
+#[cfg(feature = "std")]
+mod closed_form;
 mod error;
 mod jacobian;
 mod joint;
 #[cfg(feature = "std")]
 mod layout;
+mod pairs;
 mod solve;
 mod sqrt;
 mod trig;
@@ -33,6 +36,8 @@ pub use buffers::{
     damped_force, gravity_force, DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms,
     PlatformEvaluation, PlatformTerms, StepTerms,
 };
+#[cfg(feature = "std")]
+pub use closed_form::{ClosedForm, Expressions};
 pub use error::{ModelError, Singular, SINGULAR_RATIO, SINGULAR_RATIO_F32};
 pub use jacobian::{
     forward_jacobian, joint_jacobian, ForwardJacobian, JacobianInputs, JointMapInputs,
@@ -42,7 +47,8 @@ pub use joint::{Joint, JointKind};
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
 pub use solve::{
-    cofactor_solve3, cofactor_solve_lanes, joint_step, joint_step_lanes, ldlt_solve3, Lane, Real,
+    cofactor_solve3, cofactor_solve_lanes, joint_step, joint_step_lanes, joint_step_terms,
+    ldlt_solve3, Lane, Real,
 };
 pub use trig::{sin_cos, sin_cos_array};
 
@@ -199,6 +205,8 @@ pub mod __private {
     #[cfg(feature = "std")]
     use crate::{Layout, ModelError};
 
+    pub use crate::pairs::{into_lanes, lane_steps};
+    pub use crate::solve::regular_step;
     pub use crate::sqrt::sqrt;
     pub use crate::trig::{sin_cos, sin_cos_array, sin_cos_x2};
     pub use crate::trig_f32::sin_cos_f32;
