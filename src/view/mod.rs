@@ -11,6 +11,7 @@ pub mod plan_plot;
 pub mod plot;
 pub mod report;
 pub mod scene;
+pub mod torque_unit;
 pub mod traction_plot;
 
 use std::path::PathBuf;

@@ -441,7 +441,7 @@ fn torque_plot(page: &Page) -> String {
     // y: a whole number of tick steps either side of 0, in the run's own unit of torque.
     let step = grid_step(peak, 2.5);
     let top = (peak / step).ceil().max(1.0) * step;
-    let (unit, k) = super::plot::torque_scale(top);
+    let (unit, k) = super::torque_unit::torque_scale(top);
     let px = |t: f64| pad + (pw - pad - 10.0) * t / duration;
     let py = |v: f64| 10.0 + (bottom - 10.0) * 0.5 * (1.0 - v / top);
     let mut plot = String::new();
@@ -611,7 +611,7 @@ fn traction_section(summary: &Summary, figure: Option<&String>) -> String {
                 format!(
                     "{:.1} % of the limit {}",
                     100.0 * p.torque / l,
-                    super::plot::torque_text(l)
+                    super::torque_unit::torque_text(l)
                 )
             },
         );
@@ -619,7 +619,7 @@ fn traction_section(summary: &Summary, figure: Option<&String>) -> String {
             rows,
             "<tr><td>peak |{}|</td><td>{} at {:.2} s, {}</td></tr>",
             escape(motor),
-            escape(&super::plot::torque_text(p.torque)),
+            escape(&super::torque_unit::torque_text(p.torque)),
             p.t_s,
             escape(&limit)
         );

@@ -3,7 +3,7 @@
 //! torques against their limits; drawn in the style of Figure 4.
 
 use super::panel::{Panel, Series};
-use super::plot::{in_torque_unit, torque_text};
+use super::torque_unit::{in_torque_unit, torque_text};
 use wmr::sim::contact::Contact;
 use wmr::sim::contact_output::distribution_name;
 use wmr::sim::run::Simulation;
