@@ -15,6 +15,7 @@ use quote::quote;
 
 /// Why the batch module cannot be formed from the scalar functions' outputs: a generator bug.
 #[derive(Debug)]
+#[non_exhaustive]
 pub enum BatchError {
     /// A field the batch step reads is not among the outputs.
     MissingOutput(String),

@@ -44,14 +44,14 @@ pub struct Args {
 }
 
 /// Runs `wmr derive`.
-pub fn run(args: Args) -> Result<(), String> {
+pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json && args.emit.is_some() {
-        return Err("--json goes with --stats, not with --emit".into());
+        anyhow::bail!("--json goes with --stats, not with --emit");
     }
     match (args.emit, &args.out) {
         (Some(Emit::C), Some(dir)) => return emit_c(&args.vehicle, dir),
-        (Some(Emit::C), None) => return Err("--emit c needs --out DIR".into()),
-        (_, Some(_)) => return Err("--out goes with --emit c".into()),
+        (Some(Emit::C), None) => anyhow::bail!("--emit c needs --out DIR"),
+        (_, Some(_)) => anyhow::bail!("--out goes with --emit c"),
         _ => {}
     }
     let module = with_progress(&args.vehicle, || derive(&args.vehicle))?;
@@ -101,9 +101,13 @@ fn with_progress<T>(what: &str, work: impl FnOnce() -> T) -> T {
 }
 
 /// Derives and emits a vehicle: a bundled one by name, or a vehicle file (`wmr::backend::resolve`).
-pub fn derive(spec: &str) -> Result<Module, String> {
+pub fn derive(spec: &str) -> anyhow::Result<Module> {
     let (vehicle, text) = vehicle(spec)?;
-    wmr_codegen::emit_vehicle_from(&vehicle, &text, &vehicle_file(spec)).map_err(|e| e.to_string())
+    Ok(wmr_codegen::emit_vehicle_from(
+        &vehicle,
+        &text,
+        &vehicle_file(spec),
+    )?)
 }
 
 /// The vehicle file a spec names, for the generated files' `@generated` line: a bundled
@@ -116,22 +120,24 @@ fn vehicle_file(spec: &str) -> PathBuf {
 }
 
 /// A vehicle and its text, named as every command names one (`wmr::backend::resolve`).
-fn vehicle(spec: &str) -> Result<(Vehicle, String), String> {
-    wmr::backend::vehicle_with_text(spec).map_err(|e| e.to_string())
+fn vehicle(spec: &str) -> anyhow::Result<(Vehicle, String)> {
+    Ok(wmr::backend::vehicle_with_text(spec)?)
 }
 
 /// `--emit c --out DIR`: writes the vehicle's `<name>.h` and `<name>.c` and prints their
 /// paths. Both are written beside their targets and renamed into place once complete, so a
 /// failure (e.g. a full disk) leaves the earlier pair byte for byte and no temporary behind.
-fn emit_c(spec: &str, dir: &Path) -> Result<(), String> {
+fn emit_c(spec: &str, dir: &Path) -> anyhow::Result<()> {
     let (vehicle, _) = vehicle(spec)?;
     let file = vehicle_file(spec);
-    let module = with_progress(spec, || wmr_codegen::emit_c_from(&vehicle, &file))
-        .map_err(|e| e.to_string())?;
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot write {}: {e}", dir.display()))?;
+    let module = with_progress(spec, || wmr_codegen::emit_c_from(&vehicle, &file))?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", dir.display()))?;
     let paths = wmr_codegen::write_c(&module, dir).map_err(|e| match e {
-        wmr_codegen::Error::Io(file, error) => format!("cannot write {}: {error}", file.display()),
-        e => e.to_string(),
+        wmr_codegen::Error::Io(file, error) => {
+            anyhow::anyhow!("cannot write {}: {error}", file.display())
+        }
+        e => anyhow::Error::new(e),
     })?;
     let listing: String = paths.iter().map(|p| format!("{}\n", p.display())).collect();
     super::print::out(&listing)

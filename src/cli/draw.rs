@@ -24,10 +24,10 @@ pub struct Args {
 }
 
 /// Runs `wmr draw`.
-pub fn run(args: Args) -> Result<(), String> {
-    let vehicle = backend::vehicle(&args.vehicle).map_err(|e| e.to_string())?;
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let vehicle = backend::vehicle(&args.vehicle)?;
     if args.psi.len() > vehicle.n() {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "--psi has {} angles but vehicle `{}` has {} units",
             args.psi.len(),
             vehicle.name,
@@ -35,12 +35,12 @@ pub fn run(args: Args) -> Result<(), String> {
         ));
     }
     if let Some((k, a)) = args.psi.iter().enumerate().find(|(_, a)| !a.is_finite()) {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "--psi: angle {} (psi_{}) is {a}; every steering angle must be a finite number of rad",
             k + 1,
             k + 1
         ));
     }
-    drawing::write(&vehicle, &args.psi, &args.out).map_err(|e| e.to_string())?;
+    drawing::write(&vehicle, &args.psi, &args.out)?;
     super::print::line(args.out.display())
 }

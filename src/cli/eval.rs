@@ -412,8 +412,8 @@ fn evaluate_line(
 }
 
 /// Runs `wmr eval`: JSON lines in on standard input, one JSON object per line out.
-pub fn run(args: Args) -> Result<(), String> {
-    let model = load(&args.vehicle, args.backend.into()).map_err(|e| e.to_string())?;
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let model = load(&args.vehicle, args.backend.into())?;
     let model = model.as_ref();
     let units = model.layout().units();
     let (coordinates, with_jacobians) = (args.coordinates, args.jacobians);

@@ -27,8 +27,8 @@ pub struct Args {
 }
 
 /// Runs `wmr export`.
-pub fn run(args: Args) -> Result<(), String> {
-    let vehicle = backend::vehicle(&args.vehicle).map_err(|e| e.to_string())?;
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let vehicle = backend::vehicle(&args.vehicle)?;
     let source = match backend::resolve(&args.vehicle) {
         Source::Bundled(name) => format!("vehicles/{name}.toml"),
         Source::File(path) => path.display().to_string(),
@@ -41,16 +41,16 @@ pub fn run(args: Args) -> Result<(), String> {
     if !args.force {
         refuse_foreign(&file)?;
     }
-    wmr_files::write_atomic(&file, text.as_bytes()).map_err(|e| e.to_string())?;
+    wmr_files::write_atomic(&file, text.as_bytes())?;
     super::print::line(file.display())
 }
 
 /// An error when `file` exists and is not an earlier export of this program.
-fn refuse_foreign(file: &std::path::Path) -> Result<(), String> {
+fn refuse_foreign(file: &std::path::Path) -> anyhow::Result<()> {
     let meta = match std::fs::symlink_metadata(file) {
         Ok(meta) => meta,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(format!("{}: {e}", file.display())),
+        Err(e) => anyhow::bail!("{}: {e}", file.display()),
     };
     let ours = meta.is_file()
         && std::fs::read(file).is_ok_and(|bytes| {
@@ -60,7 +60,7 @@ fn refuse_foreign(file: &std::path::Path) -> Result<(), String> {
     if ours {
         Ok(())
     } else {
-        Err(format!(
+        Err(anyhow::anyhow!(
             "--out {}: the file exists and was not written by `wmr export`; \
              choose another name or pass --force to replace it",
             file.display()

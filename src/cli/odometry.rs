@@ -132,11 +132,11 @@ impl Stream {
 }
 
 /// Runs `wmr odometry`: JSON lines in on standard input, one JSON object per line out.
-pub fn run(args: Args) -> Result<(), String> {
-    let vehicle = backend::vehicle(&args.vehicle).map_err(|e| e.to_string())?;
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let vehicle = backend::vehicle(&args.vehicle)?;
     let odometry = Odometry::new(&vehicle)
         .with_slip_threshold(args.slip_threshold)
-        .map_err(|e| format!("--slip-threshold: {e}"))?
+        .map_err(|e| anyhow::anyhow!("--slip-threshold: {e}"))?
         .with_exclusion(!args.no_exclusion);
     let n = vehicle.n();
     let mut stream = Stream {

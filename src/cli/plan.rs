@@ -87,26 +87,25 @@ fn with_progress<T>(work: impl FnOnce() -> T) -> T {
 }
 
 /// Runs `wmr plan`.
-pub fn run(args: Args) -> Result<(), String> {
+pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
-    let vehicle = backend::vehicle(&args.vehicle).map_err(|e| e.to_string())?;
-    let model = backend::load(&args.vehicle, args.backend.into()).map_err(|e| e.to_string())?;
+    let vehicle = backend::vehicle(&args.vehicle)?;
+    let model = backend::load(&args.vehicle, args.backend.into())?;
     let mut manoeuvre = match &args.manoeuvre {
         None => Manoeuvre::paper(),
-        Some(p) => Manoeuvre::from_file(p).map_err(|e| e.to_string())?,
+        Some(p) => Manoeuvre::from_file(p)?,
     };
     manoeuvre.ground = super::choice::ground(args.slope, args.downhill, &manoeuvre.ground)?;
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(format!("{}-{}-plan", vehicle.name, manoeuvre.name))
     });
-    let staging = wmr::sim::output::Staging::new(&out, args.force).map_err(|e| e.to_string())?;
+    let staging = wmr::sim::output::Staging::new(&out, args.force)?;
     let dir = staging.dir().to_path_buf();
     let which = match args.model {
         ModelChoice::Full => PlanModel::Full,
         ModelChoice::PointMass => PlanModel::PointMass,
     };
-    let p = with_progress(|| plan_with(model.as_ref(), &vehicle, &manoeuvre, args.samples, which))
-        .map_err(|e| e.to_string())?;
+    let p = with_progress(|| plan_with(model.as_ref(), &vehicle, &manoeuvre, args.samples, which))?;
     let limits = vehicle.torque_limits();
     let summary = output::summary(
         &p,
@@ -114,11 +113,8 @@ pub fn run(args: Args) -> Result<(), String> {
         &manoeuvre.name,
         &manoeuvre.ground,
     );
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n";
-    let planned = p
-        .manoeuvre(&manoeuvre)
-        .map_err(|e| e.to_string())?
-        .to_toml();
+    let json = serde_json::to_string_pretty(&summary)? + "\n";
+    let planned = p.manoeuvre(&manoeuvre)?.to_toml();
     let mut written = vec![];
     for (name, text) in [
         ("plan.csv", output::csv(&p, vehicle.n())),
@@ -126,12 +122,11 @@ pub fn run(args: Args) -> Result<(), String> {
         ("planned.toml", planned),
     ] {
         let file = dir.join(name);
-        wmr_files::write_atomic(&file, text.as_bytes()).map_err(|e| e.to_string())?;
+        wmr_files::write_atomic(&file, text.as_bytes())?;
         written.push(name);
     }
-    let figure = wmr_cli::view::plan_plot::write(&dir, &p, &vehicle.name, &manoeuvre.name)
-        .map_err(|e| e.to_string())?;
-    let out = staging.commit().map_err(|e| e.to_string())?;
+    let figure = wmr_cli::view::plan_plot::write(&dir, &p, &vehicle.name, &manoeuvre.name)?;
+    let out = staging.commit()?;
     let listing: String = written
         .iter()
         .map(|name| out.join(name))

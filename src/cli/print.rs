@@ -9,16 +9,16 @@ pub fn stdout_error(e: impl std::fmt::Display) -> String {
 }
 
 /// Writes `text` to standard output and flushes it.
-pub fn out(text: &str) -> Result<(), String> {
+pub fn out(text: &str) -> anyhow::Result<()> {
     let mut stdout = io::stdout().lock();
     stdout
         .write_all(text.as_bytes())
         .and_then(|()| stdout.flush())
-        .map_err(stdout_error)
+        .map_err(|e| anyhow::anyhow!(stdout_error(e)))
 }
 
 /// Writes `text` and a newline to standard output and flushes it.
-pub fn line(text: impl std::fmt::Display) -> Result<(), String> {
+pub fn line(text: impl std::fmt::Display) -> anyhow::Result<()> {
     out(&format!("{text}\n"))
 }
 

@@ -158,14 +158,14 @@ impl Progress {
 }
 
 /// Runs `wmr simulate`.
-pub fn run(args: Args) -> Result<(), String> {
+pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
-    let vehicle = backend::vehicle(&args.vehicle).map_err(|e| e.to_string())?;
+    let vehicle = backend::vehicle(&args.vehicle)?;
     let model = load_model(&args)?;
     let mut manoeuvre = match &args.manoeuvre {
         None => Manoeuvre::paper(),
         Some(p) if p.as_os_str() == "paper" && !p.exists() => Manoeuvre::paper(),
-        Some(p) => Manoeuvre::from_file(p).map_err(|e| e.to_string())?,
+        Some(p) => Manoeuvre::from_file(p)?,
     };
     manoeuvre.ground = super::choice::ground(args.slope, args.downhill, &manoeuvre.ground)?;
     let options = options(&args, &vehicle);
@@ -180,7 +180,7 @@ pub fn run(args: Args) -> Result<(), String> {
     // run and all its files are complete: a failed or killed run leaves a good one untouched.
     // A folder that is not this program's, a file, a link, `.` or a parent of the current
     // folder is refused here, before any work.
-    let staging = output::Staging::new(&out, args.force).map_err(|e| e.to_string())?;
+    let staging = output::Staging::new(&out, args.force)?;
     let dir = staging.dir().to_path_buf();
     let mut progress = Progress::new();
     let sim = simulate(
@@ -191,18 +191,18 @@ pub fn run(args: Args) -> Result<(), String> {
         &mut |phase, f| progress.update(phase, f),
     );
     progress.finish();
-    let sim = sim.map_err(|e| e.to_string())?;
+    let sim = sim?;
     let (written, summary, failure) = write_outputs(&args, &vehicle, &sim, &dir, start)?;
     if let Some(e) = failure {
         let kept = staging.keep();
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "{e}; {} is unchanged, and this run's partial output is in {} (the next run into {} removes it)",
             out.display(),
             kept.display(),
             out.display()
         ));
     }
-    let out = staging.commit().map_err(|e| e.to_string())?;
+    let out = staging.commit()?;
     let listing: String = written
         .iter()
         .map(|p| {
@@ -218,19 +218,19 @@ pub fn run(args: Args) -> Result<(), String> {
 }
 
 /// The model of the chosen backend.
-fn load_model(args: &Args) -> Result<Box<dyn wmr_model::Model>, String> {
+fn load_model(args: &Args) -> anyhow::Result<Box<dyn wmr_model::Model>> {
     match Backend::from(args.backend) {
         Backend::Reference => {
-            let vehicle = backend::vehicle(&args.vehicle).map_err(|e| e.to_string())?;
+            let vehicle = backend::vehicle(&args.vehicle)?;
             Ok(Box::new(Reference::new(&vehicle)))
         }
         Backend::Generated => backend::load(&args.vehicle, Backend::Generated).map_err(|e| {
             if wmr_generated::NAMES.is_empty() {
-                format!(
+                anyhow::anyhow!(
                     "the generated backend has no vehicles in this build ({e}); use --backend reference"
                 )
             } else {
-                e.to_string()
+                anyhow::Error::new(e)
             }
         }),
     }
@@ -262,12 +262,12 @@ fn write_outputs(
     sim: &wmr::sim::Simulation,
     dir: &std::path::Path,
     start: Instant,
-) -> Result<(Vec<PathBuf>, output::Summary, Option<String>), String> {
+) -> anyhow::Result<(Vec<PathBuf>, output::Summary, Option<String>)> {
     let backend_name = match Backend::from(args.backend) {
         Backend::Generated => "generated",
         Backend::Reference => "reference",
     };
-    let mut written = vec![output::write_csv(sim, dir).map_err(|e| e.to_string())?];
+    let mut written = vec![output::write_csv(sim, dir)?];
     let plots_start = Instant::now();
     let mut plot_error = None;
     if !args.no_plots {
@@ -307,7 +307,7 @@ fn write_outputs(
     summary
         .run_time_s
         .insert("total".into(), start.elapsed().as_secs_f64());
-    written.push(output::write_summary(&summary, dir).map_err(|e| e.to_string())?);
+    written.push(output::write_summary(&summary, dir)?);
     let failure = sim
         .failure()
         .map(|e| e.to_string())

@@ -65,7 +65,7 @@ fn answer_line(
 pub fn json_lines(
     mut answer: impl FnMut(usize, &str) -> Result<String, String>,
     message: impl Fn(usize, &str) -> String,
-) -> Result<(), String> {
+) -> anyhow::Result<()> {
     batches(|first, lines| {
         let mut text = String::new();
         for (k, line) in lines.iter().enumerate() {
@@ -85,7 +85,7 @@ pub fn json_lines_parallel<S>(
     init: impl Fn() -> S + Sync,
     answer: impl Fn(&mut S, usize, &str) -> Result<String, String> + Sync,
     message: impl Fn(usize, &str) -> String + Sync,
-) -> Result<(), String> {
+) -> anyhow::Result<()> {
     batches(|first, lines| {
         // One contiguous run of lines per thread, answered into one text.
         let per_thread = lines.len().div_ceil(threads.get());
@@ -112,7 +112,7 @@ pub fn json_lines_parallel<S>(
 /// A line over the bound ends its batch, so that its error is written at once. At most
 /// [`MAX_LINE`] bytes of one line and the reader's buffer are held at a time (the lines
 /// after the first of a batch all lie in that buffer).
-fn batches(mut answer: impl FnMut(usize, &[Line]) -> Vec<String>) -> Result<(), String> {
+fn batches(mut answer: impl FnMut(usize, &[Line]) -> Vec<String>) -> anyhow::Result<()> {
     let stdin = io::stdin();
     let mut input = Lines::new(
         io::BufReader::with_capacity(1 << 16, stdin.lock()),
@@ -126,7 +126,7 @@ fn batches(mut answer: impl FnMut(usize, &[Line]) -> Vec<String>) -> Result<(), 
         lines.clear();
         while let Some(line) = input
             .next_line()
-            .map_err(|e| format!("cannot read standard input: {e}"))?
+            .map_err(|e| anyhow::anyhow!("cannot read standard input: {e}"))?
         {
             let too_long = line == Line::TooLong;
             lines.push(line);
@@ -141,11 +141,11 @@ fn batches(mut answer: impl FnMut(usize, &[Line]) -> Vec<String>) -> Result<(), 
         for text in answer(number + 1, &lines) {
             output
                 .write_all(text.as_bytes())
-                .map_err(|e| format!("cannot write standard output: {e}"))?;
+                .map_err(|e| anyhow::anyhow!("cannot write standard output: {e}"))?;
         }
         output
             .flush()
-            .map_err(|e| format!("cannot write standard output: {e}"))?;
+            .map_err(|e| anyhow::anyhow!("cannot write standard output: {e}"))?;
         number += lines.len();
     }
 }
