@@ -68,7 +68,7 @@ fn generated_models_match_the_reference_on_random_states() {
         let refm = reference(name);
         assert_eq!(gen.name(), *name);
         assert_eq!(gen.layout(), refm.layout(), "{name}: layouts differ");
-        let n = refm.layout().units();
+        let n = refm.layout().n();
         let (mut eg, mut er) = (Evaluation::new(n), Evaluation::new(n));
         let (mut dg, mut dr) = (DynamicsTerms::new(n), DynamicsTerms::new(n));
         let (mut pg, mut pr) = (PathTerms::new(n), PathTerms::new(n));
@@ -169,7 +169,7 @@ fn generated_models_match_the_reference_on_random_states() {
 fn generated_models_reject_bad_states_like_the_reference() {
     for name in bundled() {
         let gen = generated(name);
-        let n = gen.layout().units();
+        let n = gen.layout().n();
         let mut out = Evaluation::new(n);
         let short = vec![0.1; n - 1];
         assert!(

@@ -21,7 +21,7 @@ fn models(name: &str) -> Vec<Box<dyn Model>> {
 /// Random regular states: steering angles within +-1 rad, rates within +-2 rad/s.
 fn states(model: &dyn Model, count: usize, seed: u64) -> Vec<(Vec<f64>, [f64; 3], Evaluation)> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let n = model.layout().units();
+    let n = model.layout().n();
     let mut out = Vec::new();
     while out.len() < count {
         let psi: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();

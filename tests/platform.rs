@@ -214,7 +214,7 @@ fn i_p_is_well_conditioned_at_every_state_so_cofactors_solve_it() {
     // 9.5 (tricycle); the platform's mass and inertia dominate every unit's share.
     for name in ["paper", "carrier6", "tricycle"] {
         let m = wmr_generated::model(name).unwrap();
-        let n = m.layout().units();
+        let n = m.layout().n();
         let mut terms = wmr_model::PlatformTerms::new(n);
         let mut rng = ChaCha8Rng::seed_from_u64(18);
         let mut worst: f64 = 0.0;

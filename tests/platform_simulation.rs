@@ -116,7 +116,7 @@ fn both_formulations_distribute_the_same_motor_torques_where_both_are_regular() 
     println!("paper manoeuvre: worst relative difference of the minimum-norm torques {worst:.2e}");
     // Both are round-off of well-conditioned solves (cond(J_b) < 1e3): 1e-9 relative.
     assert!(worst < 1e-9, "{worst:e}");
-    assert_eq!(model.layout().units(), 4);
+    assert_eq!(model.layout().n(), 4);
 }
 
 #[test]

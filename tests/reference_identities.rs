@@ -53,7 +53,7 @@ fn sweep(
     let mut rng = rng(r.name(), test);
     let (mut checked, mut skipped) = (0, 0);
     for _ in 0..STATES {
-        let (psi, rates) = random_state(&mut rng, r.layout().units());
+        let (psi, rates) = random_state(&mut rng, r.layout().n());
         if r.cond_jb(&psi) > COND_SKIP {
             skipped += 1;
             continue;
@@ -75,7 +75,7 @@ fn sweep(
 /// The full joint-rate vector [theta_dot_1, psi_dot_1, ..., w] from G, written
 /// from docs/model.md §3 directly (independent of the reference's own split).
 fn full_rates(layout: &Layout, g: &DMatrix<f64>, rates: &[f64; 3]) -> Vec<f64> {
-    let n = layout.units();
+    let n = layout.n();
     let mut q = vec![0.0; 2 * n + 1];
     for (k, j) in layout.independent().unwrap().iter().enumerate() {
         q[j.canonical()] = rates[k];
@@ -150,7 +150,7 @@ struct Motion {
 }
 
 fn motion(r: &Reference, s: &State) -> Motion {
-    let n = r.layout().units();
+    let n = r.layout().n();
     let sp = r.split();
     let psi_dot: Vec<f64> = (0..n).map(|j| s.q[sp.steer(j)]).collect();
     let w = s.q[sp.yaw()];

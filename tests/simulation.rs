@@ -18,7 +18,7 @@ use wmr::sim::kinematics::InverseKinematics;
 use wmr::sim::manoeuvre::{steady_steering, Manoeuvre};
 use wmr::sim::output::{self, csv_header};
 use wmr::sim::run::Phase;
-use wmr::sim::{simulate, Options, SimError, Simulation, SteeringError, Stop};
+use wmr::sim::{simulate, InitialSteeringError, Options, SimError, Simulation, Stop};
 use wmr_model::Model;
 
 /// The models of a vehicle to test: the generated one where it is compiled in, and the reference.
@@ -530,7 +530,7 @@ fn bad_manoeuvre_files_name_the_file_and_the_field() {
     let m = Manoeuvre::from_file(&path).unwrap();
     assert_eq!(
         m.initial_steering(&vehicle("paper")).unwrap_err(),
-        SteeringError::Count {
+        InitialSteeringError::Count {
             manoeuvre: "angles".into(),
             got: 2,
             units: 4

@@ -50,7 +50,7 @@ impl Evaluation {
     }
 
     /// The number of wheel units these buffers are sized for.
-    pub fn units(&self) -> usize {
+    pub fn n(&self) -> usize {
         self.j_a.nrows() / 2 + 1
     }
 
@@ -92,7 +92,7 @@ impl DynamicsTerms {
     }
 
     /// The number of wheel units these buffers are sized for.
-    pub fn units(&self) -> usize {
+    pub fn n(&self) -> usize {
         self.g.nrows() / 2 + 1
     }
 
@@ -130,7 +130,7 @@ impl PathTerms {
     }
 
     /// The number of wheel units these buffers are sized for.
-    pub fn units(&self) -> usize {
+    pub fn n(&self) -> usize {
         self.g.nrows() / 2 + 1
     }
 
@@ -173,7 +173,7 @@ impl PlatformEvaluation {
     }
 
     /// The number of wheel units these buffers are sized for.
-    pub fn units(&self) -> usize {
+    pub fn n(&self) -> usize {
         self.q.nrows() / 2
     }
 
@@ -208,7 +208,7 @@ impl PlatformTerms {
     }
 
     /// The number of wheel units these buffers are sized for.
-    pub fn units(&self) -> usize {
+    pub fn n(&self) -> usize {
         self.q.nrows() / 2
     }
 
@@ -253,7 +253,7 @@ impl StepTerms {
     }
 
     /// The number of wheel units these buffers are sized for.
-    pub fn units(&self) -> usize {
+    pub fn n(&self) -> usize {
         self.q.nrows() / 2
     }
 
@@ -346,7 +346,7 @@ impl DynamicsJacobian {
     }
 
     /// The number of wheel units these buffers are sized for.
-    pub fn units(&self) -> usize {
+    pub fn n(&self) -> usize {
         self.dqdd_dpsi.ncols()
     }
 

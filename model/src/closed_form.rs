@@ -150,7 +150,7 @@ impl<F: Expressions<N>, const N: usize> ClosedForm<F, N> {
         if let Some(index) = tau.iter().position(|x| !x.is_finite()) {
             return Err(ModelError::NonFinite { what: "tau", index });
         }
-        fits::<N>(out.fits(N), "dynamics Jacobian buffer (units)", out.units())?;
+        fits::<N>(out.fits(N), "dynamics Jacobian buffer (units)", out.n())?;
         Ok(psi)
     }
 }
@@ -203,7 +203,7 @@ impl<F: Expressions<N>, const N: usize> Model for ClosedForm<F, N> {
         out: &mut Evaluation,
     ) -> Result<(), ModelError> {
         let psi = self.angles(psi, rates)?;
-        fits::<N>(out.fits(N), "evaluation buffer (units)", out.units())?;
+        fits::<N>(out.fits(N), "evaluation buffer (units)", out.n())?;
         F::evaluate(&psi, rates, out)
     }
 
@@ -214,7 +214,7 @@ impl<F: Expressions<N>, const N: usize> Model for ClosedForm<F, N> {
         out: &mut DynamicsTerms,
     ) -> Result<(), ModelError> {
         let psi = self.angles(psi, rates)?;
-        fits::<N>(out.fits(N), "dynamics buffer (units)", out.units())?;
+        fits::<N>(out.fits(N), "dynamics buffer (units)", out.n())?;
         F::dynamics(&psi, rates, out)
     }
 
@@ -229,7 +229,7 @@ impl<F: Expressions<N>, const N: usize> Model for ClosedForm<F, N> {
         out: &mut PathTerms,
     ) -> Result<(), ModelError> {
         let psi = self.angles(psi, rates)?;
-        fits::<N>(out.fits(N), "path-terms buffer (units)", out.units())?;
+        fits::<N>(out.fits(N), "path-terms buffer (units)", out.n())?;
         F::path_terms(&psi, rates, out)
     }
 
@@ -240,11 +240,7 @@ impl<F: Expressions<N>, const N: usize> Model for ClosedForm<F, N> {
         out: &mut PlatformEvaluation,
     ) -> Result<(), ModelError> {
         let psi = self.angles(psi, twist)?;
-        fits::<N>(
-            out.fits(N),
-            "platform evaluation buffer (units)",
-            out.units(),
-        )?;
+        fits::<N>(out.fits(N), "platform evaluation buffer (units)", out.n())?;
         F::platform_evaluate(&psi, twist, out);
         Ok(())
     }
@@ -282,7 +278,7 @@ impl<F: Expressions<N>, const N: usize> Model for ClosedForm<F, N> {
         out: &mut PlatformTerms,
     ) -> Result<(), ModelError> {
         let psi = self.angles(psi, twist)?;
-        fits::<N>(out.fits(N), "platform dynamics buffer (units)", out.units())?;
+        fits::<N>(out.fits(N), "platform dynamics buffer (units)", out.n())?;
         F::platform_dynamics(&psi, twist, out);
         Ok(())
     }
@@ -307,7 +303,7 @@ impl<F: Expressions<N>, const N: usize> Model for ClosedForm<F, N> {
         out: &mut StepTerms,
     ) -> Result<(), ModelError> {
         let psi = self.angles(psi, rates)?;
-        fits::<N>(out.fits(N), "step-terms buffer (units)", out.units())?;
+        fits::<N>(out.fits(N), "step-terms buffer (units)", out.n())?;
         F::step_terms(&psi, rates, out)
     }
 

@@ -60,13 +60,13 @@ impl Layout {
     }
 
     /// Number of wheel units n.
-    pub fn units(&self) -> usize {
+    pub fn n(&self) -> usize {
         self.unit_names.len()
     }
 
     /// Number of joints 2n.
     pub fn joints(&self) -> usize {
-        2 * self.units()
+        2 * self.n()
     }
 
     /// The wheel units' names, in unit order.

@@ -215,10 +215,10 @@ pub mod __private {
     #[cfg(feature = "std")]
     /// Checks a state's steering angles and rates: length n and every number finite.
     pub fn check_state(layout: &Layout, psi: &[f64], rates: &[f64; 3]) -> Result<(), ModelError> {
-        if psi.len() != layout.units() {
+        if psi.len() != layout.n() {
             return Err(ModelError::Length {
                 what: "psi",
-                expected: layout.units(),
+                expected: layout.n(),
                 got: psi.len(),
             });
         }

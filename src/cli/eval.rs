@@ -278,7 +278,7 @@ fn evaluate_platform_line(
     out: &mut PlatformEvaluation,
     jacobian: Option<&mut DynamicsJacobian>,
 ) -> Result<PlatformOutput, String> {
-    let state = parse_state(line, model.layout().units(), "t_a = [w, v_Cx, v_Cy]")?;
+    let state = parse_state(line, model.layout().n(), "t_a = [w, v_Cx, v_Cy]")?;
     let (psi, twist) = (&state.psi, &state.rates);
     model
         .platform_evaluate(psi, twist, out)
@@ -341,7 +341,7 @@ fn evaluate_line(
     };
     let independent: Vec<String> = set.iter().map(|j| j.to_string()).collect();
     let rates_are = format!("theta_dot_a = [{}]", independent.join(", "));
-    let state = parse_state(line, model.layout().units(), &rates_are)?;
+    let state = parse_state(line, model.layout().n(), &rates_are)?;
     model
         .evaluate(&state.psi, &state.rates, out)
         .map_err(|e| match e {
@@ -415,7 +415,7 @@ fn evaluate_line(
 pub fn run(args: Args) -> anyhow::Result<()> {
     let model = load(&args.vehicle, args.backend.into())?;
     let model = model.as_ref();
-    let units = model.layout().units();
+    let units = model.layout().n();
     let (coordinates, with_jacobians) = (args.coordinates, args.jacobians);
     super::stream::json_lines_parallel(
         args.threads.unwrap_or_else(available_threads),

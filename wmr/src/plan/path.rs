@@ -56,11 +56,11 @@ impl System for Original<'_> {
     type Error = PlanError;
 
     fn dim(&self) -> usize {
-        4 + self.model.layout().units()
+        4 + self.model.layout().n()
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), PlanError> {
-        let n = self.model.layout().units();
+        let n = self.model.layout().n();
         let twist = self.manoeuvre.twist(t);
         let psi = &y[3..3 + n];
         self.model

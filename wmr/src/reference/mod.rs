@@ -261,11 +261,11 @@ impl Model for Reference {
             .layout
             .independent()
             .ok_or(ModelError::NoIndependentSet)?;
-        if !out.fits(self.layout.units()) {
+        if !out.fits(self.layout.n()) {
             return Err(ModelError::Length {
                 what: "step-terms buffer (units)",
-                expected: self.layout.units(),
-                got: out.units(),
+                expected: self.layout.n(),
+                got: out.n(),
             });
         }
         state::check_conditioning(&self.jacobians(psi).1)?;
@@ -332,11 +332,11 @@ impl Reference {
         if let Some(index) = tau.iter().position(|x| !x.is_finite()) {
             return Err(ModelError::NonFinite { what: "tau", index });
         }
-        if !out.fits(self.layout.units()) {
+        if !out.fits(self.layout.n()) {
             return Err(ModelError::Length {
                 what: "dynamics Jacobian buffer (units)",
-                expected: self.layout.units(),
-                got: out.units(),
+                expected: self.layout.n(),
+                got: out.n(),
             });
         }
         Ok(())

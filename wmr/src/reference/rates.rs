@@ -19,7 +19,7 @@ pub struct Split {
 impl Split {
     /// The split of a vehicle's joint layout (docs/model.md §3).
     pub fn new(layout: &Layout) -> Self {
-        let units = layout.units();
+        let units = layout.n();
         let mut dependent: Vec<usize> = layout.dependent().map(|j| j.canonical()).collect();
         dependent.push(2 * units);
         Split {

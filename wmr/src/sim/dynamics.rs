@@ -54,9 +54,9 @@ impl<'a> InverseDynamics<'a> {
             model,
             coordinates,
             damping: Damping::new(layout, damping),
-            terms: DynamicsTerms::new(layout.units()),
-            path: PathTerms::new(layout.units()),
-            platform: PlatformTerms::new(layout.units()),
+            terms: DynamicsTerms::new(layout.n()),
+            path: PathTerms::new(layout.n()),
+            platform: PlatformTerms::new(layout.n()),
             joint_rates: vec![0.0; layout.joints()],
         }
     }
@@ -195,8 +195,8 @@ impl<'a> ForwardStep<'a> {
             model,
             coordinates,
             damping: Damping::new(layout, damping),
-            step: StepTerms::new(layout.units()),
-            platform: PlatformTerms::new(layout.units()),
+            step: StepTerms::new(layout.n()),
+            platform: PlatformTerms::new(layout.n()),
             joint_rates: vec![0.0; layout.joints()],
         }
     }
@@ -410,7 +410,7 @@ impl<'a> ForwardDynamics<'a> {
         manoeuvre: &'a Manoeuvre,
         drive: Drive,
     ) -> Self {
-        let n = model.layout().units();
+        let n = model.layout().n();
         ForwardDynamics {
             manoeuvre,
             drive,

@@ -141,7 +141,7 @@ pub enum SetupError {
         vehicle_units: usize,
     },
     /// The manoeuvre's initial steering does not fit the vehicle.
-    Steering(SteeringError),
+    Steering(InitialSteeringError),
     /// The run would hold more samples or steps than the simulator allows.
     TooLarge {
         /// What is counted.
@@ -204,8 +204,8 @@ impl From<super::contact::ContactSetupError> for SetupError {
     }
 }
 
-impl From<SteeringError> for SetupError {
-    fn from(e: SteeringError) -> Self {
+impl From<InitialSteeringError> for SetupError {
+    fn from(e: InitialSteeringError) -> Self {
         SetupError::Steering(e)
     }
 }
@@ -306,7 +306,7 @@ impl std::error::Error for SetupError {
 /// Why the initial steering angles of a manoeuvre cannot be found (docs/model.md §8).
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
-pub enum SteeringError {
+pub enum InitialSteeringError {
     /// Given angles whose number differs from the vehicle's units.
     Count {
         /// The manoeuvre.
@@ -332,19 +332,21 @@ pub enum SteeringError {
     },
 }
 
-impl SteeringError {
+impl InitialSteeringError {
     /// The same error, naming a manoeuvre.
     pub fn in_manoeuvre(self, name: &str) -> Self {
         let name = name.to_string();
         match self {
-            SteeringError::Count { got, units, .. } => SteeringError::Count {
+            InitialSteeringError::Count { got, units, .. } => InitialSteeringError::Count {
                 manoeuvre: name,
                 got,
                 units,
             },
-            SteeringError::ZeroTwist { .. } => SteeringError::ZeroTwist { manoeuvre: name },
-            SteeringError::CentreInsideTrail { centre, unit, .. } => {
-                SteeringError::CentreInsideTrail {
+            InitialSteeringError::ZeroTwist { .. } => {
+                InitialSteeringError::ZeroTwist { manoeuvre: name }
+            }
+            InitialSteeringError::CentreInsideTrail { centre, unit, .. } => {
+                InitialSteeringError::CentreInsideTrail {
                     manoeuvre: name,
                     centre,
                     unit,
@@ -354,7 +356,7 @@ impl SteeringError {
     }
 }
 
-impl fmt::Display for SteeringError {
+impl fmt::Display for InitialSteeringError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let prefix = |f: &mut fmt::Formatter<'_>, m: &str| {
             if m.is_empty() {
@@ -364,7 +366,7 @@ impl fmt::Display for SteeringError {
             }
         };
         match self {
-            SteeringError::Count {
+            InitialSteeringError::Count {
                 manoeuvre,
                 got,
                 units,
@@ -375,11 +377,11 @@ impl fmt::Display for SteeringError {
                     "{got} initial steering angles given; the vehicle has {units} wheel units"
                 )
             }
-            SteeringError::ZeroTwist { manoeuvre } => {
+            InitialSteeringError::ZeroTwist { manoeuvre } => {
                 prefix(f, manoeuvre)?;
                 write!(f, "steady initial steering needs a twist that is not zero")
             }
-            SteeringError::CentreInsideTrail {
+            InitialSteeringError::CentreInsideTrail {
                 manoeuvre,
                 centre,
                 unit,
@@ -395,7 +397,7 @@ impl fmt::Display for SteeringError {
     }
 }
 
-impl std::error::Error for SteeringError {}
+impl std::error::Error for InitialSteeringError {}
 
 /// Why a run (inverse kinematics, a forward run or the linearisations) ended before its end.
 #[derive(Debug, Clone, PartialEq)]

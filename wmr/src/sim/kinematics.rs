@@ -43,9 +43,9 @@ impl<'a> InverseKinematics<'a> {
             model,
             manoeuvre,
             coordinates,
-            state: StateLayout::path(layout.units()),
-            terms: DynamicsTerms::new(layout.units()),
-            platform: PlatformTerms::new(layout.units()),
+            state: StateLayout::path(layout.n()),
+            terms: DynamicsTerms::new(layout.n()),
+            platform: PlatformTerms::new(layout.n()),
             joint_rates: vec![0.0; layout.joints()],
         }
     }

@@ -45,7 +45,7 @@ struct Maps {
 
 impl Maps {
     fn new(coordinates: Coordinates, model: &dyn Model, psi: &[f64]) -> Result<Maps, SimError> {
-        let n = model.layout().units();
+        let n = model.layout().n();
         let tp = match coordinates {
             Coordinates::Joints => {
                 let mut terms = DynamicsTerms::new(n);
@@ -100,7 +100,7 @@ pub fn reduced_jacobian(
     speeds: &[f64; 3],
     tau: &[f64; 3],
 ) -> Result<DMatrix<f64>, SimError> {
-    let n = model.layout().units();
+    let n = model.layout().n();
     let maps = Maps::new(coordinates, model, psi)?;
     let j = accelerations(coordinates, model, psi, speeds, tau)?;
     let s = DVector::from_column_slice(speeds);
@@ -130,7 +130,7 @@ pub fn reduced_jacobian_motors(
     speeds: &[f64; 3],
     torques: &[f64],
 ) -> Result<DMatrix<f64>, SimError> {
-    let n = model.layout().units();
+    let n = model.layout().n();
     let maps = Maps::new(coordinates, model, psi)?;
     let x = DVector::from_column_slice(torques);
     let tau = maps.x.transpose() * &x;
@@ -155,7 +155,7 @@ fn accelerations(
     speeds: &[f64; 3],
     tau: &[f64; 3],
 ) -> Result<DynamicsJacobian, SimError> {
-    let mut j = DynamicsJacobian::new(model.layout().units());
+    let mut j = DynamicsJacobian::new(model.layout().n());
     match coordinates {
         Coordinates::Joints => model.dynamics_jacobian(psi, speeds, tau, &mut j)?,
         Coordinates::Platform => model.platform_dynamics_jacobian(psi, speeds, tau, &mut j)?,
@@ -182,7 +182,7 @@ pub fn system_jacobian(
     y: &[f64],
     torques: &[f64],
 ) -> Result<SystemLinearisation, SimError> {
-    let n = model.layout().units();
+    let n = model.layout().n();
     let layout = StateLayout::forward(n);
     let (psi, speeds, beta) = (layout.psi(y), layout.speeds(y), y[2]);
     let maps = Maps::new(coordinates, model, psi)?;

@@ -52,7 +52,7 @@ use serde::Deserialize;
 use toml::Spanned;
 use wmr_derive::{FileError, Vehicle};
 
-use super::error::SteeringError;
+use super::error::InitialSteeringError;
 use super::ground::Ground;
 use super::polynomial;
 
@@ -320,20 +320,22 @@ impl Manoeuvre {
     }
 
     /// The initial steering angles psi_i(0) for a vehicle (docs/model.md §8 when steady).
-    pub fn initial_steering(&self, vehicle: &Vehicle) -> Result<Vec<f64>, SteeringError> {
+    pub fn initial_steering(&self, vehicle: &Vehicle) -> Result<Vec<f64>, InitialSteeringError> {
         match &self.steering {
-            InitialSteering::Given(psi) if psi.len() != vehicle.n() => Err(SteeringError::Count {
-                manoeuvre: self.name.clone(),
-                got: psi.len(),
-                units: vehicle.n(),
-            }),
+            InitialSteering::Given(psi) if psi.len() != vehicle.n() => {
+                Err(InitialSteeringError::Count {
+                    manoeuvre: self.name.clone(),
+                    got: psi.len(),
+                    units: vehicle.n(),
+                })
+            }
             InitialSteering::Given(psi) => Ok(psi.clone()),
             InitialSteering::Steady => {
-                let twist =
-                    self.initial_twist_direction()
-                        .ok_or_else(|| SteeringError::ZeroTwist {
-                            manoeuvre: self.name.clone(),
-                        })?;
+                let twist = self.initial_twist_direction().ok_or_else(|| {
+                    InitialSteeringError::ZeroTwist {
+                        manoeuvre: self.name.clone(),
+                    }
+                })?;
                 let axes: Vec<[f64; 2]> = vehicle.units.iter().map(|u| u.axis).collect();
                 let trails: Vec<f64> = vehicle.units.iter().map(|u| u.trail).collect();
                 steady_steering(&axes, &trails, twist).map_err(|e| e.in_manoeuvre(&self.name))
@@ -665,13 +667,13 @@ pub fn steady_steering(
     axes: &[[f64; 2]],
     trails: &[f64],
     twist: [f64; 3],
-) -> Result<Vec<f64>, SteeringError> {
+) -> Result<Vec<f64>, InitialSteeringError> {
     let [w, vx, vy] = twist;
     let speed = vx.hypot(vy);
     let scale = axes.iter().map(|a| a[0].hypot(a[1])).fold(1.0, f64::max);
     if w == 0.0 || speed > 1e12 * w.abs() * scale {
         if speed == 0.0 {
-            return Err(SteeringError::ZeroTwist {
+            return Err(InitialSteeringError::ZeroTwist {
                 manoeuvre: String::new(),
             });
         }
@@ -686,7 +688,7 @@ pub fn steady_steering(
             let q = [a[0] - p[0], a[1] - p[1]];
             let rho = q[0].hypot(q[1]);
             if rho <= d.abs() {
-                return Err(SteeringError::CentreInsideTrail {
+                return Err(InitialSteeringError::CentreInsideTrail {
                     manoeuvre: String::new(),
                     centre: p,
                     unit: i + 1,

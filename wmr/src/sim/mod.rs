@@ -28,7 +28,7 @@ pub mod tracked;
 pub mod traction;
 mod twist;
 
-pub use error::{DistributionError, SetupError, SimError, SteeringError, Stop};
+pub use error::{DistributionError, InitialSteeringError, SetupError, SimError, Stop};
 pub use ground::Ground;
 pub use manoeuvre::Manoeuvre;
 pub use run::{simulate, Options, Simulation};

@@ -259,7 +259,7 @@ impl std::fmt::Display for Failure {
 /// The 2-norm condition number of J_b (10) at steering angles psi; infinite where J_b is
 /// singular, `None` where the model refuses the state.
 pub fn condition_of_jb(model: &dyn Model, psi: &[f64]) -> Option<f64> {
-    let mut eval = wmr_model::Evaluation::new(model.layout().units());
+    let mut eval = wmr_model::Evaluation::new(model.layout().n());
     model.evaluate(psi, &[0.0; 3], &mut eval).ok()?;
     let sv = eval.j_b.clone().singular_values();
     let (max, min) = (sv.max(), sv.min());
@@ -270,8 +270,8 @@ pub fn condition_of_jb(model: &dyn Model, psi: &[f64]) -> Option<f64> {
 /// [`AUTO_COND_LIMIT`] at every sample and det J_b of one sign throughout (a sign change
 /// between two samples is a singular choice crossed between them).
 fn joints_regular(model: &dyn Model, states: &[Vec<f64>]) -> bool {
-    let state = StateLayout::path(model.layout().units());
-    let mut eval = wmr_model::Evaluation::new(model.layout().units());
+    let state = StateLayout::path(model.layout().n());
+    let mut eval = wmr_model::Evaluation::new(model.layout().n());
     let mut sign = 0.0;
     for y in states {
         if model.evaluate(state.psi(y), &[0.0; 3], &mut eval).is_err() {
@@ -909,10 +909,10 @@ pub fn simulate(
     check_options(opts)?;
     check_size(opts, manoeuvre.duration)?;
     check_trail(opts, vehicle, manoeuvre)?;
-    if model.layout().units() != vehicle.n() {
+    if model.layout().n() != vehicle.n() {
         return Err(SetupError::UnitMismatch {
             model: model.name().to_string(),
-            model_units: model.layout().units(),
+            model_units: model.layout().n(),
             vehicle: vehicle.name.clone(),
             vehicle_units: vehicle.n(),
         });

@@ -44,7 +44,7 @@ impl<'a> TrackedPath<'a> {
             model,
             coordinates,
             damping: Damping::new(layout, damping),
-            platform: PlatformTerms::new(layout.units()),
+            platform: PlatformTerms::new(layout.n()),
             joint_rates: vec![0.0; layout.joints()],
             tau_p: Vector3::zeros(),
             independent: layout.independent().map(|set| set.map(|j| j.canonical())),
