@@ -655,6 +655,9 @@ table { border-collapse: collapse; } td { border-bottom: 1px solid #ddd; padding
 td:last-child { text-align: right; font-family: monospace; }
 .row { display: flex; gap: 2em; flex-wrap: wrap; align-items: flex-start; }
 .figure svg { width: 100%; height: auto; }
+.row > div { min-width: 0; max-width: 100%; flex: 1 1 0; }
+.row > div:first-child { flex: 0 1 auto; }
+#anim, #torques { max-width: 100%; height: auto; }
 pre { background: #f6f6f6; padding: 0.6em; overflow-x: auto; }
 .warn { color: #a40000; font-weight: bold; }
 #ramp { display: inline-block; width: 160px; height: 12px; background: linear-gradient(to right, RAMP); vertical-align: middle; }
