@@ -186,13 +186,15 @@ pub fn paint_frame(
     area.fill(&paint::colour::BACKGROUND)
         .map_err(|e| format!("{e:?}"))?;
     paint::ground(&area, view)?;
-    paint::dashed_path(&area, view, reference, paint::colour::REFERENCE, 2)?;
+    let dashed = paint::Stroke::Dashed;
+    paint::path(&area, view, reference, paint::colour::REFERENCE, 2, dashed)?;
     paint::path(
         &area,
         view,
         &traced[..(k + 1).min(traced.len())],
         paint::colour::PATH,
         2,
+        paint::Stroke::Solid,
     )?;
     paint::vehicle(&area, view, &frames[k], false)?;
     paint::clock(&area, view, frames[k].t)?;

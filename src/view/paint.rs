@@ -108,43 +108,33 @@ pub fn trim(v: f64) -> String {
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
-/// A polyline of ground points.
+/// How a polyline is stroked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stroke {
+    /// A solid line.
+    Solid,
+    /// Dashes of 8 px with gaps of 6 px.
+    Dashed,
+}
+
+/// A polyline of ground points, solid or dashed.
 pub fn path<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     view: &Viewport,
     points: &[Point],
     colour: RGBColor,
     width: u32,
+    stroke: Stroke,
 ) -> DrawResult {
     if points.len() < 2 {
         return Ok(());
     }
     let px: Vec<(i32, i32)> = points.iter().map(|&p| view.pixel(p)).collect();
-    area.draw(&PathElement::new(
-        px,
-        ShapeStyle::from(colour).stroke_width(width),
-    ))
-    .map_err(err)
-}
-
-/// A dashed polyline of ground points (dashes of 8 px, gaps of 6 px).
-pub fn dashed_path<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    view: &Viewport,
-    points: &[Point],
-    colour: RGBColor,
-    width: u32,
-) -> DrawResult {
-    if points.len() < 2 {
-        return Ok(());
+    let style = ShapeStyle::from(colour).stroke_width(width);
+    match stroke {
+        Stroke::Solid => area.draw(&PathElement::new(px, style)),
+        Stroke::Dashed => area.draw(&DashedPathElement::new(px, 8, 6, style)),
     }
-    let px: Vec<(i32, i32)> = points.iter().map(|&p| view.pixel(p)).collect();
-    area.draw(&DashedPathElement::new(
-        px,
-        8,
-        6,
-        ShapeStyle::from(colour).stroke_width(width),
-    ))
     .map_err(err)
 }
 
