@@ -28,6 +28,7 @@ mod layout;
 mod pairs;
 mod solve;
 mod sqrt;
+pub mod traction;
 mod trig;
 mod trig_f32;
 

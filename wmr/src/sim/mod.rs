@@ -26,6 +26,7 @@ pub mod stability;
 pub mod state;
 pub mod tracked;
 pub mod traction;
+pub mod traction_clarabel;
 mod twist;
 
 pub use error::{DistributionError, InitialSteeringError, SetupError, SimError, Stop};

@@ -1,19 +1,14 @@
 //! The traction-aware load distribution (docs/model.md §12): among all joint torques x with
 //! `Q^T x = tau_P` (the same set as `B x = tau`) and `|x_j| <= limit_j`, the one that
-//! minimises the largest friction utilisation, as a second-order cone program over the
-//! null-space coordinates z of `x = x_mn + N z`, solved by Clarabel.
+//! minimises the largest friction utilisation. The cone program is solved over x by
+//! [`wmr_model::traction::solve_split`], an allocation-free interior-point method that
+//! needs no null space; [`super::traction_clarabel`] solves the same program with Clarabel,
+//! for reference.
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
 use nalgebra::DMatrix;
+use wmr_model::traction::{dense_len, solve_split, SplitStatus, Wheel, WheelWork};
 
-use super::contact::{contacts, peak_utilisation, UnitContact};
-use super::distribute::null_space_of;
-
-/// Tolerances of the cone solver (gap and feasibility, absolute and relative): 1e-10.
-const TOLERANCE: f64 = 1e-10;
+use super::contact::UnitContact;
 
 /// What the traction split found at one sample (docs/model.md §12).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,120 +35,16 @@ pub struct TractionSplit {
     pub x: Vec<f64>,
     /// What was found.
     pub outcome: Outcome,
-    /// Primal minus dual objective of the last cone program solved (0 when none was).
+    /// The duality gap of the last cone program solved (0 when none was).
     pub gap: f64,
 }
 
-/// A dense problem `A y + s = b`, s in the cones, kept with every entry stored so that
-/// the next sample can overwrite its data in the same solver.
-struct Problem {
-    rows: Vec<Vec<f64>>,
-    b: Vec<f64>,
-    cones: Vec<SupportedConeT<f64>>,
-}
-
-impl Problem {
-    fn csc(&self, columns: usize) -> CscMatrix<f64> {
-        let m = self.rows.len();
-        let colptr = (0..=columns).map(|c| c * m).collect();
-        let rowval = (0..columns).flat_map(|_| 0..m).collect();
-        let nzval = (0..columns)
-            .flat_map(|c| self.rows.iter().map(move |r| r[c]))
-            .collect();
-        CscMatrix::new(m, columns, colptr, rowval, nzval)
-    }
-
-    /// The box rows of `|x_mn_j + N_j z| <= limit_j (+ t)`, one nonnegative cone; t is the
-    /// last variable when `t_column`, else that column is 0.
-    fn limit_rows(&mut self, x_mn: &[f64], null: &DMatrix<f64>, limits: &[f64], t_column: bool) {
-        let k = null.ncols();
-        for (j, &limit) in limits.iter().enumerate() {
-            if !limit.is_finite() {
-                continue;
-            }
-            for sign in [1.0, -1.0] {
-                let mut row = vec![0.0; k + 1];
-                for c in 0..k {
-                    row[c] = sign * null[(j, c)];
-                }
-                row[k] = if t_column { -1.0 } else { 0.0 };
-                self.rows.push(row);
-                self.b.push(limit - sign * x_mn[j]);
-            }
-        }
-        let count = self.rows.len() - self.cones_rows();
-        if count > 0 {
-            self.cones.push(SupportedConeT::NonnegativeConeT(count));
-        }
-    }
-
-    /// The rows the cones so far cover.
-    fn cones_rows(&self) -> usize {
-        self.cones
-            .iter()
-            .map(|c| match c {
-                SupportedConeT::NonnegativeConeT(d) | SupportedConeT::SecondOrderConeT(d) => *d,
-                _ => 0,
-            })
-            .sum()
-    }
-}
-
-/// The traction split of one sample after another: a Clarabel solver kept between samples
-/// whose data are overwritten while the problem's shape stays (Clarabel updates data in
-/// place, reusing its symbolic factorisation; an interior-point method has no primal-dual
-/// warm start).
+/// The traction split of one sample after another, its buffers kept between samples.
 pub struct Traction {
     limits: Vec<f64>,
-    solver: Option<(Vec<bool>, DefaultSolver<f64>)>,
-}
-
-/// Clarabel's settings: tolerances 1e-10, data updates allowed (no presolve, explicit
-/// zeros kept); iterative refinement of the KKT solves only when `refine` (it costs about a
-/// third of the solve time, and the plain solves reach the tolerances at some 99 % of the
-/// samples of the bundled manoeuvres).
-fn settings(refine: bool) -> DefaultSettings<f64> {
-    DefaultSettingsBuilder::default()
-        .verbose(false)
-        .presolve_enable(false)
-        .input_sparse_dropzeros(false)
-        .iterative_refinement_enable(refine)
-        .tol_gap_abs(TOLERANCE)
-        .tol_gap_rel(TOLERANCE)
-        .tol_feas(TOLERANCE)
-        .max_iter(100)
-        .build()
-        .expect("valid solver settings")
-}
-
-/// Solves; where the plain solve stops short of the tolerances (and the program is not
-/// infeasible), solves again with iterative refinement.
-fn solve_refined(solver: &mut DefaultSolver<f64>) {
-    solver.solve();
-    let status = solver.solution.status;
-    if status != SolverStatus::Solved && status != SolverStatus::PrimalInfeasible {
-        if solver.update_settings(settings(true)).is_ok() {
-            solver.solve();
-        }
-        // Refinement is a mutable setting: switching it back cannot fail.
-        let _ = solver.update_settings(settings(false));
-    }
-}
-
-/// A fresh solver of `min t` (the last variable) subject to the problem.
-fn new_solver(p: &Problem, columns: usize) -> Option<DefaultSolver<f64>> {
-    let mut q = vec![0.0; columns];
-    q[columns - 1] = 1.0;
-    let zero = CscMatrix::zeros((columns, columns));
-    DefaultSolver::new(&zero, &q, &p.csc(columns), &p.b, &p.cones, settings(false)).ok()
-}
-
-/// z and the duality gap of a solved program, `None` where it was not solved to tolerance.
-fn solution(solver: &DefaultSolver<f64>) -> (Option<Vec<f64>>, SolverStatus, f64) {
-    let s = &solver.solution;
-    let gap = s.obj_val - s.obj_val_dual;
-    let z = (s.status == SolverStatus::Solved).then(|| s.x.clone());
-    (z, s.status, gap)
+    wheels: Vec<Wheel<f64>>,
+    work: Vec<WheelWork<f64>>,
+    dense: Vec<f64>,
 }
 
 impl Traction {
@@ -161,103 +52,15 @@ impl Traction {
     pub fn new(limits: &[Option<f64>]) -> Self {
         Traction {
             limits: limits.iter().map(|l| l.unwrap_or(f64::INFINITY)).collect(),
-            solver: None,
+            wheels: Vec::new(),
+            work: Vec::new(),
+            dense: Vec::new(),
         }
     }
 
     /// The motor limits, N m (infinite where none).
     pub fn limits(&self) -> &[f64] {
         &self.limits
-    }
-
-    /// The utilisation problem: `min s` with `|F_i(x)| / (mu_i N_i) <= s` for each wheel on
-    /// the ground and the box rows; variables (z, s).
-    fn utilisation_problem(
-        units: &[UnitContact],
-        x_mn: &[f64],
-        null: &DMatrix<f64>,
-        limits: &[f64],
-    ) -> Problem {
-        let k = null.ncols();
-        let mut p = Problem {
-            rows: Vec::new(),
-            b: Vec::new(),
-            cones: Vec::new(),
-        };
-        let base = contacts(units, x_mn);
-        for (i, (u, c)) in units.iter().zip(&base).enumerate() {
-            if u.normal <= 0.0 {
-                continue;
-            }
-            let scale = 1.0 / (u.mu * u.normal);
-            let mut s_row = vec![0.0; k + 1];
-            s_row[k] = -1.0;
-            p.rows.push(s_row);
-            p.b.push(0.0);
-            for (joint, gain, f0) in [
-                (2 * i, 1.0 / u.radius, c.f_long),
-                (2 * i + 1, 1.0 / u.trail, c.f_lat),
-            ] {
-                let mut row = vec![0.0; k + 1];
-                for col in 0..k {
-                    row[col] = -scale * gain * null[(joint, col)];
-                }
-                p.rows.push(row);
-                p.b.push(scale * f0);
-            }
-            p.cones.push(SupportedConeT::SecondOrderConeT(3));
-        }
-        p.limit_rows(x_mn, null, limits, false);
-        p
-    }
-
-    /// Solves a utilisation problem, in the kept solver where its shape allows.
-    fn solve_utilisation(
-        &mut self,
-        units: &[UnitContact],
-        x_mn: &[f64],
-        null: &DMatrix<f64>,
-        limits: &[f64],
-        keep: bool,
-    ) -> (Option<Vec<f64>>, SolverStatus, f64) {
-        let p = Self::utilisation_problem(units, x_mn, null, limits);
-        let columns = null.ncols() + 1;
-        let shape: Vec<bool> = units.iter().map(|u| u.normal > 0.0).collect();
-        if keep {
-            if let Some((kept, solver)) = &mut self.solver {
-                if *kept == shape
-                    && solver.update_A(&p.csc(columns)).is_ok()
-                    && solver.update_b(&p.b).is_ok()
-                {
-                    solve_refined(solver);
-                    return solution(solver);
-                }
-            }
-        }
-        let Some(mut solver) = new_solver(&p, columns) else {
-            return (None, SolverStatus::Unsolved, 0.0);
-        };
-        solve_refined(&mut solver);
-        let out = solution(&solver);
-        if keep {
-            self.solver = Some((shape, solver));
-        }
-        out
-    }
-
-    /// The smallest t such that some x has `|x_j| <= limit_j + t` (a linear program).
-    fn least_excess(x_mn: &[f64], null: &DMatrix<f64>, limits: &[f64]) -> Option<f64> {
-        let mut p = Problem {
-            rows: Vec::new(),
-            b: Vec::new(),
-            cones: Vec::new(),
-        };
-        p.limit_rows(x_mn, null, limits, true);
-        let columns = null.ncols() + 1;
-        let mut solver = new_solver(&p, columns)?;
-        solve_refined(&mut solver);
-        let (y, _, _) = solution(&solver);
-        y.map(|y| y[columns - 1])
     }
 
     /// The traction split of one sample (docs/model.md §12): `units` from
@@ -269,95 +72,116 @@ impl Traction {
         q: &DMatrix<f64>,
         x_mn: &[f64],
     ) -> TractionSplit {
-        let null = match null_space_of(&q.transpose()) {
-            Ok(n) => n,
-            Err(_) => {
-                return TractionSplit {
-                    x: x_mn.to_vec(),
-                    outcome: Outcome::NotSolved,
-                    gap: 0.0,
-                }
-            }
-        };
-        let limits = self.limits.clone();
-        let within = |x: &[f64]| x.iter().zip(&limits).all(|(v, l)| v.abs() <= *l);
-        let mn_within = within(x_mn);
-        let (z, status, gap) = self.solve_utilisation(units, x_mn, &null, &limits, true);
-        let compose = |z: &[f64], scale: f64| -> Vec<f64> {
-            let zv = nalgebra::DVector::from_column_slice(&z[..null.ncols()]) * scale;
-            let nz = &null * zv;
-            x_mn.iter().zip(nz.iter()).map(|(a, b)| a + b).collect()
-        };
-        match z {
-            Some(z) => {
-                let mut x = compose(&z, 1.0);
-                if mn_within && !within(&x) {
-                    // The segment from x_mn (within limits) to the optimum is: step back
-                    // to the largest fraction of z that keeps every motor within its limit.
-                    let fraction = x
-                        .iter()
-                        .zip(x_mn)
-                        .zip(&limits)
-                        .filter(|((v, _), l)| v.abs() > **l)
-                        .map(|((v, m), l)| (l * v.signum() - m) / (v - m))
-                        .fold(1.0, f64::min);
-                    x = compose(&z, fraction.clamp(0.0, 1.0));
-                }
-                let better = peak_utilisation(&contacts(units, &x))
-                    < peak_utilisation(&contacts(units, x_mn));
-                if mn_within && !better {
-                    return TractionSplit {
-                        x: x_mn.to_vec(),
-                        outcome: Outcome::MinimumNorm,
-                        gap,
-                    };
-                }
-                let outcome = if mn_within || within(&x) {
-                    Outcome::Improved
-                } else {
-                    self.infeasible_outcome(&x)
-                };
-                TractionSplit { x, outcome, gap }
-            }
-            None if status == SolverStatus::PrimalInfeasible => {
-                // No split meets the limits: the least excess t, then the best utilisation
-                // within limits widened by t (and by the solver's tolerance).
-                let x = Self::least_excess(x_mn, &null, &limits)
-                    .and_then(|t| {
-                        let wider: Vec<f64> = limits
-                            .iter()
-                            .map(|l| l + t.max(0.0) * (1.0 + 1e-6) + 1e-9)
-                            .collect();
-                        let (z, _, _) = self.solve_utilisation(units, x_mn, &null, &wider, false);
-                        z.map(|z| compose(&z, 1.0))
-                    })
-                    .unwrap_or_else(|| x_mn.to_vec());
-                let outcome = self.infeasible_outcome(&x);
-                TractionSplit { x, outcome, gap }
-            }
-            None => TractionSplit {
-                x: x_mn.to_vec(),
-                outcome: if mn_within {
-                    Outcome::NotSolved
-                } else {
-                    self.infeasible_outcome(x_mn)
-                },
-                gap,
+        let limits = &self.limits;
+        let not_solved = || TractionSplit {
+            x: x_mn.to_vec(),
+            outcome: if within(x_mn, limits) {
+                Outcome::NotSolved
+            } else {
+                infeasible_outcome(limits, x_mn)
             },
+            gap: 0.0,
+        };
+        if q.nrows() != 2 * units.len() || x_mn.len() != q.nrows() || q.ncols() != 3 {
+            return not_solved();
+        }
+        self.wheels.clear();
+        for (i, u) in units.iter().enumerate() {
+            let on_ground = u.normal > 0.0;
+            let friction = if on_ground { u.mu * u.normal } else { 1.0 };
+            let (d, s) = (2 * i, 2 * i + 1);
+            self.wheels.push(Wheel {
+                columns: [
+                    [q[(d, 0)], q[(d, 1)], q[(d, 2)]],
+                    [q[(s, 0)], q[(s, 1)], q[(s, 2)]],
+                ],
+                start: [x_mn[d], x_mn[s]],
+                limits: [limits[d], limits[s]],
+                scale: [1.0 / (u.radius * friction), 1.0 / (u.trail * friction)],
+                offset: [u.long_offset, u.lat_offset],
+                on_ground,
+            });
+        }
+        self.work.resize(units.len(), WheelWork::default());
+        self.dense.resize(dense_len(units.len()), 0.0);
+        let solution = match solve_split(&self.wheels, &mut self.work, &mut self.dense) {
+            Ok(s) if s.status != SplitStatus::IterationLimit => s,
+            other => {
+                if std::env::var("WMR_DEBUG_SPLIT").is_ok() {
+                    eprintln!("split: {other:?}");
+                }
+                return not_solved();
+            }
+        };
+        let mut x: Vec<f64> = self.work.iter().flat_map(|w| w.torques()).collect();
+        let gap = solution.gap;
+        if let SplitStatus::Infeasible { .. } = solution.status {
+            let outcome = infeasible_outcome(limits, &x);
+            return TractionSplit { x, outcome, gap };
+        }
+        let mn_within = within(x_mn, limits);
+        if mn_within && !within(&x, limits) {
+            // The optimum touches a limit and round-off puts it a hair beyond: the segment
+            // from x_mn (within the limits) keeps every motor within at this fraction.
+            let fraction = x
+                .iter()
+                .zip(x_mn)
+                .zip(limits)
+                .filter(|((v, _), l)| v.abs() > **l)
+                .map(|((v, m), l)| (l * v.signum() - m) / (v - m))
+                .fold(1.0, f64::min)
+                .clamp(0.0, 1.0);
+            for (v, m) in x.iter_mut().zip(x_mn) {
+                *v = m + fraction * (*v - m);
+            }
+        }
+        if mn_within && peak(&self.wheels, &x) >= peak(&self.wheels, x_mn) {
+            return TractionSplit {
+                x: x_mn.to_vec(),
+                outcome: Outcome::MinimumNorm,
+                gap,
+            };
+        }
+        TractionSplit {
+            x,
+            outcome: Outcome::Improved,
+            gap,
         }
     }
+}
 
-    /// The motor exceeding its limit most in x, and by how much.
-    fn infeasible_outcome(&self, x: &[f64]) -> Outcome {
-        let (motor, excess) = x
-            .iter()
-            .zip(&self.limits)
-            .map(|(v, l)| v.abs() - l)
-            .enumerate()
-            .fold(
-                (0, f64::NEG_INFINITY),
-                |a, (j, e)| if e > a.1 { (j, e) } else { a },
-            );
-        Outcome::Infeasible { motor, excess }
-    }
+/// The largest utilisation of the split x (docs/model.md §12), infinite where a wheel is off
+/// the ground.
+fn peak(wheels: &[Wheel<f64>], x: &[f64]) -> f64 {
+    wheels
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            if !w.on_ground {
+                return f64::INFINITY;
+            }
+            let a = w.scale[0] * (x[2 * i] - w.offset[0]);
+            let b = w.scale[1] * (x[2 * i + 1] - w.offset[1]);
+            a.hypot(b)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Whether every motor of x is within its limit.
+fn within(x: &[f64], limits: &[f64]) -> bool {
+    x.iter().zip(limits).all(|(v, l)| v.abs() <= *l)
+}
+
+/// The motor of x exceeding its limit most, and by how much.
+pub fn infeasible_outcome(limits: &[f64], x: &[f64]) -> Outcome {
+    let (motor, excess) = x
+        .iter()
+        .zip(limits)
+        .map(|(v, l)| v.abs() - l)
+        .enumerate()
+        .fold(
+            (0, f64::NEG_INFINITY),
+            |a, (j, e)| if e > a.1 { (j, e) } else { a },
+        );
+    Outcome::Infeasible { motor, excess }
 }

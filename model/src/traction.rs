@@ -1,0 +1,1159 @@
+//! The traction split's cone program (docs/model.md §12) by a primal-dual interior-point
+//! method, without `std` or a heap: among the joint torques x with `B x = tau`, the one that
+//! minimises the largest friction utilisation `max_i |F_i(x)| / (mu_i N_i)` with every
+//! motor within its limit, `|x_j| <= limit_j`.
+//!
+//! Wheel i's force comes from its own two motors, `F_i = ((x_drive - o_drive) / r_i,
+//! (x_steer - o_steer) / d_i)`, so the utilisation's components are `sigma_c (x_c - o_c)`
+//! with `sigma = 1 / (r_i mu_i N_i)` and `1 / (d_i mu_i N_i)`. Over `x = x_mn + N z`, N an
+//! orthonormal basis of the internal forces (null space of B, from a Householder QR of
+//! B^T), the program in (z, s) is `min s` subject to a second-order cone
+//! `(s, sigma_drive (x_drive - o_drive), sigma_steer (x_steer - o_steer))` per wheel on the
+//! ground and a nonnegative slack per finite limit (two per motor). Every constraint
+//! involves one wheel, so the Newton matrix is a sum of one small term per wheel,
+//! `N_i^T D_i N_i`, dense in the k + 1 = 2n - 2 unknowns and factored by Cholesky: the
+//! null-space form stays well conditioned where wheels far from their friction limit make
+//! D_i vanish (every optimum has such wheels).
+//!
+//! The method is Mehrotra's predictor-corrector with Nesterov-Todd scaling, from the
+//! minimum-norm split. Where that start breaks a limit, a linear program first finds the
+//! least excess t with `|x_j| <= limit_j + t`: t > 0 means no split meets the limits, and
+//! the utilisation is then minimised within the limits widened by t.
+
+use core::ops::{AddAssign, Neg};
+
+use crate::solve::Real;
+
+/// The scalars the split is solved in: f64, or f32 on a controller without a double unit.
+pub trait SplitReal: Real + Neg<Output = Self> + AddAssign + core::fmt::Debug {
+    /// The value nearest x.
+    fn of(x: f64) -> Self;
+    /// The square root of a non-negative number.
+    fn root(self) -> Self;
+    /// |self|.
+    fn magnitude(self) -> Self;
+    /// Positive infinity.
+    const INFINITY: Self;
+    /// Feasibility and gap tolerance of a solve (relative, and absolute below 1).
+    const TOLERANCE: Self;
+    /// Iterations of one program at most.
+    const MAX_ITERATIONS: usize;
+}
+
+impl SplitReal for f64 {
+    fn of(x: f64) -> f64 {
+        x
+    }
+    fn root(self) -> f64 {
+        crate::sqrt::sqrt(self)
+    }
+    fn magnitude(self) -> f64 {
+        if self < 0.0 {
+            -self
+        } else {
+            self
+        }
+    }
+    const INFINITY: f64 = f64::INFINITY;
+    /// 1e-10, as the reference solver (Clarabel) is set to in the tests.
+    const TOLERANCE: f64 = 1e-10;
+    const MAX_ITERATIONS: usize = 50;
+}
+
+impl SplitReal for f32 {
+    fn of(x: f64) -> f32 {
+        x as f32
+    }
+    fn root(self) -> f32 {
+        crate::sqrt::sqrt(self as f64) as f32
+    }
+    fn magnitude(self) -> f32 {
+        if self < 0.0 {
+            -self
+        } else {
+            self
+        }
+    }
+    const INFINITY: f32 = f32::INFINITY;
+    /// 1e-5: some 80 ulps of 1, as close as the cones' `s^2 - |u|^2` allows in f32.
+    const TOLERANCE: f32 = 1e-5;
+    const MAX_ITERATIONS: usize = 50;
+}
+
+/// One wheel unit's data in a sample's program: its two motors (drive, then steer).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wheel<T> {
+    /// The columns of B (rows of Q, docs/model.md §10) of the drive and the steer motor.
+    pub columns: [[T; 3]; 2],
+    /// The start: the minimum-norm split's two torques, N m (`B x_mn = tau`).
+    pub start: [T; 2],
+    /// The motors' torque limits, N m (infinite where a motor has none).
+    pub limits: [T; 2],
+    /// sigma: `1 / (r_i mu_i N_i)` and `1 / (d_i mu_i N_i)`, 1 / (N m).
+    pub scale: [T; 2],
+    /// The torques at which the force components vanish, N m (docs/model.md §12).
+    pub offset: [T; 2],
+    /// Whether the wheel is on the ground (`N_i > 0`); a wheel off it has no cone.
+    pub on_ground: bool,
+}
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SplitStatus<T> {
+    /// The optimum within the motor limits.
+    Optimal,
+    /// No split meets the motor limits; the one returned exceeds them by at most `excess`
+    /// and has the least utilisation among those that do.
+    Infeasible {
+        /// The least excess t over every limit, N m.
+        excess: T,
+    },
+    /// [`SplitReal::MAX_ITERATIONS`] were not enough; x is the best iterate.
+    IterationLimit,
+}
+
+/// Why a program could not be solved at all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum SplitError {
+    /// The workspaces' lengths do not match the number of wheels (see [`dense_len`]).
+    Shape,
+    /// A value is NaN or infinite (limits may be infinite), or a limit is negative.
+    NonFinite,
+    /// No wheel is on the ground: the utilisation has no minimum.
+    NoContact,
+    /// B lacks full rank, or a Newton system is singular (a force bounded by nothing).
+    Singular,
+}
+
+impl core::fmt::Display for SplitError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            SplitError::Shape => "the split's workspaces do not fit the number of wheels",
+            SplitError::NonFinite => "the cone program's data are not finite",
+            SplitError::NoContact => "no wheel is on the ground",
+            SplitError::Singular => "the cone program's Newton system is singular",
+        })
+    }
+}
+
+/// The result of one solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SplitSolution<T> {
+    /// How the solve ended.
+    pub status: SplitStatus<T>,
+    /// The largest utilisation at the returned x, over the wheels on the ground.
+    pub util: T,
+    /// Interior-point iterations over both programs.
+    pub iterations: usize,
+    /// The last program's duality gap `s^T z` at the returned iterate.
+    pub gap: T,
+}
+
+/// A solve whose residuals and gap end within this multiple of the tolerance counts as
+/// converged: round-off stopped it short of the tolerance itself.
+const LOOSE: f64 = 100.0;
+
+/// Iterative refinement steps of each Newton solve.
+const REFINEMENTS: usize = 3;
+
+/// Rows of a wheel's constraints: 0..3 its cone `(s, u_drive, u_steer)`, then the upper and
+/// lower limit of the drive (3, 4) and of the steer motor (5, 6).
+const ROWS: usize = 7;
+
+/// The length of the dense workspace of [`solve_split`] for n wheels: the null-space basis
+/// (2n x k), the Newton matrix and its factor ((k + 1)^2 each) and four vectors of k + 1,
+/// with k = 2n - 3.
+pub const fn dense_len(n: usize) -> usize {
+    let m = 2 * n;
+    let k = m.saturating_sub(3);
+    let v = k + 1;
+    m * k + 2 * v * v + 4 * v + m * 3
+}
+
+/// One wheel's iterate and the pieces of its Newton system: the per-wheel workspace of
+/// [`solve_split`].
+#[derive(Debug, Clone, Copy)]
+pub struct WheelWork<T> {
+    x: [T; 2],
+    s: [T; ROWS],
+    z: [T; ROWS],
+    active: [bool; ROWS],
+    /// The cone's Nesterov-Todd scaling: w-bar and eta, and W^-2 (00, 01, 02, 11, 12, 22).
+    w: [T; 3],
+    eta: T,
+    m: [T; 6],
+    /// sqrt(s / z) of each limit row.
+    lp_w: [T; ROWS],
+    lambda: [T; ROWS],
+    /// The block D (00, 01, 11) of `G^T W^-2 G` in x and its border u to v.
+    d: [T; 3],
+    u: [T; 2],
+    /// The dual residual's x part, and a Newton right-hand side's x part.
+    rx: [T; 2],
+    r1: [T; 2],
+    dx: [T; 2],
+    /// x at the best iterate so far.
+    best: [T; 2],
+    rz: [T; ROWS],
+    ds: [T; ROWS],
+    dz: [T; ROWS],
+    dsa: [T; ROWS],
+    dza: [T; ROWS],
+}
+
+impl<T: SplitReal> Default for WheelWork<T> {
+    fn default() -> Self {
+        let z = T::ZERO;
+        WheelWork {
+            x: [z; 2],
+            s: [z; ROWS],
+            z: [z; ROWS],
+            active: [false; ROWS],
+            w: [z; 3],
+            eta: z,
+            m: [z; 6],
+            lp_w: [z; ROWS],
+            lambda: [z; ROWS],
+            d: [z; 3],
+            u: [z; 2],
+            rx: [z; 2],
+            r1: [z; 2],
+            dx: [z; 2],
+            best: [z; 2],
+            rz: [z; ROWS],
+            ds: [z; ROWS],
+            dz: [z; ROWS],
+            dsa: [z; ROWS],
+            dza: [z; ROWS],
+        }
+    }
+}
+
+impl<T: SplitReal> WheelWork<T> {
+    /// The wheel's two torques (drive, steer) at the end of a solve, N m.
+    pub fn torques(&self) -> [T; 2] {
+        self.x
+    }
+}
+
+/// Which program the interior-point method works on; the last variable v is s or t.
+#[derive(Clone, Copy, PartialEq)]
+enum Phase<T> {
+    /// `min t` subject to `|x_j| <= limit_j + t`.
+    Excess,
+    /// `min s` subject to the cones and `|x_j| <= limit_j + widen`.
+    Utilisation { widen: T },
+}
+
+impl<T: SplitReal> Phase<T> {
+    /// The coefficient kappa of v in the limit rows' slack `limit + widen -+ x + kappa v`.
+    fn kappa(self) -> T {
+        match self {
+            Phase::Excess => T::ONE,
+            Phase::Utilisation { .. } => T::ZERO,
+        }
+    }
+    fn widen(self) -> T {
+        match self {
+            Phase::Excess => T::ZERO,
+            Phase::Utilisation { widen } => widen,
+        }
+    }
+}
+
+fn dot3<T: SplitReal>(a: &[T], b: &[T]) -> T {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// `s0^2 - |s1|^2`, as `(s0 - |s1|)(s0 + |s1|)` so that it keeps its digits near the boundary.
+fn cone_det<T: SplitReal>(s: &[T]) -> T {
+    let r = (s[1] * s[1] + s[2] * s[2]).root();
+    (s[0] - r) * (s[0] + r)
+}
+
+/// M v for a symmetric 3 x 3 M stored as (00, 01, 02, 11, 12, 22).
+fn sym3<T: SplitReal>(m: &[T; 6], v: &[T]) -> [T; 3] {
+    [
+        m[0] * v[0] + m[1] * v[1] + m[2] * v[2],
+        m[1] * v[0] + m[3] * v[1] + m[4] * v[2],
+        m[2] * v[0] + m[4] * v[1] + m[5] * v[2],
+    ]
+}
+
+/// W-bar v for the scaling w-bar (without eta).
+fn w_bar<T: SplitReal>(w: &[T; 3], v: &[T], inverse: bool) -> [T; 3] {
+    let sign = if inverse { -T::ONE } else { T::ONE };
+    let w1v1 = w[1] * v[1] + w[2] * v[2];
+    let k = w1v1 / (T::ONE + w[0]);
+    [
+        w[0] * v[0] + sign * w1v1,
+        sign * v[0] * w[1] + v[1] + k * w[1],
+        sign * v[0] * w[2] + v[2] + k * w[2],
+    ]
+}
+
+/// The Jordan product `a o b = (a^T b, a0 b1 + b0 a1)` of the second-order cone.
+fn jordan<T: SplitReal>(a: &[T], b: &[T]) -> [T; 3] {
+    [
+        dot3(a, b),
+        a[0] * b[1] + b[0] * a[1],
+        a[0] * b[2] + b[0] * a[2],
+    ]
+}
+
+/// u with `l o u = r` (l in the cone's interior).
+fn jordan_div<T: SplitReal>(l: &[T], r: &[T]) -> [T; 3] {
+    let l1r1 = l[1] * r[1] + l[2] * r[2];
+    let u0 = (l[0] * r[0] - l1r1) / cone_det(l);
+    [u0, (r[1] - u0 * l[1]) / l[0], (r[2] - u0 * l[2]) / l[0]]
+}
+
+/// The largest alpha in (0, limit] with `u + alpha d` in the cone, u in its interior.
+fn cone_step<T: SplitReal>(u: &[T], d: &[T], limit: T) -> T {
+    let zero = T::ZERO;
+    // (u0 + a d0)^2 - |u1 + a d1|^2 = qa a^2 + 2 qb a + qc, with u0 + a d0 >= 0.
+    let qa = d[0] * d[0] - d[1] * d[1] - d[2] * d[2];
+    let qb = u[0] * d[0] - u[1] * d[1] - u[2] * d[2];
+    let qc = cone_det(u).max_of(zero);
+    let mut alpha = limit;
+    if d[0] < zero {
+        alpha = alpha.min_of(-u[0] / d[0]);
+    }
+    let disc = qb * qb - qa * qc;
+    if qa < zero {
+        // One positive root.
+        let root = disc.max_of(zero).root();
+        let q = -(qb - root);
+        let a = if q > zero { qc / q } else { (-qb - root) / qa };
+        if a > zero {
+            alpha = alpha.min_of(a);
+        }
+    } else if qb < zero && disc >= zero {
+        // Both roots positive (or none real): the smaller one, qc / (-qb + sqrt(disc)).
+        let a = qc / (-qb + disc.root());
+        if a > zero {
+            alpha = alpha.min_of(a);
+        }
+    }
+    alpha
+}
+
+/// Min and max on a partial order (NaN-free operands).
+trait Order: Sized {
+    fn min_of(self, other: Self) -> Self;
+    fn max_of(self, other: Self) -> Self;
+}
+
+impl<T: SplitReal> Order for T {
+    fn min_of(self, other: T) -> T {
+        if other < self {
+            other
+        } else {
+            self
+        }
+    }
+    fn max_of(self, other: T) -> T {
+        if other > self {
+            other
+        } else {
+            self
+        }
+    }
+}
+
+/// Where the dense workspace's parts start: N (m x k, row-major by motor), H and its
+/// Cholesky factor ((k + 1)^2, row-major), four vectors of k + 1, the QR's reflectors (3 x m).
+#[derive(Clone, Copy)]
+struct Dense {
+    m: usize,
+    k: usize,
+}
+
+impl Dense {
+    fn v(self) -> usize {
+        self.k + 1
+    }
+    fn h(self) -> usize {
+        self.m * self.k
+    }
+    fn l(self) -> usize {
+        self.h() + self.v() * self.v()
+    }
+    fn vector(self, which: usize) -> usize {
+        self.l() + self.v() * self.v() + which * self.v()
+    }
+    fn reflectors(self) -> usize {
+        self.vector(4)
+    }
+}
+
+/// The right-hand side, the solution, the refinement's residual and a scratch vector.
+const RHS: usize = 0;
+const SOL: usize = 1;
+const RES: usize = 2;
+
+/// N, an orthonormal basis of the null space of B (B^T = Q is m x 3), by Householder QR of
+/// Q: the last m - 3 columns of its orthogonal factor. `false` where Q's rank is below 3.
+fn null_space<T: SplitReal>(wheels: &[Wheel<T>], dense: &mut [T], lay: Dense) -> bool {
+    let (m, k) = (lay.m, lay.k);
+    let zero = T::ZERO;
+    let q = |j: usize, c: usize| wheels[j / 2].columns[j % 2][c];
+    // Work on a copy of Q held in the N area (m x 3 fits in m x k when k >= 3; otherwise in
+    // the Newton matrix's area, which is free now).
+    let base = if k >= 3 { 0 } else { lay.h() };
+    let stride = 3;
+    for j in 0..m {
+        for c in 0..3 {
+            dense[base + j * stride + c] = q(j, c);
+        }
+    }
+    let reflectors = lay.reflectors();
+    let mut largest = zero;
+    for j in 0..m {
+        for c in 0..3 {
+            largest = largest.max_of(dense[base + j * stride + c].magnitude());
+        }
+    }
+    for c in 0..3 {
+        // The reflector that zeroes column c below row c.
+        let mut norm2 = zero;
+        for j in c..m {
+            let e = dense[base + j * stride + c];
+            norm2 += e * e;
+        }
+        let norm = norm2.root();
+        if !(norm > T::of(1e-12) * largest) || !norm.finite() {
+            return false;
+        }
+        let top = dense[base + c * stride + c];
+        let alpha = if top > zero { -norm } else { norm };
+        // v = x - alpha e_c, normalised so that H = 1 - 2 v v^T.
+        let v0 = top - alpha;
+        let vnorm = (norm2 - top * top + v0 * v0).root();
+        for j in 0..m {
+            dense[reflectors + c * m + j] = if j < c {
+                zero
+            } else if j == c {
+                v0 / vnorm
+            } else {
+                dense[base + j * stride + c] / vnorm
+            };
+        }
+        for col in c..3 {
+            let mut d = zero;
+            for j in c..m {
+                d += dense[reflectors + c * m + j] * dense[base + j * stride + col];
+            }
+            for j in c..m {
+                let r = dense[reflectors + c * m + j];
+                dense[base + j * stride + col] = dense[base + j * stride + col] - T::of(2.0) * d * r;
+            }
+        }
+    }
+    // Column e of N: H1 H2 H3 e_(3 + e).
+    for e in 0..k {
+        for j in 0..m {
+            dense[j * k + e] = if j == 3 + e { T::ONE } else { zero };
+        }
+        for c in (0..3).rev() {
+            let mut d = zero;
+            for j in c..m {
+                d += dense[reflectors + c * m + j] * dense[j * k + e];
+            }
+            for j in c..m {
+                let r = dense[reflectors + c * m + j];
+                dense[j * k + e] = dense[j * k + e] - T::of(2.0) * d * r;
+            }
+        }
+    }
+    true
+}
+
+/// One program's interior-point method over the wheels' workspaces and the dense one.
+struct Ipm<'a, T> {
+    wheels: &'a [Wheel<T>],
+    work: &'a mut [WheelWork<T>],
+    dense: &'a mut [T],
+    lay: Dense,
+    phase: Phase<T>,
+    v: T,
+    /// The residual and the step of v.
+    rv: T,
+    dv: T,
+    degree: T,
+}
+
+impl<'a, T: SplitReal> Ipm<'a, T> {
+    fn new(
+        wheels: &'a [Wheel<T>],
+        work: &'a mut [WheelWork<T>],
+        dense: &'a mut [T],
+        lay: Dense,
+        phase: Phase<T>,
+    ) -> Self {
+        Ipm {
+            wheels,
+            work,
+            dense,
+            lay,
+            phase,
+            v: T::ZERO,
+            rv: T::ZERO,
+            dv: T::ZERO,
+            degree: T::ONE,
+        }
+    }
+
+    /// The constraint row's right-hand side h and the coefficients of G on (x_c, v):
+    /// `slack_r = h_r - g_x x_c - g_v v`, with c the motor the row concerns.
+    fn row(&self, i: usize, r: usize) -> (T, usize, T, T) {
+        let w = &self.wheels[i];
+        let (zero, one) = (T::ZERO, T::ONE);
+        match r {
+            0 => (zero, 0, zero, -one),
+            1 | 2 => {
+                let c = r - 1;
+                (-w.scale[c] * w.offset[c], c, -w.scale[c], zero)
+            }
+            _ => {
+                let c = (r - 3) / 2;
+                let upper = (r - 3) % 2 == 0;
+                let h = w.limits[c] + self.phase.widen();
+                let gx = if upper { one } else { -one };
+                (h, c, gx, -self.phase.kappa())
+            }
+        }
+    }
+
+    /// `G (dx, dv)` of wheel i's rows.
+    fn g_apply(&self, i: usize, dx: &[T; 2], dv: T) -> [T; ROWS] {
+        let mut out = [T::ZERO; ROWS];
+        for (r, o) in out.iter_mut().enumerate() {
+            if self.work[i].active[r] {
+                let (_, c, gx, gv) = self.row(i, r);
+                *o = gx * dx[c] + gv * dv;
+            }
+        }
+        out
+    }
+
+    /// Adds `G^T q` of wheel i's rows to (x part, v).
+    fn g_transpose(&self, i: usize, q: &[T; ROWS], x: &mut [T; 2], v: &mut T) {
+        for (r, &qr) in q.iter().enumerate() {
+            if self.work[i].active[r] {
+                let (_, c, gx, gv) = self.row(i, r);
+                x[c] += gx * qr;
+                *v += gv * qr;
+            }
+        }
+    }
+
+    /// `N^T y` of the x-space vector y (each wheel's `r1`) into the dense vector `into`.
+    fn project(&mut self, into: usize) {
+        let (k, at) = (self.lay.k, self.lay.vector(into));
+        for e in 0..k {
+            self.dense[at + e] = T::ZERO;
+        }
+        for (i, wk) in self.work.iter().enumerate() {
+            for c in 0..2 {
+                let row = (2 * i + c) * k;
+                let y = wk.r1[c];
+                for e in 0..k {
+                    self.dense[at + e] += self.dense[row + e] * y;
+                }
+            }
+        }
+    }
+
+    /// The residuals `r_x = -(c + G^T z)` (x part kept per wheel, its projection N^T r_x
+    /// measured) and `r_z = h - G x - s` into the workspaces; their relative sizes (primal,
+    /// dual) and the gap `s^T z`.
+    fn residuals(&mut self) -> (T, T, T) {
+        let mut gv = T::ZERO;
+        let (mut pres, mut gap) = (T::ZERO, T::ZERO);
+        for i in 0..self.wheels.len() {
+            let wk = self.work[i];
+            let mut gx = [T::ZERO; 2];
+            self.g_transpose(i, &wk.z, &mut gx, &mut gv);
+            let gwx = self.g_apply(i, &wk.x, self.v);
+            let mut rz = [T::ZERO; ROWS];
+            for r in 0..ROWS {
+                if wk.active[r] {
+                    let (h, ..) = self.row(i, r);
+                    rz[r] = h - gwx[r] - wk.s[r];
+                    pres = pres.max_of(rz[r].magnitude() / (T::ONE + h.magnitude()));
+                    gap += wk.s[r] * wk.z[r];
+                }
+            }
+            let w = &mut self.work[i];
+            w.rx = [-gx[0], -gx[1]];
+            w.r1 = w.rx;
+            w.rz = rz;
+        }
+        self.rv = -(T::ONE + gv);
+        self.project(RES);
+        let at = self.lay.vector(RES);
+        // The dual residual is relative to the largest of the terms it sums (and 1, c's).
+        let mut dres = self.rv.magnitude();
+        let mut scale = T::ONE.max_of(gv.magnitude());
+        for e in 0..self.lay.k {
+            dres = dres.max_of(self.dense[at + e].magnitude());
+        }
+        for wk in self.work.iter() {
+            scale = scale.max_of(wk.rx[0].magnitude()).max_of(wk.rx[1].magnitude());
+        }
+        (pres, dres / scale, gap)
+    }
+
+    /// Scalings, lambda, each wheel's block, and the Newton matrix
+    /// `H = [N^T D N, N^T u; u^T N, hvv]` with its Cholesky factor (after a small static
+    /// regularisation). `false` where H is not positive definite.
+    fn factor(&mut self) -> bool {
+        let (zero, one, two) = (T::ZERO, T::ONE, T::of(2.0));
+        let kappa = self.phase.kappa();
+        let (k, v) = (self.lay.k, self.lay.v());
+        let (h0, l0) = (self.lay.h(), self.lay.l());
+        for e in 0..v * v {
+            self.dense[h0 + e] = zero;
+        }
+        let mut hvv = zero;
+        for i in 0..self.wheels.len() {
+            let wheel = self.wheels[i];
+            let wk = &mut self.work[i];
+            let mut d = [zero; 3];
+            let mut u = [zero; 2];
+            if wk.active[0] {
+                let (s, z) = (&wk.s[..3], &wk.z[..3]);
+                let (sn, zn) = (cone_det(s).root(), cone_det(z).root());
+                let sb = [s[0] / sn, s[1] / sn, s[2] / sn];
+                let zb = [z[0] / zn, z[1] / zn, z[2] / zn];
+                let gamma = ((one + dot3(&sb, &zb)) / two).root();
+                let g2 = two * gamma;
+                let w = [(sb[0] + zb[0]) / g2, (sb[1] - zb[1]) / g2, (sb[2] - zb[2]) / g2];
+                // w^T J w = 1 in exact arithmetic; renormalised so that W-bar's inverse is
+                // J W-bar J to round-off.
+                let wn = cone_det(&w).root();
+                let w = [w[0] / wn, w[1] / wn, w[2] / wn];
+                let eta = (sn / zn).root();
+                let l = w_bar(&w, z, false);
+                wk.lambda[..3].copy_from_slice(&[eta * l[0], eta * l[1], eta * l[2]]);
+                wk.w = w;
+                wk.eta = eta;
+                // W^-2 = eta^-2 (2 q q^T - J), q = J w.
+                let e2 = one / (eta * eta);
+                let q = [w[0], -w[1], -w[2]];
+                let m = |a: usize, b: usize| {
+                    let j = if a != b {
+                        zero
+                    } else if a == 0 {
+                        one
+                    } else {
+                        -one
+                    };
+                    e2 * (two * q[a] * q[b] - j)
+                };
+                wk.m = [m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2)];
+                let sc = wheel.scale;
+                hvv += m(0, 0);
+                u[0] += sc[0] * m(0, 1);
+                u[1] += sc[1] * m(0, 2);
+                d[0] += sc[0] * sc[0] * m(1, 1);
+                d[1] += sc[0] * sc[1] * m(1, 2);
+                d[2] += sc[1] * sc[1] * m(2, 2);
+            }
+            for r in 3..ROWS {
+                if !wk.active[r] {
+                    continue;
+                }
+                let (s, z) = (wk.s[r], wk.z[r]);
+                wk.lp_w[r] = (s / z).root();
+                wk.lambda[r] = (s * z).root();
+                let weight = z / s;
+                let c = (r - 3) / 2;
+                let gx = if (r - 3) % 2 == 0 { one } else { -one };
+                d[2 * c] += weight;
+                // G row (gx e_c - kappa e_v): the border gets -kappa gx weight.
+                u[c] += -kappa * gx * weight;
+                hvv += kappa * kappa * weight;
+            }
+            wk.d = d;
+            wk.u = u;
+        }
+        // N^T D N and N^T u, wheel by wheel: with a, b the wheel's rows of N,
+        // H += a (D00 a + D01 b)^T + b (D01 a + D11 b)^T.
+        for (i, wk) in self.work.iter().enumerate() {
+            let (ra, rb) = ((2 * i) * k, (2 * i + 1) * k);
+            let [d00, d01, d11] = wk.d;
+            for r in 0..k {
+                let (ar, br) = (self.dense[ra + r], self.dense[rb + r]);
+                let (pr, qr) = (d00 * ar + d01 * br, d01 * ar + d11 * br);
+                for c in 0..=r {
+                    let (ac, bc) = (self.dense[ra + c], self.dense[rb + c]);
+                    self.dense[h0 + r * v + c] += pr * ac + qr * bc;
+                }
+                self.dense[h0 + k * v + r] += ar * wk.u[0] + br * wk.u[1];
+            }
+        }
+        self.dense[h0 + k * v + k] = hvv;
+        // Cholesky of H + delta I, delta = 1e-13 of the largest diagonal entry.
+        let mut largest = zero;
+        for r in 0..v {
+            largest = largest.max_of(self.dense[h0 + r * v + r]);
+        }
+        let delta = T::of(1e-15) * largest;
+        for r in 0..v {
+            for c in 0..=r {
+                let mut e = self.dense[h0 + r * v + c];
+                if r == c {
+                    e += delta;
+                }
+                for p in 0..c {
+                    e = e - self.dense[l0 + r * v + p] * self.dense[l0 + c * v + p];
+                }
+                if r == c {
+                    if !(e > zero) || !e.finite() {
+                        return false;
+                    }
+                    self.dense[l0 + r * v + r] = e.root();
+                } else {
+                    self.dense[l0 + r * v + c] = e / self.dense[l0 + c * v + c];
+                }
+            }
+        }
+        true
+    }
+
+    /// `L L^T sol = rhs` in place of the dense vector `at`.
+    fn cholesky_solve(&mut self, at: usize) {
+        let (v, l0) = (self.lay.v(), self.lay.l());
+        for r in 0..v {
+            let mut e = self.dense[at + r];
+            for p in 0..r {
+                e = e - self.dense[l0 + r * v + p] * self.dense[at + p];
+            }
+            self.dense[at + r] = e / self.dense[l0 + r * v + r];
+        }
+        for r in (0..v).rev() {
+            let mut e = self.dense[at + r];
+            for p in r + 1..v {
+                e = e - self.dense[l0 + p * v + r] * self.dense[at + p];
+            }
+            self.dense[at + r] = e / self.dense[l0 + r * v + r];
+        }
+    }
+
+    /// Solves the Newton system for the right-hand side in the workspaces (`rx`, rv and
+    /// `rz` scaled by `scale`, and the per-row g): `H (dz, dv) = N^T (rx + G^T g)` in z and
+    /// v, refined against the unregularised H; then `dx = N dz`, the dual step
+    /// `W^-2 G dx - g` and the slack step `scale rz - G dx`.
+    fn solve(&mut self, g: &dyn Fn(&WheelWork<T>) -> [T; ROWS], scale: T) {
+        let n = self.wheels.len();
+        let (k, v) = (self.lay.k, self.lay.v());
+        let mut r1v = scale * self.rv;
+        for i in 0..n {
+            let gi = g(&self.work[i]);
+            let wk = &self.work[i];
+            let mut r1x = [scale * wk.rx[0], scale * wk.rx[1]];
+            self.g_transpose(i, &gi, &mut r1x, &mut r1v);
+            self.work[i].r1 = r1x;
+        }
+        self.project(RHS);
+        let (rhs, sol, res, h0) = (
+            self.lay.vector(RHS),
+            self.lay.vector(SOL),
+            self.lay.vector(RES),
+            self.lay.h(),
+        );
+        self.dense[rhs + k] = r1v;
+        for e in 0..v {
+            self.dense[sol + e] = self.dense[rhs + e];
+        }
+        self.cholesky_solve(sol);
+        for _ in 0..REFINEMENTS {
+            // res = rhs - H sol, H's lower triangle read symmetrically.
+            for r in 0..v {
+                let mut e = self.dense[rhs + r];
+                for c in 0..v {
+                    let (a, b) = if c <= r { (r, c) } else { (c, r) };
+                    e = e - self.dense[h0 + a * v + b] * self.dense[sol + c];
+                }
+                self.dense[res + r] = e;
+            }
+            self.cholesky_solve(res);
+            for e in 0..v {
+                let c = self.dense[res + e];
+                self.dense[sol + e] += c;
+            }
+        }
+        self.dv = self.dense[sol + k];
+        for i in 0..n {
+            let mut dx = [T::ZERO; 2];
+            for (c, d) in dx.iter_mut().enumerate() {
+                let row = (2 * i + c) * k;
+                for e in 0..k {
+                    *d += self.dense[row + e] * self.dense[sol + e];
+                }
+            }
+            let gi = g(&self.work[i]);
+            let gdx = self.g_apply(i, &dx, self.dv);
+            let wk = &mut self.work[i];
+            wk.dx = dx;
+            // dz = W^-2 (G dx) - g, per cone and per limit row.
+            if wk.active[0] {
+                let t = sym3(&wk.m, &gdx[..3]);
+                for r in 0..3 {
+                    wk.dz[r] = t[r] - gi[r];
+                }
+            }
+            for r in 3..ROWS {
+                if wk.active[r] {
+                    wk.dz[r] = gdx[r] * wk.z[r] / wk.s[r] - gi[r];
+                }
+            }
+            for r in 0..ROWS {
+                wk.ds[r] = if wk.active[r] {
+                    scale * wk.rz[r] - gdx[r]
+                } else {
+                    T::ZERO
+                };
+            }
+        }
+    }
+
+    /// The largest step in (0, 1] keeping s and z in their cones.
+    fn step_length(&self) -> T {
+        let mut alpha = T::ONE;
+        for wk in self.work.iter() {
+            if wk.active[0] {
+                alpha = cone_step(&wk.s[..3], &wk.ds[..3], alpha);
+                alpha = cone_step(&wk.z[..3], &wk.dz[..3], alpha);
+            }
+            for r in 3..ROWS {
+                if wk.active[r] {
+                    if wk.ds[r] < T::ZERO {
+                        alpha = alpha.min_of(-wk.s[r] / wk.ds[r]);
+                    }
+                    if wk.dz[r] < T::ZERO {
+                        alpha = alpha.min_of(-wk.z[r] / wk.dz[r]);
+                    }
+                }
+            }
+        }
+        alpha
+    }
+
+    /// Runs the method from the iterate in the workspaces: the iterations taken and the
+    /// final gap, or the iteration limit. Round-off ends every interior-point method: once
+    /// the residuals stop shrinking the steps are noise, so the best iterate seen is kept
+    /// (x and v) and returned when the residuals have grown a hundredfold past it; it
+    /// counts as converged within [`LOOSE`] times the tolerance.
+    fn run(&mut self) -> Result<(usize, T), SplitError> {
+        let tol = T::TOLERANCE;
+        let n = self.wheels.len();
+        let mut best = (T::INFINITY, T::ZERO, T::INFINITY);
+        for wk in self.work[..n].iter_mut() {
+            wk.best = wk.x;
+        }
+        let mut iteration = 0;
+        let outcome = loop {
+            let (pres, dres, gap) = self.residuals();
+            #[cfg(feature = "std")]
+            if std::env::var("WMR_DEBUG_IPM").is_ok() {
+                std::eprintln!("it {iteration} pres {pres:?} dres {dres:?} gap {gap:?} v {:?}", self.v);
+            }
+            if !(pres.finite() && dres.finite() && gap.finite()) {
+                break None;
+            }
+            let score = pres.max_of(dres).max_of(gap / (T::ONE + self.v.magnitude()));
+            if score < best.0 {
+                best = (score, self.v, gap);
+                for wk in self.work[..n].iter_mut() {
+                    wk.best = wk.x;
+                }
+            }
+            if score <= tol {
+                break Some(iteration);
+            }
+            if iteration >= T::MAX_ITERATIONS || score > T::of(100.0) * best.0 {
+                break None;
+            }
+            iteration += 1;
+            if !self.factor() {
+                if best.0 > T::of(LOOSE) * tol {
+                    break None;
+                }
+                break None;
+            }
+            let mu = gap / self.degree;
+            // Predictor: the affine direction, g = W^-2 r_z + z.
+            let affine = |wk: &WheelWork<T>| -> [T; ROWS] {
+                let mut g = [T::ZERO; ROWS];
+                if wk.active[0] {
+                    let t = sym3(&wk.m, &wk.rz[..3]);
+                    for r in 0..3 {
+                        g[r] = t[r] + wk.z[r];
+                    }
+                }
+                for r in 3..ROWS {
+                    if wk.active[r] {
+                        g[r] = wk.rz[r] * wk.z[r] / wk.s[r] + wk.z[r];
+                    }
+                }
+                g
+            };
+            self.solve(&affine, T::ONE);
+            let alpha = self.step_length();
+            let mut after = T::ZERO;
+            for wk in self.work.iter_mut() {
+                for r in 0..ROWS {
+                    if wk.active[r] {
+                        after += (wk.s[r] + alpha * wk.ds[r]) * (wk.z[r] + alpha * wk.dz[r]);
+                    }
+                }
+                wk.dsa = wk.ds;
+                wk.dza = wk.dz;
+            }
+            let ratio = (after / gap).max_of(T::ZERO).min_of(T::ONE);
+            let sigma = ratio * ratio * ratio;
+            // Corrector: r_c = -lambda o lambda - (W^-1 ds_a) o (W dz_a) + sigma mu e,
+            // d = lambda \ r_c, g = W^-2 r_z' - W^-1 d with r_z' = (1 - sigma) r_z.
+            let keep = T::ONE - sigma;
+            let combined = |wk: &WheelWork<T>| -> [T; ROWS] {
+                let mut g = [T::ZERO; ROWS];
+                if wk.active[0] {
+                    let e = wk.eta;
+                    let l = &wk.lambda[..3];
+                    let a = w_bar(&wk.w, &wk.dsa[..3], true);
+                    let a = [a[0] / e, a[1] / e, a[2] / e];
+                    let b = w_bar(&wk.w, &wk.dza[..3], false);
+                    let b = [b[0] * e, b[1] * e, b[2] * e];
+                    let ll = jordan(l, l);
+                    let ab = jordan(&a, &b);
+                    let rc = [
+                        -ll[0] - ab[0] + sigma * mu,
+                        -ll[1] - ab[1],
+                        -ll[2] - ab[2],
+                    ];
+                    let d = jordan_div(l, &rc);
+                    let wd = w_bar(&wk.w, &d, true);
+                    let rz = [keep * wk.rz[0], keep * wk.rz[1], keep * wk.rz[2]];
+                    let t = sym3(&wk.m, &rz);
+                    for r in 0..3 {
+                        g[r] = t[r] - wd[r] / e;
+                    }
+                }
+                for r in 3..ROWS {
+                    if wk.active[r] {
+                        let l = wk.lambda[r];
+                        let a = wk.dsa[r] / wk.lp_w[r];
+                        let b = wk.dza[r] * wk.lp_w[r];
+                        let d = (-l * l - a * b + sigma * mu) / l;
+                        g[r] = keep * wk.rz[r] * wk.z[r] / wk.s[r] - d / wk.lp_w[r];
+                    }
+                }
+                g
+            };
+            // The residuals are scaled by (1 - sigma) through `scale`.
+            self.solve(&combined, keep);
+            let alpha = (T::of(0.99) * self.step_length()).min_of(T::ONE);
+            self.v += alpha * self.dv;
+            for wk in self.work[..n].iter_mut() {
+                for c in 0..2 {
+                    wk.x[c] += alpha * wk.dx[c];
+                }
+                for r in 0..ROWS {
+                    if wk.active[r] {
+                        wk.s[r] += alpha * wk.ds[r];
+                        wk.z[r] += alpha * wk.dz[r];
+                    }
+                }
+            }
+        };
+        if let Some(taken) = outcome {
+            return Ok((taken, best.2));
+        }
+        self.v = best.1;
+        for wk in self.work[..n].iter_mut() {
+            wk.x = wk.best;
+        }
+        if best.0 <= T::of(LOOSE) * tol {
+            Ok((iteration, best.2))
+        } else {
+            Ok((T::MAX_ITERATIONS, best.2))
+        }
+    }
+
+    /// The limit rows' slacks at x and v (at least `floor`), every other row inactive.
+    fn start_limits(&mut self, floor: T) {
+        for i in 0..self.wheels.len() {
+            self.work[i].active = [false; ROWS];
+            self.work[i].s = [T::ZERO; ROWS];
+            self.work[i].z = [T::ZERO; ROWS];
+            for r in 3..ROWS {
+                let c = (r - 3) / 2;
+                if !self.wheels[i].limits[c].finite() {
+                    continue;
+                }
+                let (h, c, gx, gv) = self.row(i, r);
+                let wk = &mut self.work[i];
+                wk.active[r] = true;
+                wk.s[r] = (h - gx * wk.x[c] - gv * self.v).max_of(floor);
+            }
+        }
+    }
+
+    /// Duals on the central path through the slacks for mu: `z = mu s^-1` (the cone's
+    /// inverse `J s / (s0^2 - |s1|^2)`), and the degree.
+    fn centre(&mut self, mu: T) {
+        let mut degree = 0usize;
+        for wk in self.work.iter_mut() {
+            if wk.active[0] {
+                let d = cone_det(&wk.s[..3]);
+                wk.z[0] = mu * wk.s[0] / d;
+                wk.z[1] = -mu * wk.s[1] / d;
+                wk.z[2] = -mu * wk.s[2] / d;
+                degree += 1;
+            }
+            for r in 3..ROWS {
+                if wk.active[r] {
+                    wk.z[r] = mu / wk.s[r];
+                    degree += 1;
+                }
+            }
+        }
+        self.degree = T::of(degree as f64);
+    }
+}
+
+/// wheel i's cone point `(v, sigma (x - o))`.
+fn cone_point<T: SplitReal>(w: &Wheel<T>, x: &[T; 2], v: T) -> [T; 3] {
+    [
+        v,
+        w.scale[0] * (x[0] - w.offset[0]),
+        w.scale[1] * (x[1] - w.offset[1]),
+    ]
+}
+
+/// The largest utilisation `max |sigma (x - o)|` over the wheels on the ground.
+fn peak<T: SplitReal>(wheels: &[Wheel<T>], work: &[WheelWork<T>]) -> T {
+    wheels
+        .iter()
+        .zip(work)
+        .filter(|(w, _)| w.on_ground)
+        .map(|(w, wk)| {
+            let p = cone_point(w, &wk.x, T::ZERO);
+            (p[1] * p[1] + p[2] * p[2]).root()
+        })
+        .fold(T::ZERO, |a, b| a.max_of(b))
+}
+
+/// Solves one sample's cone program (docs/model.md §12); the split is then each wheel's
+/// [`WheelWork::torques`]. `work` holds one entry per wheel and `dense` at least
+/// [`dense_len`]`(n)` values (their contents on entry do not matter). Allocation-free; an
+/// iteration costs O(n k^2), at most 2 [`SplitReal::MAX_ITERATIONS`] of them.
+pub fn solve_split<T: SplitReal>(
+    wheels: &[Wheel<T>],
+    work: &mut [WheelWork<T>],
+    dense: &mut [T],
+) -> Result<SplitSolution<T>, SplitError> {
+    let n = wheels.len();
+    if work.len() != n || n < 2 || dense.len() < dense_len(n) {
+        return Err(SplitError::Shape);
+    }
+    let lay = Dense { m: 2 * n, k: 2 * n - 3 };
+    let finite = |w: &Wheel<T>| {
+        w.columns.iter().flatten().all(|e| e.finite())
+            && w.start.iter().chain(&w.offset).all(|e| e.finite())
+            && (!w.on_ground || w.scale.iter().all(|e| e.finite()))
+            && w.limits.iter().all(|l| *l >= T::ZERO)
+    };
+    if !wheels.iter().all(finite) {
+        return Err(SplitError::NonFinite);
+    }
+    if !wheels.iter().any(|w| w.on_ground) {
+        return Err(SplitError::NoContact);
+    }
+    let zero = T::ZERO;
+    if !null_space(wheels, dense, lay) {
+        return Err(SplitError::Singular);
+    }
+    let largest = wheels
+        .iter()
+        .flat_map(|w| w.limits)
+        .filter(|l| l.finite())
+        .fold(T::ONE, |a, l| a.max_of(l));
+    let margin = T::of(10.0) * T::TOLERANCE * largest;
+    let breach = wheels
+        .iter()
+        .flat_map(|w| (0..2).map(move |c| (w.start[c], w.limits[c])))
+        .filter(|(_, l)| l.finite())
+        .map(|(x, l)| x.magnitude() - l)
+        .fold(-T::INFINITY, |a, e| a.max_of(e));
+    for (w, wk) in wheels.iter().zip(work.iter_mut()) {
+        *wk = WheelWork::default();
+        wk.x = w.start;
+    }
+    let mut iterations = 0;
+    let mut widen = zero;
+    let mut excess = None;
+    if breach > -margin {
+        let mut ipm = Ipm::new(wheels, work, &mut *dense, lay, Phase::Excess);
+        ipm.v = breach + largest;
+        ipm.start_limits(margin);
+        let weights: T = ipm
+            .work
+            .iter()
+            .flat_map(|wk| (3..ROWS).filter(|r| wk.active[*r]).map(|r| T::ONE / wk.s[r]))
+            .fold(zero, |a, e| a + e);
+        ipm.centre(T::ONE / weights);
+        let (taken, _) = ipm.run()?;
+        let t = ipm.v;
+        iterations += taken;
+        if taken >= T::MAX_ITERATIONS {
+            return Ok(SplitSolution {
+                status: SplitStatus::IterationLimit,
+                util: peak(wheels, work),
+                iterations,
+                gap: T::INFINITY,
+            });
+        }
+        if t > -margin {
+            // No split is strictly within the limits: widen them by the least excess and a
+            // little, so that this x is strictly inside.
+            widen = t.max_of(zero) * T::of(1.0 + 1e-6) + margin;
+            if t > margin {
+                excess = Some(t);
+            }
+        }
+    }
+    let mut ipm = Ipm::new(wheels, work, dense, lay, Phase::Utilisation { widen });
+    ipm.v = T::of(1.5) * peak(wheels, ipm.work) + T::of(1e-4);
+    // Slacks near 0 would give duals near infinity: the start's slacks are at least a
+    // tenth of the largest limit, an infeasible start that the first steps correct.
+    ipm.start_limits(T::of(0.1) * largest);
+    let mut weights = zero;
+    for (w, wk) in wheels.iter().zip(ipm.work.iter_mut()) {
+        if w.on_ground {
+            let p = cone_point(w, &wk.x, ipm.v);
+            wk.s[..3].copy_from_slice(&p);
+            wk.active[..3].copy_from_slice(&[true; 3]);
+            weights += p[0] / cone_det(&p);
+        }
+    }
+    ipm.centre(T::ONE / weights);
+    let (taken, gap) = ipm.run()?;
+    iterations += taken;
+    let status = match excess {
+        _ if taken >= T::MAX_ITERATIONS => SplitStatus::IterationLimit,
+        Some(excess) => SplitStatus::Infeasible { excess },
+        None => SplitStatus::Optimal,
+    };
+    Ok(SplitSolution {
+        status,
+        util: peak(wheels, work),
+        iterations,
+        gap,
+    })
+}
+
