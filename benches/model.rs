@@ -531,6 +531,27 @@ fn traction(c: &mut Criterion) {
             split.split(&units, &q, x_mn.as_slice())
         })
     });
+    // The cone program alone, on the same samples' data prepared at setup.
+    let prepared: Vec<_> = samples
+        .iter()
+        .map(|(psi, t_a, t_a_dot)| {
+            let d = wmr_generated::paper::platform::dynamics(psi, t_a);
+            let tau = d.inertia * Vector3::from(*t_a_dot) - d.c_rates;
+            let q = nalgebra::DMatrix::from_column_slice(8, 3, d.q.as_slice());
+            let x_mn = minimum_norm(&q.transpose(), &tau).expect("Q has full rank");
+            let units = contact
+                .units(psi, t_a, t_a_dot)
+                .expect("wheel centres spread");
+            (units, q, x_mn)
+        })
+        .collect();
+    group.bench_function("cone_program", |b| {
+        let mut cycle = Cycle::new(&prepared);
+        b.iter(|| {
+            let (units, q, x_mn) = cycle.next();
+            split.split(black_box(units), q, x_mn.as_slice())
+        })
+    });
     group.finish();
 }
 

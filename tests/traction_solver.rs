@@ -51,6 +51,8 @@ fn the_allocation_free_split_agrees_with_clarabel() {
         let mut skipped = 0;
         let mut clarabel_fell_back = 0;
         let mut clarabel_missed = 0;
+        // Interior-point iterations, ours and Clarabel's, over the samples both solved.
+        let (mut iterations, mut solved) = ([0usize; 2], 0usize);
         let limits: Vec<f64> = v
             .torque_limits()
             .iter()
@@ -87,6 +89,9 @@ fn the_allocation_free_split_agrees_with_clarabel() {
             }
             let a = ours.split(&units, &s.q, x_mn.as_slice());
             let b = theirs.split(&units, &s.q, x_mn.as_slice());
+            iterations[0] += a.iterations;
+            iterations[1] += b.iterations;
+            solved += 1;
             if b.outcome == Outcome::NotSolved {
                 // Clarabel stopped short of its tolerances: nothing to compare with.
                 skipped += 1;
@@ -107,7 +112,7 @@ fn the_allocation_free_split_agrees_with_clarabel() {
             // A split within the limits that gives tau proves the program feasible: where
             // Clarabel reports it infeasible, Clarabel's certificate is the wrong one.
             let certified = within(&a.x, &limits)
-                && (s.q.transpose() * nalgebra::DVector::from_column_slice(&a.x) - &tau).norm()
+                && (s.q.transpose() * nalgebra::DVector::from_column_slice(&a.x) - tau).norm()
                     <= 1e-9 * (1.0 + tau.norm());
             if certified && kind(&b.outcome) == "infeasible" && kind(&a.outcome) == "optimal" {
                 println!(
@@ -160,8 +165,11 @@ fn the_allocation_free_split_agrees_with_clarabel() {
         println!(
             "{}: {optimal} optimal, {infeasible} infeasible ({clarabel_fell_back} where Clarabel \
              fell back to the minimum-norm split), {clarabel_missed} feasible that Clarabel called \
-             infeasible, {skipped} skipped, worst util difference {worst:e}",
-            v.name
+             infeasible, {skipped} skipped, worst util difference {worst:e}; iterations a sample {:.1} \
+             (Clarabel {:.1})",
+            v.name,
+            iterations[0] as f64 / solved as f64,
+            iterations[1] as f64 / solved as f64
         );
         assert!(
             disagreements.is_empty(),

@@ -20,6 +20,9 @@
 //! least excess t with `|x_j| <= limit_j + t`: t > 0 means no split meets the limits, and
 //! the utilisation is then minimised within the limits widened by t.
 
+// Rows, motors and cone components index several parallel arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 use core::ops::{AddAssign, Neg};
 
 use crate::solve::Real;
@@ -45,7 +48,14 @@ impl SplitReal for f64 {
         x
     }
     fn root(self) -> f64 {
-        crate::sqrt::sqrt(self)
+        #[cfg(feature = "std")]
+        {
+            self.sqrt()
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            crate::sqrt::sqrt(self)
+        }
     }
     fn magnitude(self) -> f64 {
         if self < 0.0 {
@@ -65,7 +75,14 @@ impl SplitReal for f32 {
         x as f32
     }
     fn root(self) -> f32 {
-        crate::sqrt::sqrt(self as f64) as f32
+        #[cfg(feature = "std")]
+        {
+            self.sqrt()
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            crate::sqrt::sqrt(self as f64) as f32
+        }
     }
     fn magnitude(self) -> f32 {
         if self < 0.0 {
@@ -155,7 +172,7 @@ pub struct SplitSolution<T> {
 const LOOSE: f64 = 100.0;
 
 /// Iterative refinement steps of each Newton solve.
-const REFINEMENTS: usize = 3;
+const REFINEMENTS: usize = 1;
 
 /// Rows of a wheel's constraints: 0..3 its cone `(s, u_drive, u_steer)`, then the upper and
 /// lower limit of the drive (3, 4) and of the steer motor (5, 6).
@@ -196,6 +213,8 @@ pub struct WheelWork<T> {
     /// x at the best iterate so far.
     best: [T; 2],
     rz: [T; ROWS],
+    /// The Newton right-hand side's per-row part g.
+    g: [T; ROWS],
     ds: [T; ROWS],
     dz: [T; ROWS],
     dsa: [T; ROWS],
@@ -222,6 +241,7 @@ impl<T: SplitReal> Default for WheelWork<T> {
             dx: [z; 2],
             best: [z; 2],
             rz: [z; ROWS],
+            g: [z; ROWS],
             ds: [z; ROWS],
             dz: [z; ROWS],
             dsa: [z; ROWS],
@@ -423,7 +443,7 @@ fn null_space<T: SplitReal>(wheels: &[Wheel<T>], dense: &mut [T], lay: Dense) ->
             norm2 += e * e;
         }
         let norm = norm2.root();
-        if !(norm > T::of(1e-12) * largest) || !norm.finite() {
+        if norm <= T::of(1e-12) * largest || !norm.finite() {
             return false;
         }
         let top = dense[base + c * stride + c];
@@ -447,7 +467,8 @@ fn null_space<T: SplitReal>(wheels: &[Wheel<T>], dense: &mut [T], lay: Dense) ->
             }
             for j in c..m {
                 let r = dense[reflectors + c * m + j];
-                dense[base + j * stride + col] = dense[base + j * stride + col] - T::of(2.0) * d * r;
+                dense[base + j * stride + col] =
+                    dense[base + j * stride + col] - T::of(2.0) * d * r;
             }
         }
     }
@@ -518,7 +539,7 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
             }
             _ => {
                 let c = (r - 3) / 2;
-                let upper = (r - 3) % 2 == 0;
+                let upper = (r - 3).is_multiple_of(2);
                 let h = w.limits[c] + self.phase.widen();
                 let gx = if upper { one } else { -one };
                 (h, c, gx, -self.phase.kappa())
@@ -552,16 +573,14 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
     /// `N^T y` of the x-space vector y (each wheel's `r1`) into the dense vector `into`.
     fn project(&mut self, into: usize) {
         let (k, at) = (self.lay.k, self.lay.vector(into));
-        for e in 0..k {
-            self.dense[at + e] = T::ZERO;
-        }
-        for (i, wk) in self.work.iter().enumerate() {
-            for c in 0..2 {
-                let row = (2 * i + c) * k;
-                let y = wk.r1[c];
-                for e in 0..k {
-                    self.dense[at + e] += self.dense[row + e] * y;
-                }
+        let (basis, rest) = self.dense.split_at_mut(self.lay.h());
+        let out = &mut rest[at - self.lay.h()..at - self.lay.h() + k];
+        out.iter_mut().for_each(|e| *e = T::ZERO);
+        for (rows, wk) in basis.chunks_exact(2 * k).zip(self.work.iter()) {
+            let (a, b) = rows.split_at(k);
+            let (ya, yb) = (wk.r1[0], wk.r1[1]);
+            for ((o, &a), &b) in out.iter_mut().zip(a).zip(b) {
+                *o += a * ya + b * yb;
             }
         }
     }
@@ -601,7 +620,9 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
             dres = dres.max_of(self.dense[at + e].magnitude());
         }
         for wk in self.work.iter() {
-            scale = scale.max_of(wk.rx[0].magnitude()).max_of(wk.rx[1].magnitude());
+            scale = scale
+                .max_of(wk.rx[0].magnitude())
+                .max_of(wk.rx[1].magnitude());
         }
         (pres, dres / scale, gap)
     }
@@ -630,7 +651,11 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
                 let zb = [z[0] / zn, z[1] / zn, z[2] / zn];
                 let gamma = ((one + dot3(&sb, &zb)) / two).root();
                 let g2 = two * gamma;
-                let w = [(sb[0] + zb[0]) / g2, (sb[1] - zb[1]) / g2, (sb[2] - zb[2]) / g2];
+                let w = [
+                    (sb[0] + zb[0]) / g2,
+                    (sb[1] - zb[1]) / g2,
+                    (sb[2] - zb[2]) / g2,
+                ];
                 // w^T J w = 1 in exact arithmetic; renormalised so that W-bar's inverse is
                 // J W-bar J to round-off.
                 let wn = cone_det(&w).root();
@@ -671,7 +696,7 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
                 wk.lambda[r] = (s * z).root();
                 let weight = z / s;
                 let c = (r - 3) / 2;
-                let gx = if (r - 3) % 2 == 0 { one } else { -one };
+                let gx = if (r - 3).is_multiple_of(2) { one } else { -one };
                 d[2 * c] += weight;
                 // G row (gx e_c - kappa e_v): the border gets -kappa gx weight.
                 u[c] += -kappa * gx * weight;
@@ -712,7 +737,7 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
                     e = e - self.dense[l0 + r * v + p] * self.dense[l0 + c * v + p];
                 }
                 if r == c {
-                    if !(e > zero) || !e.finite() {
+                    if e <= zero || !e.finite() {
                         return false;
                     }
                     self.dense[l0 + r * v + r] = e.root();
@@ -727,19 +752,23 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
     /// `L L^T sol = rhs` in place of the dense vector `at`.
     fn cholesky_solve(&mut self, at: usize) {
         let (v, l0) = (self.lay.v(), self.lay.l());
+        let (head, tail) = self.dense.split_at_mut(at);
+        let l = &head[l0..l0 + v * v];
+        let x = &mut tail[..v];
         for r in 0..v {
-            let mut e = self.dense[at + r];
-            for p in 0..r {
-                e = e - self.dense[l0 + r * v + p] * self.dense[at + p];
+            let row = &l[r * v..r * v + r + 1];
+            let mut e = x[r];
+            for (a, b) in row[..r].iter().zip(x[..r].iter()) {
+                e = e - *a * *b;
             }
-            self.dense[at + r] = e / self.dense[l0 + r * v + r];
+            x[r] = e / row[r];
         }
         for r in (0..v).rev() {
-            let mut e = self.dense[at + r];
+            let mut e = x[r];
             for p in r + 1..v {
-                e = e - self.dense[l0 + p * v + r] * self.dense[at + p];
+                e = e - l[p * v + r] * x[p];
             }
-            self.dense[at + r] = e / self.dense[l0 + r * v + r];
+            x[r] = e / l[r * v + r];
         }
     }
 
@@ -756,7 +785,9 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
             let wk = &self.work[i];
             let mut r1x = [scale * wk.rx[0], scale * wk.rx[1]];
             self.g_transpose(i, &gi, &mut r1x, &mut r1v);
-            self.work[i].r1 = r1x;
+            let wk = &mut self.work[i];
+            wk.r1 = r1x;
+            wk.g = gi;
         }
         self.project(RHS);
         let (rhs, sol, res, h0) = (
@@ -772,13 +803,22 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
         self.cholesky_solve(sol);
         for _ in 0..REFINEMENTS {
             // res = rhs - H sol, H's lower triangle read symmetrically.
-            for r in 0..v {
-                let mut e = self.dense[rhs + r];
-                for c in 0..v {
-                    let (a, b) = if c <= r { (r, c) } else { (c, r) };
-                    e = e - self.dense[h0 + a * v + b] * self.dense[sol + c];
+            {
+                let (head, vectors) = self.dense.split_at_mut(rhs);
+                let h = &head[h0..h0 + v * v];
+                let (b, rest) = vectors.split_at_mut(v);
+                let (x, rest) = rest.split_at_mut(v);
+                let out = &mut rest[..v];
+                for r in 0..v {
+                    let mut e = b[r];
+                    for c in 0..=r {
+                        e = e - h[r * v + c] * x[c];
+                    }
+                    for c in r + 1..v {
+                        e = e - h[c * v + r] * x[c];
+                    }
+                    out[r] = e;
                 }
-                self.dense[res + r] = e;
             }
             self.cholesky_solve(res);
             for e in 0..v {
@@ -789,13 +829,17 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
         self.dv = self.dense[sol + k];
         for i in 0..n {
             let mut dx = [T::ZERO; 2];
-            for (c, d) in dx.iter_mut().enumerate() {
-                let row = (2 * i + c) * k;
-                for e in 0..k {
-                    *d += self.dense[row + e] * self.dense[sol + e];
+            {
+                let (basis, rest) = self.dense.split_at(self.lay.h());
+                let x = &rest[sol - self.lay.h()..sol - self.lay.h() + k];
+                for (c, d) in dx.iter_mut().enumerate() {
+                    let row = &basis[(2 * i + c) * k..(2 * i + c + 1) * k];
+                    for (a, b) in row.iter().zip(x) {
+                        *d += *a * *b;
+                    }
                 }
             }
-            let gi = g(&self.work[i]);
+            let gi = self.work[i].g;
             let gdx = self.g_apply(i, &dx, self.dv);
             let wk = &mut self.work[i];
             wk.dx = dx;
@@ -858,14 +902,12 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
         let mut iteration = 0;
         let outcome = loop {
             let (pres, dres, gap) = self.residuals();
-            #[cfg(feature = "std")]
-            if std::env::var("WMR_DEBUG_IPM").is_ok() {
-                std::eprintln!("it {iteration} pres {pres:?} dres {dres:?} gap {gap:?} v {:?}", self.v);
-            }
             if !(pres.finite() && dres.finite() && gap.finite()) {
                 break None;
             }
-            let score = pres.max_of(dres).max_of(gap / (T::ONE + self.v.magnitude()));
+            let score = pres
+                .max_of(dres)
+                .max_of(gap / (T::ONE + self.v.magnitude()));
             if score < best.0 {
                 best = (score, self.v, gap);
                 for wk in self.work[..n].iter_mut() {
@@ -930,11 +972,7 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
                     let b = [b[0] * e, b[1] * e, b[2] * e];
                     let ll = jordan(l, l);
                     let ab = jordan(&a, &b);
-                    let rc = [
-                        -ll[0] - ab[0] + sigma * mu,
-                        -ll[1] - ab[1],
-                        -ll[2] - ab[2],
-                    ];
+                    let rc = [-ll[0] - ab[0] + sigma * mu, -ll[1] - ab[1], -ll[2] - ab[2]];
                     let d = jordan_div(l, &rc);
                     let wd = w_bar(&wk.w, &d, true);
                     let rz = [keep * wk.rz[0], keep * wk.rz[1], keep * wk.rz[2]];
@@ -1061,7 +1099,10 @@ pub fn solve_split<T: SplitReal>(
     if work.len() != n || n < 2 || dense.len() < dense_len(n) {
         return Err(SplitError::Shape);
     }
-    let lay = Dense { m: 2 * n, k: 2 * n - 3 };
+    let lay = Dense {
+        m: 2 * n,
+        k: 2 * n - 3,
+    };
     let finite = |w: &Wheel<T>| {
         w.columns.iter().flatten().all(|e| e.finite())
             && w.start.iter().chain(&w.offset).all(|e| e.finite())
@@ -1104,7 +1145,11 @@ pub fn solve_split<T: SplitReal>(
         let weights: T = ipm
             .work
             .iter()
-            .flat_map(|wk| (3..ROWS).filter(|r| wk.active[*r]).map(|r| T::ONE / wk.s[r]))
+            .flat_map(|wk| {
+                (3..ROWS)
+                    .filter(|r| wk.active[*r])
+                    .map(|r| T::ONE / wk.s[r])
+            })
             .fold(zero, |a, e| a + e);
         ipm.centre(T::ONE / weights);
         let (taken, _) = ipm.run()?;
@@ -1157,3 +1202,228 @@ pub fn solve_split<T: SplitReal>(
     })
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small linear congruential generator (Knuth's MMIX constants): uniform in [-1, 1).
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// det of the 3 x 3 matrix whose columns are a, b, c.
+    fn det3(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+        a[0] * (b[1] * c[2] - b[2] * c[1]) - b[0] * (a[1] * c[2] - a[2] * c[1])
+            + c[0] * (a[1] * b[2] - a[2] * b[1])
+    }
+
+    /// A random two-wheel program (k = 1), its null vector by cofactors (independent of the
+    /// solver's QR), and the map z -> x.
+    fn program(rng: &mut Lcg, limit: f64) -> ([Wheel<f64>; 2], [f64; 4]) {
+        let mut col = || [rng.next(), rng.next(), rng.next()];
+        let cols = [col(), col(), col(), col()];
+        let mut wheels = [Wheel {
+            columns: [[0.0; 3]; 2],
+            start: [0.0; 2],
+            limits: [limit; 2],
+            scale: [0.0; 2],
+            offset: [0.0; 2],
+            on_ground: true,
+        }; 2];
+        // The null vector of B = [c0 c1 c2 c3]: n_j = (-1)^j det(B without column j).
+        let null = [
+            det3(cols[1], cols[2], cols[3]),
+            -det3(cols[0], cols[2], cols[3]),
+            det3(cols[0], cols[1], cols[3]),
+            -det3(cols[0], cols[1], cols[2]),
+        ];
+        for (i, w) in wheels.iter_mut().enumerate() {
+            w.columns = [cols[2 * i], cols[2 * i + 1]];
+            w.start = [0.5 * rng.next(), 0.5 * rng.next()];
+            w.scale = [1.0 + 0.5 * rng.next(), 1.0 + 0.5 * rng.next()];
+            w.offset = [0.2 * rng.next(), 0.2 * rng.next()];
+        }
+        (wheels, null)
+    }
+
+    /// x at z, motor j.
+    fn x_at(wheels: &[Wheel<f64>; 2], null: &[f64; 4], z: f64, j: usize) -> f64 {
+        wheels[j / 2].start[j % 2] + null[j] * z
+    }
+
+    /// The peak utilisation at z.
+    fn util_at(wheels: &[Wheel<f64>; 2], null: &[f64; 4], z: f64) -> f64 {
+        (0..2)
+            .map(|i| {
+                let w = &wheels[i];
+                let a = w.scale[0] * (x_at(wheels, null, z, 2 * i) - w.offset[0]);
+                let b = w.scale[1] * (x_at(wheels, null, z, 2 * i + 1) - w.offset[1]);
+                (a * a + b * b).sqrt()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The minimum of a convex function on [lo, hi] by golden-section search to round-off.
+    fn golden(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+        let r = (5f64.sqrt() - 1.0) / 2.0;
+        for _ in 0..200 {
+            let (a, b) = (hi - r * (hi - lo), lo + r * (hi - lo));
+            if f(a) < f(b) {
+                hi = b;
+            } else {
+                lo = a;
+            }
+        }
+        f(0.5 * (lo + hi))
+    }
+
+    #[test]
+    fn two_wheel_programs_match_a_line_search() {
+        let mut rng = Lcg(27);
+        let (mut feasible, mut infeasible) = (0, 0);
+        for _ in 0..2000 {
+            let limit = 0.3 + 0.5 * (rng.next() + 1.0);
+            let (wheels, null) = program(&mut rng, limit);
+            let scale = null.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+            if scale < 1e-3 {
+                continue;
+            }
+            // The interval of z within the limits.
+            let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+            for (j, &nj) in null.iter().enumerate() {
+                let x0 = wheels[j / 2].start[j % 2];
+                let (a, b) = ((-limit - x0) / nj, (limit - x0) / nj);
+                lo = lo.max(a.min(b));
+                hi = hi.min(a.max(b));
+            }
+            let mut work = [WheelWork::default(); 2];
+            let mut dense = [0.0; dense_len(2)];
+            let s = solve_split(&wheels, &mut work, &mut dense).unwrap();
+            if lo < hi - 1e-9 {
+                feasible += 1;
+                let best = golden(|z| util_at(&wheels, &null, z), lo, hi);
+                assert_eq!(s.status, SplitStatus::Optimal, "{wheels:?}");
+                // Tolerance 1e-10 on the gap relative to (1 + util): 1e-8 leaves room.
+                assert!(
+                    (s.util - best).abs() <= 1e-8 * (1.0 + best),
+                    "{} {best}",
+                    s.util
+                );
+                // B x = tau still holds: x - x_mn is along the null vector.
+                let dx: [f64; 4] = core::array::from_fn(|j| {
+                    work[j / 2].torques()[j % 2] - wheels[j / 2].start[j % 2]
+                });
+                let along = dx.iter().zip(&null).map(|(a, b)| a * b).sum::<f64>()
+                    / null.iter().map(|b| b * b).sum::<f64>();
+                for j in 0..4 {
+                    assert!((dx[j] - along * null[j]).abs() <= 1e-12, "{dx:?}");
+                }
+            } else if lo > hi + 1e-6 {
+                infeasible += 1;
+                // The least excess: min over z of max_j |x_j(z)| - limit.
+                let excess = |z: f64| {
+                    (0..4)
+                        .map(|j| x_at(&wheels, &null, z, j).abs() - limit)
+                        .fold(f64::NEG_INFINITY, f64::max)
+                };
+                let best = golden(excess, -1e3 / scale, 1e3 / scale);
+                let SplitStatus::Infeasible { excess: t } = s.status else {
+                    panic!("{s:?}: least excess {best}");
+                };
+                assert!((t - best).abs() <= 1e-8 * (1.0 + best), "{t} {best}");
+            }
+        }
+        assert!(
+            feasible > 500 && infeasible > 100,
+            "{feasible} {infeasible}"
+        );
+    }
+
+    #[test]
+    fn the_f32_solve_is_within_its_tolerance_of_the_f64_one() {
+        let mut rng = Lcg(28);
+        let mut compared = 0;
+        for _ in 0..500 {
+            let (wheels, _) = program(&mut rng, f64::INFINITY);
+            let mut work = [WheelWork::default(); 2];
+            let mut dense = [0.0; dense_len(2)];
+            let Ok(s) = solve_split(&wheels, &mut work, &mut dense) else {
+                continue;
+            };
+            let narrow = wheels.map(|w| Wheel {
+                columns: w.columns.map(|c| c.map(|e| e as f32)),
+                start: w.start.map(|e| e as f32),
+                limits: w.limits.map(|e| e as f32),
+                scale: w.scale.map(|e| e as f32),
+                offset: w.offset.map(|e| e as f32),
+                on_ground: w.on_ground,
+            });
+            let mut work = [WheelWork::<f32>::default(); 2];
+            let mut dense = [0.0f32; dense_len(2)];
+            let t = solve_split(&narrow, &mut work, &mut dense).unwrap();
+            assert_eq!(t.status, SplitStatus::Optimal);
+            // f32's tolerance is 1e-5 of (1 + util); data rounded to f32 move the optimum by
+            // some 1e-7 relative, B's null vector by its condition times that: 1e-4.
+            assert!(
+                (t.util as f64 - s.util).abs() <= 1e-4 * (1.0 + s.util),
+                "{} {}",
+                t.util,
+                s.util
+            );
+            compared += 1;
+        }
+        assert!(compared > 400, "{compared}");
+    }
+
+    #[test]
+    fn bad_programs_are_errors() {
+        let mut rng = Lcg(29);
+        let (mut wheels, _) = program(&mut rng, 1.0);
+        let mut work = [WheelWork::default(); 2];
+        let mut dense = [0.0; dense_len(2)];
+        assert_eq!(
+            solve_split(&wheels, &mut work[..1], &mut dense),
+            Err(SplitError::Shape)
+        );
+        assert_eq!(
+            solve_split(&wheels, &mut work, &mut dense[..3]),
+            Err(SplitError::Shape)
+        );
+        wheels[0].start[1] = f64::NAN;
+        assert_eq!(
+            solve_split(&wheels, &mut work, &mut dense),
+            Err(SplitError::NonFinite)
+        );
+        wheels[0].start[1] = 0.0;
+        wheels[1].limits[0] = -1.0;
+        assert_eq!(
+            solve_split(&wheels, &mut work, &mut dense),
+            Err(SplitError::NonFinite)
+        );
+        wheels[1].limits[0] = 1.0;
+        wheels.iter_mut().for_each(|w| w.on_ground = false);
+        assert_eq!(
+            solve_split(&wheels, &mut work, &mut dense),
+            Err(SplitError::NoContact)
+        );
+        wheels.iter_mut().for_each(|w| w.on_ground = true);
+        // B of rank 2: the third row a multiple of the first.
+        for w in wheels.iter_mut() {
+            for c in w.columns.iter_mut() {
+                c[2] = 2.0 * c[0];
+            }
+        }
+        assert_eq!(
+            solve_split(&wheels, &mut work, &mut dense),
+            Err(SplitError::Singular)
+        );
+    }
+}

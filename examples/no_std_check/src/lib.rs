@@ -6,6 +6,7 @@
 #![no_std]
 
 use wmr_generated::paper;
+use wmr_model::traction::{dense_len, solve_split, Wheel, WheelWork};
 
 /// The platform-coordinate step of the paper vehicle (docs/model.md §10): t_a_dot for a
 /// state and a platform generalized force; `None` only where I_P is not positive definite.
@@ -43,6 +44,24 @@ pub fn joint_steps(
 pub fn platform_step_f32(psi: &[f32; 4], t_a: &[f32; 3], tau: &[f32; 3]) -> Option<[f32; 3]> {
     let a = paper::f32::platform::step(psi, t_a, tau)?;
     Some([a[0], a[1], a[2]])
+}
+
+/// The traction split's cone program (docs/model.md §12) for the paper vehicle's four
+/// wheels, in f64: the largest utilisation of the optimal split and the split itself, or
+/// `None` where the program has no solution (no wheel on the ground, say).
+pub fn traction_split(wheels: &[Wheel<f64>; 4]) -> Option<(f64, [[f64; 2]; 4])> {
+    let mut work = [WheelWork::default(); 4];
+    let mut dense = [0.0; dense_len(4)];
+    let s = solve_split(wheels, &mut work, &mut dense).ok()?;
+    Some((s.util, work.map(|w| w.torques())))
+}
+
+/// The same in f32, as a single-precision controller solves it.
+pub fn traction_split_f32(wheels: &[Wheel<f32>; 4]) -> Option<(f32, [[f32; 2]; 4])> {
+    let mut work = [WheelWork::default(); 4];
+    let mut dense = [0.0f32; dense_len(4)];
+    let s = solve_split(wheels, &mut work, &mut dense).ok()?;
+    Some((s.util, work.map(|w| w.torques())))
 }
 
 #[panic_handler]

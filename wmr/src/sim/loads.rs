@@ -175,6 +175,7 @@ pub fn analyse(
                     x: s.split.clone(),
                     outcome: Outcome::NotSolved,
                     gap: 0.0,
+                    iterations: 0,
                 },
             };
             run.max_gap = run.max_gap.max(split.gap.abs());

@@ -37,6 +37,8 @@ pub struct TractionSplit {
     pub outcome: Outcome,
     /// The duality gap of the last cone program solved (0 when none was).
     pub gap: f64,
+    /// The cone solver's iterations (0 when none ran).
+    pub iterations: usize,
 }
 
 /// The traction split of one sample after another, its buffers kept between samples.
@@ -81,6 +83,7 @@ impl Traction {
                 infeasible_outcome(limits, x_mn)
             },
             gap: 0.0,
+            iterations: 0,
         };
         if q.nrows() != 2 * units.len() || x_mn.len() != q.nrows() || q.ncols() != 3 {
             return not_solved();
@@ -106,18 +109,18 @@ impl Traction {
         self.dense.resize(dense_len(units.len()), 0.0);
         let solution = match solve_split(&self.wheels, &mut self.work, &mut self.dense) {
             Ok(s) if s.status != SplitStatus::IterationLimit => s,
-            other => {
-                if std::env::var("WMR_DEBUG_SPLIT").is_ok() {
-                    eprintln!("split: {other:?}");
-                }
-                return not_solved();
-            }
+            _ => return not_solved(),
         };
         let mut x: Vec<f64> = self.work.iter().flat_map(|w| w.torques()).collect();
-        let gap = solution.gap;
+        let (gap, iterations) = (solution.gap, solution.iterations);
         if let SplitStatus::Infeasible { .. } = solution.status {
             let outcome = infeasible_outcome(limits, &x);
-            return TractionSplit { x, outcome, gap };
+            return TractionSplit {
+                x,
+                outcome,
+                gap,
+                iterations,
+            };
         }
         let mn_within = within(x_mn, limits);
         if mn_within && !within(&x, limits) {
@@ -140,12 +143,14 @@ impl Traction {
                 x: x_mn.to_vec(),
                 outcome: Outcome::MinimumNorm,
                 gap,
+                iterations,
             };
         }
         TractionSplit {
             x,
             outcome: Outcome::Improved,
             gap,
+            iterations,
         }
     }
 }

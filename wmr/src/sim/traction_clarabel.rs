@@ -79,6 +79,8 @@ impl Problem {
 pub struct ClarabelTraction {
     limits: Vec<f64>,
     solver: Option<(Vec<bool>, DefaultSolver<f64>)>,
+    /// Interior-point iterations of the current sample's solves.
+    iterations: usize,
 }
 
 /// Clarabel's settings: tolerances 1e-10, data updates allowed (no presolve, explicit
@@ -101,16 +103,19 @@ fn settings(refine: bool) -> DefaultSettings<f64> {
 
 /// Solves; where the plain solve stops short of the tolerances (and the program is not
 /// infeasible), solves again with iterative refinement.
-fn solve_refined(solver: &mut DefaultSolver<f64>) {
+fn solve_refined(solver: &mut DefaultSolver<f64>) -> usize {
     solver.solve();
+    let mut iterations = solver.solution.iterations as usize;
     let status = solver.solution.status;
     if status != SolverStatus::Solved && status != SolverStatus::PrimalInfeasible {
         if solver.update_settings(settings(true)).is_ok() {
             solver.solve();
+            iterations += solver.solution.iterations as usize;
         }
         // Refinement is a mutable setting: switching it back cannot fail.
         let _ = solver.update_settings(settings(false));
     }
+    iterations
 }
 
 /// A fresh solver of `min t` (the last variable) subject to the problem.
@@ -134,6 +139,7 @@ impl ClarabelTraction {
     pub fn new(limits: &[Option<f64>]) -> Self {
         ClarabelTraction {
             limits: limits.iter().map(|l| l.unwrap_or(f64::INFINITY)).collect(),
+            iterations: 0,
             solver: None,
         }
     }
@@ -202,7 +208,7 @@ impl ClarabelTraction {
                     && solver.update_A(&p.csc(columns)).is_ok()
                     && solver.update_b(&p.b).is_ok()
                 {
-                    solve_refined(solver);
+                    self.iterations += solve_refined(solver);
                     return solution(solver);
                 }
             }
@@ -210,7 +216,7 @@ impl ClarabelTraction {
         let Some(mut solver) = new_solver(&p, columns) else {
             return (None, SolverStatus::Unsolved, 0.0);
         };
-        solve_refined(&mut solver);
+        self.iterations += solve_refined(&mut solver);
         let out = solution(&solver);
         if keep {
             self.solver = Some((shape, solver));
@@ -219,7 +225,7 @@ impl ClarabelTraction {
     }
 
     /// The smallest t such that some x has `|x_j| <= limit_j + t` (a linear program).
-    fn least_excess(x_mn: &[f64], null: &DMatrix<f64>, limits: &[f64]) -> Option<f64> {
+    fn least_excess(&mut self, x_mn: &[f64], null: &DMatrix<f64>, limits: &[f64]) -> Option<f64> {
         let mut p = Problem {
             rows: Vec::new(),
             b: Vec::new(),
@@ -228,7 +234,7 @@ impl ClarabelTraction {
         p.limit_rows(x_mn, null, limits, true);
         let columns = null.ncols() + 1;
         let mut solver = new_solver(&p, columns)?;
-        solve_refined(&mut solver);
+        self.iterations += solve_refined(&mut solver);
         let (y, _, _) = solution(&solver);
         y.map(|y| y[columns - 1])
     }
@@ -242,6 +248,7 @@ impl ClarabelTraction {
         q: &DMatrix<f64>,
         x_mn: &[f64],
     ) -> TractionSplit {
+        self.iterations = 0;
         let null = match null_space_of(&q.transpose()) {
             Ok(n) => n,
             Err(_) => {
@@ -249,6 +256,7 @@ impl ClarabelTraction {
                     x: x_mn.to_vec(),
                     outcome: Outcome::NotSolved,
                     gap: 0.0,
+                    iterations: 0,
                 }
             }
         };
@@ -283,6 +291,7 @@ impl ClarabelTraction {
                         x: x_mn.to_vec(),
                         outcome: Outcome::MinimumNorm,
                         gap,
+                        iterations: self.iterations,
                     };
                 }
                 let outcome = if mn_within || within(&x) {
@@ -290,12 +299,18 @@ impl ClarabelTraction {
                 } else {
                     infeasible_outcome(&self.limits, &x)
                 };
-                TractionSplit { x, outcome, gap }
+                TractionSplit {
+                    x,
+                    outcome,
+                    gap,
+                    iterations: self.iterations,
+                }
             }
             None if status == SolverStatus::PrimalInfeasible => {
                 // No split meets the limits: the least excess t, then the best utilisation
                 // within limits widened by t (and by the solver's tolerance).
-                let x = Self::least_excess(x_mn, &null, &limits)
+                let x = self
+                    .least_excess(x_mn, &null, &limits)
                     .and_then(|t| {
                         let wider: Vec<f64> = limits
                             .iter()
@@ -306,7 +321,12 @@ impl ClarabelTraction {
                     })
                     .unwrap_or_else(|| x_mn.to_vec());
                 let outcome = infeasible_outcome(&self.limits, &x);
-                TractionSplit { x, outcome, gap }
+                TractionSplit {
+                    x,
+                    outcome,
+                    gap,
+                    iterations: self.iterations,
+                }
             }
             None => TractionSplit {
                 x: x_mn.to_vec(),
@@ -316,6 +336,7 @@ impl ClarabelTraction {
                     infeasible_outcome(&self.limits, x_mn)
                 },
                 gap,
+                iterations: self.iterations,
             },
         }
     }
