@@ -382,6 +382,59 @@ impl<T: SplitReal> Order for T {
     }
 }
 
+/// The predictor's per-row g (the affine direction): `W^-2 r_z + z`, since `d = -lambda`
+/// and `W^-1 lambda = z`.
+fn predictor_g<T: SplitReal>(wk: &WheelWork<T>) -> [T; ROWS] {
+    let mut g = [T::ZERO; ROWS];
+    if wk.active[0] {
+        let t = sym3(&wk.m, &wk.rz[..3]);
+        for r in 0..3 {
+            g[r] = t[r] + wk.z[r];
+        }
+    }
+    for r in 3..ROWS {
+        if wk.active[r] {
+            g[r] = wk.rz[r] * wk.z[r] / wk.s[r] + wk.z[r];
+        }
+    }
+    g
+}
+
+/// The corrector's per-row g: `W^-2 r_z' - W^-1 d` with `r_z' = keep r_z`,
+/// `d = lambda \ r_c` and `r_c = -lambda o lambda - (W^-1 ds_a) o (W dz_a) + target e`
+/// (target = sigma mu), from the predictor's steps ds_a, dz_a.
+fn corrector_g<T: SplitReal>(wk: &WheelWork<T>, target: T, keep: T) -> [T; ROWS] {
+    let mut g = [T::ZERO; ROWS];
+    if wk.active[0] {
+        let e = wk.eta;
+        let l = &wk.lambda[..3];
+        let a = w_bar(&wk.w, &wk.dsa[..3], true);
+        let a = [a[0] / e, a[1] / e, a[2] / e];
+        let b = w_bar(&wk.w, &wk.dza[..3], false);
+        let b = [b[0] * e, b[1] * e, b[2] * e];
+        let ll = jordan(l, l);
+        let ab = jordan(&a, &b);
+        let rc = [-ll[0] - ab[0] + target, -ll[1] - ab[1], -ll[2] - ab[2]];
+        let d = jordan_div(l, &rc);
+        let wd = w_bar(&wk.w, &d, true);
+        let rz = [keep * wk.rz[0], keep * wk.rz[1], keep * wk.rz[2]];
+        let t = sym3(&wk.m, &rz);
+        for r in 0..3 {
+            g[r] = t[r] - wd[r] / e;
+        }
+    }
+    for r in 3..ROWS {
+        if wk.active[r] {
+            let l = wk.lambda[r];
+            let a = wk.dsa[r] / wk.lp_w[r];
+            let b = wk.dza[r] * wk.lp_w[r];
+            let d = (-l * l - a * b + target) / l;
+            g[r] = keep * wk.rz[r] * wk.z[r] / wk.s[r] - d / wk.lp_w[r];
+        }
+    }
+    g
+}
+
 /// Where the dense workspace's parts start: N (m x k, row-major by motor), H and its
 /// Cholesky factor ((k + 1)^2, row-major), four vectors of k + 1, the QR's reflectors (3 x m).
 #[derive(Clone, Copy)]
@@ -928,22 +981,8 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
                 break None;
             }
             let mu = gap / self.degree;
-            // Predictor: the affine direction, g = W^-2 r_z + z.
-            let affine = |wk: &WheelWork<T>| -> [T; ROWS] {
-                let mut g = [T::ZERO; ROWS];
-                if wk.active[0] {
-                    let t = sym3(&wk.m, &wk.rz[..3]);
-                    for r in 0..3 {
-                        g[r] = t[r] + wk.z[r];
-                    }
-                }
-                for r in 3..ROWS {
-                    if wk.active[r] {
-                        g[r] = wk.rz[r] * wk.z[r] / wk.s[r] + wk.z[r];
-                    }
-                }
-                g
-            };
+            // Predictor: the affine direction.
+            let affine = |wk: &WheelWork<T>| predictor_g(wk);
             self.solve(&affine, T::ONE);
             let alpha = self.step_length();
             let mut after = T::ZERO;
@@ -958,40 +997,9 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
             }
             let ratio = (after / gap).max_of(T::ZERO).min_of(T::ONE);
             let sigma = ratio * ratio * ratio;
-            // Corrector: r_c = -lambda o lambda - (W^-1 ds_a) o (W dz_a) + sigma mu e,
-            // d = lambda \ r_c, g = W^-2 r_z' - W^-1 d with r_z' = (1 - sigma) r_z.
+            // Corrector: centring by sigma and Mehrotra's second-order term.
             let keep = T::ONE - sigma;
-            let combined = |wk: &WheelWork<T>| -> [T; ROWS] {
-                let mut g = [T::ZERO; ROWS];
-                if wk.active[0] {
-                    let e = wk.eta;
-                    let l = &wk.lambda[..3];
-                    let a = w_bar(&wk.w, &wk.dsa[..3], true);
-                    let a = [a[0] / e, a[1] / e, a[2] / e];
-                    let b = w_bar(&wk.w, &wk.dza[..3], false);
-                    let b = [b[0] * e, b[1] * e, b[2] * e];
-                    let ll = jordan(l, l);
-                    let ab = jordan(&a, &b);
-                    let rc = [-ll[0] - ab[0] + sigma * mu, -ll[1] - ab[1], -ll[2] - ab[2]];
-                    let d = jordan_div(l, &rc);
-                    let wd = w_bar(&wk.w, &d, true);
-                    let rz = [keep * wk.rz[0], keep * wk.rz[1], keep * wk.rz[2]];
-                    let t = sym3(&wk.m, &rz);
-                    for r in 0..3 {
-                        g[r] = t[r] - wd[r] / e;
-                    }
-                }
-                for r in 3..ROWS {
-                    if wk.active[r] {
-                        let l = wk.lambda[r];
-                        let a = wk.dsa[r] / wk.lp_w[r];
-                        let b = wk.dza[r] * wk.lp_w[r];
-                        let d = (-l * l - a * b + sigma * mu) / l;
-                        g[r] = keep * wk.rz[r] * wk.z[r] / wk.s[r] - d / wk.lp_w[r];
-                    }
-                }
-                g
-            };
+            let combined = |wk: &WheelWork<T>| corrector_g(wk, sigma * mu, keep);
             // The residuals are scaled by (1 - sigma) through `scale`.
             self.solve(&combined, keep);
             let alpha = (T::of(0.99) * self.step_length()).min_of(T::ONE);
