@@ -60,7 +60,7 @@ impl<'a, P: Printer> Emitter<'a, P> {
     }
 
     /// The statements of the body: sin_cos of every angle used, then every let and check.
-    pub fn statements(&mut self, singular_what: &str) -> P::Code {
+    pub fn statements(&mut self, singular_what: &str) -> P::Stmts {
         let g = self.g;
         // One sin_cos per angle whose sine or cosine is used.
         let mut angles: Vec<usize> = Vec::new();

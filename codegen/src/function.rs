@@ -8,6 +8,7 @@ use wmr_derive::mechanics::Derivation;
 
 use crate::batch;
 use crate::emit::Emitter;
+use crate::flat::{Bodies, Flat, IntoTokens};
 use crate::ops::Ops;
 use crate::plan::{Guard, Plan};
 use crate::spec::{specs, Ret, Source, Spec};
@@ -82,26 +83,65 @@ pub(crate) fn plan(spec: &Spec, src: Source) -> Result<(Plan, bool), FunctionErr
 }
 
 /// Plans and emits one spec's statements and output matrices through a Rust printer
-/// whose scalar type is `scalar`.
-fn body<P: Printer<Code = TokenStream>>(
+/// whose scalar type is `scalar`: the token printer `t`, or on the fast path of `bodies`
+/// the flat printer over it (`lets` spells the lets' literals).
+fn body<P>(
+    spec: &Spec,
+    src: Source,
+    t: P,
+    lets: Rust,
+    scalar: &TokenStream,
+    bodies: &mut Bodies,
+) -> Result<Body, FunctionError>
+where
+    P: Printer<Code = TokenStream, Stmts = TokenStream> + Copy,
+{
+    if bodies.is_fast() {
+        let flat = Flat {
+            spelling: lets,
+            statements: t,
+        };
+        body_through(spec, src, flat, scalar, bodies)
+    } else {
+        body_through(spec, src, t, scalar, bodies)
+    }
+}
+
+/// [`body`] through the printer `t`.
+fn body_through<P>(
     spec: &Spec,
     src: Source,
     t: P,
     scalar: &TokenStream,
-) -> Result<Body, FunctionError> {
+    bodies: &mut Bodies,
+) -> Result<Body, FunctionError>
+where
+    P: Printer,
+    P::Code: IntoTokens,
+    P::Stmts: IntoTokens,
+{
+    let error = |reason: String| FunctionError {
+        function: spec.name,
+        reason,
+    };
     let (plan, uses_rates) = plan(spec, src)?;
     let mut em = Emitter::new(src.graph, &plan, t);
-    let statements = em.statements(SINGULAR_WHAT);
+    let statements = em
+        .statements(SINGULAR_WHAT)
+        .into_tokens(bodies)
+        .map_err(error)?;
     let mut values = vec![];
     let mut types = vec![];
     for (_, _, m) in &spec.outputs {
         // Column-major storage of nalgebra.
-        let cols: Vec<TokenStream> = (0..m.cols())
-            .map(|j| {
-                let col: Vec<TokenStream> = (0..m.rows()).map(|i| em.expr(m.get(i, j))).collect();
-                quote! { [#(#col),*] }
-            })
-            .collect();
+        let mut cols = Vec::with_capacity(m.cols());
+        for j in 0..m.cols() {
+            let mut col = Vec::with_capacity(m.rows());
+            for i in 0..m.rows() {
+                col.push(em.expr(m.get(i, j)).into_tokens(bodies).map_err(error)?);
+            }
+            cols.push(quote! { [#(#col),*] });
+        }
         values.push(quote! { SMatrix::from_array_storage(ArrayStorage([#(#cols),*])) });
         types.push(mat_type(m, scalar));
     }
@@ -177,14 +217,22 @@ pub(crate) fn batch_module(
     guard: &[Guard; 1],
     step: (&Spec, Source),
     units: usize,
+    bodies: &mut Bodies,
 ) -> Result<TokenStream, FunctionError> {
     let spec = specs(d)
         .into_iter()
         .find(|s| s.name == "dynamics")
         .expect("a dynamics spec");
     let lanes = quote! { f64x2 };
-    let step_body = body(step.0, step.1, RustLanes, &lanes)?;
-    let body = body(&spec, Source::joints(d, guard), RustLanes, &lanes)?;
+    let step_body = body(step.0, step.1, RustLanes, RUST_F64, &lanes, bodies)?;
+    let body = body(
+        &spec,
+        Source::joints(d, guard),
+        RustLanes,
+        RUST_F64,
+        &lanes,
+        bodies,
+    )?;
     let outputs = batch_outputs(&spec, &body);
     let step_outputs = batch_outputs(step.0, &step_body);
     let lanes = |statements, outputs| batch::Lanes {
@@ -208,8 +256,9 @@ pub(crate) fn function(
     src: Source,
     units: usize,
     t: Rust,
+    bodies: &mut Bodies,
 ) -> Result<(TokenStream, FunctionStats), FunctionError> {
-    function_inlined(spec, src, units, t, quote! { #[inline] })
+    function_inlined(spec, src, units, t, quote! { #[inline] }, bodies)
 }
 
 /// [`function`] with the given inlining attribute.
@@ -219,9 +268,10 @@ pub(crate) fn function_inlined(
     units: usize,
     t: Rust,
     inline: TokenStream,
+    bodies: &mut Bodies,
 ) -> Result<(TokenStream, FunctionStats), FunctionError> {
     let s = t.scalar();
-    let body = body(spec, src, t, &s)?;
+    let body = body(spec, src, t, t, &s, bodies)?;
     let (item, ret_ty, ret_val) = return_type(spec, &body);
     let name = format_ident!("{}", spec.name);
     let nn = Literal::usize_unsuffixed(units);
@@ -290,6 +340,7 @@ mod tests {
             Source::joints(&d, &[Guard::of(&d.pivot)]),
             3,
             RUST_F64,
+            &mut Bodies::tokens(),
         )
         .err()
         .unwrap();
@@ -303,7 +354,15 @@ mod tests {
         let specs = specs(&d);
         let spec = specs.iter().find(|s| s.name == "path_terms").unwrap();
         let guard = [Guard::of(&d.pivot)];
-        let body = body(spec, Source::joints(&d, &guard), RUST_F64, &quote! { f64 }).unwrap();
+        let body = body(
+            spec,
+            Source::joints(&d, &guard),
+            RUST_F64,
+            RUST_F64,
+            &quote! { f64 },
+            &mut Bodies::tokens(),
+        )
+        .unwrap();
         assert!(body.fallible && body.uses_rates);
         let (item, ty, val) = return_type(spec, &body);
         assert!(item.to_string().contains("pub struct PathTerms"));

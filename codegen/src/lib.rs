@@ -22,8 +22,10 @@ mod batch;
 mod c;
 mod closed_form;
 mod emit;
+mod flat;
 mod function;
 mod jacobian;
+mod layout;
 mod module;
 mod ops;
 mod order;
@@ -215,6 +217,17 @@ fn check_name(vehicle: &Vehicle) -> Result<(), Error> {
 
 /// Derives and emits one vehicle, the `@generated` line naming `origin`.
 fn emit(vehicle: &Vehicle, toml: &str, options: &Options, origin: &str) -> Result<Module, Error> {
+    emit_through(vehicle, toml, options, origin, flat::Bodies::fast())
+}
+
+/// [`emit`], the function bodies printed as `bodies` says.
+fn emit_through(
+    vehicle: &Vehicle,
+    toml: &str,
+    options: &Options,
+    origin: &str,
+    mut bodies: flat::Bodies,
+) -> Result<Module, Error> {
     check_name(vehicle)?;
     let t0 = Instant::now();
     let d = wmr_derive::mechanics::derive(vehicle);
@@ -228,6 +241,7 @@ fn emit(vehicle: &Vehicle, toml: &str, options: &Options, origin: &str) -> Resul
         toml,
         options.std_feature.as_deref(),
         options.f32,
+        &mut bodies,
     )
     .map_err(|e| Error::Emit {
         vehicle: vehicle.name.clone(),
@@ -239,7 +253,14 @@ fn emit(vehicle: &Vehicle, toml: &str, options: &Options, origin: &str) -> Resul
         function: None,
         reason: e.to_string(),
     })?;
-    let source = origin::line(origin) + &prettyplease::unparse(&file);
+    let source = bodies
+        .splice(&prettyplease::unparse(&file))
+        .map_err(|reason| Error::Emit {
+            vehicle: vehicle.name.clone(),
+            function: None,
+            reason,
+        })?;
+    let source = origin::line(origin) + &source;
     Ok(Module {
         name: vehicle.name.clone(),
         source,

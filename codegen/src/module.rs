@@ -7,6 +7,7 @@ use wmr_derive::vehicle::JointKind;
 use wmr_derive::Vehicle;
 
 use crate::closed_form;
+use crate::flat::Bodies;
 use crate::function::{
     batch_module, function, function_inlined, FunctionError, FunctionStats, RUST_F64,
 };
@@ -74,13 +75,14 @@ pub fn module(
     source: &str,
     std_feature: Option<&str>,
     f32: bool,
+    bodies: &mut Bodies,
 ) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
     let mut items = header(v, source);
     let mut stats = vec![];
     if let (Some(d), Some(terms), Some(set)) = (d, jacobian::JointTerms::new(v), v.independent) {
         let guard = [Guard::of(&d.pivot)];
         for (spec, src) in joint_functions(d, &guard, &terms) {
-            let (tokens, s) = function(&spec, src, v.n(), RUST_F64)?;
+            let (tokens, s) = function(&spec, src, v.n(), RUST_F64, bodies)?;
             items.extend(tokens);
             stats.push(s);
         }
@@ -89,7 +91,8 @@ pub fn module(
         // Always inlined: `step` and the `Model` method read only some of its outputs and
         // keep the others out of memory.
         let inline = quote! { #[inline(always)] };
-        let (tokens, s) = function_inlined(&step_spec, terms.source(), v.n(), RUST_F64, inline)?;
+        let (tokens, s) =
+            function_inlined(&step_spec, terms.source(), v.n(), RUST_F64, inline, bodies)?;
         items.extend(tokens);
         stats.push(s);
         items.extend(step::combine(v));
@@ -98,6 +101,7 @@ pub fn module(
             &guard,
             (&step_spec, terms.source()),
             v.n(),
+            bodies,
         )?);
     }
     let cfg = match std_feature {
@@ -105,11 +109,11 @@ pub fn module(
         None => quote! {},
     };
     items.extend(closed_form::items(v.n(), d.is_some(), &cfg));
-    let (platform, platform_stats) = platform_module(v, p)?;
+    let (platform, platform_stats) = platform_module(v, p, bodies)?;
     items.extend(platform);
     stats.extend(platform_stats);
     if f32 {
-        items.extend(crate::rust_f32::module(v, d, p)?);
+        items.extend(crate::rust_f32::module(v, d, p, bodies)?);
     }
     Ok((items, stats))
 }
@@ -119,11 +123,12 @@ pub fn module(
 fn platform_module(
     v: &Vehicle,
     p: &PlatformDerivation,
+    bodies: &mut Bodies,
 ) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
     let mut items = TokenStream::new();
     let mut stats = vec![];
     for spec in platform_specs(p) {
-        let (tokens, mut s) = function(&spec, Source::platform(p), v.n(), RUST_F64)?;
+        let (tokens, mut s) = function(&spec, Source::platform(p), v.n(), RUST_F64, bodies)?;
         items.extend(tokens);
         s.name = format!("platform::{}", s.name);
         stats.push(s);

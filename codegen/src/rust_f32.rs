@@ -7,6 +7,7 @@ use quote::quote;
 use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 use wmr_derive::Vehicle;
 
+use crate::flat::Bodies;
 use crate::function::{function, FunctionError};
 use crate::jacobian::JointTerms;
 use crate::order::{joint_functions, platform_specs};
@@ -22,17 +23,18 @@ pub fn module(
     v: &Vehicle,
     d: Option<&Derivation>,
     p: &PlatformDerivation,
+    bodies: &mut Bodies,
 ) -> Result<TokenStream, FunctionError> {
     let mut items = TokenStream::new();
     if let (Some(d), Some(terms)) = (d, JointTerms::new(v)) {
         let guard = [Guard::of(&d.pivot)];
         for (spec, src) in joint_functions(d, &guard, &terms) {
-            items.extend(function(&spec, src, v.n(), RUST_F32)?.0);
+            items.extend(function(&spec, src, v.n(), RUST_F32, bodies)?.0);
         }
     }
     let mut platform = TokenStream::new();
     for spec in platform_specs(p) {
-        platform.extend(function(&spec, Source::platform(p), v.n(), RUST_F32)?.0);
+        platform.extend(function(&spec, Source::platform(p), v.n(), RUST_F32, bodies)?.0);
     }
     platform.extend(platform_step(v, RUST_F32));
     let ratio_sq = Literal::f32_unsuffixed(

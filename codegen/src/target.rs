@@ -32,8 +32,10 @@ pub enum Op {
 
 /// The spelling of emitted arithmetic in one target language and precision.
 pub trait Printer {
-    /// A piece of code: an expression or a run of statements.
+    /// An expression.
     type Code: Clone;
+    /// A run of statements.
+    type Stmts;
     /// A non-negative constant, in the target's precision.
     fn literal(&self, x: f64) -> Self::Code;
     /// A local variable or a constant by name.
@@ -47,13 +49,13 @@ pub trait Printer {
     /// `a op b`.
     fn binary(&self, a: Self::Code, op: Op, b: Self::Code) -> Self::Code;
     /// The sin_cos prologue: `s<k+1>, c<k+1>` = sin and cos of `psi[k]` for each angle k.
-    fn sin_cos(&self, angles: &[usize]) -> Self::Code;
+    fn sin_cos(&self, angles: &[usize]) -> Self::Stmts;
     /// `let name = value;`.
-    fn let_(&self, name: &str, value: Self::Code) -> Self::Code;
+    fn let_(&self, name: &str, value: Self::Code) -> Self::Stmts;
     /// Returns `Singular` unless `pivot^2 > SINGULAR_RATIO_SQ * scale_sq` (NaN fails too).
-    fn guard(&self, pivot: Self::Code, scale_sq: Self::Code, what: &str) -> Self::Code;
+    fn guard(&self, pivot: Self::Code, scale_sq: Self::Code, what: &str) -> Self::Stmts;
     /// `a` followed by `b`.
-    fn then(&self, a: &mut Self::Code, b: Self::Code);
+    fn then(&self, a: &mut Self::Stmts, b: Self::Stmts);
 }
 
 /// No code at all: the emitter's walk for its operation counts alone.
@@ -62,6 +64,7 @@ pub struct Counting;
 
 impl Printer for Counting {
     type Code = ();
+    type Stmts = ();
     fn literal(&self, _: f64) {}
     fn name(&self, _: &str) {}
     fn input(&self, _: &str, _: usize) {}
@@ -87,6 +90,15 @@ impl Rust {
             Precision::F32 => quote! { f32 },
         }
     }
+
+    /// A non-negative constant as a literal of this precision: an f32 constant rounded
+    /// once from its f64 value, with the shortest digits that round back to it.
+    pub fn lit(&self, x: f64) -> Literal {
+        match self.0 {
+            Precision::F64 => Literal::f64_unsuffixed(x),
+            Precision::F32 => Literal::f32_unsuffixed(x as f32),
+        }
+    }
 }
 
 fn op_tokens(op: Op) -> TokenStream {
@@ -100,13 +112,10 @@ fn op_tokens(op: Op) -> TokenStream {
 
 impl Printer for Rust {
     type Code = TokenStream;
+    type Stmts = TokenStream;
 
     fn literal(&self, x: f64) -> TokenStream {
-        let lit = match self.0 {
-            Precision::F64 => Literal::f64_unsuffixed(x),
-            // Rounded once from the f64 value; the shortest digits that round back to it.
-            Precision::F32 => Literal::f32_unsuffixed(x as f32),
-        };
+        let lit = self.lit(x);
         quote! { #lit }
     }
 
@@ -186,6 +195,7 @@ const LANE_SCALAR: Rust = Rust(Precision::F64);
 
 impl Printer for RustLanes {
     type Code = TokenStream;
+    type Stmts = TokenStream;
 
     fn literal(&self, x: f64) -> TokenStream {
         LANE_SCALAR.literal(x)

@@ -34,6 +34,7 @@ impl C {
 
 impl Printer for C {
     type Code = String;
+    type Stmts = String;
 
     fn literal(&self, x: f64) -> String {
         // `{:?}` gives the shortest digits that round back to the value, always with a `.`

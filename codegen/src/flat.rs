@@ -1,0 +1,319 @@
+//! The fast path of a Rust module's function bodies: the emitter prints expressions as flat
+//! text and collects the `let`s into runs; only the rest of the module (the sin_cos prologue,
+//! the pivot checks, the outputs and every item around them) goes through tokens, syn and
+//! prettyplease, with one marker statement per run, and each run, laid out as prettyplease
+//! lays out a `let` (layout.rs), replaces its marker in the formatted file.
+//!
+//! The thousands of `let`s of a module are most of its text: this saves building, parsing
+//! and formatting their tokens. `tests::the_fast_path_is_prettyplease_byte_for_byte` checks
+//! the result against the whole file through prettyplease for every bundled vehicle.
+
+use std::fmt::Write as _;
+
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::layout;
+use crate::target::{Op, Printer, Rust};
+
+/// The macro name of a run's marker; no generated item, name or string stands alone on a
+/// line as `__wmr_lets!(k);`.
+const MARKER: &str = "__wmr_lets";
+
+/// One `let` of a run: its name and the flat text of its value.
+pub struct Let {
+    name: String,
+    value: String,
+}
+
+/// The statements of a body on the fast path: runs of `let`s and other statements as tokens.
+pub enum Piece {
+    /// Consecutive `let`s.
+    Lets(Vec<Let>),
+    /// A statement as tokens (the sin_cos prologue, a pivot check).
+    Tokens(TokenStream),
+}
+
+/// How a module's function bodies are printed, and the runs of `let`s taken out of them.
+#[derive(Default)]
+pub struct Bodies {
+    /// Whether the `let`s go the fast path.
+    fast: bool,
+    /// Each run of `let`s, by its marker's number.
+    runs: Vec<Vec<Let>>,
+}
+
+impl Bodies {
+    /// Every statement through tokens and prettyplease (what the fast path is checked
+    /// against).
+    #[cfg(test)]
+    pub fn tokens() -> Self {
+        Bodies::default()
+    }
+
+    /// The `let`s on the fast path.
+    pub fn fast() -> Self {
+        Bodies {
+            fast: true,
+            runs: vec![],
+        }
+    }
+
+    /// Whether the `let`s go the fast path.
+    pub fn is_fast(&self) -> bool {
+        self.fast
+    }
+
+    /// The tokens of fast-path statements: each run of `let`s a marker statement.
+    pub fn statements(&mut self, pieces: Vec<Piece>) -> TokenStream {
+        let mut out = TokenStream::new();
+        for piece in pieces {
+            match piece {
+                Piece::Tokens(t) => out.extend(t),
+                Piece::Lets(run) => {
+                    let k = Literal::usize_unsuffixed(self.runs.len());
+                    let marker = format_ident!("{}", MARKER);
+                    out.extend(quote! { #marker!(#k); });
+                    self.runs.push(run);
+                }
+            }
+        }
+        out
+    }
+
+    /// The formatted module with every marker replaced by its run of `let`s, at the marker's
+    /// indentation; an error names a marker that is missing or left over (a generator bug).
+    pub fn splice(&self, formatted: &str) -> Result<String, String> {
+        if self.runs.is_empty() {
+            return Ok(formatted.to_string());
+        }
+        let size: usize = self
+            .runs
+            .iter()
+            .flatten()
+            .map(|l| l.name.len() + l.value.len() + 24)
+            .sum();
+        let mut out = String::with_capacity(formatted.len() + size);
+        let mut placed = vec![false; self.runs.len()];
+        for line in formatted.split_inclusive('\n') {
+            let body = line.trim_start_matches(' ');
+            let Some(k) = marker_number(body) else {
+                out.push_str(line);
+                continue;
+            };
+            match placed.get_mut(k) {
+                Some(p @ false) => *p = true,
+                _ => {
+                    return Err(format!(
+                        "marker {k} is not one of the runs, or is there twice"
+                    ))
+                }
+            }
+            let indent = line.len() - body.len();
+            for l in &self.runs[k] {
+                layout::let_statement(&mut out, indent, &l.name, &l.value);
+            }
+        }
+        if let Some(k) = placed.iter().position(|p| !p) {
+            return Err(format!("marker {k} is missing"));
+        }
+        Ok(out)
+    }
+}
+
+/// The number of a marker line (`__wmr_lets!(k);` and its newline).
+fn marker_number(line: &str) -> Option<usize> {
+    let k = line
+        .strip_prefix(MARKER)?
+        .strip_prefix("!(")?
+        .trim_end_matches('\n')
+        .strip_suffix(");")?;
+    k.parse().ok()
+}
+
+/// Expression text for an output value or a check: the tokens of flat text.
+pub fn tokens(text: &str) -> Result<TokenStream, String> {
+    text.parse::<TokenStream>()
+        .map_err(|e| format!("{text}: {e}"))
+}
+
+/// What a printer's expressions and statements become in a module's tokens.
+pub trait IntoTokens {
+    /// The tokens, a run of `let`s registered with `bodies` as its marker.
+    fn into_tokens(self, bodies: &mut Bodies) -> Result<TokenStream, String>;
+}
+
+impl IntoTokens for TokenStream {
+    fn into_tokens(self, _: &mut Bodies) -> Result<TokenStream, String> {
+        Ok(self)
+    }
+}
+
+impl IntoTokens for String {
+    fn into_tokens(self, _: &mut Bodies) -> Result<TokenStream, String> {
+        tokens(&self)
+    }
+}
+
+impl IntoTokens for Vec<Piece> {
+    fn into_tokens(self, bodies: &mut Bodies) -> Result<TokenStream, String> {
+        Ok(bodies.statements(self))
+    }
+}
+
+/// Rust as flat text, the `let`s in runs: literals and names in `spelling`'s precision,
+/// the sin_cos prologue and the pivot checks as the token printer `statements` prints them.
+#[derive(Debug, Clone, Copy)]
+pub struct Flat<T> {
+    /// The precision of literals.
+    pub spelling: Rust,
+    /// The printer of the statements that are not `let`s.
+    pub statements: T,
+}
+
+impl<T: Printer<Code = TokenStream, Stmts = TokenStream>> Printer for Flat<T> {
+    type Code = String;
+    type Stmts = Vec<Piece>;
+
+    fn literal(&self, x: f64) -> String {
+        self.spelling.lit(x).to_string()
+    }
+
+    fn name(&self, name: &str) -> String {
+        name.to_string()
+    }
+
+    fn input(&self, array: &str, k: usize) -> String {
+        let mut s = String::with_capacity(array.len() + 4);
+        let _ = write!(s, "{array}[{k}]");
+        s
+    }
+
+    fn neg(&self, x: String) -> String {
+        let mut s = String::with_capacity(x.len() + 1);
+        s.push('-');
+        s.push_str(&x);
+        s
+    }
+
+    fn paren(&self, x: String) -> String {
+        let mut s = String::with_capacity(x.len() + 2);
+        s.push('(');
+        s.push_str(&x);
+        s.push(')');
+        s
+    }
+
+    fn binary(&self, mut a: String, op: Op, b: String) -> String {
+        let op = match op {
+            Op::Add => " + ",
+            Op::Sub => " - ",
+            Op::Mul => " * ",
+            Op::Div => " / ",
+        };
+        a.reserve(op.len() + b.len());
+        a.push_str(op);
+        a.push_str(&b);
+        a
+    }
+
+    fn sin_cos(&self, angles: &[usize]) -> Vec<Piece> {
+        let t = self.statements.sin_cos(angles);
+        if t.is_empty() {
+            vec![]
+        } else {
+            vec![Piece::Tokens(t)]
+        }
+    }
+
+    fn let_(&self, name: &str, value: String) -> Vec<Piece> {
+        vec![Piece::Lets(vec![Let {
+            name: name.to_string(),
+            value,
+        }])]
+    }
+
+    fn guard(&self, p: String, s: String, what: &str) -> Vec<Piece> {
+        // What a check reads is a let or atomic.
+        let as_tokens = |x: &str| tokens(x).expect("a check reads a name or an atom");
+        let t = self.statements.guard(as_tokens(&p), as_tokens(&s), what);
+        vec![Piece::Tokens(t)]
+    }
+
+    fn then(&self, a: &mut Vec<Piece>, b: Vec<Piece>) {
+        for piece in b {
+            match (a.last_mut(), piece) {
+                (Some(Piece::Lets(run)), Piece::Lets(more)) => run.extend(more),
+                (_, piece) => a.push(piece),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::target::{Precision, RustLanes};
+
+    #[test]
+    fn markers_are_read_back_by_number() {
+        assert_eq!(marker_number("__wmr_lets!(12);\n"), Some(12));
+        assert_eq!(marker_number("__wmr_lets!(0);"), Some(0));
+        assert_eq!(marker_number("let t1 = __wmr_lets;\n"), None);
+    }
+
+    #[test]
+    fn a_run_of_lets_replaces_its_marker_at_its_indentation() {
+        let p = Flat {
+            spelling: Rust(Precision::F64),
+            statements: RustLanes,
+        };
+        let mut pieces = p.let_("t1", p.binary(p.name("a"), Op::Mul, p.literal(2.0)));
+        p.then(&mut pieces, p.let_("t2", p.neg(p.paren(p.input("psi", 1)))));
+        let mut bodies = Bodies::fast();
+        let tokens = bodies.statements(pieces);
+        assert_eq!(tokens.to_string(), "__wmr_lets ! (0) ;");
+        let spliced = bodies
+            .splice("fn f() {\n        __wmr_lets!(0);\n}\n")
+            .unwrap();
+        assert_eq!(
+            spliced,
+            "fn f() {\n        let t1 = a * 2.0;\n        let t2 = -(psi[1]);\n}\n"
+        );
+        assert!(bodies.splice("fn f() {}\n").is_err());
+    }
+
+    /// For every bundled vehicle, with and without the f32 module and the std feature, the
+    /// fast path gives the module that prettyplease gives for the whole file, byte for byte.
+    #[test]
+    fn the_fast_path_is_prettyplease_byte_for_byte() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../vehicles");
+        let mut checked = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_none_or(|x| x != "toml") {
+                continue;
+            }
+            let (vehicle, text) = crate::read_vehicle(&path).unwrap();
+            for (std_feature, f32) in [(None, false), (Some("std"), true)] {
+                let options = crate::Options {
+                    std_feature: std_feature.map(str::to_string),
+                    f32,
+                };
+                let [fast, tokens] = [Bodies::fast(), Bodies::tokens()].map(|bodies| {
+                    crate::emit_through(&vehicle, &text, &options, "test", bodies)
+                        .unwrap()
+                        .source
+                });
+                let differ = fast.lines().zip(tokens.lines()).position(|(a, b)| a != b);
+                assert!(
+                    fast == tokens,
+                    "{} ({options:?}): the fast path differs at line {differ:?}",
+                    path.display()
+                );
+            }
+            checked += 1;
+        }
+        assert!(checked >= 3, "only {checked} vehicles");
+    }
+}
