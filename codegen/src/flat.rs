@@ -1,11 +1,12 @@
 //! The fast path of a Rust module's function bodies: the emitter prints expressions as flat
 //! text and collects the `let`s into runs; only the rest of the module (the sin_cos prologue,
-//! the pivot checks, the outputs and every item around them) goes through tokens, syn and
-//! prettyplease, with one marker statement per run, and each run, laid out as prettyplease
-//! lays out a `let` (layout.rs), replaces its marker in the formatted file.
+//! the pivot checks and every item around the bodies) goes through tokens, syn and
+//! prettyplease, with a marker statement for each run of `let`s and a marker expression for
+//! each function's closing expression (its output matrices); each, laid out as prettyplease
+//! lays it out (layout.rs), replaces its marker in the formatted file.
 //!
-//! The thousands of `let`s of a module are most of its text: this saves building, parsing
-//! and formatting their tokens. `tests::the_fast_path_is_prettyplease_byte_for_byte` checks
+//! The thousands of `let`s and output entries of a module are most of its text: this saves
+//! building, parsing and formatting their tokens. `tests::the_fast_path_is_prettyplease_byte_for_byte` checks
 //! the result against the whole file through prettyplease for every bundled vehicle.
 
 use std::fmt::Write as _;
@@ -13,12 +14,14 @@ use std::fmt::Write as _;
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
-use crate::layout;
+use crate::layout::{self, Tail};
 use crate::target::{Op, Printer, Rust};
 
 /// The macro name of a run's marker; no generated item, name or string stands alone on a
 /// line as `__wmr_lets!(k);`.
-const MARKER: &str = "__wmr_lets";
+const LETS: &str = "__wmr_lets";
+/// The macro name of a tail's marker, which stands alone on a line as `__wmr_tail!(k)`.
+const TAIL: &str = "__wmr_tail";
 
 /// One `let` of a run: its name and the flat text of its value.
 pub struct Let {
@@ -41,6 +44,8 @@ pub struct Bodies {
     fast: bool,
     /// Each run of `let`s, by its marker's number.
     runs: Vec<Vec<Let>>,
+    /// Each function's closing expression, by its marker's number.
+    tails: Vec<Tail>,
 }
 
 impl Bodies {
@@ -55,7 +60,7 @@ impl Bodies {
     pub fn fast() -> Self {
         Bodies {
             fast: true,
-            runs: vec![],
+            ..Bodies::default()
         }
     }
 
@@ -72,7 +77,7 @@ impl Bodies {
                 Piece::Tokens(t) => out.extend(t),
                 Piece::Lets(run) => {
                     let k = Literal::usize_unsuffixed(self.runs.len());
-                    let marker = format_ident!("{}", MARKER);
+                    let marker = format_ident!("{}", LETS);
                     out.extend(quote! { #marker!(#k); });
                     self.runs.push(run);
                 }
@@ -81,54 +86,71 @@ impl Bodies {
         out
     }
 
-    /// The formatted module with every marker replaced by its run of `let`s, at the marker's
-    /// indentation; an error names a marker that is missing or left over (a generator bug).
+    /// The marker of a function's closing expression, laid out apart.
+    pub fn tail(&mut self, tail: Tail) -> TokenStream {
+        let k = Literal::usize_unsuffixed(self.tails.len());
+        let marker = format_ident!("{}", TAIL);
+        self.tails.push(tail);
+        quote! { #marker!(#k) }
+    }
+
+    /// The formatted module with every marker replaced by its run of `let`s or its tail, at
+    /// the marker's indentation; an error names a marker that is missing or left over (a
+    /// generator bug).
     pub fn splice(&self, formatted: &str) -> Result<String, String> {
-        if self.runs.is_empty() {
+        if self.runs.is_empty() && self.tails.is_empty() {
             return Ok(formatted.to_string());
         }
-        let size: usize = self
+        let lets: usize = self
             .runs
             .iter()
             .flatten()
             .map(|l| l.name.len() + l.value.len() + 24)
             .sum();
-        let mut out = String::with_capacity(formatted.len() + size);
-        let mut placed = vec![false; self.runs.len()];
+        let mut out = String::with_capacity(2 * formatted.len() + lets);
+        let mut placed = [vec![false; self.runs.len()], vec![false; self.tails.len()]];
         for line in formatted.split_inclusive('\n') {
             let body = line.trim_start_matches(' ');
-            let Some(k) = marker_number(body) else {
+            let Some((kind, k)) = marker(body) else {
                 out.push_str(line);
                 continue;
             };
-            match placed.get_mut(k) {
+            match placed[kind].get_mut(k) {
                 Some(p @ false) => *p = true,
                 _ => {
                     return Err(format!(
-                        "marker {k} is not one of the runs, or is there twice"
+                        "marker {body:?} is not one of the markers, or is there twice"
                     ))
                 }
             }
             let indent = line.len() - body.len();
-            for l in &self.runs[k] {
-                layout::let_statement(&mut out, indent, &l.name, &l.value);
+            if kind == 0 {
+                for l in &self.runs[k] {
+                    layout::let_statement(&mut out, indent, &l.name, &l.value);
+                }
+            } else {
+                layout::tail(&mut out, indent, &self.tails[k]);
             }
         }
-        if let Some(k) = placed.iter().position(|p| !p) {
-            return Err(format!("marker {k} is missing"));
+        for (kind, placed) in placed.iter().enumerate() {
+            if let Some(k) = placed.iter().position(|p| !p) {
+                return Err(format!("marker {k} of {} is missing", [LETS, TAIL][kind]));
+            }
         }
         Ok(out)
     }
 }
 
-/// The number of a marker line (`__wmr_lets!(k);` and its newline).
-fn marker_number(line: &str) -> Option<usize> {
-    let k = line
-        .strip_prefix(MARKER)?
-        .strip_prefix("!(")?
-        .trim_end_matches('\n')
-        .strip_suffix(");")?;
-    k.parse().ok()
+/// Which marker a line is (0: a run of `let`s, 1: a tail) and its number.
+fn marker(line: &str) -> Option<(usize, usize)> {
+    let line = line.trim_end_matches('\n');
+    let (kind, k) = if let Some(rest) = line.strip_prefix(LETS) {
+        (0, rest.strip_suffix(";")?)
+    } else {
+        (1, line.strip_prefix(TAIL)?)
+    };
+    let k = k.strip_prefix("!(")?.strip_suffix(")")?;
+    Some((kind, k.parse().ok()?))
 }
 
 /// Expression text for an output value or a check: the tokens of flat text.
@@ -257,9 +279,11 @@ mod tests {
 
     #[test]
     fn markers_are_read_back_by_number() {
-        assert_eq!(marker_number("__wmr_lets!(12);\n"), Some(12));
-        assert_eq!(marker_number("__wmr_lets!(0);"), Some(0));
-        assert_eq!(marker_number("let t1 = __wmr_lets;\n"), None);
+        assert_eq!(marker("__wmr_lets!(12);\n"), Some((0, 12)));
+        assert_eq!(marker("__wmr_lets!(0);"), Some((0, 0)));
+        assert_eq!(marker("__wmr_tail!(3)\n"), Some((1, 3)));
+        assert_eq!(marker("__wmr_tail!(3);\n"), None);
+        assert_eq!(marker("let t1 = __wmr_lets;\n"), None);
     }
 
     #[test]

@@ -9,6 +9,7 @@ use wmr_derive::mechanics::Derivation;
 use crate::batch;
 use crate::emit::Emitter;
 use crate::flat::{Bodies, Flat, IntoTokens};
+use crate::layout::Tail;
 use crate::ops::Ops;
 use crate::plan::{Guard, Plan};
 use crate::spec::{specs, Ret, Source, Spec};
@@ -47,7 +48,8 @@ pub struct FunctionError {
 /// The emitted body of one function: statements, output values and what they need.
 struct Body {
     statements: TokenStream,
-    values: Vec<TokenStream>,
+    /// Each output's entries.
+    entries: Vec<Entries>,
     types: Vec<TokenStream>,
     ops: Ops,
     fallible: bool,
@@ -117,7 +119,7 @@ fn body_through<P>(
 ) -> Result<Body, FunctionError>
 where
     P: Printer,
-    P::Code: IntoTokens,
+    P::Code: Entry,
     P::Stmts: IntoTokens,
 {
     let error = |reason: String| FunctionError {
@@ -130,24 +132,19 @@ where
         .statements(SINGULAR_WHAT)
         .into_tokens(bodies)
         .map_err(error)?;
-    let mut values = vec![];
+    let mut entries = vec![];
     let mut types = vec![];
     for (_, _, m) in &spec.outputs {
         // Column-major storage of nalgebra.
-        let mut cols = Vec::with_capacity(m.cols());
-        for j in 0..m.cols() {
-            let mut col = Vec::with_capacity(m.rows());
-            for i in 0..m.rows() {
-                col.push(em.expr(m.get(i, j)).into_tokens(bodies).map_err(error)?);
-            }
-            cols.push(quote! { [#(#col),*] });
-        }
-        values.push(quote! { SMatrix::from_array_storage(ArrayStorage([#(#cols),*])) });
+        let cols: Vec<Vec<P::Code>> = (0..m.cols())
+            .map(|j| (0..m.rows()).map(|i| em.expr(m.get(i, j))).collect())
+            .collect();
+        entries.push(Entry::entries(cols));
         types.push(mat_type(m, scalar));
     }
     Ok(Body {
         statements,
-        values,
+        entries,
         types,
         ops: em.ops,
         fallible: !plan.guards.is_empty(),
@@ -155,11 +152,105 @@ where
     })
 }
 
-/// What a function returns and how: (struct declaration if any, return type, return value).
-fn return_type(spec: &Spec, body: &Body) -> (TokenStream, TokenStream, TokenStream) {
-    let (types, values) = (&body.types, &body.values);
+/// One output's entries, column by column: tokens, or flat text on the fast path.
+enum Entries {
+    Tokens(Vec<Vec<TokenStream>>),
+    Text(Vec<Vec<String>>),
+}
+
+/// An expression of a printer as an entry of an output matrix.
+trait Entry: Sized {
+    /// The entries of one output, column by column.
+    fn entries(columns: Vec<Vec<Self>>) -> Entries;
+}
+
+impl Entry for TokenStream {
+    fn entries(columns: Vec<Vec<Self>>) -> Entries {
+        Entries::Tokens(columns)
+    }
+}
+
+impl Entry for String {
+    fn entries(columns: Vec<Vec<Self>>) -> Entries {
+        Entries::Text(columns)
+    }
+}
+
+impl Body {
+    /// Each output's value: `SMatrix::from_array_storage(ArrayStorage([[..], ..]))`.
+    fn values(&self) -> Result<Vec<TokenStream>, String> {
+        let value = |cols: Vec<TokenStream>| {
+            quote! { SMatrix::from_array_storage(ArrayStorage([#(#cols),*])) }
+        };
+        let column = |col: &[TokenStream]| quote! { [#(#col),*] };
+        self.entries
+            .iter()
+            .map(|e| match e {
+                Entries::Tokens(cols) => Ok(value(cols.iter().map(|c| column(c)).collect())),
+                Entries::Text(cols) => {
+                    let mut tokens = Vec::with_capacity(cols.len());
+                    for col in cols {
+                        let col = col
+                            .iter()
+                            .map(|x| crate::flat::tokens(x))
+                            .collect::<Result<Vec<_>, _>>()?;
+                        tokens.push(column(&col));
+                    }
+                    Ok(value(tokens))
+                }
+            })
+            .collect()
+    }
+
+    /// What the function returns, with flat text entries, for the layout of its tail.
+    fn tail(&self, spec: &Spec) -> Option<Tail> {
+        let matrices = self
+            .entries
+            .iter()
+            .map(|e| match e {
+                Entries::Text(cols) => Some(Tail::Matrix(cols.clone())),
+                Entries::Tokens(_) => None,
+            })
+            .collect::<Option<Vec<Tail>>>()?;
+        let value = match &spec.ret {
+            Ret::One => matrices.into_iter().next()?,
+            Ret::Tuple => Tail::Tuple(matrices),
+            Ret::Struct(sname, _) => Tail::Struct(
+                sname.to_string(),
+                spec.outputs
+                    .iter()
+                    .zip(matrices)
+                    .map(|((f, _, _), m)| (f.to_string(), m))
+                    .collect(),
+            ),
+        };
+        Some(if self.fallible {
+            Tail::Ok(Box::new(value))
+        } else {
+            value
+        })
+    }
+}
+
+/// What a function returns and how: (struct declaration if any, return type, return value);
+/// on the fast path of `bodies` the value is laid out apart and spliced in.
+fn return_type(
+    spec: &Spec,
+    body: &Body,
+    bodies: &mut Bodies,
+) -> Result<(TokenStream, TokenStream, TokenStream), String> {
+    let tail = body.tail(spec).filter(|_| bodies.is_fast());
+    let values = match tail {
+        Some(_) => vec![],
+        None => body.values()?,
+    };
+    let types = &body.types;
     let (item, ty, val) = match &spec.ret {
-        Ret::One => (quote! {}, types[0].clone(), values[0].clone()),
+        Ret::One => (
+            quote! {},
+            types[0].clone(),
+            values.first().cloned().unwrap_or_default(),
+        ),
         Ret::Tuple => (
             quote! {},
             quote! { (#(#types),*) },
@@ -190,18 +281,23 @@ fn return_type(spec: &Spec, body: &Body) -> (TokenStream, TokenStream, TokenStre
             )
         }
     };
-    if body.fallible {
-        (item, quote! { Result<#ty, Singular> }, quote! { Ok(#val) })
+    let (ty, val) = if body.fallible {
+        (quote! { Result<#ty, Singular> }, quote! { Ok(#val) })
     } else {
-        (item, ty, val)
-    }
+        (ty, val)
+    };
+    let val = match tail {
+        Some(tail) => bodies.tail(tail),
+        None => val,
+    };
+    Ok((item, ty, val))
 }
 
-/// The outputs of a spec's body as the batch module reads them.
-fn batch_outputs<'a>(spec: &'a Spec, body: &'a Body) -> Vec<batch::Output<'a>> {
+/// The outputs of a spec's body (their values `values`) as the batch module reads them.
+fn batch_outputs<'a>(spec: &'a Spec, values: &'a [TokenStream]) -> Vec<batch::Output<'a>> {
     spec.outputs
         .iter()
-        .zip(&body.values)
+        .zip(values)
         .map(|((field, _, m), value)| batch::Output {
             field,
             rows: m.rows(),
@@ -233,8 +329,11 @@ pub(crate) fn batch_module(
         &lanes,
         bodies,
     )?;
-    let outputs = batch_outputs(&spec, &body);
-    let step_outputs = batch_outputs(step.0, &step_body);
+    let error = |function| move |reason| FunctionError { function, reason };
+    let values = body.values().map_err(error(spec.name))?;
+    let step_values = step_body.values().map_err(error(step.0.name))?;
+    let outputs = batch_outputs(&spec, &values);
+    let step_outputs = batch_outputs(step.0, &step_values);
     let lanes = |statements, outputs| batch::Lanes {
         statements,
         outputs,
@@ -272,7 +371,11 @@ pub(crate) fn function_inlined(
 ) -> Result<(TokenStream, FunctionStats), FunctionError> {
     let s = t.scalar();
     let body = body(spec, src, t, t, &s, bodies)?;
-    let (item, ret_ty, ret_val) = return_type(spec, &body);
+    let (item, ret_ty, ret_val) =
+        return_type(spec, &body, bodies).map_err(|reason| FunctionError {
+            function: spec.name,
+            reason,
+        })?;
     let name = format_ident!("{}", spec.name);
     let nn = Literal::usize_unsuffixed(units);
     let doc1 = format!(" {}", spec.doc);
@@ -364,7 +467,7 @@ mod tests {
         )
         .unwrap();
         assert!(body.fallible && body.uses_rates);
-        let (item, ty, val) = return_type(spec, &body);
+        let (item, ty, val) = return_type(spec, &body, &mut Bodies::tokens()).unwrap();
         assert!(item.to_string().contains("pub struct PathTerms"));
         assert_eq!(ty.to_string(), "Result < PathTerms , Singular >");
         assert!(val.to_string().starts_with("Ok (PathTerms {"));

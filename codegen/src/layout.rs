@@ -1,15 +1,16 @@
-//! The layout of one `let name = value;` of straight-line arithmetic, line breaks and
-//! indentation exactly as prettyplease gives them, without building a syntax tree of the
-//! whole file.
+//! The layout of a function body's `let name = value;` of straight-line arithmetic and of
+//! its closing expression (`Ok(..)`, a struct, a tuple of `SMatrix::from_array_storage(..)`),
+//! line breaks and indentation exactly as prettyplease gives them, without a syntax tree.
 //!
-//! The value is the flat text of the expression as the flat printer writes it (flat.rs):
-//! binary operators between single spaces, `-` tight against its operand, parentheses tight,
-//! names, literals and `array[k]` as atoms. A statement that fits its line is that text; a
-//! longer one is read back into the tree Rust's grammar gives it (`+ -` below `* /`, all
-//! left-associative, unary `-` above both) and laid out by the algorithm prettyplease uses
-//! (Oppen's, as adapted in rustc's pretty printer): every binary expression is the pair of
-//! boxes `ibox(4) ibox(-4) left end break op right end`, a break is taken where what follows
-//! up to the next break does not fit the line.
+//! An expression is the flat text the flat printer writes (flat.rs): binary operators
+//! between single spaces, `-` tight against its operand, parentheses tight, names, literals
+//! and `array[k]` as atoms. A `let` that fits its line is that text; otherwise the text is
+//! read back into the tree Rust's grammar gives it (`+ -` below `* /`, all left-associative,
+//! unary `-` above both), and the statement is laid out by the algorithm prettyplease uses
+//! (Oppen's, as adapted in rustc's pretty printer) from the boxes and breaks prettyplease
+//! prints each kind of expression with (a binary expression is `ibox(4) ibox(-4) left end
+//! break op right end`, a call's arguments a consistent box, ...): a break is taken where
+//! what follows it up to the next break does not fit the line.
 
 /// Column past which prettyplease breaks a line.
 const MARGIN: usize = 89;
@@ -33,16 +34,126 @@ pub fn let_statement(out: &mut String, indent: usize, name: &str, value: &str) {
         return;
     }
     let tree = Parser::new(value).expression(0);
-    let mut tokens = vec![
-        Token::Begin(0),
-        Token::Text("let "),
-        Token::Text(name),
-        Token::Text(" = "),
-        Token::Break(0, true),
-    ];
-    tree.tokens(&mut tokens);
-    tokens.extend([Token::End, Token::Text(";"), Token::Break(INFINITY, false)]);
-    print(out, indent, &tokens);
+    let mut p = Tokens::default();
+    p.ibox(0);
+    p.word("let ");
+    p.word(name);
+    p.word(" = ");
+    p.neverbreak();
+    tree.tokens(&mut p);
+    p.end();
+    p.word(";");
+    p.hardbreak();
+    p.print(out, indent);
+}
+
+/// What a function returns, its matrices' entries as flat expression text.
+pub enum Tail {
+    /// `Ok(x)`.
+    Ok(Box<Tail>),
+    /// `(a, b, ..)`.
+    Tuple(Vec<Tail>),
+    /// `Name { field: x, .. }`.
+    Struct(String, Vec<(String, Tail)>),
+    /// `SMatrix::from_array_storage(ArrayStorage([[..], ..]))`, the entries column by column.
+    Matrix(Vec<Vec<String>>),
+}
+
+/// Appends a function's closing expression and a newline to `out`, at `indent` columns.
+pub fn tail(out: &mut String, indent: usize, tail: &Tail) {
+    let mut p = Tokens::default();
+    p.ibox(0);
+    tail.tokens(&mut p);
+    p.end();
+    p.hardbreak();
+    p.print(out, indent);
+}
+
+impl Tail {
+    /// An argument of a call that prettyplease prints hugging the parentheses.
+    fn blocklike(&self) -> bool {
+        !matches!(self, Tail::Ok(_) | Tail::Matrix(_))
+    }
+
+    fn tokens<'a>(&'a self, p: &mut Tokens<'a>) {
+        match self {
+            Tail::Ok(x) => p.call("Ok", &[Arg::Tail(x)]),
+            Tail::Tuple(xs) => {
+                p.word("(");
+                p.cbox(INDENT);
+                p.zerobreak();
+                for (i, x) in xs.iter().enumerate() {
+                    x.tokens(p);
+                    if xs.len() == 1 {
+                        p.word(",");
+                        p.zerobreak();
+                    } else {
+                        p.trailing_comma(i + 1 == xs.len());
+                    }
+                }
+                p.offset(-INDENT);
+                p.end();
+                p.word(")");
+            }
+            Tail::Struct(name, fields) => {
+                p.cbox(INDENT);
+                p.ibox(-INDENT);
+                p.word(name);
+                p.end();
+                p.word(" {");
+                p.space_if_nonempty();
+                for (i, (field, x)) in fields.iter().enumerate() {
+                    p.word(field);
+                    p.word(": ");
+                    p.ibox(0);
+                    x.tokens(p);
+                    p.end();
+                    p.trailing_comma_or_space(i + 1 == fields.len());
+                }
+                p.offset(-INDENT);
+                p.end_with_max_width(34);
+                p.word("}");
+            }
+            Tail::Matrix(columns) => {
+                p.call("SMatrix::from_array_storage", &[Arg::Storage(columns)])
+            }
+        }
+    }
+}
+
+/// An argument of a call in a [`Tail`].
+enum Arg<'a> {
+    /// A tail of its own.
+    Tail(&'a Tail),
+    /// `ArrayStorage([[..], ..])` of the columns of a matrix.
+    Storage(&'a [Vec<String>]),
+    /// `[[..], ..]`: the columns of a matrix.
+    Columns(&'a [Vec<String>]),
+}
+
+impl<'a> Arg<'a> {
+    fn blocklike(&self) -> bool {
+        match self {
+            Arg::Tail(t) => t.blocklike(),
+            Arg::Storage(_) => false,
+            Arg::Columns(_) => true,
+        }
+    }
+
+    fn tokens(&self, p: &mut Tokens<'a>) {
+        match *self {
+            Arg::Tail(t) => t.tokens(p),
+            Arg::Storage(columns) => p.call("ArrayStorage", &[Arg::Columns(columns)]),
+            Arg::Columns(columns) => {
+                p.array(columns.len(), |p, j| {
+                    let column = &columns[j];
+                    p.array(column.len(), |p, i| {
+                        Parser::new(&column[i]).expression(0).tokens(p)
+                    });
+                });
+            }
+        }
+    }
 }
 
 /// What is left of a line that starts at `indent`.
@@ -91,29 +202,28 @@ enum Expr<'a> {
 
 impl<'a> Expr<'a> {
     /// The tokens prettyplease prints this expression as.
-    fn tokens(&self, out: &mut Vec<Token<'a>>) {
+    fn tokens(&self, p: &mut Tokens<'a>) {
         match self {
-            Expr::Atom(s) => out.push(Token::Text(s)),
+            Expr::Atom(s) => p.word(s),
             Expr::Neg(x) => {
-                out.push(Token::Text("-"));
-                x.tokens(out);
+                p.word("-");
+                x.tokens(p);
             }
             Expr::Paren(x) => {
-                out.push(Token::Text("("));
-                x.tokens(out);
-                out.push(Token::Text(")"));
+                p.word("(");
+                x.tokens(p);
+                p.word(")");
             }
             Expr::Binary(a, op, b) => {
-                out.extend([Token::Begin(INDENT), Token::Begin(-INDENT)]);
-                a.tokens(out);
-                out.extend([
-                    Token::End,
-                    Token::Break(1, false),
-                    Token::Text(op.0),
-                    Token::Text(" "),
-                ]);
-                b.tokens(out);
-                out.push(Token::End);
+                p.ibox(INDENT);
+                p.ibox(-INDENT);
+                a.tokens(p);
+                p.end();
+                p.space();
+                p.word(op.0);
+                p.word(" ");
+                b.tokens(p);
+                p.end();
             }
         }
     }
@@ -172,73 +282,266 @@ impl<'a> Parser<'a> {
 enum Token<'a> {
     /// Text printed as it is.
     Text(&'a str),
-    /// A place to break the line: its blank space when not taken, and whether it never is.
-    Break(isize, bool),
-    /// The start of an inconsistent box: the indentation its breaks add when it is broken.
-    Begin(isize),
+    /// Nothing, of infinite width: the box it is in breaks.
+    Wide,
+    /// A place to break the line.
+    Break(Break),
+    /// The start of a box: the indentation its breaks add when it is broken, and whether
+    /// all of them break then (consistent) or each only where what follows does not fit.
+    Begin(isize, bool),
     /// The end of the innermost box.
     End,
 }
 
-/// How a box is printed: on one line, or broken, with the indentation to restore after it.
-#[derive(Clone, Copy)]
-enum Frame {
-    Fits,
-    Broken(isize),
+/// A place to break the line.
+#[derive(Debug, Clone, Copy, Default)]
+struct Break {
+    /// The spaces printed when the line does not break here.
+    blank: isize,
+    /// The indentation it adds to its box's when it breaks.
+    offset: isize,
+    /// Whether a `,` ends the line when it breaks here.
+    comma: bool,
+    /// Whether it never breaks.
+    never: bool,
+    /// Whether it goes away at the end of its box.
+    if_nonempty: bool,
 }
 
-/// Prints tokens that start at column `indent` (the last a break always taken, printed as
-/// the newline), as prettyplease's printer does: the size of a box reaches to the first break
-/// after its end, the size of a break to the next break at its depth or above, and a box or a
-/// break that does not fit what is left of the line breaks.
-fn print(out: &mut String, indent: usize, tokens: &[Token]) {
-    let sizes = sizes(tokens);
-    let mut space = space(indent);
-    let mut indent = indent as isize;
-    let mut pending = indent;
-    let mut frames: Vec<Frame> = Vec::new();
-    let (last, tokens) = tokens.split_last().expect("a statement ends in a break");
-    debug_assert!(matches!(last, Token::Break(INFINITY, false)));
-    for (token, &size) in tokens.iter().zip(&sizes) {
-        match *token {
-            Token::Text(s) => {
-                out.extend(std::iter::repeat_n(' ', pending as usize));
-                pending = 0;
-                out.push_str(s);
-                space -= s.len() as isize;
+/// The tokens of one statement, built with prettyplease's primitives (its `convenience.rs`),
+/// and its width so far.
+#[derive(Default)]
+struct Tokens<'a> {
+    tokens: Vec<Token<'a>>,
+    total: isize,
+    /// The open boxes: where each begins, and the width before it.
+    open: Vec<isize>,
+}
+
+impl<'a> Tokens<'a> {
+    fn word(&mut self, s: &'a str) {
+        self.tokens.push(Token::Text(s));
+        self.total += s.len() as isize;
+    }
+
+    fn begin(&mut self, offset: isize, consistent: bool) {
+        self.tokens.push(Token::Begin(offset, consistent));
+        self.open.push(self.total);
+    }
+
+    fn ibox(&mut self, offset: isize) {
+        self.begin(offset, false);
+    }
+
+    fn cbox(&mut self, offset: isize) {
+        self.begin(offset, true);
+    }
+
+    fn brk(&mut self, b: Break) {
+        self.tokens.push(Token::Break(b));
+        self.total += b.blank;
+    }
+
+    fn zerobreak(&mut self) {
+        self.brk(Break::default());
+    }
+
+    fn space(&mut self) {
+        self.brk(Break {
+            blank: 1,
+            ..Break::default()
+        });
+    }
+
+    fn neverbreak(&mut self) {
+        self.brk(Break {
+            never: true,
+            ..Break::default()
+        });
+    }
+
+    fn hardbreak(&mut self) {
+        self.brk(Break {
+            blank: INFINITY,
+            ..Break::default()
+        });
+    }
+
+    fn space_if_nonempty(&mut self) {
+        self.brk(Break {
+            blank: 1,
+            if_nonempty: true,
+            ..Break::default()
+        });
+    }
+
+    fn trailing_comma(&mut self, is_last: bool) {
+        if is_last {
+            self.brk(Break {
+                comma: true,
+                ..Break::default()
+            });
+        } else {
+            self.word(",");
+            self.space();
+        }
+    }
+
+    fn trailing_comma_or_space(&mut self, is_last: bool) {
+        if is_last {
+            self.brk(Break {
+                blank: 1,
+                comma: true,
+                ..Break::default()
+            });
+        } else {
+            self.word(",");
+            self.space();
+        }
+    }
+
+    /// Adds to the indentation of the last break.
+    fn offset(&mut self, offset: isize) {
+        match self.tokens.last_mut() {
+            Some(Token::Break(b)) => b.offset += offset,
+            Some(Token::Begin(..)) => {}
+            _ => unreachable!("an offset follows a break or a box"),
+        }
+    }
+
+    /// The end of a box; a box of one break goes away, and so does a last break that
+    /// goes only with content.
+    fn end(&mut self) {
+        let n = self.tokens.len();
+        if let Some(&Token::Break(b)) = self.tokens.last() {
+            if n >= 2 && matches!(self.tokens[n - 2], Token::Begin(..)) {
+                self.tokens.truncate(n - 2);
+                self.total -= b.blank;
+                self.open.pop();
+                return;
             }
-            Token::Begin(offset) => {
-                if size > space {
-                    frames.push(Frame::Broken(indent));
-                    indent += offset;
-                } else {
-                    frames.push(Frame::Fits);
+            if b.if_nonempty {
+                self.tokens.pop();
+                self.total -= b.blank;
+            }
+        }
+        self.tokens.push(Token::End);
+        self.open.pop();
+    }
+
+    /// The end of a box that breaks if it is wider than `max`.
+    fn end_with_max_width(&mut self, max: isize) {
+        let start = *self.open.last().expect("an open box");
+        if self.total - start > max {
+            self.tokens.push(Token::Wide);
+            self.total += INFINITY;
+        }
+        self.end();
+    }
+
+    /// `path(args)`: one block-like argument hugs the parentheses, others go one per line
+    /// when they do not fit.
+    fn call(&mut self, path: &'a str, args: &[Arg<'a>]) {
+        self.word(path);
+        self.word("(");
+        match args {
+            [arg] if arg.blocklike() => arg.tokens(self),
+            _ => {
+                self.cbox(INDENT);
+                self.zerobreak();
+                for (i, arg) in args.iter().enumerate() {
+                    arg.tokens(self);
+                    self.trailing_comma(i + 1 == args.len());
                 }
+                self.offset(-INDENT);
+                self.end();
             }
-            Token::End => {
-                if let Some(Frame::Broken(outer)) = frames.pop() {
-                    indent = outer;
+        }
+        self.word(")");
+    }
+
+    /// `[x_0, .., x_n-1]` of elements that are not integer literals, each printed by `each`.
+    fn array(&mut self, n: usize, mut each: impl FnMut(&mut Self, usize)) {
+        if n == 0 {
+            self.word("[]");
+            return;
+        }
+        self.word("[");
+        self.cbox(INDENT);
+        self.zerobreak();
+        for i in 0..n {
+            each(self, i);
+            self.trailing_comma(i + 1 == n);
+        }
+        self.offset(-INDENT);
+        self.end();
+        self.word("]");
+    }
+
+    /// Prints the tokens from column `indent` (the last a break always taken, printed as
+    /// the newline), as prettyplease's printer does: the size of a box reaches to the first
+    /// break after its end, the size of a break to the next break at its depth or above, and
+    /// a box or a break that does not fit what is left of the line breaks.
+    fn print(&self, out: &mut String, indent: usize) {
+        let tokens = &self.tokens;
+        let sizes = sizes(tokens);
+        let mut space = space(indent);
+        let mut indent = indent as isize;
+        let mut pending = indent;
+        // The open boxes: broken (with the indentation to restore after) or on one line.
+        let mut frames: Vec<Option<(isize, bool)>> = Vec::new();
+        let (last, tokens) = tokens.split_last().expect("a statement ends in a break");
+        debug_assert!(matches!(last, Token::Break(b) if b.blank == INFINITY));
+        for (token, &size) in tokens.iter().zip(&sizes) {
+            match *token {
+                Token::Text(s) => {
+                    out.extend(std::iter::repeat_n(' ', pending as usize));
+                    pending = 0;
+                    out.push_str(s);
+                    space -= s.len() as isize;
                 }
-            }
-            Token::Break(blank, never) => {
-                let fits = never
-                    || match frames.last() {
-                        Some(Frame::Fits) => true,
-                        // Every box here is inconsistent: each break on its own.
-                        Some(Frame::Broken(_)) | None => size <= space,
-                    };
-                if fits {
-                    pending += blank;
-                    space -= blank;
-                } else {
-                    out.push('\n');
-                    pending = indent;
-                    space = (MARGIN as isize - indent).max(MIN_SPACE as isize);
+                Token::Wide => {
+                    out.extend(std::iter::repeat_n(' ', pending as usize));
+                    pending = 0;
+                }
+                Token::Begin(offset, consistent) => {
+                    if size > space {
+                        frames.push(Some((indent, consistent)));
+                        indent += offset;
+                    } else {
+                        frames.push(None);
+                    }
+                }
+                Token::End => {
+                    if let Some(Some((outer, _))) = frames.pop() {
+                        indent = outer;
+                    }
+                }
+                Token::Break(b) => {
+                    let fits = b.never
+                        || match frames.last() {
+                            Some(None) => true,
+                            Some(Some((_, true))) => false,
+                            Some(Some((_, false))) | None => size <= space,
+                        };
+                    if fits {
+                        pending += b.blank;
+                        space -= b.blank;
+                    } else {
+                        if b.comma {
+                            out.extend(std::iter::repeat_n(' ', pending as usize));
+                            out.push(',');
+                        }
+                        out.push('\n');
+                        let at = indent + b.offset;
+                        pending = at;
+                        space = (MARGIN as isize - at).max(MIN_SPACE as isize);
+                    }
                 }
             }
         }
+        out.push('\n');
     }
-    out.push('\n');
 }
 
 /// The size of every token, as prettyplease's scan computes it.
@@ -253,7 +556,11 @@ fn sizes(tokens: &[Token]) -> Vec<isize> {
                 sizes[i] = s.len() as isize;
                 total += s.len() as isize;
             }
-            Token::Begin(_) => {
+            Token::Wide => {
+                sizes[i] = INFINITY;
+                total += INFINITY;
+            }
+            Token::Begin(..) => {
                 sizes[i] = -total;
                 open.push(i);
             }
@@ -261,11 +568,11 @@ fn sizes(tokens: &[Token]) -> Vec<isize> {
                 sizes[i] = 1;
                 open.push(i);
             }
-            Token::Break(blank, _) => {
+            Token::Break(b) => {
                 settle(tokens, &mut sizes, &mut open, total);
                 sizes[i] = -total;
                 open.push(i);
-                total += blank;
+                total += b.blank;
             }
         }
     }
@@ -278,7 +585,7 @@ fn settle(tokens: &[Token], sizes: &mut [isize], open: &mut Vec<usize>, total: i
     let mut depth = 0usize;
     while let Some(&i) = open.last() {
         match tokens[i] {
-            Token::Begin(_) => {
+            Token::Begin(..) => {
                 if depth == 0 {
                     break;
                 }
@@ -290,14 +597,14 @@ fn settle(tokens: &[Token], sizes: &mut [isize], open: &mut Vec<usize>, total: i
                 open.pop();
                 depth += 1;
             }
-            Token::Break(..) => {
+            Token::Break(_) => {
                 open.pop();
                 sizes[i] += total;
                 if depth == 0 {
                     break;
                 }
             }
-            Token::Text(_) => unreachable!("text is never pending"),
+            Token::Text(_) | Token::Wide => unreachable!("text is never pending"),
         }
     }
 }
@@ -331,6 +638,41 @@ mod tests {
         assert_eq!(
             laid_out(4, "t1", "-4.0 * (c1 + s1)"),
             "    let t1 = -4.0 * (c1 + s1);\n"
+        );
+    }
+
+    #[test]
+    fn a_closing_expression_breaks_its_calls_and_arrays_as_prettyplease_does() {
+        let m = |cols: &[&[&str]]| {
+            Tail::Matrix(
+                cols.iter()
+                    .map(|c| c.iter().map(|x| x.to_string()).collect())
+                    .collect(),
+            )
+        };
+        let mut out = String::new();
+        let h = m(&[
+            &["tp_10", "tp_20"],
+            &["tp_11", "tp_21"],
+            &["tp_12", "tp_22"],
+        ]);
+        tail(&mut out, 4, &Tail::Ok(Box::new(h)));
+        // As in the paper module's `h`.
+        assert_eq!(
+            out,
+            "    Ok(\n        SMatrix::from_array_storage(\n            \
+             ArrayStorage([[tp_10, tp_20], [tp_11, tp_21], [tp_12, tp_22]]),\n        ),\n    )\n"
+        );
+        let mut out = String::new();
+        let fields = vec![
+            ("g".to_string(), m(&[&["t1"]])),
+            ("tp".to_string(), m(&[&["-t2"]])),
+        ];
+        tail(&mut out, 4, &Tail::Struct("DynamicsTerms".into(), fields));
+        assert_eq!(
+            out,
+            "    DynamicsTerms {\n        g: SMatrix::from_array_storage(ArrayStorage([[t1]])),\n        \
+             tp: SMatrix::from_array_storage(ArrayStorage([[-t2]])),\n    }\n"
         );
     }
 
