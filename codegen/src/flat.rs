@@ -324,8 +324,10 @@ mod tests {
                     std_feature: std_feature.map(str::to_string),
                     f32,
                 };
+                let derived = crate::Derived::new(&vehicle);
+                let plans = crate::Plans::new(&derived);
                 let [fast, tokens] = [Bodies::fast(), Bodies::tokens()].map(|bodies| {
-                    crate::emit_through(&vehicle, &text, &options, "test", bodies)
+                    crate::rust_module(&vehicle, &text, &options, "test", &derived, &plans, bodies)
                         .unwrap()
                         .source
                 });

@@ -7,6 +7,7 @@ use wmr_derive::expr::Mat;
 use wmr_derive::mechanics::Derivation;
 
 use crate::batch;
+use crate::derived::Plans;
 use crate::emit::Emitter;
 use crate::flat::{Bodies, Flat, IntoTokens};
 use crate::layout::Tail;
@@ -87,12 +88,14 @@ pub(crate) fn plan(spec: &Spec, src: Source) -> Result<(Plan, bool), FunctionErr
 /// Plans and emits one spec's statements and output matrices through a Rust printer
 /// whose scalar type is `scalar`: the token printer `t`, or on the fast path of `bodies`
 /// the flat printer over it (`lets` spells the lets' literals).
+#[allow(clippy::too_many_arguments)]
 fn body<P>(
     spec: &Spec,
     src: Source,
     t: P,
     lets: Rust,
     scalar: &TokenStream,
+    plans: &Plans,
     bodies: &mut Bodies,
 ) -> Result<Body, FunctionError>
 where
@@ -103,9 +106,9 @@ where
             spelling: lets,
             statements: t,
         };
-        body_through(spec, src, flat, scalar, bodies)
+        body_through(spec, src, flat, scalar, plans, bodies)
     } else {
-        body_through(spec, src, t, scalar, bodies)
+        body_through(spec, src, t, scalar, plans, bodies)
     }
 }
 
@@ -115,6 +118,7 @@ fn body_through<P>(
     src: Source,
     t: P,
     scalar: &TokenStream,
+    plans: &Plans,
     bodies: &mut Bodies,
 ) -> Result<Body, FunctionError>
 where
@@ -126,8 +130,9 @@ where
         function: spec.name,
         reason,
     };
-    let (plan, uses_rates) = plan(spec, src)?;
-    let mut em = Emitter::new(src.graph, &plan, t);
+    let planned = plans.get(spec, src)?;
+    let (plan, uses_rates) = (&planned.0, planned.1);
+    let mut em = Emitter::new(src.graph, plan, t);
     let statements = em
         .statements(SINGULAR_WHAT)
         .into_tokens(bodies)
@@ -313,6 +318,7 @@ pub(crate) fn batch_module(
     guard: &[Guard; 1],
     step: (&Spec, Source),
     units: usize,
+    plans: &Plans,
     bodies: &mut Bodies,
 ) -> Result<TokenStream, FunctionError> {
     let spec = specs(d)
@@ -320,13 +326,14 @@ pub(crate) fn batch_module(
         .find(|s| s.name == "dynamics")
         .expect("a dynamics spec");
     let lanes = quote! { f64x2 };
-    let step_body = body(step.0, step.1, RustLanes, RUST_F64, &lanes, bodies)?;
+    let step_body = body(step.0, step.1, RustLanes, RUST_F64, &lanes, plans, bodies)?;
     let body = body(
         &spec,
         Source::joints(d, guard),
         RustLanes,
         RUST_F64,
         &lanes,
+        plans,
         bodies,
     )?;
     let error = |function| move |reason| FunctionError { function, reason };
@@ -355,9 +362,10 @@ pub(crate) fn function(
     src: Source,
     units: usize,
     t: Rust,
+    plans: &Plans,
     bodies: &mut Bodies,
 ) -> Result<(TokenStream, FunctionStats), FunctionError> {
-    function_inlined(spec, src, units, t, quote! { #[inline] }, bodies)
+    function_inlined(spec, src, units, t, quote! { #[inline] }, plans, bodies)
 }
 
 /// [`function`] with the given inlining attribute.
@@ -367,10 +375,11 @@ pub(crate) fn function_inlined(
     units: usize,
     t: Rust,
     inline: TokenStream,
+    plans: &Plans,
     bodies: &mut Bodies,
 ) -> Result<(TokenStream, FunctionStats), FunctionError> {
     let s = t.scalar();
-    let body = body(spec, src, t, t, &s, bodies)?;
+    let body = body(spec, src, t, t, &s, plans, bodies)?;
     let (item, ret_ty, ret_val) =
         return_type(spec, &body, bodies).map_err(|reason| FunctionError {
             function: spec.name,
@@ -443,6 +452,7 @@ mod tests {
             Source::joints(&d, &[Guard::of(&d.pivot)]),
             3,
             RUST_F64,
+            &Plans::none(),
             &mut Bodies::tokens(),
         )
         .err()
@@ -463,6 +473,7 @@ mod tests {
             RUST_F64,
             RUST_F64,
             &quote! { f64 },
+            &Plans::none(),
             &mut Bodies::tokens(),
         )
         .unwrap();

@@ -21,6 +21,7 @@
 mod batch;
 mod c;
 mod closed_form;
+mod derived;
 mod emit;
 mod flat;
 mod function;
@@ -41,6 +42,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use wmr_derive::{Vehicle, VehicleError};
+
+use derived::{Derived, Plans};
+use flat::Bodies;
 
 pub use c::CModule;
 pub use function::FunctionStats;
@@ -217,37 +221,49 @@ fn check_name(vehicle: &Vehicle) -> Result<(), Error> {
 
 /// Derives and emits one vehicle, the `@generated` line naming `origin`.
 fn emit(vehicle: &Vehicle, toml: &str, options: &Options, origin: &str) -> Result<Module, Error> {
-    emit_through(vehicle, toml, options, origin, flat::Bodies::fast())
+    check_name(vehicle)?;
+    let t0 = Instant::now();
+    let derived = Derived::new(vehicle);
+    let derive_time = t0.elapsed();
+    let t1 = Instant::now();
+    let plans = Plans::new(&derived);
+    let module = rust_module(
+        vehicle,
+        toml,
+        options,
+        origin,
+        &derived,
+        &plans,
+        Bodies::fast(),
+    )?;
+    Ok(Module {
+        derive_time,
+        emit_time: t1.elapsed(),
+        ..module
+    })
 }
 
-/// [`emit`], the function bodies printed as `bodies` says.
-fn emit_through(
+/// The Rust module of a derived vehicle, its function bodies printed as `bodies` says; its
+/// timings are zero.
+fn rust_module(
     vehicle: &Vehicle,
     toml: &str,
     options: &Options,
     origin: &str,
-    mut bodies: flat::Bodies,
+    derived: &Derived,
+    plans: &Plans,
+    mut bodies: Bodies,
 ) -> Result<Module, Error> {
-    check_name(vehicle)?;
-    let t0 = Instant::now();
-    let d = wmr_derive::mechanics::derive(vehicle);
-    let p = wmr_derive::mechanics::derive_platform(vehicle);
-    let derive_time = t0.elapsed();
-    let t1 = Instant::now();
     let (tokens, functions) = module::module(
         vehicle,
-        d.as_ref(),
-        &p,
+        derived,
+        plans,
         toml,
         options.std_feature.as_deref(),
         options.f32,
         &mut bodies,
     )
-    .map_err(|e| Error::Emit {
-        vehicle: vehicle.name.clone(),
-        function: Some(e.function),
-        reason: e.reason,
-    })?;
+    .map_err(|e| emit_error(vehicle, e))?;
     let file: syn::File = syn::parse2(tokens).map_err(|e| Error::Emit {
         vehicle: vehicle.name.clone(),
         function: None,
@@ -260,14 +276,22 @@ fn emit_through(
             function: None,
             reason,
         })?;
-    let source = origin::line(origin) + &source;
     Ok(Module {
         name: vehicle.name.clone(),
-        source,
+        source: origin::line(origin) + &source,
         functions,
-        derive_time,
-        emit_time: t1.elapsed(),
+        derive_time: Duration::ZERO,
+        emit_time: Duration::ZERO,
     })
+}
+
+/// A function that could not be emitted, as this crate's error.
+fn emit_error(vehicle: &Vehicle, e: function::FunctionError) -> Error {
+    Error::Emit {
+        vehicle: vehicle.name.clone(),
+        function: Some(e.function),
+        reason: e.reason,
+    }
 }
 
 /// Reads, derives and emits one vehicle file (`Config::new().emit_file(path)`).
@@ -298,13 +322,8 @@ pub fn emit_c_from(vehicle: &Vehicle, file: &Path) -> Result<CModule, Error> {
 /// Derives and emits one vehicle as C99, the `@generated` lines naming `origin`.
 fn c_module(vehicle: &Vehicle, origin: &str) -> Result<CModule, Error> {
     check_name(vehicle)?;
-    let d = wmr_derive::mechanics::derive(vehicle);
-    let p = wmr_derive::mechanics::derive_platform(vehicle);
-    c::module(vehicle, d.as_ref(), &p, origin).map_err(|e| Error::Emit {
-        vehicle: vehicle.name.clone(),
-        function: Some(e.function),
-        reason: e.reason,
-    })
+    let derived = Derived::new(vehicle);
+    c::module(vehicle, &derived, &Plans::new(&derived), origin).map_err(|e| emit_error(vehicle, e))
 }
 
 /// Reads, derives and emits one vehicle file as C99.
@@ -495,10 +514,33 @@ impl Config {
         let mut c_modules = vec![];
         for (path, vehicle, text) in &vehicles {
             let from = origin::of_file(path);
-            modules.push(emit(vehicle, text, &self.options, &from)?);
-            if self.c {
-                c_modules.push(c_module(vehicle, &from)?);
+            if !self.c {
+                modules.push(emit(vehicle, text, &self.options, &from)?);
+                continue;
             }
+            // One derivation and one plan per function, for the Rust and the C alike.
+            check_name(vehicle)?;
+            let t0 = Instant::now();
+            let derived = Derived::new(vehicle);
+            let derive_time = t0.elapsed();
+            let t1 = Instant::now();
+            let plans = Plans::new(&derived);
+            let module = rust_module(
+                vehicle,
+                text,
+                &self.options,
+                &from,
+                &derived,
+                &plans,
+                Bodies::fast(),
+            )?;
+            modules.push(Module {
+                derive_time,
+                emit_time: t1.elapsed(),
+                ..module
+            });
+            let c = c::module(vehicle, &derived, &plans, &from);
+            c_modules.push(c.map_err(|e| emit_error(vehicle, e))?);
         }
         for m in &c_modules {
             write_c(m, &out)?;

@@ -2,18 +2,18 @@
 
 use proc_macro2::{Literal, Span, TokenStream};
 use quote::quote;
-use wmr_derive::mechanics::{Derivation, PlatformDerivation};
+use wmr_derive::mechanics::PlatformDerivation;
 use wmr_derive::vehicle::JointKind;
 use wmr_derive::Vehicle;
 
 use crate::closed_form;
+use crate::derived::{Derived, Plans};
 use crate::flat::Bodies;
 use crate::function::{
     batch_module, function, function_inlined, FunctionError, FunctionStats, RUST_F64,
 };
 use crate::jacobian;
 use crate::order::{joint_functions, platform_specs};
-use crate::plan::Guard;
 use crate::spec::Source;
 use crate::step::{self, platform_step};
 
@@ -68,10 +68,11 @@ fn header(v: &Vehicle, source: &str) -> TokenStream {
 }
 
 /// The tokens of one vehicle's module and the op counts of its functions.
+#[allow(clippy::too_many_arguments)]
 pub fn module(
     v: &Vehicle,
-    d: Option<&Derivation>,
-    p: &PlatformDerivation,
+    derived: &Derived,
+    plans: &Plans,
     source: &str,
     std_feature: Option<&str>,
     f32: bool,
@@ -79,10 +80,9 @@ pub fn module(
 ) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
     let mut items = header(v, source);
     let mut stats = vec![];
-    if let (Some(d), Some(terms), Some(set)) = (d, jacobian::JointTerms::new(v), v.independent) {
-        let guard = [Guard::of(&d.pivot)];
-        for (spec, src) in joint_functions(d, &guard, &terms) {
-            let (tokens, s) = function(&spec, src, v.n(), RUST_F64, bodies)?;
+    if let (Some((d, guard, terms)), Some(set)) = (derived.joints(), v.independent) {
+        for (spec, src) in joint_functions(d, guard, terms) {
+            let (tokens, s) = function(&spec, src, v.n(), RUST_F64, plans, bodies)?;
             items.extend(tokens);
             stats.push(s);
         }
@@ -91,16 +91,24 @@ pub fn module(
         // Always inlined: `step` and the `Model` method read only some of its outputs and
         // keep the others out of memory.
         let inline = quote! { #[inline(always)] };
-        let (tokens, s) =
-            function_inlined(&step_spec, terms.source(), v.n(), RUST_F64, inline, bodies)?;
+        let (tokens, s) = function_inlined(
+            &step_spec,
+            terms.source(),
+            v.n(),
+            RUST_F64,
+            inline,
+            plans,
+            bodies,
+        )?;
         items.extend(tokens);
         stats.push(s);
         items.extend(step::combine(v));
         items.extend(batch_module(
             d,
-            &guard,
+            guard,
             (&step_spec, terms.source()),
             v.n(),
+            plans,
             bodies,
         )?);
     }
@@ -108,12 +116,12 @@ pub fn module(
         Some(f) => quote! { #[cfg(feature = #f)] },
         None => quote! {},
     };
-    items.extend(closed_form::items(v.n(), d.is_some(), &cfg));
-    let (platform, platform_stats) = platform_module(v, p, bodies)?;
+    items.extend(closed_form::items(v.n(), derived.d.is_some(), &cfg));
+    let (platform, platform_stats) = platform_module(v, &derived.p, plans, bodies)?;
     items.extend(platform);
     stats.extend(platform_stats);
     if f32 {
-        items.extend(crate::rust_f32::module(v, d, p, bodies)?);
+        items.extend(crate::rust_f32::module(v, derived, plans, bodies)?);
     }
     Ok((items, stats))
 }
@@ -123,12 +131,13 @@ pub fn module(
 fn platform_module(
     v: &Vehicle,
     p: &PlatformDerivation,
+    plans: &Plans,
     bodies: &mut Bodies,
 ) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
     let mut items = TokenStream::new();
     let mut stats = vec![];
     for spec in platform_specs(p) {
-        let (tokens, mut s) = function(&spec, Source::platform(p), v.n(), RUST_F64, bodies)?;
+        let (tokens, mut s) = function(&spec, Source::platform(p), v.n(), RUST_F64, plans, bodies)?;
         items.extend(tokens);
         s.name = format!("platform::{}", s.name);
         stats.push(s);
@@ -155,7 +164,7 @@ mod tests {
 
     const TRICYCLE: &str = include_str!("../../vehicles/tricycle.toml");
 
-    fn tricycle() -> (Vehicle, Derivation) {
+    fn tricycle() -> (Vehicle, wmr_derive::mechanics::Derivation) {
         let v = Vehicle::from_toml(TRICYCLE, "tricycle.toml".as_ref(), "tricycle").unwrap();
         let d = wmr_derive::mechanics::derive(&v).expect("the tricycle names an independent set");
         (v, d)

@@ -35,6 +35,7 @@ impl Guard {
 }
 
 /// The let-plan of one function.
+#[derive(Clone)]
 pub struct Plan {
     /// Use counts by node index (0 for unreachable nodes).
     pub uses: Vec<u32>,

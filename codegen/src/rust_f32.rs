@@ -4,14 +4,12 @@
 
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
-use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 use wmr_derive::Vehicle;
 
+use crate::derived::{Derived, Plans};
 use crate::flat::Bodies;
 use crate::function::{function, FunctionError};
-use crate::jacobian::JointTerms;
 use crate::order::{joint_functions, platform_specs};
-use crate::plan::Guard;
 use crate::spec::Source;
 use crate::step::platform_step;
 use crate::target::{Precision, Rust};
@@ -21,20 +19,21 @@ const RUST_F32: Rust = Rust(Precision::F32);
 /// The tokens of `pub mod f32 { ... pub mod platform { ... } }` for one vehicle.
 pub fn module(
     v: &Vehicle,
-    d: Option<&Derivation>,
-    p: &PlatformDerivation,
+    derived: &Derived,
+    plans: &Plans,
     bodies: &mut Bodies,
 ) -> Result<TokenStream, FunctionError> {
     let mut items = TokenStream::new();
-    if let (Some(d), Some(terms)) = (d, JointTerms::new(v)) {
-        let guard = [Guard::of(&d.pivot)];
-        for (spec, src) in joint_functions(d, &guard, &terms) {
-            items.extend(function(&spec, src, v.n(), RUST_F32, bodies)?.0);
+    if let Some((d, guard, terms)) = derived.joints() {
+        for (spec, src) in joint_functions(d, guard, terms) {
+            items.extend(function(&spec, src, v.n(), RUST_F32, plans, bodies)?.0);
         }
     }
     let mut platform = TokenStream::new();
+    let p = &derived.p;
     for spec in platform_specs(p) {
-        platform.extend(function(&spec, Source::platform(p), v.n(), RUST_F32, bodies)?.0);
+        let (tokens, _) = function(&spec, Source::platform(p), v.n(), RUST_F32, plans, bodies)?;
+        platform.extend(tokens);
     }
     platform.extend(platform_step(v, RUST_F32));
     let ratio_sq = Literal::f32_unsuffixed(

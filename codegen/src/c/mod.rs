@@ -12,14 +12,12 @@ mod trig;
 
 use std::fmt::Write as _;
 
-use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 use wmr_derive::Vehicle;
 
+use crate::derived::{Derived, Plans};
 use crate::emit::Emitter;
-use crate::function::{plan, FunctionError, FunctionStats, SINGULAR_WHAT};
-use crate::jacobian::JointTerms;
+use crate::function::{FunctionError, FunctionStats, SINGULAR_WHAT};
 use crate::order::{joint_functions, platform_specs};
-use crate::plan::Guard;
 use crate::spec::{Source, Spec};
 use crate::target::Precision;
 use printer::C;
@@ -126,9 +124,11 @@ fn function(
     units: usize,
     platform: bool,
     t: C,
+    plans: &Plans,
 ) -> Result<(Function, FunctionStats), FunctionError> {
-    let (plan, uses_rates) = plan(spec, src)?;
-    let mut em = Emitter::new(src.graph, &plan, t);
+    let planned = plans.get(spec, src)?;
+    let (plan, uses_rates) = (&planned.0, planned.1);
+    let mut em = Emitter::new(src.graph, plan, t);
     let mut body = em.statements(SINGULAR_WHAT);
     for (field, _, m) in &spec.outputs {
         for i in 0..m.rows() {
@@ -171,21 +171,20 @@ fn function(
 /// Every function of a vehicle, double then float, joint coordinates then platform.
 fn functions(
     v: &Vehicle,
-    d: Option<&Derivation>,
-    p: &PlatformDerivation,
+    derived: &Derived,
+    plans: &Plans,
 ) -> Result<(Vec<Function>, Vec<FunctionStats>), FunctionError> {
     let mut out = vec![];
     let mut stats = vec![];
-    let guard = d.map(|d| [Guard::of(&d.pivot)]);
-    let joint_terms = JointTerms::new(v);
+    let p = &derived.p;
     for t in [C(Precision::F64), C(Precision::F32)] {
-        if let (Some(d), Some(guard), Some(terms)) = (d, guard.as_ref(), &joint_terms) {
+        if let Some((d, guard, terms)) = derived.joints() {
             let step_terms = (crate::step::spec(&terms.derivation), terms.source());
             for (spec, src) in joint_functions(d, guard, terms)
                 .into_iter()
                 .chain([step_terms])
             {
-                let (f, s) = function(&v.name, &spec, src, v.n(), false, t)?;
+                let (f, s) = function(&v.name, &spec, src, v.n(), false, t, plans)?;
                 out.push(f);
                 if t.0 == Precision::F64 {
                     stats.push(s);
@@ -198,7 +197,8 @@ fn functions(
             });
         }
         for spec in platform_specs(p) {
-            let (f, mut s) = function(&v.name, &spec, Source::platform(p), v.n(), true, t)?;
+            let platform = Source::platform(p);
+            let (f, mut s) = function(&v.name, &spec, platform, v.n(), true, t, plans)?;
             out.push(f);
             if t.0 == Precision::F64 {
                 s.name = format!("platform::{}", s.name);
@@ -217,11 +217,11 @@ fn functions(
 /// The C header and source of one vehicle.
 pub fn module(
     v: &Vehicle,
-    d: Option<&Derivation>,
-    p: &PlatformDerivation,
+    derived: &Derived,
+    plans: &Plans,
     origin: &str,
 ) -> Result<CModule, FunctionError> {
-    let (fns, functions) = functions(v, d, p)?;
+    let (fns, functions) = functions(v, derived, plans)?;
     let name = &v.name;
     let upper = name.to_uppercase();
     let generated = crate::origin::line(origin);
