@@ -5,8 +5,6 @@
 //! syntax, the emitter decides what is a let, how signs and constants fold and
 //! counts the operations, so every target has the same arithmetic and op counts.
 
-use std::collections::{HashMap, HashSet};
-
 use wmr_derive::expr::{Graph, Id, Node};
 
 use crate::ops::Ops;
@@ -28,9 +26,10 @@ pub struct Emitter<'a, P: Printer> {
     g: &'a Graph,
     plan: &'a Plan,
     p: P,
-    names: HashMap<Id, String>,
+    /// The name of each node that is a let, by node index.
+    names: Vec<Option<String>>,
     /// Lets that hold the magnitude of a negative product.
-    negated: HashSet<Id>,
+    negated: Vec<bool>,
     /// Operations counted so far.
     pub ops: Ops,
     /// Whether an emitted expression reads `psi`.
@@ -51,8 +50,8 @@ impl<'a, P: Printer> Emitter<'a, P> {
             g,
             plan,
             p,
-            names: HashMap::new(),
-            negated: HashSet::new(),
+            names: vec![None; g.len()],
+            negated: vec![false; g.len()],
             ops: Ops::default(),
             reads_psi: false,
             next: 0,
@@ -99,7 +98,7 @@ impl<'a, P: Printer> Emitter<'a, P> {
                     match self.signed_product(fs, 1.0) {
                         Term::Plus(t) => t,
                         Term::Minus(t) => {
-                            self.negated.insert(id);
+                            self.negated[id.index()] = true;
                             t
                         }
                     }
@@ -115,16 +114,26 @@ impl<'a, P: Printer> Emitter<'a, P> {
             };
             let stmt = self.p.let_(&name, value);
             self.p.then(&mut out, stmt);
-            self.names.insert(id, name);
+            self.names[id.index()] = Some(name);
         }
         out
     }
 
+    /// The name of a node that is a let.
+    fn name_of(&self, id: Id) -> Option<&String> {
+        self.names[id.index()].as_ref()
+    }
+
+    /// Whether a node is a let.
+    fn is_let(&self, id: Id) -> bool {
+        self.names[id.index()].is_some()
+    }
+
     /// Code for a node where it is used: its let's name, or the node inlined.
     pub fn expr(&mut self, id: Id) -> P::Code {
-        if let Some(name) = self.names.get(&id) {
+        if let Some(name) = self.name_of(id) {
             let n = self.p.name(name);
-            if self.negated.contains(&id) {
+            if self.negated[id.index()] {
                 self.ops.add += 1;
                 return self.p.paren(self.p.neg(n));
             }
@@ -219,7 +228,7 @@ impl<'a, P: Printer> Emitter<'a, P> {
     /// (not a let, a twin or a scaled shared product), and the terms without it.
     fn common_factor(&self, ts: &[Id]) -> Option<(Id, Vec<Vec<Id>>)> {
         let factors = |t: &Id| -> Option<&[Id]> {
-            let shared = self.names.contains_key(t)
+            let shared = self.is_let(*t)
                 || self.plan.twins.contains_key(t)
                 || self.plan.scaled.contains_key(t);
             match self.g.node(*t) {
@@ -358,7 +367,7 @@ impl<'a, P: Printer> Emitter<'a, P> {
     /// True when every term of a sum carries a constant, so a factor folds in for free.
     fn weighted(&self, ts: &[Id]) -> bool {
         ts.iter().all(|&t| {
-            !self.names.contains_key(&t)
+            !self.is_let(t)
                 && !self.plan.twins.contains_key(&t)
                 && match self.g.node(t) {
                     Node::Const(_) => true,
@@ -372,14 +381,14 @@ impl<'a, P: Printer> Emitter<'a, P> {
     fn folds_into_sum(&self, fs: &[Id]) -> bool {
         fs.len() == 2
             && self.g.as_const(fs[0]).is_some()
-            && !self.names.contains_key(&fs[1])
+            && !self.is_let(fs[1])
             && matches!(self.g.node(fs[1]), Node::Sum(ts) if self.weighted(ts))
     }
 
     /// A node as an operand of `*` or `/`: parenthesised unless atomic.
     fn factor(&mut self, id: Id) -> P::Code {
         let t = self.expr(id);
-        if self.names.contains_key(&id) {
+        if self.is_let(id) {
             return t;
         }
         match self.g.node(id) {
@@ -390,13 +399,13 @@ impl<'a, P: Printer> Emitter<'a, P> {
 
     /// A term of a sum, times k: its coefficient's magnitude, its sign and the rest.
     fn part(&mut self, id: Id, k: f64) -> Part<P::Code> {
-        if let Some(name) = self.names.get(&id).cloned() {
-            let negative = self.negated.contains(&id);
+        if let Some(name) = self.name_of(id).cloned() {
+            let negative = self.negated[id.index()];
             let n = self.p.name(&name);
             return Part::scaled(n, k, negative);
         }
         if let Some(&twin) = self.plan.twins.get(&id) {
-            if let (None, Node::Product(fs)) = (self.names.get(&twin), self.g.node(twin)) {
+            if let (None, Node::Product(fs)) = (self.name_of(twin), self.g.node(twin)) {
                 let mut part = self.product_part(fs, k);
                 part.negative ^= true;
                 return part;
@@ -437,7 +446,7 @@ impl<'a, P: Printer> Emitter<'a, P> {
             .flatten()
             .and_then(|id| self.plan.scaled.get(&id))
         {
-            if self.names.contains_key(base) {
+            if self.is_let(*base) {
                 let c = g.as_const(fs[0]).unwrap_or(1.0) * k;
                 let b = self.expr(*base);
                 return Part::scaled(b, c, false);
@@ -448,7 +457,7 @@ impl<'a, P: Printer> Emitter<'a, P> {
         let mut num: Vec<P::Code> = vec![];
         let mut den: Vec<P::Code> = vec![];
         for &f in fs {
-            if !self.names.contains_key(&f) {
+            if !self.is_let(f) {
                 match g.node(f) {
                     Node::Const(bits) => {
                         let c = f64::from_bits(*bits) * k.abs();
