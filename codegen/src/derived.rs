@@ -9,11 +9,10 @@ use wmr_derive::expr::Graph;
 use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 use wmr_derive::Vehicle;
 
-use crate::function::{plan, FunctionError};
 use crate::jacobian::JointTerms;
 use crate::order::{joint_functions, platform_specs};
 use crate::plan::{Guard, Plan};
-use crate::spec::{Source, Spec};
+use crate::spec::{FunctionError, Source, Spec};
 
 /// The derivations of one vehicle.
 pub struct Derived {
@@ -132,4 +131,32 @@ impl<'a> Plans<'a> {
             None => plan(spec, src).map(Cow::Owned),
         }
     }
+}
+
+/// The plan of one spec's outputs, and whether it reads the rates (an error unless declared).
+fn plan(spec: &Spec, src: Source) -> Result<(Plan, bool), FunctionError> {
+    let error = |reason: String| FunctionError {
+        function: spec.name,
+        reason,
+    };
+    let roots: Vec<_> = spec
+        .outputs
+        .iter()
+        .flat_map(|(_, _, m)| m.entries().to_vec())
+        .collect();
+    let mut plan = Plan::new(src.graph, &roots, src.guards).map_err(|e| error(e.to_string()))?;
+    // Scaled products as lets or inlined into the sums: whichever emits fewer operations.
+    if let Some(in_sums) = plan.lets_inlining_scaled(src.graph) {
+        let total = |p: &Plan| crate::emit::count(src.graph, p, &roots).total();
+        let with_lets = total(&plan);
+        let lets = std::mem::replace(&mut plan.lets, in_sums);
+        if total(&plan) >= with_lets {
+            plan.lets = lets;
+        }
+    }
+    let uses_rates = src.rates.iter().any(|r| plan.uses[r.index()] > 0);
+    if uses_rates && !spec.rates {
+        return Err(error("reads the rates but is declared without them".into()));
+    }
+    Ok((plan, uses_rates))
 }

@@ -6,7 +6,7 @@
 //! lays it out (layout.rs), replaces its marker in the formatted file.
 //!
 //! The thousands of `let`s and output entries of a module are most of its text: this saves
-//! building, parsing and formatting their tokens. `tests::the_fast_path_is_prettyplease_byte_for_byte` checks
+//! building, parsing and formatting their tokens. the crate's test `the_fast_path_is_prettyplease_byte_for_byte` checks
 //! the result against the whole file through prettyplease for every bundled vehicle.
 
 use std::fmt::Write as _;
@@ -305,41 +305,5 @@ mod tests {
             "fn f() {\n        let t1 = a * 2.0;\n        let t2 = -(psi[1]);\n}\n"
         );
         assert!(bodies.splice("fn f() {}\n").is_err());
-    }
-
-    /// For every bundled vehicle, with and without the f32 module and the std feature, the
-    /// fast path gives the module that prettyplease gives for the whole file, byte for byte.
-    #[test]
-    fn the_fast_path_is_prettyplease_byte_for_byte() {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../vehicles");
-        let mut checked = 0;
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.extension().is_none_or(|x| x != "toml") {
-                continue;
-            }
-            let (vehicle, text) = crate::read_vehicle(&path).unwrap();
-            for (std_feature, f32) in [(None, false), (Some("std"), true)] {
-                let options = crate::Options {
-                    std_feature: std_feature.map(str::to_string),
-                    f32,
-                };
-                let derived = crate::Derived::new(&vehicle);
-                let plans = crate::Plans::new(&derived);
-                let [fast, tokens] = [Bodies::fast(), Bodies::tokens()].map(|bodies| {
-                    crate::rust_module(&vehicle, &text, &options, "test", &derived, &plans, bodies)
-                        .unwrap()
-                        .source
-                });
-                let differ = fast.lines().zip(tokens.lines()).position(|(a, b)| a != b);
-                assert!(
-                    fast == tokens,
-                    "{} ({options:?}): the fast path differs at line {differ:?}",
-                    path.display()
-                );
-            }
-            checked += 1;
-        }
-        assert!(checked >= 3, "only {checked} vehicles");
     }
 }

@@ -12,7 +12,8 @@ use crate::emit::Emitter;
 use crate::flat::{Bodies, Flat, IntoTokens};
 use crate::layout::Tail;
 use crate::ops::Ops;
-use crate::plan::{Guard, Plan};
+use crate::plan::Guard;
+pub(crate) use crate::spec::FunctionError;
 use crate::spec::{specs, Ret, Source, Spec};
 use crate::target::{Precision, Printer, Rust, RustLanes};
 
@@ -37,15 +38,6 @@ fn mat_type(m: &Mat, s: &TokenStream) -> TokenStream {
     quote! { SMatrix<#s, #r, #c> }
 }
 
-/// Why one function of a module could not be emitted: a bug of the generator.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct FunctionError {
-    /// The function's name.
-    pub function: &'static str,
-    /// What is wrong.
-    pub reason: String,
-}
-
 /// The emitted body of one function: statements, output values and what they need.
 struct Body {
     statements: TokenStream,
@@ -55,34 +47,6 @@ struct Body {
     ops: Ops,
     fallible: bool,
     uses_rates: bool,
-}
-
-/// The plan of one spec's outputs, and whether it reads the rates (an error unless declared).
-pub(crate) fn plan(spec: &Spec, src: Source) -> Result<(Plan, bool), FunctionError> {
-    let error = |reason: String| FunctionError {
-        function: spec.name,
-        reason,
-    };
-    let roots: Vec<_> = spec
-        .outputs
-        .iter()
-        .flat_map(|(_, _, m)| m.entries().to_vec())
-        .collect();
-    let mut plan = Plan::new(src.graph, &roots, src.guards).map_err(|e| error(e.to_string()))?;
-    // Scaled products as lets or inlined into the sums: whichever emits fewer operations.
-    if let Some(in_sums) = plan.lets_inlining_scaled(src.graph) {
-        let total = |p: &Plan| crate::emit::count(src.graph, p, &roots).total();
-        let with_lets = total(&plan);
-        let lets = std::mem::replace(&mut plan.lets, in_sums);
-        if total(&plan) >= with_lets {
-            plan.lets = lets;
-        }
-    }
-    let uses_rates = src.rates.iter().any(|r| plan.uses[r.index()] > 0);
-    if uses_rates && !spec.rates {
-        return Err(error("reads the rates but is declared without them".into()));
-    }
-    Ok((plan, uses_rates))
 }
 
 /// Plans and emits one spec's statements and output matrices through a Rust printer

@@ -641,3 +641,44 @@ fn index(modules: &[Module], from: &[String], std_feature: Option<&str>) -> Stri
     s += "        _ => None,\n    }\n}\n";
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// For every bundled vehicle, with and without the f32 module and the std feature, the
+    /// fast path gives the module that prettyplease gives for the whole file, byte for byte.
+    #[test]
+    fn the_fast_path_is_prettyplease_byte_for_byte() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../vehicles");
+        let mut checked = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_none_or(|x| x != "toml") {
+                continue;
+            }
+            let (vehicle, text) = read_vehicle(&path).unwrap();
+            for (std_feature, f32) in [(None, false), (Some("std"), true)] {
+                let options = Options {
+                    std_feature: std_feature.map(str::to_string),
+                    f32,
+                };
+                let derived = Derived::new(&vehicle);
+                let plans = Plans::new(&derived);
+                let [fast, tokens] = [Bodies::fast(), Bodies::tokens()].map(|bodies| {
+                    rust_module(&vehicle, &text, &options, "test", &derived, &plans, bodies)
+                        .unwrap()
+                        .source
+                });
+                let differ = fast.lines().zip(tokens.lines()).position(|(a, b)| a != b);
+                assert!(
+                    fast == tokens,
+                    "{} ({options:?}): the fast path differs at line {differ:?}",
+                    path.display()
+                );
+            }
+            checked += 1;
+        }
+        assert!(checked >= 3, "only {checked} vehicles");
+    }
+}

@@ -7,6 +7,15 @@ use wmr_derive::mechanics::{Derivation, PlatformDerivation};
 
 use crate::plan::Guard;
 
+/// Why one function of a module could not be emitted: a bug of the generator.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FunctionError {
+    /// The function's name.
+    pub function: &'static str,
+    /// What is wrong.
+    pub reason: String,
+}
+
 /// What a function returns: one matrix, a tuple, or a struct of named matrices.
 pub(crate) enum Ret {
     One,
