@@ -3,7 +3,6 @@
 //! made once whichever targets (f64, f32, the lanes of the batch module, C) are emitted.
 
 use std::borrow::Cow;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use wmr_derive::expr::Graph;
 use wmr_derive::mechanics::{Derivation, PlatformDerivation};
@@ -83,32 +82,11 @@ impl<'a> Plans<'a> {
     /// spec and graph alone, and the plans are kept in the functions' order.
     pub fn new(derived: &'a Derived) -> Self {
         let functions = derived.functions();
-        let next = AtomicUsize::new(0);
-        let work = || {
-            let mut done = vec![];
-            loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some((spec, src)) = functions.get(i) else {
-                    return done;
-                };
-                done.push((i, plan(spec, *src)));
-            }
-        };
-        let mut planned = std::thread::scope(|s| {
-            let other = s.spawn(work);
-            let mut planned = work();
-            planned.extend(
-                other
-                    .join()
-                    .unwrap_or_else(|e| std::panic::resume_unwind(e)),
-            );
-            planned
-        });
-        planned.sort_by_key(|(i, _)| *i);
+        let planned = crate::parallel::map(&functions, |(spec, src)| plan(spec, *src));
         let plans = functions
             .iter()
             .zip(planned)
-            .map(|((spec, src), (_, plan))| (src.graph, spec.name, plan))
+            .map(|((spec, src), plan)| (src.graph, spec.name, plan))
             .collect();
         Plans { plans }
     }

@@ -49,17 +49,11 @@ pub struct Bodies {
 }
 
 impl Bodies {
-    /// Every statement through tokens and prettyplease (what the fast path is checked
-    /// against).
-    #[cfg(test)]
-    pub fn tokens() -> Self {
-        Bodies::default()
-    }
-
-    /// The `let`s on the fast path.
-    pub fn fast() -> Self {
+    /// The `let`s and closing expressions on the fast path (`fast`), or every statement
+    /// through tokens and prettyplease (what the fast path is checked against).
+    pub fn new(fast: bool) -> Self {
         Bodies {
-            fast: true,
+            fast,
             ..Bodies::default()
         }
     }
@@ -294,7 +288,7 @@ mod tests {
         };
         let mut pieces = p.let_("t1", p.binary(p.name("a"), Op::Mul, p.literal(2.0)));
         p.then(&mut pieces, p.let_("t2", p.neg(p.paren(p.input("psi", 1)))));
-        let mut bodies = Bodies::fast();
+        let mut bodies = Bodies::new(true);
         let tokens = bodies.statements(pieces);
         assert_eq!(tokens.to_string(), "__wmr_lets ! (0) ;");
         let spliced = bodies

@@ -417,7 +417,7 @@ mod tests {
             3,
             RUST_F64,
             &Plans::none(),
-            &mut Bodies::tokens(),
+            &mut Bodies::new(false),
         )
         .err()
         .unwrap();
@@ -438,11 +438,11 @@ mod tests {
             RUST_F64,
             &quote! { f64 },
             &Plans::none(),
-            &mut Bodies::tokens(),
+            &mut Bodies::new(false),
         )
         .unwrap();
         assert!(body.fallible && body.uses_rates);
-        let (item, ty, val) = return_type(spec, &body, &mut Bodies::tokens()).unwrap();
+        let (item, ty, val) = return_type(spec, &body, &mut Bodies::new(false)).unwrap();
         assert!(item.to_string().contains("pub struct PathTerms"));
         assert_eq!(ty.to_string(), "Result < PathTerms , Singular >");
         assert!(val.to_string().starts_with("Ok (PathTerms {"));

@@ -31,6 +31,7 @@ mod module;
 mod ops;
 mod order;
 mod origin;
+mod parallel;
 mod plan;
 mod rust_f32;
 mod spec;
@@ -227,15 +228,7 @@ fn emit(vehicle: &Vehicle, toml: &str, options: &Options, origin: &str) -> Resul
     let derive_time = t0.elapsed();
     let t1 = Instant::now();
     let plans = Plans::new(&derived);
-    let module = rust_module(
-        vehicle,
-        toml,
-        options,
-        origin,
-        &derived,
-        &plans,
-        Bodies::fast(),
-    )?;
+    let module = rust_module(vehicle, toml, options, origin, &derived, &plans, true)?;
     Ok(Module {
         derive_time,
         emit_time: t1.elapsed(),
@@ -243,8 +236,9 @@ fn emit(vehicle: &Vehicle, toml: &str, options: &Options, origin: &str) -> Resul
     })
 }
 
-/// The Rust module of a derived vehicle, its function bodies printed as `bodies` says; its
-/// timings are zero.
+/// The Rust module of a derived vehicle; its timings are zero. On the fast path (`fast`), its
+/// parts are emitted and formatted on two threads and their `let`s and closing expressions
+/// laid out apart (flat.rs); otherwise the whole module goes through prettyplease at once.
 fn rust_module(
     vehicle: &Vehicle,
     toml: &str,
@@ -252,37 +246,68 @@ fn rust_module(
     origin: &str,
     derived: &Derived,
     plans: &Plans,
-    mut bodies: Bodies,
+    fast: bool,
 ) -> Result<Module, Error> {
-    let (tokens, functions) = module::module(
-        vehicle,
+    let input = module::Input {
+        v: vehicle,
         derived,
         plans,
-        toml,
-        options.std_feature.as_deref(),
-        options.f32,
-        &mut bodies,
-    )
-    .map_err(|e| emit_error(vehicle, e))?;
+        source: toml,
+        std_feature: options.std_feature.as_deref(),
+    };
+    let parts = module::parts(options.f32);
+    let mut source = origin::line(origin);
+    let mut functions = vec![];
+    if fast {
+        let texts = parallel::map(&parts, |&part| -> Result<_, Error> {
+            let mut bodies = Bodies::new(true);
+            let (tokens, stats) =
+                module::part(part, input, &mut bodies).map_err(|e| emit_error(vehicle, e))?;
+            Ok((format(vehicle, tokens, &bodies)?, stats))
+        });
+        for text in texts {
+            let (text, stats) = text?;
+            source += &text;
+            functions.extend(stats);
+        }
+    } else {
+        let mut bodies = Bodies::new(false);
+        let mut tokens = proc_macro2::TokenStream::new();
+        for part in parts {
+            let (t, stats) =
+                module::part(part, input, &mut bodies).map_err(|e| emit_error(vehicle, e))?;
+            tokens.extend(t);
+            functions.extend(stats);
+        }
+        source += &format(vehicle, tokens, &bodies)?;
+    }
+    Ok(Module {
+        name: vehicle.name.clone(),
+        source,
+        functions,
+        derive_time: Duration::ZERO,
+        emit_time: Duration::ZERO,
+    })
+}
+
+/// Items formatted by prettyplease, the runs and tails of `bodies` spliced in.
+fn format(
+    vehicle: &Vehicle,
+    tokens: proc_macro2::TokenStream,
+    bodies: &Bodies,
+) -> Result<String, Error> {
     let file: syn::File = syn::parse2(tokens).map_err(|e| Error::Emit {
         vehicle: vehicle.name.clone(),
         function: None,
         reason: e.to_string(),
     })?;
-    let source = bodies
+    bodies
         .splice(&prettyplease::unparse(&file))
         .map_err(|reason| Error::Emit {
             vehicle: vehicle.name.clone(),
             function: None,
             reason,
-        })?;
-    Ok(Module {
-        name: vehicle.name.clone(),
-        source: origin::line(origin) + &source,
-        functions,
-        derive_time: Duration::ZERO,
-        emit_time: Duration::ZERO,
-    })
+        })
 }
 
 /// A function that could not be emitted, as this crate's error.
@@ -525,15 +550,7 @@ impl Config {
             let derive_time = t0.elapsed();
             let t1 = Instant::now();
             let plans = Plans::new(&derived);
-            let module = rust_module(
-                vehicle,
-                text,
-                &self.options,
-                &from,
-                &derived,
-                &plans,
-                Bodies::fast(),
-            )?;
+            let module = rust_module(vehicle, text, &self.options, &from, &derived, &plans, true)?;
             modules.push(Module {
                 derive_time,
                 emit_time: t1.elapsed(),
@@ -647,7 +664,8 @@ mod tests {
     use super::*;
 
     /// For every bundled vehicle, with and without the f32 module and the std feature, the
-    /// fast path gives the module that prettyplease gives for the whole file, byte for byte.
+    /// fast path (the parts apart, their lets and closing expressions laid out by layout.rs)
+    /// gives the module that prettyplease gives for the whole file, byte for byte.
     #[test]
     fn the_fast_path_is_prettyplease_byte_for_byte() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../vehicles");
@@ -665,8 +683,8 @@ mod tests {
                 };
                 let derived = Derived::new(&vehicle);
                 let plans = Plans::new(&derived);
-                let [fast, tokens] = [Bodies::fast(), Bodies::tokens()].map(|bodies| {
-                    rust_module(&vehicle, &text, &options, "test", &derived, &plans, bodies)
+                let [fast, tokens] = [true, false].map(|fast| {
+                    rust_module(&vehicle, &text, &options, "test", &derived, &plans, fast)
                         .unwrap()
                         .source
                 });

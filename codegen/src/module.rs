@@ -67,61 +67,104 @@ fn header(v: &Vehicle, source: &str) -> TokenStream {
     }
 }
 
-/// The tokens of one vehicle's module and the op counts of its functions.
-#[allow(clippy::too_many_arguments)]
-pub fn module(
-    v: &Vehicle,
-    derived: &Derived,
-    plans: &Plans,
-    source: &str,
-    std_feature: Option<&str>,
-    f32: bool,
+/// A part of a vehicle's module: consecutive top-level items, emitted and formatted apart
+/// from the others (the module is the parts' text in order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    /// The imports and constants, the joint-coordinate functions and the steps over them.
+    Joint,
+    /// The batch module, `ClosedForm` and the module `platform`.
+    Platform,
+    /// The module `f32`.
+    F32,
+}
+
+/// The parts of a vehicle's module, in order; `f32` when it has the module `f32`.
+pub fn parts(f32: bool) -> Vec<Part> {
+    let mut parts = vec![Part::Joint, Part::Platform];
+    if f32 {
+        parts.push(Part::F32);
+    }
+    parts
+}
+
+/// What a part of a module is emitted from: the vehicle, its derivation and plans, the
+/// vehicle file's text and the feature the `Model` implementation needs, if any.
+#[derive(Clone, Copy)]
+pub struct Input<'a> {
+    /// The vehicle.
+    pub v: &'a Vehicle,
+    /// Its derivation.
+    pub derived: &'a Derived,
+    /// The plans of its functions.
+    pub plans: &'a Plans<'a>,
+    /// The vehicle file's text.
+    pub source: &'a str,
+    /// The feature of the `Model` implementation.
+    pub std_feature: Option<&'a str>,
+}
+
+/// The tokens of one part of a vehicle's module and the op counts of its functions.
+pub fn part(
+    part: Part,
+    input: Input,
     bodies: &mut Bodies,
 ) -> Result<(TokenStream, Vec<FunctionStats>), FunctionError> {
-    let mut items = header(v, source);
+    let Input {
+        v, derived, plans, ..
+    } = input;
+    let mut items = TokenStream::new();
     let mut stats = vec![];
-    if let (Some((d, guard, terms)), Some(set)) = (derived.joints(), v.independent) {
-        for (spec, src) in joint_functions(d, guard, terms) {
-            let (tokens, s) = function(&spec, src, v.n(), RUST_F64, plans, bodies)?;
-            items.extend(tokens);
-            stats.push(s);
+    match part {
+        Part::Joint => {
+            items.extend(header(v, input.source));
+            if let (Some((d, guard, terms)), Some(set)) = (derived.joints(), v.independent) {
+                for (spec, src) in joint_functions(d, guard, terms) {
+                    let (tokens, s) = function(&spec, src, v.n(), RUST_F64, plans, bodies)?;
+                    items.extend(tokens);
+                    stats.push(s);
+                }
+                items.extend(jacobian::combine(Some(set.map(|j| j.unit))));
+                // Always inlined: `step` and the `Model` method read only some of its outputs
+                // and keep the others out of memory.
+                let inline = quote! { #[inline(always)] };
+                let step_spec = step::spec(&terms.derivation);
+                let (tokens, s) = function_inlined(
+                    &step_spec,
+                    terms.source(),
+                    v.n(),
+                    RUST_F64,
+                    inline,
+                    plans,
+                    bodies,
+                )?;
+                items.extend(tokens);
+                stats.push(s);
+                items.extend(step::combine(v));
+            }
         }
-        items.extend(jacobian::combine(Some(set.map(|j| j.unit))));
-        let step_spec = step::spec(&terms.derivation);
-        // Always inlined: `step` and the `Model` method read only some of its outputs and
-        // keep the others out of memory.
-        let inline = quote! { #[inline(always)] };
-        let (tokens, s) = function_inlined(
-            &step_spec,
-            terms.source(),
-            v.n(),
-            RUST_F64,
-            inline,
-            plans,
-            bodies,
-        )?;
-        items.extend(tokens);
-        stats.push(s);
-        items.extend(step::combine(v));
-        items.extend(batch_module(
-            d,
-            guard,
-            (&step_spec, terms.source()),
-            v.n(),
-            plans,
-            bodies,
-        )?);
-    }
-    let cfg = match std_feature {
-        Some(f) => quote! { #[cfg(feature = #f)] },
-        None => quote! {},
-    };
-    items.extend(closed_form::items(v.n(), derived.d.is_some(), &cfg));
-    let (platform, platform_stats) = platform_module(v, &derived.p, plans, bodies)?;
-    items.extend(platform);
-    stats.extend(platform_stats);
-    if f32 {
-        items.extend(crate::rust_f32::module(v, derived, plans, bodies)?);
+        Part::Platform => {
+            if let (Some((d, guard, terms)), Some(_)) = (derived.joints(), v.independent) {
+                let step_spec = step::spec(&terms.derivation);
+                items.extend(batch_module(
+                    d,
+                    guard,
+                    (&step_spec, terms.source()),
+                    v.n(),
+                    plans,
+                    bodies,
+                )?);
+            }
+            let cfg = match input.std_feature {
+                Some(f) => quote! { #[cfg(feature = #f)] },
+                None => quote! {},
+            };
+            items.extend(closed_form::items(v.n(), derived.d.is_some(), &cfg));
+            let (platform, platform_stats) = platform_module(v, &derived.p, plans, bodies)?;
+            items.extend(platform);
+            stats.extend(platform_stats);
+        }
+        Part::F32 => items.extend(crate::rust_f32::module(v, derived, plans, bodies)?),
     }
     Ok((items, stats))
 }
