@@ -1,7 +1,5 @@
 //! Partial and total time derivatives, memoized over the shared graph.
 
-use std::collections::HashMap;
-
 use super::{Graph, Id, Node, Symbol};
 
 impl Graph {
@@ -36,8 +34,8 @@ impl Graph {
 /// ```
 #[derive(Debug, Default, Clone)]
 pub struct TimeDerivative {
-    rates: HashMap<Symbol, Id>,
-    memo: HashMap<Id, Id>,
+    rates: super::hash::Map<Symbol, Id>,
+    memo: super::hash::Map<Id, Id>,
 }
 
 impl TimeDerivative {

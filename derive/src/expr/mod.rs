@@ -6,10 +6,9 @@
 mod build;
 mod diff;
 mod eval;
+mod hash;
 mod matrix;
 mod print;
-
-use std::collections::HashMap;
 
 pub use diff::TimeDerivative;
 pub use eval::Values;
@@ -83,7 +82,7 @@ pub enum Node {
 #[derive(Debug, Default, Clone)]
 pub struct Graph {
     nodes: Vec<Node>,
-    index: HashMap<Node, Id>,
+    index: hash::Map<Node, Id>,
     symbols: Vec<SymbolInfo>,
 }
 
@@ -202,12 +201,15 @@ impl Graph {
 
     /// Stores a node once; returns the id of the existing copy if there is one.
     fn intern(&mut self, node: Node) -> Id {
-        if let Some(&id) = self.index.get(&node) {
-            return id;
+        use std::collections::hash_map::Entry;
+        match self.index.entry(node) {
+            Entry::Occupied(e) => *e.get(),
+            Entry::Vacant(e) => {
+                let id = Id(self.nodes.len() as u32);
+                self.nodes.push(e.key().clone());
+                e.insert(id);
+                id
+            }
         }
-        let id = Id(self.nodes.len() as u32);
-        self.nodes.push(node.clone());
-        self.index.insert(node, id);
-        id
     }
 }
