@@ -148,7 +148,13 @@ impl<'a> Arg<'a> {
                 p.array(columns.len(), |p, j| {
                     let column = &columns[j];
                     p.array(column.len(), |p, i| {
-                        Parser::new(&column[i]).expression(0).tokens(p)
+                        let x = &column[i];
+                        // Without a binary operator, an entry is words without a break.
+                        if x.contains(' ') {
+                            Parser::new(x).expression(0).tokens(p);
+                        } else {
+                            p.word(x);
+                        }
                     });
                 });
             }
