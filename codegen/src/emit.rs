@@ -255,22 +255,25 @@ impl<'a, P: Printer> Emitter<'a, P> {
     fn grouped(&mut self, parts: Vec<Part<P::Code>>) -> P::Code {
         self.ops.add += parts.len() - 1;
         // Group by magnitude (bitwise), in the order of each group's first term.
-        let mut groups: Vec<(u64, Vec<usize>)> = vec![];
-        for (i, part) in parts.iter().enumerate() {
-            let key = match part.rest {
+        let keys: Vec<u64> = parts
+            .iter()
+            .enumerate()
+            .map(|(i, part)| match part.rest {
                 Some(_) if part.magnitude != 1.0 => part.magnitude.to_bits(),
                 // Constants and unit coefficients stand alone.
                 _ => u64::MAX - i as u64,
-            };
-            match groups.iter_mut().find(|(g, _)| *g == key) {
-                Some((_, members)) => members.push(i),
-                None => groups.push((key, vec![i])),
+            })
+            .collect();
+        let mut terms = Vec::with_capacity(parts.len());
+        let mut members = Vec::with_capacity(parts.len());
+        for (i, key) in keys.iter().enumerate() {
+            if keys[..i].contains(key) {
+                continue;
             }
-        }
-        let mut terms = Vec::with_capacity(groups.len());
-        for (_, members) in groups {
+            members.clear();
+            members.extend((i..keys.len()).filter(|&j| keys[j] == *key));
             let term = if members.len() == 1 {
-                self.whole(&parts[members[0]])
+                self.whole(&parts[i])
             } else {
                 self.factored(&parts, &members)
             };
@@ -440,7 +443,8 @@ impl<'a, P: Printer> Emitter<'a, P> {
     fn product_part(&mut self, fs: &[Id], k: f64) -> Part<P::Code> {
         let g = self.g;
         // k x y with x y a shared let: one multiplication (only such products are scaled).
-        let maybe_scaled = fs.len() >= 3 && g.as_const(fs[0]).is_some();
+        let maybe_scaled =
+            fs.len() >= 3 && g.as_const(fs[0]).is_some() && !self.plan.scaled.is_empty();
         if let Some(base) = maybe_scaled
             .then(|| g.find(&Node::Product(fs.into())))
             .flatten()
