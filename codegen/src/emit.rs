@@ -106,6 +106,8 @@ impl<'a, P: Printer> Emitter<'a, P> {
                 _ => self.inline(id),
             };
             let name = match g.node(id) {
+                // A printer that prints nothing needs no names.
+                _ if !P::NAMES => String::new(),
                 Node::Symbol(s) => g.symbol_name(*s).to_string(),
                 _ => {
                     self.next += 1;
@@ -402,9 +404,9 @@ impl<'a, P: Printer> Emitter<'a, P> {
 
     /// A term of a sum, times k: its coefficient's magnitude, its sign and the rest.
     fn part(&mut self, id: Id, k: f64) -> Part<P::Code> {
-        if let Some(name) = self.name_of(id).cloned() {
+        if let Some(name) = self.names[id.index()].as_deref() {
             let negative = self.negated[id.index()];
-            let n = self.p.name(&name);
+            let n = self.p.name(name);
             return Part::scaled(n, k, negative);
         }
         if let Some(&twin) = self.plan.twins.get(&id) {

@@ -36,6 +36,8 @@ pub trait Printer {
     type Code: Clone;
     /// A run of statements.
     type Stmts;
+    /// Whether the printer reads the names of lets (the counting walk does not).
+    const NAMES: bool = true;
     /// A non-negative constant, in the target's precision.
     fn literal(&self, x: f64) -> Self::Code;
     /// A local variable or a constant by name.
@@ -65,6 +67,7 @@ pub struct Counting;
 impl Printer for Counting {
     type Code = ();
     type Stmts = ();
+    const NAMES: bool = false;
     fn literal(&self, _: f64) {}
     fn name(&self, _: &str) {}
     fn input(&self, _: &str, _: usize) {}
