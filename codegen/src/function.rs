@@ -7,9 +7,13 @@ use wmr_derive::expr::Mat;
 use wmr_derive::mechanics::Derivation;
 
 use crate::batch;
+use crate::derived::Plans;
 use crate::emit::Emitter;
+use crate::flat::{Bodies, Flat, IntoTokens};
+use crate::layout::Tail;
 use crate::ops::Ops;
-use crate::plan::{Guard, Plan};
+use crate::plan::Guard;
+pub(crate) use crate::spec::FunctionError;
 use crate::spec::{specs, Ret, Source, Spec};
 use crate::target::{Precision, Printer, Rust, RustLanes};
 
@@ -34,80 +38,82 @@ fn mat_type(m: &Mat, s: &TokenStream) -> TokenStream {
     quote! { SMatrix<#s, #r, #c> }
 }
 
-/// Why one function of a module could not be emitted: a bug of the generator.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct FunctionError {
-    /// The function's name.
-    pub function: &'static str,
-    /// What is wrong.
-    pub reason: String,
-}
-
 /// The emitted body of one function: statements, output values and what they need.
 struct Body {
     statements: TokenStream,
-    values: Vec<TokenStream>,
+    /// Each output's entries.
+    entries: Vec<Entries>,
     types: Vec<TokenStream>,
     ops: Ops,
     fallible: bool,
     uses_rates: bool,
 }
 
-/// The plan of one spec's outputs, and whether it reads the rates (an error unless declared).
-pub(crate) fn plan(spec: &Spec, src: Source) -> Result<(Plan, bool), FunctionError> {
-    let error = |reason: String| FunctionError {
-        function: spec.name,
-        reason,
-    };
-    let roots: Vec<_> = spec
-        .outputs
-        .iter()
-        .flat_map(|(_, _, m)| m.entries().to_vec())
-        .collect();
-    let mut plan = Plan::new(src.graph, &roots, src.guards).map_err(|e| error(e.to_string()))?;
-    // Scaled products as lets or inlined into the sums: whichever emits fewer operations.
-    if let Some(in_sums) = plan.lets_inlining_scaled(src.graph) {
-        let total = |p: &Plan| crate::emit::count(src.graph, p, &roots).total();
-        let with_lets = total(&plan);
-        let lets = std::mem::replace(&mut plan.lets, in_sums);
-        if total(&plan) >= with_lets {
-            plan.lets = lets;
-        }
+/// Plans and emits one spec's statements and output matrices through a Rust printer
+/// whose scalar type is `scalar`: the token printer `t`, or on the fast path of `bodies`
+/// the flat printer over it (`lets` spells the lets' literals).
+#[allow(clippy::too_many_arguments)]
+fn body<P>(
+    spec: &Spec,
+    src: Source,
+    t: P,
+    lets: Rust,
+    scalar: &TokenStream,
+    plans: &Plans,
+    bodies: &mut Bodies,
+) -> Result<Body, FunctionError>
+where
+    P: Printer<Code = TokenStream, Stmts = TokenStream> + Copy,
+{
+    if bodies.is_fast() {
+        let flat = Flat {
+            spelling: lets,
+            statements: t,
+        };
+        body_through(spec, src, flat, scalar, plans, bodies)
+    } else {
+        body_through(spec, src, t, scalar, plans, bodies)
     }
-    let uses_rates = src.rates.iter().any(|r| plan.uses[r.index()] > 0);
-    if uses_rates && !spec.rates {
-        return Err(error("reads the rates but is declared without them".into()));
-    }
-    Ok((plan, uses_rates))
 }
 
-/// Plans and emits one spec's statements and output matrices through a Rust printer
-/// whose scalar type is `scalar`.
-fn body<P: Printer<Code = TokenStream>>(
+/// [`body`] through the printer `t`.
+fn body_through<P>(
     spec: &Spec,
     src: Source,
     t: P,
     scalar: &TokenStream,
-) -> Result<Body, FunctionError> {
-    let (plan, uses_rates) = plan(spec, src)?;
-    let mut em = Emitter::new(src.graph, &plan, t);
-    let statements = em.statements(SINGULAR_WHAT);
-    let mut values = vec![];
+    plans: &Plans,
+    bodies: &mut Bodies,
+) -> Result<Body, FunctionError>
+where
+    P: Printer,
+    P::Code: Entry,
+    P::Stmts: IntoTokens,
+{
+    let error = |reason: String| FunctionError {
+        function: spec.name,
+        reason,
+    };
+    let planned = plans.get(spec, src)?;
+    let (plan, uses_rates) = (&planned.0, planned.1);
+    let mut em = Emitter::new(src.graph, plan, t);
+    let statements = em
+        .statements(SINGULAR_WHAT)
+        .into_tokens(bodies)
+        .map_err(error)?;
+    let mut entries = vec![];
     let mut types = vec![];
     for (_, _, m) in &spec.outputs {
         // Column-major storage of nalgebra.
-        let cols: Vec<TokenStream> = (0..m.cols())
-            .map(|j| {
-                let col: Vec<TokenStream> = (0..m.rows()).map(|i| em.expr(m.get(i, j))).collect();
-                quote! { [#(#col),*] }
-            })
+        let cols: Vec<Vec<P::Code>> = (0..m.cols())
+            .map(|j| (0..m.rows()).map(|i| em.expr(m.get(i, j))).collect())
             .collect();
-        values.push(quote! { SMatrix::from_array_storage(ArrayStorage([#(#cols),*])) });
+        entries.push(Entry::entries(cols));
         types.push(mat_type(m, scalar));
     }
     Ok(Body {
         statements,
-        values,
+        entries,
         types,
         ops: em.ops,
         fallible: !plan.guards.is_empty(),
@@ -115,11 +121,105 @@ fn body<P: Printer<Code = TokenStream>>(
     })
 }
 
-/// What a function returns and how: (struct declaration if any, return type, return value).
-fn return_type(spec: &Spec, body: &Body) -> (TokenStream, TokenStream, TokenStream) {
-    let (types, values) = (&body.types, &body.values);
+/// One output's entries, column by column: tokens, or flat text on the fast path.
+enum Entries {
+    Tokens(Vec<Vec<TokenStream>>),
+    Text(Vec<Vec<String>>),
+}
+
+/// An expression of a printer as an entry of an output matrix.
+trait Entry: Sized {
+    /// The entries of one output, column by column.
+    fn entries(columns: Vec<Vec<Self>>) -> Entries;
+}
+
+impl Entry for TokenStream {
+    fn entries(columns: Vec<Vec<Self>>) -> Entries {
+        Entries::Tokens(columns)
+    }
+}
+
+impl Entry for String {
+    fn entries(columns: Vec<Vec<Self>>) -> Entries {
+        Entries::Text(columns)
+    }
+}
+
+impl Body {
+    /// Each output's value: `SMatrix::from_array_storage(ArrayStorage([[..], ..]))`.
+    fn values(&self) -> Result<Vec<TokenStream>, String> {
+        let value = |cols: Vec<TokenStream>| {
+            quote! { SMatrix::from_array_storage(ArrayStorage([#(#cols),*])) }
+        };
+        let column = |col: &[TokenStream]| quote! { [#(#col),*] };
+        self.entries
+            .iter()
+            .map(|e| match e {
+                Entries::Tokens(cols) => Ok(value(cols.iter().map(|c| column(c)).collect())),
+                Entries::Text(cols) => {
+                    let mut tokens = Vec::with_capacity(cols.len());
+                    for col in cols {
+                        let col = col
+                            .iter()
+                            .map(|x| crate::flat::tokens(x))
+                            .collect::<Result<Vec<_>, _>>()?;
+                        tokens.push(column(&col));
+                    }
+                    Ok(value(tokens))
+                }
+            })
+            .collect()
+    }
+
+    /// What the function returns, with flat text entries, for the layout of its tail.
+    fn tail(&self, spec: &Spec) -> Option<Tail> {
+        let matrices = self
+            .entries
+            .iter()
+            .map(|e| match e {
+                Entries::Text(cols) => Some(Tail::Matrix(cols.clone())),
+                Entries::Tokens(_) => None,
+            })
+            .collect::<Option<Vec<Tail>>>()?;
+        let value = match &spec.ret {
+            Ret::One => matrices.into_iter().next()?,
+            Ret::Tuple => Tail::Tuple(matrices),
+            Ret::Struct(sname, _) => Tail::Struct(
+                sname.to_string(),
+                spec.outputs
+                    .iter()
+                    .zip(matrices)
+                    .map(|((f, _, _), m)| (f.to_string(), m))
+                    .collect(),
+            ),
+        };
+        Some(if self.fallible {
+            Tail::Ok(Box::new(value))
+        } else {
+            value
+        })
+    }
+}
+
+/// What a function returns and how: (struct declaration if any, return type, return value);
+/// on the fast path of `bodies` the value is laid out apart and spliced in.
+fn return_type(
+    spec: &Spec,
+    body: &Body,
+    bodies: &mut Bodies,
+) -> Result<(TokenStream, TokenStream, TokenStream), String> {
+    let tail = body.tail(spec).filter(|_| bodies.is_fast());
+    let values = match tail {
+        Some(_) => vec![],
+        None => body.values()?,
+    };
+    let types = &body.types;
     let (item, ty, val) = match &spec.ret {
-        Ret::One => (quote! {}, types[0].clone(), values[0].clone()),
+        Ret::One => (
+            quote! {},
+            types[0].clone(),
+            values.first().cloned().unwrap_or_default(),
+        ),
         Ret::Tuple => (
             quote! {},
             quote! { (#(#types),*) },
@@ -150,18 +250,23 @@ fn return_type(spec: &Spec, body: &Body) -> (TokenStream, TokenStream, TokenStre
             )
         }
     };
-    if body.fallible {
-        (item, quote! { Result<#ty, Singular> }, quote! { Ok(#val) })
+    let (ty, val) = if body.fallible {
+        (quote! { Result<#ty, Singular> }, quote! { Ok(#val) })
     } else {
-        (item, ty, val)
-    }
+        (ty, val)
+    };
+    let val = match tail {
+        Some(tail) => bodies.tail(tail),
+        None => val,
+    };
+    Ok((item, ty, val))
 }
 
-/// The outputs of a spec's body as the batch module reads them.
-fn batch_outputs<'a>(spec: &'a Spec, body: &'a Body) -> Vec<batch::Output<'a>> {
+/// The outputs of a spec's body (their values `values`) as the batch module reads them.
+fn batch_outputs<'a>(spec: &'a Spec, values: &'a [TokenStream]) -> Vec<batch::Output<'a>> {
     spec.outputs
         .iter()
-        .zip(&body.values)
+        .zip(values)
         .map(|((field, _, m), value)| batch::Output {
             field,
             rows: m.rows(),
@@ -177,16 +282,29 @@ pub(crate) fn batch_module(
     guard: &[Guard; 1],
     step: (&Spec, Source),
     units: usize,
+    plans: &Plans,
+    bodies: &mut Bodies,
 ) -> Result<TokenStream, FunctionError> {
     let spec = specs(d)
         .into_iter()
         .find(|s| s.name == "dynamics")
         .expect("a dynamics spec");
     let lanes = quote! { f64x2 };
-    let step_body = body(step.0, step.1, RustLanes, &lanes)?;
-    let body = body(&spec, Source::joints(d, guard), RustLanes, &lanes)?;
-    let outputs = batch_outputs(&spec, &body);
-    let step_outputs = batch_outputs(step.0, &step_body);
+    let step_body = body(step.0, step.1, RustLanes, RUST_F64, &lanes, plans, bodies)?;
+    let body = body(
+        &spec,
+        Source::joints(d, guard),
+        RustLanes,
+        RUST_F64,
+        &lanes,
+        plans,
+        bodies,
+    )?;
+    let error = |function| move |reason| FunctionError { function, reason };
+    let values = body.values().map_err(error(spec.name))?;
+    let step_values = step_body.values().map_err(error(step.0.name))?;
+    let outputs = batch_outputs(&spec, &values);
+    let step_outputs = batch_outputs(step.0, &step_values);
     let lanes = |statements, outputs| batch::Lanes {
         statements,
         outputs,
@@ -208,8 +326,10 @@ pub(crate) fn function(
     src: Source,
     units: usize,
     t: Rust,
+    plans: &Plans,
+    bodies: &mut Bodies,
 ) -> Result<(TokenStream, FunctionStats), FunctionError> {
-    function_inlined(spec, src, units, t, quote! { #[inline] })
+    function_inlined(spec, src, units, t, quote! { #[inline] }, plans, bodies)
 }
 
 /// [`function`] with the given inlining attribute.
@@ -219,10 +339,16 @@ pub(crate) fn function_inlined(
     units: usize,
     t: Rust,
     inline: TokenStream,
+    plans: &Plans,
+    bodies: &mut Bodies,
 ) -> Result<(TokenStream, FunctionStats), FunctionError> {
     let s = t.scalar();
-    let body = body(spec, src, t, &s)?;
-    let (item, ret_ty, ret_val) = return_type(spec, &body);
+    let body = body(spec, src, t, t, &s, plans, bodies)?;
+    let (item, ret_ty, ret_val) =
+        return_type(spec, &body, bodies).map_err(|reason| FunctionError {
+            function: spec.name,
+            reason,
+        })?;
     let name = format_ident!("{}", spec.name);
     let nn = Literal::usize_unsuffixed(units);
     let doc1 = format!(" {}", spec.doc);
@@ -290,6 +416,8 @@ mod tests {
             Source::joints(&d, &[Guard::of(&d.pivot)]),
             3,
             RUST_F64,
+            &Plans::none(),
+            &mut Bodies::new(false),
         )
         .err()
         .unwrap();
@@ -303,9 +431,18 @@ mod tests {
         let specs = specs(&d);
         let spec = specs.iter().find(|s| s.name == "path_terms").unwrap();
         let guard = [Guard::of(&d.pivot)];
-        let body = body(spec, Source::joints(&d, &guard), RUST_F64, &quote! { f64 }).unwrap();
+        let body = body(
+            spec,
+            Source::joints(&d, &guard),
+            RUST_F64,
+            RUST_F64,
+            &quote! { f64 },
+            &Plans::none(),
+            &mut Bodies::new(false),
+        )
+        .unwrap();
         assert!(body.fallible && body.uses_rates);
-        let (item, ty, val) = return_type(spec, &body);
+        let (item, ty, val) = return_type(spec, &body, &mut Bodies::new(false)).unwrap();
         assert!(item.to_string().contains("pub struct PathTerms"));
         assert_eq!(ty.to_string(), "Result < PathTerms , Singular >");
         assert!(val.to_string().starts_with("Ok (PathTerms {"));

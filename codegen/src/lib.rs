@@ -21,13 +21,17 @@
 mod batch;
 mod c;
 mod closed_form;
+mod derived;
 mod emit;
+mod flat;
 mod function;
 mod jacobian;
+mod layout;
 mod module;
 mod ops;
 mod order;
 mod origin;
+mod parallel;
 mod plan;
 mod rust_f32;
 mod spec;
@@ -39,6 +43,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use wmr_derive::{Vehicle, VehicleError};
+
+use derived::{Derived, Plans};
+use flat::Bodies;
 
 pub use c::CModule;
 pub use function::FunctionStats;
@@ -217,36 +224,99 @@ fn check_name(vehicle: &Vehicle) -> Result<(), Error> {
 fn emit(vehicle: &Vehicle, toml: &str, options: &Options, origin: &str) -> Result<Module, Error> {
     check_name(vehicle)?;
     let t0 = Instant::now();
-    let d = wmr_derive::mechanics::derive(vehicle);
-    let p = wmr_derive::mechanics::derive_platform(vehicle);
+    let derived = Derived::new(vehicle);
     let derive_time = t0.elapsed();
     let t1 = Instant::now();
-    let (tokens, functions) = module::module(
-        vehicle,
-        d.as_ref(),
-        &p,
-        toml,
-        options.std_feature.as_deref(),
-        options.f32,
-    )
-    .map_err(|e| Error::Emit {
-        vehicle: vehicle.name.clone(),
-        function: Some(e.function),
-        reason: e.reason,
-    })?;
+    let plans = Plans::new(&derived);
+    let module = rust_module(vehicle, toml, options, origin, &derived, &plans, true)?;
+    Ok(Module {
+        derive_time,
+        emit_time: t1.elapsed(),
+        ..module
+    })
+}
+
+/// The Rust module of a derived vehicle; its timings are zero. On the fast path (`fast`), its
+/// parts are emitted and formatted on two threads and their `let`s and closing expressions
+/// laid out apart (flat.rs); otherwise the whole module goes through prettyplease at once.
+fn rust_module(
+    vehicle: &Vehicle,
+    toml: &str,
+    options: &Options,
+    origin: &str,
+    derived: &Derived,
+    plans: &Plans,
+    fast: bool,
+) -> Result<Module, Error> {
+    let input = module::Input {
+        v: vehicle,
+        derived,
+        plans,
+        source: toml,
+        std_feature: options.std_feature.as_deref(),
+    };
+    let parts = module::parts(options.f32);
+    let mut source = origin::line(origin);
+    let mut functions = vec![];
+    if fast {
+        let texts = parallel::map(&parts, |&part| -> Result<_, Error> {
+            let mut bodies = Bodies::new(true);
+            let (tokens, stats) =
+                module::part(part, input, &mut bodies).map_err(|e| emit_error(vehicle, e))?;
+            Ok((format(vehicle, tokens, &bodies)?, stats))
+        });
+        for text in texts {
+            let (text, stats) = text?;
+            source += &text;
+            functions.extend(stats);
+        }
+    } else {
+        let mut bodies = Bodies::new(false);
+        let mut tokens = proc_macro2::TokenStream::new();
+        for part in parts {
+            let (t, stats) =
+                module::part(part, input, &mut bodies).map_err(|e| emit_error(vehicle, e))?;
+            tokens.extend(t);
+            functions.extend(stats);
+        }
+        source += &format(vehicle, tokens, &bodies)?;
+    }
+    Ok(Module {
+        name: vehicle.name.clone(),
+        source,
+        functions,
+        derive_time: Duration::ZERO,
+        emit_time: Duration::ZERO,
+    })
+}
+
+/// Items formatted by prettyplease, the runs and tails of `bodies` spliced in.
+fn format(
+    vehicle: &Vehicle,
+    tokens: proc_macro2::TokenStream,
+    bodies: &Bodies,
+) -> Result<String, Error> {
     let file: syn::File = syn::parse2(tokens).map_err(|e| Error::Emit {
         vehicle: vehicle.name.clone(),
         function: None,
         reason: e.to_string(),
     })?;
-    let source = origin::line(origin) + &prettyplease::unparse(&file);
-    Ok(Module {
-        name: vehicle.name.clone(),
-        source,
-        functions,
-        derive_time,
-        emit_time: t1.elapsed(),
-    })
+    bodies
+        .splice(&prettyplease::unparse(&file))
+        .map_err(|reason| Error::Emit {
+            vehicle: vehicle.name.clone(),
+            function: None,
+            reason,
+        })
+}
+
+/// A function that could not be emitted, as this crate's error.
+fn emit_error(vehicle: &Vehicle, e: function::FunctionError) -> Error {
+    Error::Emit {
+        vehicle: vehicle.name.clone(),
+        function: Some(e.function),
+        reason: e.reason,
+    }
 }
 
 /// Reads, derives and emits one vehicle file (`Config::new().emit_file(path)`).
@@ -277,13 +347,8 @@ pub fn emit_c_from(vehicle: &Vehicle, file: &Path) -> Result<CModule, Error> {
 /// Derives and emits one vehicle as C99, the `@generated` lines naming `origin`.
 fn c_module(vehicle: &Vehicle, origin: &str) -> Result<CModule, Error> {
     check_name(vehicle)?;
-    let d = wmr_derive::mechanics::derive(vehicle);
-    let p = wmr_derive::mechanics::derive_platform(vehicle);
-    c::module(vehicle, d.as_ref(), &p, origin).map_err(|e| Error::Emit {
-        vehicle: vehicle.name.clone(),
-        function: Some(e.function),
-        reason: e.reason,
-    })
+    let derived = Derived::new(vehicle);
+    c::module(vehicle, &derived, &Plans::new(&derived), origin).map_err(|e| emit_error(vehicle, e))
 }
 
 /// Reads, derives and emits one vehicle file as C99.
@@ -474,10 +539,25 @@ impl Config {
         let mut c_modules = vec![];
         for (path, vehicle, text) in &vehicles {
             let from = origin::of_file(path);
-            modules.push(emit(vehicle, text, &self.options, &from)?);
-            if self.c {
-                c_modules.push(c_module(vehicle, &from)?);
+            if !self.c {
+                modules.push(emit(vehicle, text, &self.options, &from)?);
+                continue;
             }
+            // One derivation and one plan per function, for the Rust and the C alike.
+            check_name(vehicle)?;
+            let t0 = Instant::now();
+            let derived = Derived::new(vehicle);
+            let derive_time = t0.elapsed();
+            let t1 = Instant::now();
+            let plans = Plans::new(&derived);
+            let module = rust_module(vehicle, text, &self.options, &from, &derived, &plans, true)?;
+            modules.push(Module {
+                derive_time,
+                emit_time: t1.elapsed(),
+                ..module
+            });
+            let c = c::module(vehicle, &derived, &plans, &from);
+            c_modules.push(c.map_err(|e| emit_error(vehicle, e))?);
         }
         for m in &c_modules {
             write_c(m, &out)?;
@@ -577,4 +657,46 @@ fn index(modules: &[Module], from: &[String], std_feature: Option<&str>) -> Stri
     }
     s += "        _ => None,\n    }\n}\n";
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// For every bundled vehicle, with and without the f32 module and the std feature, the
+    /// fast path (the parts apart, their lets and closing expressions laid out by layout.rs)
+    /// gives the module that prettyplease gives for the whole file, byte for byte.
+    #[test]
+    fn the_fast_path_is_prettyplease_byte_for_byte() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../vehicles");
+        let mut checked = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_none_or(|x| x != "toml") {
+                continue;
+            }
+            let (vehicle, text) = read_vehicle(&path).unwrap();
+            for (std_feature, f32) in [(None, false), (Some("std"), true)] {
+                let options = Options {
+                    std_feature: std_feature.map(str::to_string),
+                    f32,
+                };
+                let derived = Derived::new(&vehicle);
+                let plans = Plans::new(&derived);
+                let [fast, tokens] = [true, false].map(|fast| {
+                    rust_module(&vehicle, &text, &options, "test", &derived, &plans, fast)
+                        .unwrap()
+                        .source
+                });
+                let differ = fast.lines().zip(tokens.lines()).position(|(a, b)| a != b);
+                assert!(
+                    fast == tokens,
+                    "{} ({options:?}): the fast path differs at line {differ:?}",
+                    path.display()
+                );
+            }
+            checked += 1;
+        }
+        assert!(checked >= 3, "only {checked} vehicles");
+    }
 }
