@@ -202,6 +202,9 @@ pub struct WheelWork<T> {
     m: [T; 6],
     /// sqrt(s / z) of each limit row.
     lp_w: [T; ROWS],
+    /// z / s of each limit row (its W^-2) and 1 / sqrt(s / z).
+    lp_weight: [T; ROWS],
+    lp_inv: [T; ROWS],
     lambda: [T; ROWS],
     /// The block D (00, 01, 11) of `G^T W^-2 G` in x and its border u to v.
     d: [T; 3],
@@ -233,6 +236,8 @@ impl<T: SplitReal> Default for WheelWork<T> {
             eta: z,
             m: [z; 6],
             lp_w: [z; ROWS],
+            lp_weight: [z; ROWS],
+            lp_inv: [z; ROWS],
             lambda: [z; ROWS],
             d: [z; 3],
             u: [z; 2],
@@ -394,7 +399,7 @@ fn predictor_g<T: SplitReal>(wk: &WheelWork<T>) -> [T; ROWS] {
     }
     for r in 3..ROWS {
         if wk.active[r] {
-            g[r] = wk.rz[r] * wk.z[r] / wk.s[r] + wk.z[r];
+            g[r] = wk.rz[r] * wk.lp_weight[r] + wk.z[r];
         }
     }
     g
@@ -426,10 +431,10 @@ fn corrector_g<T: SplitReal>(wk: &WheelWork<T>, target: T, keep: T) -> [T; ROWS]
     for r in 3..ROWS {
         if wk.active[r] {
             let l = wk.lambda[r];
-            let a = wk.dsa[r] / wk.lp_w[r];
+            let a = wk.dsa[r] * wk.lp_inv[r];
             let b = wk.dza[r] * wk.lp_w[r];
             let d = (-l * l - a * b + target) / l;
-            g[r] = keep * wk.rz[r] * wk.z[r] / wk.s[r] - d / wk.lp_w[r];
+            g[r] = keep * wk.rz[r] * wk.lp_weight[r] - d * wk.lp_inv[r];
         }
     }
     g
@@ -745,9 +750,13 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
                     continue;
                 }
                 let (s, z) = (wk.s[r], wk.z[r]);
-                wk.lp_w[r] = (s / z).root();
-                wk.lambda[r] = (s * z).root();
+                let root = (s * z).root();
                 let weight = z / s;
+                // sqrt(s / z) = sqrt(s z) / z; its inverse is sqrt(s z) / s.
+                wk.lp_w[r] = root / z;
+                wk.lp_inv[r] = root / s;
+                wk.lambda[r] = root;
+                wk.lp_weight[r] = weight;
                 let c = (r - 3) / 2;
                 let gx = if (r - 3).is_multiple_of(2) { one } else { -one };
                 d[2 * c] += weight;
@@ -905,7 +914,7 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
             }
             for r in 3..ROWS {
                 if wk.active[r] {
-                    wk.dz[r] = gdx[r] * wk.z[r] / wk.s[r] - gi[r];
+                    wk.dz[r] = gdx[r] * wk.lp_weight[r] - gi[r];
                 }
             }
             for r in 0..ROWS {
