@@ -552,6 +552,17 @@ fn traction(c: &mut Criterion) {
             split.split(black_box(units), q, x_mn.as_slice())
         })
     });
+    // The same cone programs in Clarabel, the general conic solver the split used before
+    // (kept as the tests' reference), its solver object kept between samples.
+    let mut reference =
+        wmr::sim::traction_clarabel::ClarabelTraction::new(&vehicle.torque_limits());
+    group.bench_function("cone_program_clarabel", |b| {
+        let mut cycle = Cycle::new(&prepared);
+        b.iter(|| {
+            let (units, q, x_mn) = cycle.next();
+            reference.split(black_box(units), q, x_mn.as_slice())
+        })
+    });
     group.finish();
 }
 
