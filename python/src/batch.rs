@@ -6,7 +6,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::SingularError;
+use crate::shared::SingularError;
 
 /// The fewest states a thread is given: below this, starting a thread costs more than it saves.
 const MIN_CHUNK: usize = 256;

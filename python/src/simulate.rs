@@ -19,7 +19,7 @@ fn manoeuvre(path: Option<&str>) -> PyResult<Manoeuvre> {
     match path {
         None => Ok(Manoeuvre::paper()),
         Some("paper") if !std::path::Path::new("paper").exists() => Ok(Manoeuvre::paper()),
-        Some(p) => Manoeuvre::from_file(p).map_err(crate::value_error),
+        Some(p) => Manoeuvre::from_file(p).map_err(crate::shared::value_error),
     }
 }
 
@@ -33,11 +33,10 @@ fn ground(slope: Option<f64>, downhill: Option<f64>, file: &Ground) -> PyResult<
         slope.unwrap_or(file.slope_degrees()),
         downhill.unwrap_or(file.downhill_degrees()),
     )
-    .map_err(crate::value_error)
+    .map_err(crate::shared::value_error)
 }
 
 /// simulate(vehicle, manoeuvre=None, *, slope=None, downhill=None, dt=0.1, kp=25.0, kd=10.0, rtol=1e-10, atol=1e-11, coordinates="auto", distribution="minimum-norm", open_loop="both", parallel=True) -> dict
-/// --
 ///
 /// Runs a manoeuvre as ``wmr simulate`` does (docs/model.md §8, §10, §12, §19): inverse
 /// kinematics and dynamics at every sample, the split over the 2n motors, then forward
@@ -137,7 +136,7 @@ pub fn simulate<'py>(
             (csv, summary, failure)
         })
     });
-    let (csv, summary, failure) = run.map_err(crate::value_error)?;
+    let (csv, summary, failure) = run.map_err(crate::shared::value_error)?;
     let d = PyDict::new(py);
     crate::table::csv_columns(py, &csv, &[], &d)?;
     d.set_item("summary", crate::table::json(py, &summary)?)?;
@@ -146,7 +145,6 @@ pub fn simulate<'py>(
 }
 
 /// plan(vehicle, manoeuvre=None, *, samples=400, model="full", slope=None, downhill=None) -> dict
-/// --
 ///
 /// The fastest rest-to-rest timing of a manoeuvre's path that no wheel slips on and no motor
 /// or rate limit is exceeded, as ``wmr plan`` (docs/model.md §20): one second-order cone
@@ -204,7 +202,6 @@ pub fn plan<'py>(
 }
 
 /// traction(vehicle, psi, twist, twist_dot, torques, *, slope=0.0, downhill=0.0, beta=0.0) -> dict
-/// --
 ///
 /// Contact forces, normal loads and friction utilisation of every wheel for a motion and the
 /// 2n motor torques (docs/model.md §12, §19), as the simulator's contact columns.
@@ -235,8 +232,8 @@ pub fn traction<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let data = vehicle.data();
     let n = data.n();
-    let contact = ContactModel::new(data).map_err(crate::value_error)?;
-    let ground = Ground::from_degrees(slope, downhill).map_err(crate::value_error)?;
+    let contact = ContactModel::new(data).map_err(crate::shared::value_error)?;
+    let ground = Ground::from_degrees(slope, downhill).map_err(crate::shared::value_error)?;
     let psi = rows(psi, "psi", n)?;
     let (twist, twist_dot) = (rows(twist, "twist", 3)?, rows(twist_dot, "twist_dot", 3)?);
     let torques = rows(torques, "torques", 2 * n)?;

@@ -156,8 +156,8 @@ impl Vehicle {
                 )))
             }
         };
-        let data = backend::vehicle(vehicle).map_err(crate::value_error)?;
-        let model = crate::model_for(vehicle, &data, backend)?;
+        let data = backend::vehicle(vehicle).map_err(crate::shared::value_error)?;
+        let model = crate::shared::model_for(vehicle, &data, backend)?;
         Ok(Vehicle {
             spec: vehicle.to_string(),
             kinematics: Kinematics::new(&data),
@@ -781,7 +781,7 @@ impl Vehicle {
             .map_err(|e| PyValueError::new_err(format!("slip_threshold: {e}")))?
             .with_exclusion(exclusion);
         if let Some(p) = pose {
-            odometry = odometry.with_pose(p).map_err(crate::value_error)?;
+            odometry = odometry.with_pose(p).map_err(crate::shared::value_error)?;
         }
         let columns = py.detach(|| -> Result<_, (usize, String)> {
             let mut t = Vec::with_capacity(states);
