@@ -36,14 +36,14 @@ def main():
     qdd = v.step(psi, rates, tau)  # theta_ddot_a, rad/s^2
     seconds = time.perf_counter() - start
     print(f"dynamics and step of 100,000 states: {seconds * 1e3:.1f} ms; I {terms['I'].shape}, qdd {qdd.shape}")
-    print(f"largest |theta_ddot_a| {np.abs(qdd).max():.3g} rad/s^2")
+    print(f"median |theta_ddot_a| {np.median(np.abs(qdd)):.3g} rad/s^2")
 
     # The paper's manoeuvre, as `wmr simulate paper` runs it.
     start = time.perf_counter()
     run = wmr.simulate(v)
     s = run["summary"]
     print(
-        f"paper manoeuvre: {len(run['t'])} samples, {s['coordinates']} coordinates, closed loop max "
+        f"paper manoeuvre: {len(run['t'])} samples, coordinates {s['coordinates']}, closed loop max "
         f"|forward - inverse| {s['closed_loop']['max_abs_difference_all']:.2e} rad, "
         f"peak motor torque {s['peak_torque']['max_actuator']:.3f} N m ({time.perf_counter() - start:.2f} s)"
     )

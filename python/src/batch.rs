@@ -11,6 +11,13 @@ use crate::shared::SingularError;
 /// The fewest states a thread is given: below this, starting a thread costs more than it saves.
 const MIN_CHUNK: usize = 256;
 
+/// The cores the system reports, asked once: `available_parallelism` reads the cgroup files
+/// on every call, which would cost a single-state call more than its evaluation.
+fn cores() -> usize {
+    static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *CORES.get_or_init(|| wmr::parallel::available_threads().get())
+}
+
 /// One state, or a batch of them: `rows` rows of `width` numbers each, row-major.
 pub struct Rows {
     data: Vec<f64>,
@@ -232,31 +239,82 @@ pub fn evaluate<S>(
     init: impl Fn() -> S + Sync,
     f: impl Fn(&mut S, usize, &mut [f64]) -> Result<(), Failure> + Sync,
 ) -> PyResult<Vec<f64>> {
-    let mut out = vec![0.0; count * width];
+    let mut out = evaluate_fields(py, count, &[width], batched, init, f)?;
+    Ok(out.pop().unwrap_or_default())
+}
+
+/// [`evaluate`] for results of several fields: `f` writes a state's fields one after another
+/// (`sizes` numbers each) into `out`, and each field lands in a buffer of its own (row-major,
+/// `count * size` numbers), so that each becomes an array without another copy.
+pub fn evaluate_fields<S>(
+    py: Python<'_>,
+    count: usize,
+    sizes: &[usize],
+    batched: bool,
+    init: impl Fn() -> S + Sync,
+    f: impl Fn(&mut S, usize, &mut [f64]) -> Result<(), Failure> + Sync,
+) -> PyResult<Vec<Vec<f64>>> {
+    let width: usize = sizes.iter().sum();
+    let mut out: Vec<Vec<f64>> = sizes.iter().map(|s| vec![0.0; count * s]).collect();
     let failure = py.detach(|| {
-        let threads = wmr::parallel::available_threads()
-            .get()
-            .min(count.div_ceil(MIN_CHUNK))
-            .max(1);
-        let run = |start: usize, part: &mut [f64]| -> Option<(usize, Failure)> {
+        let threads = if count <= MIN_CHUNK {
+            1
+        } else {
+            cores().min(count.div_ceil(MIN_CHUNK))
+        };
+        let chunk = count.div_ceil(threads.max(1)).max(1);
+        // The states start..start + len into the fields' parts of the same states.
+        let run = |start: usize, mut parts: Vec<&mut [f64]>| -> Option<(usize, Failure)> {
             let mut state = init();
-            for (i, slot) in part.chunks_mut(width.max(1)).enumerate() {
-                if let Err(e) = f(&mut state, start + i, slot) {
+            let len = sizes
+                .iter()
+                .zip(&parts)
+                .find(|(s, _)| **s > 0)
+                .map_or(0, |(s, p)| p.len() / s);
+            if let [single] = parts.as_mut_slice() {
+                for (i, slot) in single.chunks_mut(width).enumerate() {
+                    if let Err(e) = f(&mut state, start + i, slot) {
+                        return Some((start + i, e));
+                    }
+                }
+                return None;
+            }
+            let mut scratch = vec![0.0; width];
+            for i in 0..len {
+                if let Err(e) = f(&mut state, start + i, &mut scratch) {
                     return Some((start + i, e));
+                }
+                let mut at = 0;
+                for (part, &size) in parts.iter_mut().zip(sizes) {
+                    part[i * size..(i + 1) * size].copy_from_slice(&scratch[at..at + size]);
+                    at += size;
                 }
             }
             None
         };
-        if threads <= 1 || width == 0 {
-            return run(0, &mut out);
+        // Each field's buffer cut into the same chunks of states.
+        let mut chunks: Vec<Vec<&mut [f64]>> =
+            (0..count.div_ceil(chunk)).map(|_| Vec::new()).collect();
+        for (buffer, &size) in out.iter_mut().zip(sizes) {
+            if size == 0 {
+                for c in chunks.iter_mut() {
+                    c.push(&mut []);
+                }
+                continue;
+            }
+            for (c, part) in chunks.iter_mut().zip(buffer.chunks_mut(chunk * size)) {
+                c.push(part);
+            }
         }
-        let chunk = count.div_ceil(threads);
+        if chunks.len() <= 1 || width == 0 {
+            return chunks.pop().and_then(|parts| run(0, parts));
+        }
         let run = &run;
         std::thread::scope(|scope| {
-            let handles: Vec<_> = out
-                .chunks_mut(chunk * width)
+            let handles: Vec<_> = chunks
+                .into_iter()
                 .enumerate()
-                .map(|(c, part)| scope.spawn(move || run(c * chunk, part)))
+                .map(|(c, parts)| scope.spawn(move || run(c * chunk, parts)))
                 .collect();
             handles
                 .into_iter()
@@ -293,11 +351,6 @@ impl Field {
     }
 }
 
-/// The numbers one state's result holds over all fields.
-pub fn width(fields: &[Field]) -> usize {
-    fields.iter().map(Field::size).sum()
-}
-
 /// A flat row-major buffer of `count` states as an array of shape `(count, *shape)`, or
 /// `shape` alone for a single state.
 pub fn array<'py>(
@@ -317,44 +370,42 @@ pub fn array<'py>(
         .into_any())
 }
 
-/// The fields of a batch's flat results (each state's fields one after another) as
-/// arrays, one per field.
+/// Every field of a batch as an array, from [`evaluate_fields`]'s buffers (one per field).
 pub fn split<'py>(
     py: Python<'py>,
     fields: &[Field],
-    flat: &[f64],
+    buffers: Vec<Vec<f64>>,
     count: usize,
     batched: bool,
 ) -> PyResult<Vec<Bound<'py, PyAny>>> {
-    let w = width(fields);
-    let mut offset = 0;
-    let mut out = Vec::with_capacity(fields.len());
-    for field in fields {
-        let size = field.size();
-        let mut data = Vec::with_capacity(count * size);
-        for k in 0..count {
-            let start = k * w + offset;
-            data.extend_from_slice(&flat[start..start + size]);
-        }
-        out.push(array(py, data, count, &field.shape, batched)?);
-        offset += size;
-    }
-    Ok(out)
+    fields
+        .iter()
+        .zip(buffers)
+        .map(|(field, data)| array(py, data, count, &field.shape, batched))
+        .collect()
 }
 
 /// The fields of a batch as a dict of arrays, keyed by the fields' names.
 pub fn dict<'py>(
     py: Python<'py>,
     fields: &[Field],
-    flat: &[f64],
+    buffers: Vec<Vec<f64>>,
     count: usize,
     batched: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (field, a) in fields.iter().zip(split(py, fields, flat, count, batched)?) {
+    for (field, a) in fields
+        .iter()
+        .zip(split(py, fields, buffers, count, batched)?)
+    {
         d.set_item(field.name, a)?;
     }
     Ok(d)
+}
+
+/// The sizes of the fields, for [`evaluate_fields`].
+pub fn sizes(fields: &[Field]) -> Vec<usize> {
+    fields.iter().map(Field::size).collect()
 }
 
 /// Writes numbers into a state's result slot, field after field.

@@ -252,10 +252,10 @@ pub fn traction<'py>(
         .iter()
         .map(|q| Field::new(q, &[n]))
         .collect();
-    let flat = batch::evaluate(
+    let flat = batch::evaluate_fields(
         py,
         states,
-        4 * n,
+        &batch::sizes(&fields),
         batched,
         || (),
         |_, k, out| {
@@ -282,7 +282,7 @@ pub fn traction<'py>(
             Ok(())
         },
     )?;
-    let arrays = batch::split(py, &fields, &flat, states, batched)?;
+    let arrays = batch::split(py, &fields, flat, states, batched)?;
     let d = PyDict::new(py);
     let names = wmr::sim::contact_output::header(n);
     for (q, a) in arrays.iter().enumerate() {

@@ -315,10 +315,10 @@ impl Vehicle {
             fields.push(Field::new("Gamma", &[3, 2]));
             fields.push(Field::new("gamma", &[3]));
         }
-        let flat = batch::evaluate(
+        let flat = batch::evaluate_fields(
             py,
             states,
-            batch::width(&fields),
+            &batch::sizes(&fields),
             batched,
             || (Evaluation::new(n), PlatformEvaluation::new(n)),
             |(joint, platform), k, out| {
@@ -396,7 +396,7 @@ impl Vehicle {
                 Ok(())
             },
         )?;
-        batch::dict(py, &fields, &flat, states, batched)
+        batch::dict(py, &fields, flat, states, batched)
     }
 
     /// dynamics(psi, rates, *, coordinates="joints") -> dict[str, ndarray]
@@ -416,7 +416,7 @@ impl Vehicle {
         coordinates: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (fields, flat, states, batched) = self.dynamics_terms(py, psi, rates, coordinates)?;
-        batch::dict(py, &fields, &flat, states, batched)
+        batch::dict(py, &fields, flat, states, batched)
     }
 
     /// inertia_and_c_rates(psi, rates, *, coordinates="joints") -> tuple[ndarray, ndarray]
@@ -435,7 +435,7 @@ impl Vehicle {
         coordinates: &str,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let (fields, flat, states, batched) = self.dynamics_terms(py, psi, rates, coordinates)?;
-        let arrays = batch::split(py, &fields, &flat, states, batched)?;
+        let arrays = batch::split(py, &fields, flat, states, batched)?;
         let last = arrays.len();
         PyTuple::new(py, [arrays[last - 2].clone(), arrays[last - 1].clone()])
     }
@@ -524,10 +524,10 @@ impl Vehicle {
             Field::new("dqdd_drates", &[3, 3]),
             Field::new("dqdd_dtau", &[3, 3]),
         ];
-        let flat = batch::evaluate(
+        let flat = batch::evaluate_fields(
             py,
             states,
-            batch::width(&fields),
+            &batch::sizes(&fields),
             batched,
             || DynamicsJacobian::new(n),
             |j, k, out| {
@@ -562,7 +562,7 @@ impl Vehicle {
                 Ok(())
             },
         )?;
-        batch::dict(py, &fields, &flat, states, batched)
+        batch::dict(py, &fields, flat, states, batched)
     }
 
     /// gravity(psi, *, coordinates="joints") -> ndarray
@@ -831,6 +831,9 @@ impl Vehicle {
     }
 }
 
+/// The fields of a batch, their buffers, the number of states and whether it is batched.
+type Terms = (Vec<Field>, Vec<Vec<f64>>, usize, bool);
+
 impl Vehicle {
     /// The terms of `dynamics` and `inertia_and_c_rates`: fields, flat results, states, batched.
     fn dynamics_terms(
@@ -839,7 +842,7 @@ impl Vehicle {
         psi: &Bound<'_, PyAny>,
         rates: &Bound<'_, PyAny>,
         coordinates: &str,
-    ) -> PyResult<(Vec<Field>, Vec<f64>, usize, bool)> {
+    ) -> PyResult<Terms> {
         let c = self::coordinates(coordinates)?;
         self.check_coordinates(c)?;
         let (n, model) = (self.n(), self.model);
@@ -858,10 +861,10 @@ impl Vehicle {
                 Field::new("C_rates", &[3]),
             ],
         };
-        let flat = batch::evaluate(
+        let flat = batch::evaluate_fields(
             py,
             states,
-            batch::width(&fields),
+            &batch::sizes(&fields),
             batched,
             || (DynamicsTerms::new(n), PlatformTerms::new(n)),
             |(joint, platform), k, out| {
