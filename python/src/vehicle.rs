@@ -34,8 +34,6 @@ pub fn coordinates(text: &str) -> PyResult<Coordinates> {
 /// A wheeled mobile robot: its model (generated closed form or numeric reference), kinematics
 /// and dynamics on NumPy arrays.
 ///
-/// Vehicle(vehicle, backend=None)
-///
 /// ``vehicle`` is a bundled vehicle's name (see :func:`wmr.vehicles`, e.g. ``"paper"``) or the
 /// path of a vehicle file (TOML, SI units, docs/vehicle-file.md). A bundled name uses its
 /// generated closed-form model and any file the numeric reference; ``backend="reference"``
@@ -604,8 +602,9 @@ impl Vehicle {
     /// q_matrix(psi) -> ndarray
     ///
     /// Q(psi) (2n, 3, or (N, 2n, 3)): all joint rates for a platform twist, q_dot = Q t_a,
-    /// canonical joint order (docs/model.md §10, §11). Rows of drive joints in rad/m and
-    /// rad (per m/s and per rad/s), of steering joints likewise. psi: (n,) or (N, n), rad.
+    /// canonical joint order (docs/model.md §10, §11): the columns of w are dimensionless
+    /// (rad/s per rad/s), those of v_Cx and v_Cy in rad/m (rad/s per m/s). psi: (n,) or
+    /// (N, n), rad.
     fn q_matrix<'py>(
         &self,
         py: Python<'py>,
