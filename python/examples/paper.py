@@ -61,13 +61,15 @@ def main():
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     for i in range(1, v.n + 1):
         axes[0, 0].plot(t, run[f"theta_dot_{i}"], label=f"theta_dot_{i}")
-        axes[0, 1].plot(t, run[f"psi_dot_{i}"], label=f"psi_dot_{i}")
         axes[1, 1].plot(t, run[f"tau_drive_{i}"], label=f"tau_drive_{i}")
         axes[1, 1].plot(t, run[f"tau_steer_{i}"], "--", label=f"tau_steer_{i}")
+    # The steering stays constant on this manoeuvre (docs/model.md §8): its rates are round-off.
+    steer = max(np.abs(run[f"psi_dot_{i}"]).max() for i in range(1, v.n + 1))
+    axes[0, 1].plot(t, run["w"], label="w")
     for k in range(1, 4):
         axes[1, 0].plot(t, run[f"tau_{k}"], label=f"tau_{k}")
     titles = [
-        ["drive rates (rad/s)", "steering rates (rad/s)"],
+        ["drive rates (rad/s)", f"platform angular velocity (rad/s); |psi_dot| < {steer:.0e}"],
         ["independent torques tau_1..3 (N m)", "motor torques, minimum-norm split (N m)"],
     ]
     for r in range(2):
