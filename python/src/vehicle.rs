@@ -90,8 +90,7 @@ impl Vehicle {
         rows(obj, "psi", self.n())
     }
 
-    /// The rates of the coordinates, or an error for joint coordinates without an
-    /// independent set.
+    /// An error for joint coordinates on a vehicle whose file names no independent set.
     fn check_coordinates(&self, c: Coordinates) -> PyResult<()> {
         if c == Coordinates::Joints && self.model.layout().independent().is_none() {
             return Err(PyValueError::new_err(format!(
