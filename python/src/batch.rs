@@ -80,7 +80,12 @@ pub fn rows(obj: &Bound<'_, PyAny>, what: &str, width: usize) -> PyResult<Rows> 
         }
     };
     let rows = if batched { shape[0] } else { 1 };
-    let data: Vec<f64> = view.iter().copied().collect();
+    // A C-contiguous array is one copy; any other layout goes element by element (slow for
+    // the dynamic dimension of the view, about 20 ns a number).
+    let data: Vec<f64> = match view.as_slice() {
+        Some(contiguous) => contiguous.to_vec(),
+        None => view.iter().copied().collect(),
+    };
     if let Some(i) = data.iter().position(|x| !x.is_finite()) {
         let at = if batched {
             format!("[{}, {}]", i / width, i % width)
@@ -434,14 +439,20 @@ impl<'a> Writer<'a> {
     }
 
     /// A matrix, row by row.
-    pub fn matrix<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::RawStorage<f64, R, C>>(
+    pub fn matrix<R: nalgebra::Dim, C: nalgebra::Dim, S>(
         &mut self,
         m: &nalgebra::Matrix<f64, R, C, S>,
-    ) {
-        for r in 0..m.nrows() {
-            for c in 0..m.ncols() {
-                self.number(m[(r, c)]);
+    ) where
+        S: nalgebra::RawStorage<f64, R, C> + nalgebra::IsContiguous,
+    {
+        let (rows, columns) = m.shape();
+        let dst = &mut self.out[self.at..self.at + rows * columns];
+        // nalgebra stores columns one after another: transpose into rows.
+        for (c, column) in m.as_slice().chunks_exact(rows.max(1)).enumerate() {
+            for (r, &x) in column.iter().enumerate() {
+                dst[r * columns + c] = x;
             }
         }
+        self.at += rows * columns;
     }
 }

@@ -14,7 +14,11 @@ pub fn series(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
                 "{what}: expected a number or a 1-D array of numbers"
             ))
         })?;
-    let v: Vec<f64> = array.as_array().iter().copied().collect();
+    let view = array.as_array();
+    let v: Vec<f64> = match view.as_slice() {
+        Some(contiguous) => contiguous.to_vec(),
+        None => view.iter().copied().collect(),
+    };
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(PyValueError::new_err(format!(
             "{what}[{i}] = {} is not a finite number",
