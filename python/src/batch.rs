@@ -277,7 +277,7 @@ pub fn evaluate_fields<S>(
                 .find(|(s, _)| **s > 0)
                 .map_or(0, |(s, p)| p.len() / s);
             if let [single] = parts.as_mut_slice() {
-                for (i, slot) in single.chunks_mut(width).enumerate() {
+                for (i, slot) in single.chunks_mut(width.max(1)).enumerate() {
                     if let Err(e) = f(&mut state, start + i, slot) {
                         return Some((start + i, e));
                     }
