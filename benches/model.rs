@@ -517,33 +517,29 @@ fn traction(c: &mut Criterion) {
     let contact = ContactModel::new(&vehicle).expect("the paper vehicle has the traction keys");
     let mut split = Traction::new(&vehicle.torque_limits());
     let mut group = c.benchmark_group("paper/traction_split");
+    // The cone program's data of one sample: the contact maps, Q and the minimum-norm split.
+    let prepare = |psi: &[f64; 4], t_a: &[f64; 3], t_a_dot: &[f64; 3]| {
+        let d = wmr_generated::paper::platform::dynamics(psi, t_a);
+        let tau = d.inertia * Vector3::from(*t_a_dot) - d.c_rates;
+        let q = nalgebra::DMatrix::from_column_slice(8, 3, d.q.as_slice());
+        let x_mn = minimum_norm(&q.transpose(), &tau).expect("Q has full rank");
+        let units = contact
+            .units(psi, t_a, t_a_dot)
+            .expect("wheel centres spread");
+        (units, q, x_mn)
+    };
     group.bench_function("generated", |b| {
         let mut cycle = Cycle::new(&samples);
         b.iter(|| {
             let (psi, t_a, t_a_dot) = cycle.next();
-            let d = wmr_generated::paper::platform::dynamics(black_box(psi), black_box(t_a));
-            let tau = d.inertia * Vector3::from(*t_a_dot) - d.c_rates;
-            let q = nalgebra::DMatrix::from_column_slice(8, 3, d.q.as_slice());
-            let x_mn = minimum_norm(&q.transpose(), &tau).expect("Q has full rank");
-            let units = contact
-                .units(psi, t_a, t_a_dot)
-                .expect("wheel centres spread");
+            let (units, q, x_mn) = prepare(black_box(psi), black_box(t_a), t_a_dot);
             split.split(&units, &q, x_mn.as_slice())
         })
     });
     // The cone program alone, on the same samples' data prepared at setup.
     let prepared: Vec<_> = samples
         .iter()
-        .map(|(psi, t_a, t_a_dot)| {
-            let d = wmr_generated::paper::platform::dynamics(psi, t_a);
-            let tau = d.inertia * Vector3::from(*t_a_dot) - d.c_rates;
-            let q = nalgebra::DMatrix::from_column_slice(8, 3, d.q.as_slice());
-            let x_mn = minimum_norm(&q.transpose(), &tau).expect("Q has full rank");
-            let units = contact
-                .units(psi, t_a, t_a_dot)
-                .expect("wheel centres spread");
-            (units, q, x_mn)
-        })
+        .map(|(psi, t_a, t_a_dot)| prepare(psi, t_a, t_a_dot))
         .collect();
     group.bench_function("cone_program", |b| {
         let mut cycle = Cycle::new(&prepared);
