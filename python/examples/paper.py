@@ -10,6 +10,7 @@ DIR/figure4_python.png. Without matplotlib it says so and still runs.
 """
 
 import argparse
+import os
 import pathlib
 import time
 
@@ -83,8 +84,13 @@ def main():
     fig.tight_layout()
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out / "figure4_python.png", dpi=100)
-    print(f"wrote {out / 'figure4_python.png'}")
+    # Written under a temporary name and renamed into place, so that an interrupted run
+    # never leaves a half-written figure.
+    target = out / "figure4_python.png"
+    partial = out / ".figure4_python.png.partial"
+    fig.savefig(partial, dpi=100, format="png")
+    os.replace(partial, target)
+    print(f"wrote {target}")
 
 
 if __name__ == "__main__":
