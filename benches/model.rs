@@ -548,6 +548,16 @@ fn traction(c: &mut Criterion) {
             split.split(black_box(units), q, x_mn.as_slice())
         })
     });
+    // The same cone programs from nothing: a fresh solver each sample, so that every program
+    // runs the interior-point method (the first sample of a run, or one after a jump).
+    let limits = vehicle.torque_limits();
+    group.bench_function("cone_program_cold", |b| {
+        let mut cycle = Cycle::new(&prepared);
+        b.iter(|| {
+            let (units, q, x_mn) = cycle.next();
+            Traction::new(&limits).split(black_box(units), q, x_mn.as_slice())
+        })
+    });
     // The same cone programs in Clarabel, the general conic solver the split used before
     // (kept as the tests' reference), its solver object kept between samples.
     let mut reference =

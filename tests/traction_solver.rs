@@ -166,10 +166,12 @@ fn the_allocation_free_split_agrees_with_clarabel() {
             "{}: {optimal} optimal, {infeasible} infeasible ({clarabel_fell_back} where Clarabel \
              fell back to the minimum-norm split), {clarabel_missed} feasible that Clarabel called \
              infeasible, {skipped} skipped, worst util difference {worst:e}; iterations a sample {:.1} \
-             (Clarabel {:.1})",
+             (Clarabel {:.1}), {} of {} from the previous sample's tight set",
             v.name,
             iterations[0] as f64 / solved as f64,
-            iterations[1] as f64 / solved as f64
+            iterations[1] as f64 / solved as f64,
+            ours.solves().1,
+            ours.solves().0
         );
         assert!(
             disagreements.is_empty(),
@@ -185,5 +187,104 @@ fn the_allocation_free_split_agrees_with_clarabel() {
             "{}",
             v.name
         );
+    }
+}
+
+/// Along runs, where each sample's program starts from the last one's tight constraints
+/// (`wmr_model::traction::solve_split_warm`): every bundled vehicle with traction data on
+/// each manoeuvre it drives, sampled every 10 ms, with the accelerations scaled from 0.5 to 8
+/// times the manoeuvre's along the run so that motors reach their limits and then no split
+/// meets them. Each sample against Clarabel (the same statuses, the peak utilisations within
+/// 1e-8 where optimal) and against a solve from nothing (within 1e-9).
+#[test]
+fn along_runs_the_warm_start_agrees_with_clarabel() {
+    use wmr::sim::{simulate, Manoeuvre, Options};
+    for v in vehicles() {
+        let Ok(contact) = ContactModel::new(&v) else {
+            continue;
+        };
+        let reference = Reference::new(&v);
+        let n = v.n();
+        let mut ours = Traction::new(&v.torque_limits());
+        let mut theirs = ClarabelTraction::new(&v.torque_limits());
+        let (mut compared, mut worst, mut worst_cold) = (0usize, 0.0f64, 0.0f64);
+        let mut kinds = std::collections::BTreeMap::new();
+        for name in ["accelerating_turn", "figure_eight", "lane_change", "crab"] {
+            let m: Manoeuvre = common::manoeuvre(name);
+            let opts = Options {
+                dt: 0.01,
+                stability_interval: 1e9,
+                ..Options::default()
+            };
+            let Ok(run) = simulate(&reference, &v, &m, &opts, &mut |_, _| {}) else {
+                continue;
+            };
+            let end = run.samples.last().map_or(1.0, |s| s.t).max(1e-9);
+            for s in &run.samples {
+                let psi: Vec<f64> = s.angles[n..2 * n].to_vec();
+                let gain = 0.5 + 7.5 * s.t / end;
+                let t_a = m.twist(s.t);
+                let t_a_dot = m.twist_dot(s.t).map(|a| gain * a);
+                let Ok(state) = reference.platform_state(&psi, &t_a) else {
+                    continue;
+                };
+                let tau = state.inertia * Vector3::from(t_a_dot) - state.c_rates;
+                let x_mn = minimum_norm(&state.q.transpose(), &tau).unwrap();
+                let Some(units) = contact.units(&psi, &t_a, &t_a_dot) else {
+                    continue;
+                };
+                let a = ours.split(&units, &state.q, x_mn.as_slice());
+                let b = theirs.split(&units, &state.q, x_mn.as_slice());
+                let cold =
+                    Traction::new(&v.torque_limits()).split(&units, &state.q, x_mn.as_slice());
+                if b.outcome == Outcome::NotSolved {
+                    continue;
+                }
+                let boundary = [&a.outcome, &b.outcome]
+                    .iter()
+                    .any(|o| matches!(o, Outcome::Infeasible { excess, .. } if *excess < 1e-6));
+                if boundary {
+                    continue;
+                }
+                assert_eq!(
+                    kind(&a.outcome),
+                    kind(&b.outcome),
+                    "{} {name} t = {}: {:?} against Clarabel's {:?}",
+                    v.name,
+                    s.t,
+                    a.outcome,
+                    b.outcome
+                );
+                *kinds.entry(kind(&a.outcome)).or_insert(0usize) += 1;
+                compared += 1;
+                if kind(&a.outcome) == "optimal" {
+                    let util = |x: &[f64]| peak_utilisation(&contacts(&units, x));
+                    let (ua, ub, uc) = (util(&a.x), util(&b.x), util(&cold.x));
+                    if ua.is_finite() && ub.is_finite() {
+                        worst = worst.max((ua - ub).abs());
+                        worst_cold = worst_cold.max((ua - uc).abs());
+                    }
+                }
+            }
+        }
+        let (solved, warm) = ours.solves();
+        println!(
+            "{}: {compared} samples compared ({kinds:?}), worst util difference {worst:e} \
+             (Clarabel), {worst_cold:e} (from nothing); {warm} of {solved} programs from the \
+             previous sample's tight set",
+            v.name
+        );
+        assert!(worst <= UTIL_TOL, "{}: {worst:e}", v.name);
+        // Both solves reach the tolerance 1e-10; the warm one to round-off.
+        assert!(worst_cold <= 1e-9, "{}: {worst_cold:e}", v.name);
+        // The runs reach both kinds of program, and most programs start warm (the test would
+        // pass vacuously on the interior-point method alone otherwise).
+        assert!(
+            kinds.get("optimal").copied().unwrap_or(0) > compared / 4
+                && kinds.get("infeasible").copied().unwrap_or(0) > 0,
+            "{}: {kinds:?}",
+            v.name
+        );
+        assert!(2 * warm > solved, "{}: {warm} of {solved}", v.name);
     }
 }

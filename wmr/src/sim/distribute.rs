@@ -1,7 +1,7 @@
 //! Load distribution (35-38, docs/model.md §6): the generalized torque tau is `B x`,
 //! `B = [1_3 | G_j^T]` with columns in canonical joint order, x the 2n joint torques.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use wmr_model::{Layout, RateSource};
 
 use super::error::DistributionError;
@@ -70,14 +70,24 @@ pub fn weighted(
     {
         return Err(DistributionError::BadWeight { actuator, weight });
     }
-    let mut bw = b.clone();
-    for (c, w) in weights.iter().enumerate() {
-        bw.column_mut(c).scale_mut(*w);
+    if b.nrows() != 3 {
+        return Err(DistributionError::Rows { got: b.nrows() });
     }
-    let m = &bw * b.transpose();
+    // B W B^T is 3 x 3 whatever the number of actuators: formed and factored on the stack.
+    let mut m = Matrix3::zeros();
+    for (c, w) in weights.iter().enumerate() {
+        let col = b.fixed_view::<3, 1>(0, c);
+        m += (col * col.transpose()) * *w;
+    }
     let chol = m.cholesky().ok_or(DistributionError::Unreachable)?;
-    let tau = DVector::from_column_slice(tau.as_slice());
-    Ok(bw.transpose() * chol.solve(&tau))
+    let y = chol.solve(tau);
+    Ok(DVector::from_iterator(
+        b.ncols(),
+        weights
+            .iter()
+            .enumerate()
+            .map(|(c, w)| w * b.fixed_view::<3, 1>(0, c).dot(&y)),
+    ))
 }
 
 /// An orthonormal basis of the internal forces, the null space of B (38): 2n x (2n-3).

@@ -93,6 +93,11 @@ pub enum DistributionError {
     },
     /// B W B^T is singular: the weighted actuators cannot produce every tau.
     Unreachable,
+    /// B does not have the three rows of tau (docs/model.md §10).
+    Rows {
+        /// Rows of the B given.
+        got: usize,
+    },
 }
 
 impl fmt::Display for DistributionError {
@@ -110,6 +115,9 @@ impl fmt::Display for DistributionError {
                 f,
                 "B W B^T is singular: the weighted actuators cannot produce every tau"
             ),
+            DistributionError::Rows { got } => {
+                write!(f, "B must have the 3 rows of tau, got {got}")
+            }
         }
     }
 }

@@ -1,12 +1,12 @@
 //! The traction-aware load distribution (docs/model.md §12): among all joint torques x with
 //! `Q^T x = tau_P` (the same set as `B x = tau`) and `|x_j| <= limit_j`, the one that
-//! minimises the largest friction utilisation. The cone program is solved over x by
-//! [`wmr_model::traction::solve_split`], an allocation-free interior-point method that
-//! needs no null space; [`super::traction_clarabel`] solves the same program with Clarabel,
-//! for reference.
+//! minimises the largest friction utilisation. The cone program is solved by
+//! [`wmr_model::traction::solve_split_warm`], allocation-free: Newton's method from the
+//! previous sample's tight constraints, and an interior-point method where they change;
+//! [`super::traction_clarabel`] solves the same program with Clarabel, for reference.
 
 use nalgebra::DMatrix;
-use wmr_model::traction::{dense_len, solve_split, SplitStatus, Wheel, WheelWork};
+use wmr_model::traction::{dense_len, solve_split_warm, SplitStatus, Wheel, WheelWork};
 
 use super::contact::UnitContact;
 
@@ -47,6 +47,9 @@ pub struct Traction {
     wheels: Vec<Wheel<f64>>,
     work: Vec<WheelWork<f64>>,
     dense: Vec<f64>,
+    /// Programs solved, and how many of them from the previous sample's tight set.
+    solved: usize,
+    warm: usize,
 }
 
 impl Traction {
@@ -57,7 +60,16 @@ impl Traction {
             wheels: Vec::new(),
             work: Vec::new(),
             dense: Vec::new(),
+            solved: 0,
+            warm: 0,
         }
+    }
+
+    /// The cone programs solved so far, and how many of them the previous sample's tight
+    /// constraints solved without the interior-point method
+    /// ([`solve_split_warm`]).
+    pub fn solves(&self) -> (usize, usize) {
+        (self.solved, self.warm)
     }
 
     /// The motor limits, N m (infinite where none).
@@ -107,10 +119,12 @@ impl Traction {
         }
         self.work.resize(units.len(), WheelWork::default());
         self.dense.resize(dense_len(units.len()), 0.0);
-        let solution = match solve_split(&self.wheels, &mut self.work, &mut self.dense) {
+        let solution = match solve_split_warm(&self.wheels, &mut self.work, &mut self.dense) {
             Ok(s) if s.status != SplitStatus::IterationLimit => s,
             _ => return not_solved(),
         };
+        self.solved += 1;
+        self.warm += usize::from(solution.warm);
         let mut x: Vec<f64> = self.work.iter().flat_map(|w| w.torques()).collect();
         let (gap, iterations) = (solution.gap, solution.iterations);
         if let SplitStatus::Infeasible { .. } = solution.status {

@@ -27,6 +27,10 @@ use core::ops::{AddAssign, Neg};
 
 use crate::solve::Real;
 
+mod active_set;
+
+use active_set::Warm;
+
 /// The scalars the split is solved in: f64, or f32 on a controller without a double unit.
 pub trait SplitReal: Real + Neg<Output = Self> + AddAssign + core::fmt::Debug {
     /// The value nearest x.
@@ -163,8 +167,13 @@ pub struct SplitSolution<T> {
     pub util: T,
     /// Interior-point iterations over both programs.
     pub iterations: usize,
-    /// The last program's duality gap `s^T z` at the returned iterate.
+    /// The last program's duality gap `s^T z` at the returned iterate (the complementarity
+    /// of the tight constraints' multipliers where `warm`).
     pub gap: T,
+    /// Whether the previous sample's tight constraints gave this optimum (Newton's method on
+    /// their optimality conditions, see [`solve_split_warm`]) rather than the interior-point
+    /// method.
+    pub warm: bool,
 }
 
 /// A solve whose residuals and gap end within this multiple of the tolerance counts as
@@ -179,13 +188,15 @@ const REFINEMENTS: usize = 1;
 const ROWS: usize = 7;
 
 /// The length of the dense workspace of [`solve_split`] for n wheels: the null-space basis
-/// (2n x k), the Newton matrix and its factor ((k + 1)^2 each) and four vectors of k + 1,
-/// with k = 2n - 3.
+/// (2n x k), the Newton matrix and its factor ((k + 1)^2 each), four vectors of k + 1, the
+/// QR's reflectors (3 x 2n) and the warm start's augmented system (p x (p + 1), p = k + 1 + 3n
+/// at most), with k = 2n - 3.
 pub const fn dense_len(n: usize) -> usize {
     let m = 2 * n;
     let k = m.saturating_sub(3);
     let v = k + 1;
-    m * k + 2 * v * v + 4 * v + m * 3
+    let p = v + 3 * n;
+    m * k + 2 * v * v + 4 * v + m * 3 + p * (p + 1)
 }
 
 /// One wheel's iterate and the pieces of its Newton system: the per-wheel workspace of
@@ -222,6 +233,8 @@ pub struct WheelWork<T> {
     dz: [T; ROWS],
     dsa: [T; ROWS],
     dza: [T; ROWS],
+    /// The wheel's tight constraints at the last optimum and their multipliers.
+    warm: Warm<T>,
 }
 
 impl<T: SplitReal> Default for WheelWork<T> {
@@ -251,6 +264,7 @@ impl<T: SplitReal> Default for WheelWork<T> {
             dz: [z; ROWS],
             dsa: [z; ROWS],
             dza: [z; ROWS],
+            warm: Warm::default(),
         }
     }
 }
@@ -464,6 +478,10 @@ impl Dense {
     fn reflectors(self) -> usize {
         self.vector(4)
     }
+    /// The warm start's augmented system, after the reflectors.
+    fn kkt(self) -> usize {
+        self.reflectors() + 3 * self.m
+    }
 }
 
 /// The right-hand side, the solution, the refinement's residual and a scratch vector.
@@ -475,74 +493,74 @@ const RES: usize = 2;
 /// Q: the last m - 3 columns of its orthogonal factor. `false` where Q's rank is below 3.
 fn null_space<T: SplitReal>(wheels: &[Wheel<T>], dense: &mut [T], lay: Dense) -> bool {
     let (m, k) = (lay.m, lay.k);
-    let zero = T::ZERO;
-    let q = |j: usize, c: usize| wheels[j / 2].columns[j % 2][c];
-    // Work on a copy of Q held in the N area (m x 3 fits in m x k when k >= 3; otherwise in
-    // the Newton matrix's area, which is free now).
-    let base = if k >= 3 { 0 } else { lay.h() };
-    let stride = 3;
-    for j in 0..m {
-        for c in 0..3 {
-            dense[base + j * stride + c] = q(j, c);
-        }
-    }
-    let reflectors = lay.reflectors();
+    let (zero, two) = (T::ZERO, T::of(2.0));
+    let (basis, rest) = dense.split_at_mut(lay.h());
+    let rest = &mut rest[lay.vector(RES) - lay.h()..];
+    // The scratch vector (k), the reflectors (3 x m), and Q column by column (3 x m) in the
+    // warm start's area, which is free here.
+    let (scratch, rest) = rest.split_at_mut(lay.reflectors() - lay.vector(RES));
+    let (reflectors, rest) = rest.split_at_mut(3 * m);
+    let q = &mut rest[..3 * m];
     let mut largest = zero;
-    for j in 0..m {
+    for (j, w) in wheels.iter().flat_map(|w| &w.columns).enumerate() {
         for c in 0..3 {
-            largest = largest.max_of(dense[base + j * stride + c].magnitude());
+            q[c * m + j] = w[c];
+            largest = largest.max_of(w[c].magnitude());
         }
     }
     for c in 0..3 {
         // The reflector that zeroes column c below row c.
-        let mut norm2 = zero;
-        for j in c..m {
-            let e = dense[base + j * stride + c];
-            norm2 += e * e;
-        }
+        let (done, todo) = q.split_at_mut((c + 1) * m);
+        let column = &done[c * m + c..];
+        let norm2 = column.iter().fold(zero, |a, e| a + *e * *e);
         let norm = norm2.root();
         if norm <= T::of(1e-12) * largest || !norm.finite() {
             return false;
         }
-        let top = dense[base + c * stride + c];
+        let top = column[0];
         let alpha = if top > zero { -norm } else { norm };
         // v = x - alpha e_c, normalised so that H = 1 - 2 v v^T.
         let v0 = top - alpha;
         let vnorm = (norm2 - top * top + v0 * v0).root();
-        for j in 0..m {
-            dense[reflectors + c * m + j] = if j < c {
-                zero
-            } else if j == c {
-                v0 / vnorm
-            } else {
-                dense[base + j * stride + c] / vnorm
-            };
+        let v = &mut reflectors[c * m..(c + 1) * m];
+        v[..c].fill(zero);
+        v[c] = v0 / vnorm;
+        for (r, e) in v[c + 1..].iter_mut().zip(&column[1..]) {
+            *r = *e / vnorm;
         }
-        for col in c..3 {
-            let mut d = zero;
-            for j in c..m {
-                d += dense[reflectors + c * m + j] * dense[base + j * stride + col];
-            }
-            for j in c..m {
-                let r = dense[reflectors + c * m + j];
-                dense[base + j * stride + col] =
-                    dense[base + j * stride + col] - T::of(2.0) * d * r;
+        let v = &v[c..];
+        for other in todo.chunks_exact_mut(m) {
+            let other = &mut other[c..];
+            let d = two
+                * v.iter()
+                    .zip(other.iter())
+                    .fold(zero, |a, (x, y)| a + *x * *y);
+            for (o, r) in other.iter_mut().zip(v) {
+                *o = *o - d * *r;
             }
         }
     }
-    // Column e of N: H1 H2 H3 e_(3 + e).
-    for e in 0..k {
-        for j in 0..m {
-            dense[j * k + e] = if j == 3 + e { T::ONE } else { zero };
+    // N = H1 H2 H3 [0; I], row by row: each reflector updates the rows it touches at once.
+    let basis = &mut basis[..m * k];
+    for (j, row) in basis.chunks_exact_mut(k).enumerate() {
+        row.fill(zero);
+        if j >= 3 {
+            row[j - 3] = T::ONE;
         }
-        for c in (0..3).rev() {
-            let mut d = zero;
-            for j in c..m {
-                d += dense[reflectors + c * m + j] * dense[j * k + e];
+    }
+    let d = &mut scratch[..k];
+    for c in (0..3).rev() {
+        let v = &reflectors[c * m + c..(c + 1) * m];
+        d.fill(zero);
+        for (row, r) in basis.chunks_exact(k).skip(c).zip(v) {
+            for (e, x) in d.iter_mut().zip(row) {
+                *e += *r * *x;
             }
-            for j in c..m {
-                let r = dense[reflectors + c * m + j];
-                dense[j * k + e] = dense[j * k + e] - T::of(2.0) * d * r;
+        }
+        for (row, r) in basis.chunks_exact_mut(k).skip(c).zip(v) {
+            let f = two * *r;
+            for (x, e) in row.iter_mut().zip(d.iter()) {
+                *x = *x - f * *e;
             }
         }
     }
@@ -1112,6 +1130,33 @@ pub fn solve_split<T: SplitReal>(
     work: &mut [WheelWork<T>],
     dense: &mut [T],
 ) -> Result<SplitSolution<T>, SplitError> {
+    let lay = prepare(wheels, work, dense)?;
+    cold(wheels, work, dense, lay)
+}
+
+/// As [`solve_split`], from the previous solve in `work` (the last sample's, of the same
+/// vehicle): Newton's method on the optimality conditions of the constraints that were tight
+/// there (docs/model.md §12), which along a run solves a sample in a few steps, and the
+/// interior-point method where those conditions do not hold at the result (a wheel or a
+/// motor joins or leaves the tight set) or `work` holds no optimum.
+pub fn solve_split_warm<T: SplitReal>(
+    wheels: &[Wheel<T>],
+    work: &mut [WheelWork<T>],
+    dense: &mut [T],
+) -> Result<SplitSolution<T>, SplitError> {
+    let lay = prepare(wheels, work, dense)?;
+    if let Some(solution) = active_set::solve(wheels, work, dense, lay) {
+        return Ok(solution);
+    }
+    cold(wheels, work, dense, lay)
+}
+
+/// Checks a program's data and workspaces and forms the null-space basis N in `dense`.
+fn prepare<T: SplitReal>(
+    wheels: &[Wheel<T>],
+    work: &[WheelWork<T>],
+    dense: &mut [T],
+) -> Result<Dense, SplitError> {
     let n = wheels.len();
     if work.len() != n || n < 2 || dense.len() < dense_len(n) {
         return Err(SplitError::Shape);
@@ -1132,10 +1177,21 @@ pub fn solve_split<T: SplitReal>(
     if !wheels.iter().any(|w| w.on_ground) {
         return Err(SplitError::NoContact);
     }
-    let zero = T::ZERO;
     if !null_space(wheels, dense, lay) {
         return Err(SplitError::Singular);
     }
+    Ok(lay)
+}
+
+/// The interior-point method on both programs from the minimum-norm split, over the null-space
+/// basis in `dense`; records the tight constraints of an optimum for [`solve_split_warm`].
+fn cold<T: SplitReal>(
+    wheels: &[Wheel<T>],
+    work: &mut [WheelWork<T>],
+    dense: &mut [T],
+    lay: Dense,
+) -> Result<SplitSolution<T>, SplitError> {
+    let zero = T::ZERO;
     let largest = wheels
         .iter()
         .flat_map(|w| w.limits)
@@ -1178,6 +1234,7 @@ pub fn solve_split<T: SplitReal>(
                 util: peak(wheels, work),
                 iterations,
                 gap: T::INFINITY,
+                warm: false,
             });
         }
         if t > -margin {
@@ -1211,11 +1268,20 @@ pub fn solve_split<T: SplitReal>(
         Some(excess) => SplitStatus::Infeasible { excess },
         None => SplitStatus::Optimal,
     };
+    let util = peak(wheels, work);
+    // Only an optimum of the program itself (limits not widened) starts the next sample.
+    active_set::record(
+        wheels,
+        work,
+        util,
+        status == SplitStatus::Optimal && widen == zero,
+    );
     Ok(SplitSolution {
         status,
-        util: peak(wheels, work),
+        util,
         iterations,
         gap,
+        warm: false,
     })
 }
 

@@ -1,0 +1,532 @@
+//! The traction split from the previous sample's tight constraints (docs/model.md §12).
+//!
+//! Along a run the optimum moves little from one sample to the next, and so does the set of
+//! constraints it meets with equality: the wheels at the peak utilisation and the motors at a
+//! limit. With that set fixed, the optimum of the cone program solves the square system of its
+//! optimality conditions in the internal forces z (`x = x_mn + N z`), the peak s, a
+//! multiplier lambda_i per tight wheel and mu_j per motor at its limit (sigma_j = +-1):
+//!
+//! ```text
+//! sum_i lambda_i grad r_i + sum_j mu_j sigma_j N_j^T = 0      (stationarity in z)
+//! 1 - sum_i lambda_i                                = 0      (stationarity in s)
+//! r_i(z) - s                                        = 0      (each tight wheel)
+//! sigma_j x_j(z) - limit_j                          = 0      (each motor at a limit)
+//! ```
+//!
+//! with `r_i = |u_i|`, `u_i = S_i (x_i - o_i)` the wheel's utilisation vector and
+//! `grad r_i = N_i^T S_i u_i / r_i`. Newton's method from the previous optimum (its x projected
+//! onto this sample's `B x = tau`, its multipliers) converges in a few steps. The result is the
+//! program's optimum exactly when the multipliers are non-negative and every other wheel and
+//! motor is within the peak and its limit (the program is convex): that is checked, and a
+//! violation changes the set by one constraint (the most negative multiplier leaves, or the
+//! worst violation joins) and Newton's method runs again, a few times at most before the
+//! interior-point method takes over.
+
+use super::{peak, Dense, Order, SplitReal, SplitSolution, SplitStatus, Wheel, WheelWork};
+
+/// Newton steps of one tight set at most.
+const NEWTON_STEPS: usize = 8;
+
+/// Changes of the tight set at most before the interior-point method takes over.
+const SET_CHANGES: usize = 3;
+
+/// A constraint counts as tight at a recorded optimum within this fraction of the peak (a
+/// wheel) or of `1 + limit` (a motor).
+const TIGHT: f64 = 1e-6;
+
+/// One wheel's constraints that are tight at the last optimum, with their multipliers.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Warm<T> {
+    /// Whether the wheel's utilisation is the peak.
+    tight: bool,
+    /// Its multiplier lambda_i.
+    lambda: T,
+    /// Each motor's limit that is met: +1 the upper, -1 the lower, 0 none.
+    bound: [i8; 2],
+    /// Their multipliers mu.
+    mu: [T; 2],
+    /// Whether the optimum before the last one is known: the torques and multipliers there.
+    history: bool,
+    x_before: [T; 2],
+    lambda_before: T,
+    mu_before: [T; 2],
+}
+
+impl<T: SplitReal> Default for Warm<T> {
+    fn default() -> Self {
+        Warm {
+            tight: false,
+            lambda: T::ZERO,
+            bound: [0; 2],
+            mu: [T::ZERO; 2],
+            history: false,
+            x_before: [T::ZERO; 2],
+            lambda_before: T::ZERO,
+            mu_before: [T::ZERO; 2],
+        }
+    }
+}
+
+/// Records the tight constraints of the interior-point method's result and their multipliers
+/// (the duals of the cones' first components and of the limit rows), or none where `optimal`
+/// is false.
+pub(super) fn record<T: SplitReal>(
+    wheels: &[Wheel<T>],
+    work: &mut [WheelWork<T>],
+    util: T,
+    optimal: bool,
+) {
+    let tight = T::of(TIGHT);
+    for (w, wk) in wheels.iter().zip(work.iter_mut()) {
+        let mut warm = Warm::default();
+        if optimal {
+            if w.on_ground && wk.active[0] {
+                let u = utilisation(w, &wk.x);
+                let r = (u[0] * u[0] + u[1] * u[1]).root();
+                if r >= util * (T::ONE - tight) {
+                    warm.tight = true;
+                    warm.lambda = wk.z[0];
+                }
+            }
+            for c in 0..2 {
+                let limit = w.limits[c];
+                if !limit.finite() || limit - wk.x[c].magnitude() > tight * (T::ONE + limit) {
+                    continue;
+                }
+                let upper = wk.x[c] >= T::ZERO;
+                warm.bound[c] = if upper { 1 } else { -1 };
+                // Rows 3, 4 are the drive's upper and lower limit, 5, 6 the steer's.
+                let row = 3 + 2 * c + usize::from(!upper);
+                warm.mu[c] = if wk.active[row] { wk.z[row] } else { T::ZERO };
+            }
+        }
+        wk.warm = warm;
+    }
+}
+
+/// `u = S (x - o)`: a wheel's utilisation vector at its torques x.
+fn utilisation<T: SplitReal>(w: &Wheel<T>, x: &[T; 2]) -> [T; 2] {
+    [
+        w.scale[0] * (x[0] - w.offset[0]),
+        w.scale[1] * (x[1] - w.offset[1]),
+    ]
+}
+
+/// The tight set's Newton system, its unknowns `(z, s, lambda, mu)` in this order: the
+/// multipliers wheel by wheel (lambda_i, then mu of the drive, then of the steer).
+struct System<'a, T> {
+    wheels: &'a [Wheel<T>],
+    work: &'a mut [WheelWork<T>],
+    dense: &'a mut [T],
+    lay: Dense,
+    /// s, the peak utilisation.
+    s: T,
+    /// The number of unknowns.
+    p: usize,
+}
+
+/// Why a tight set's result is not the optimum, and the change that may make it one.
+enum Verdict {
+    /// The optimality conditions hold: the result is the optimum.
+    Optimal,
+    /// Wheel i leaves (`Some(None)`) or motor c of wheel i leaves (`Some(Some(c))`) the set.
+    Leave(usize, Option<usize>),
+    /// Wheel i joins, or motor c of wheel i joins at the limit of its sign.
+    Join(usize, Option<usize>),
+}
+
+impl<T: SplitReal> System<'_, T> {
+    /// z, at the start of the vectors.
+    fn z(&self) -> usize {
+        self.lay.vector(super::SOL)
+    }
+
+    /// x_j = start_j + N_j z of every motor into each wheel's `x`.
+    fn torques(&mut self) {
+        let (k, z) = (self.lay.k, self.z());
+        for (i, wk) in self.work.iter_mut().enumerate() {
+            for c in 0..2 {
+                let row = &self.dense[(2 * i + c) * k..(2 * i + c + 1) * k];
+                let mut x = self.wheels[i].start[c];
+                for (a, b) in row.iter().zip(&self.dense[z..z + k]) {
+                    x += *a * *b;
+                }
+                wk.x[c] = x;
+            }
+        }
+    }
+
+    /// Counts the unknowns; `false` where the set is empty or names a wheel off the ground
+    /// or a motor without a limit.
+    fn count(&mut self) -> bool {
+        let mut p = self.lay.k + 1;
+        let mut tight = 0;
+        for (w, wk) in self.wheels.iter().zip(self.work.iter()) {
+            if wk.warm.tight {
+                if !w.on_ground {
+                    return false;
+                }
+                tight += 1;
+                p += 1;
+            }
+            for c in 0..2 {
+                if wk.warm.bound[c] != 0 {
+                    if !w.limits[c].finite() {
+                        return false;
+                    }
+                    p += 1;
+                }
+            }
+        }
+        self.p = p;
+        tight > 0
+    }
+
+    /// The residual F of the optimality conditions into the augmented column of the system
+    /// (negated: the Newton step solves `J d = -F`), with the Jacobian J when `jacobian` is
+    /// set; the residual's size relative to its terms.
+    fn assemble(&mut self, jacobian: bool) -> T {
+        let (k, p) = (self.lay.k, self.p);
+        let (zero, one) = (T::ZERO, T::ONE);
+        let (at, stride) = (self.lay.kkt(), p + 1);
+        let (basis, rest) = self.dense.split_at_mut(self.lay.h());
+        let a = &mut rest[at - self.lay.h()..at - self.lay.h() + p * stride];
+        if jacobian {
+            a.fill(zero);
+        } else {
+            a.chunks_exact_mut(stride).for_each(|row| row[p] = zero);
+        }
+        let mut col = k + 1;
+        let mut f_s = one;
+        let (mut worst, mut scale) = (zero, one);
+        for (i, (w, wk)) in self.wheels.iter().zip(self.work.iter()).enumerate() {
+            let (na, nb) = basis[2 * i * k..(2 * i + 2) * k].split_at(k);
+            if wk.warm.tight {
+                let u = utilisation(w, &wk.x);
+                let r = (u[0] * u[0] + u[1] * u[1]).root();
+                if !(r > zero) {
+                    return T::INFINITY;
+                }
+                let lambda = wk.warm.lambda;
+                f_s = f_s - lambda;
+                let f_c = r - self.s;
+                a[col * stride + p] = -f_c;
+                worst = worst.max_of(f_c.magnitude() / (one + self.s));
+                let (s0, s1) = (w.scale[0], w.scale[1]);
+                let g = [s0 * u[0] / r, s1 * u[1] / r];
+                let term = gradient(a, stride, col, (na, nb), g, lambda, jacobian);
+                scale = scale.max_of(term);
+                if jacobian {
+                    a[col * stride + k] = -one;
+                    a[k * stride + col] = -one;
+                    // lambda times the Hessian of r: N_i^T S (I / r - u u^T / r^3) S N_i.
+                    let r3 = r * r * r;
+                    let m00 = lambda * s0 * s0 * (one / r - u[0] * u[0] / r3);
+                    let m01 = -lambda * s0 * s1 * u[0] * u[1] / r3;
+                    let m11 = lambda * s1 * s1 * (one / r - u[1] * u[1] / r3);
+                    for (row, (&ae, &be)) in a.chunks_exact_mut(stride).zip(na.iter().zip(nb)) {
+                        let (pe, qe) = (m00 * ae + m01 * be, m01 * ae + m11 * be);
+                        for (h, (&af, &bf)) in row[..k].iter_mut().zip(na.iter().zip(nb)) {
+                            *h += pe * af + qe * bf;
+                        }
+                    }
+                }
+                col += 1;
+            }
+            for c in 0..2 {
+                let bound = wk.warm.bound[c];
+                if bound == 0 {
+                    continue;
+                }
+                let sigma = if bound > 0 { one } else { -one };
+                let limit = w.limits[c];
+                let f_l = sigma * wk.x[c] - limit;
+                a[col * stride + p] = -f_l;
+                worst = worst.max_of(f_l.magnitude() / (one + limit));
+                let g = if c == 0 { [sigma, zero] } else { [zero, sigma] };
+                let term = gradient(a, stride, col, (na, nb), g, wk.warm.mu[c], jacobian);
+                scale = scale.max_of(term);
+                col += 1;
+            }
+        }
+        a[k * stride + p] = -f_s;
+        worst = worst.max_of(f_s.magnitude());
+        // Stationarity relative to its largest term (and 1, the objective's).
+        for row in a.chunks_exact(stride).take(k) {
+            worst = worst.max_of(row[p].magnitude() / scale);
+        }
+        worst
+    }
+
+    /// Solves the assembled system by Gaussian elimination with partial pivoting, the
+    /// solution into the augmented column; `false` where a pivot vanishes (below 1e-13 of
+    /// the largest entry).
+    fn eliminate(&mut self) -> bool {
+        let p = self.p;
+        let stride = p + 1;
+        let at = self.lay.kkt();
+        let a = &mut self.dense[at..at + p * stride];
+        let largest = a
+            .chunks_exact(stride)
+            .flat_map(|row| &row[..p])
+            .fold(T::ZERO, |m, e| m.max_of(e.magnitude()));
+        let tiny = T::of(1e-13) * largest;
+        for c in 0..p {
+            let (mut pivot, mut size) = (c, a[c * stride + c].magnitude());
+            for r in c + 1..p {
+                let e = a[r * stride + c].magnitude();
+                if e > size {
+                    (pivot, size) = (r, e);
+                }
+            }
+            if !(size > tiny) {
+                return false;
+            }
+            let (head, tail) = a.split_at_mut((c + 1) * stride);
+            let row = &mut head[c * stride + c..];
+            if pivot != c {
+                let other = &mut tail[(pivot - c - 1) * stride + c..(pivot - c) * stride];
+                row.swap_with_slice(other);
+            }
+            let (d, rest) = row.split_first().expect("the pivot row");
+            for target in tail.chunks_exact_mut(stride) {
+                let (lead, target) = target[c..].split_first_mut().expect("a row");
+                let f = *lead / *d;
+                if f != T::ZERO {
+                    for (t, r) in target.iter_mut().zip(rest.iter()) {
+                        *t = *t - f * *r;
+                    }
+                }
+            }
+        }
+        for r in (0..p).rev() {
+            let (head, tail) = a.split_at_mut((r + 1) * stride);
+            let row = &mut head[r * stride..];
+            let mut e = row[p];
+            for (c, coefficient) in row[r + 1..p].iter().enumerate() {
+                e = e - *coefficient * tail[c * stride + p];
+            }
+            row[p] = e / row[r];
+        }
+        true
+    }
+
+    /// Takes the Newton step in the augmented column.
+    fn update(&mut self) {
+        let (k, p) = (self.lay.k, self.p);
+        let (z, at) = (self.z(), self.lay.kkt());
+        let step = |dense: &[T], r: usize| dense[at + r * (p + 1) + p];
+        for e in 0..k {
+            let d = step(self.dense, e);
+            self.dense[z + e] += d;
+        }
+        self.s += step(self.dense, k);
+        let mut col = k + 1;
+        for wk in self.work.iter_mut() {
+            if wk.warm.tight {
+                wk.warm.lambda += step(self.dense, col);
+                col += 1;
+            }
+            for c in 0..2 {
+                if wk.warm.bound[c] != 0 {
+                    wk.warm.mu[c] += step(self.dense, col);
+                    col += 1;
+                }
+            }
+        }
+    }
+
+    /// Newton's method on the set's conditions from the iterate; `Some(steps)` where the
+    /// residual reached the tolerance.
+    fn newton(&mut self) -> Option<usize> {
+        for steps in 0..=NEWTON_STEPS {
+            self.torques();
+            let residual = self.assemble(steps < NEWTON_STEPS);
+            if !residual.finite() {
+                return None;
+            }
+            if residual <= T::TOLERANCE {
+                return Some(steps);
+            }
+            if steps == NEWTON_STEPS || !self.eliminate() {
+                return None;
+            }
+            self.update();
+        }
+        None
+    }
+
+    /// Whether the converged result is the optimum, else the change of the set to try.
+    fn verdict(&self) -> Verdict {
+        let tol = T::TOLERANCE;
+        let mut leave = (T::ZERO, None);
+        let mut join = (T::ZERO, None);
+        for (i, (w, wk)) in self.wheels.iter().zip(self.work.iter()).enumerate() {
+            let u = utilisation(w, &wk.x);
+            let r = (u[0] * u[0] + u[1] * u[1]).root();
+            if wk.warm.tight {
+                if wk.warm.lambda < leave.0 {
+                    leave = (wk.warm.lambda, Some((i, None)));
+                }
+            } else if w.on_ground {
+                let over = (r - self.s) / (T::ONE + self.s);
+                if over > join.0 {
+                    join = (over, Some((i, None)));
+                }
+            }
+            for c in 0..2 {
+                let limit = w.limits[c];
+                if wk.warm.bound[c] != 0 {
+                    // mu is in units of lambda |grad r| = |S| (one per N m).
+                    let unit = w.scale[0].magnitude().max_of(w.scale[1].magnitude());
+                    let mu = wk.warm.mu[c] / unit;
+                    if mu < leave.0 {
+                        leave = (mu, Some((i, Some(c))));
+                    }
+                } else if limit.finite() {
+                    let over = (wk.x[c].magnitude() - limit) / (T::ONE + limit);
+                    if over > join.0 {
+                        join = (over, Some((i, Some(c))));
+                    }
+                }
+            }
+        }
+        match (leave, join) {
+            ((l, Some((i, c))), _) if l < -tol => Verdict::Leave(i, c),
+            (_, (j, Some((i, c)))) if j > T::ZERO && (c.is_some() || j > tol) => {
+                Verdict::Join(i, c)
+            }
+            _ => Verdict::Optimal,
+        }
+    }
+}
+
+/// One constraint's gradient `N_i^T g` in z (`rows` the wheel's two rows of N) and its
+/// multiplier m: `-m N_i^T g` joins the stationarity residual in the augmented column, and
+/// with `jacobian` the gradient fills column and row `col`; the largest `|m N_i^T g|`.
+fn gradient<T: SplitReal>(
+    a: &mut [T],
+    stride: usize,
+    col: usize,
+    rows: (&[T], &[T]),
+    g: [T; 2],
+    m: T,
+    jacobian: bool,
+) -> T {
+    let (k, p) = (rows.0.len(), stride - 1);
+    let mut largest = T::ZERO;
+    for (e, (&ae, &be)) in rows.0.iter().zip(rows.1).enumerate() {
+        let ge = ae * g[0] + be * g[1];
+        let row = &mut a[e * stride..(e + 1) * stride];
+        row[p] = row[p] - m * ge;
+        largest = largest.max_of((m * ge).magnitude());
+        if jacobian {
+            row[col] = ge;
+        }
+    }
+    if jacobian {
+        let (head, tail) = a.split_at_mut(col * stride);
+        for (e, t) in tail[..k].iter_mut().enumerate() {
+            *t = head[e * stride + col];
+        }
+    }
+    largest
+}
+
+/// The optimum from the tight set recorded in `work`, or `None` where there is none or it
+/// does not lead to the optimum within [`SET_CHANGES`] changes. The null-space basis is in
+/// `dense`.
+pub(super) fn solve<T: SplitReal>(
+    wheels: &[Wheel<T>],
+    work: &mut [WheelWork<T>],
+    dense: &mut [T],
+    lay: Dense,
+) -> Option<SplitSolution<T>> {
+    let k = lay.k;
+    let mut system = System {
+        wheels,
+        work,
+        dense,
+        lay,
+        s: T::ZERO,
+        p: 0,
+    };
+    if !system.count() {
+        return None;
+    }
+    // The guess: the last optimum, moved on as far again as from the one before where that
+    // is known (samples evenly spaced in time gain an order of accuracy). Its torques are
+    // projected onto this sample's `B x = tau` (z = N^T (x - x_mn), N orthonormal); s is its
+    // largest tight utilisation.
+    for wk in system.work.iter_mut() {
+        let warm = &mut wk.warm;
+        let last = (wk.x, warm.lambda, warm.mu);
+        if warm.history {
+            for c in 0..2 {
+                wk.x[c] = wk.x[c] + (wk.x[c] - warm.x_before[c]);
+                warm.mu[c] = warm.mu[c] + (warm.mu[c] - warm.mu_before[c]);
+            }
+            warm.lambda = warm.lambda + (warm.lambda - warm.lambda_before);
+        }
+        (warm.x_before, warm.lambda_before, warm.mu_before) = last;
+    }
+    let z = system.z();
+    for e in 0..k {
+        let mut d = T::ZERO;
+        for (i, (w, wk)) in wheels.iter().zip(system.work.iter()).enumerate() {
+            for c in 0..2 {
+                d += system.dense[(2 * i + c) * k + e] * (wk.x[c] - w.start[c]);
+            }
+        }
+        system.dense[z + e] = d;
+    }
+    system.torques();
+    for (w, wk) in wheels.iter().zip(system.work.iter()) {
+        if wk.warm.tight {
+            let u = utilisation(w, &wk.x);
+            system.s = system.s.max_of((u[0] * u[0] + u[1] * u[1]).root());
+        }
+    }
+    let mut iterations = 0;
+    for _ in 0..=SET_CHANGES {
+        iterations += system.newton()?;
+        match system.verdict() {
+            Verdict::Optimal => {
+                let mut gap = T::ZERO;
+                for (w, wk) in wheels.iter().zip(system.work.iter()) {
+                    let u = utilisation(w, &wk.x);
+                    if wk.warm.tight {
+                        let r = (u[0] * u[0] + u[1] * u[1]).root();
+                        gap += (wk.warm.lambda * (system.s - r)).magnitude();
+                    }
+                }
+                for wk in system.work.iter_mut() {
+                    wk.warm.history = true;
+                }
+                return Some(SplitSolution {
+                    status: SplitStatus::Optimal,
+                    util: peak(wheels, system.work),
+                    iterations,
+                    gap,
+                    warm: true,
+                });
+            }
+            Verdict::Leave(i, None) => system.work[i].warm.tight = false,
+            Verdict::Leave(i, Some(c)) => system.work[i].warm.bound[c] = 0,
+            Verdict::Join(i, None) => {
+                let warm = &mut system.work[i].warm;
+                warm.tight = true;
+                (warm.lambda, warm.lambda_before) = (T::ZERO, T::ZERO);
+            }
+            Verdict::Join(i, Some(c)) => {
+                let wk = &mut system.work[i];
+                wk.warm.bound[c] = if wk.x[c] >= T::ZERO { 1 } else { -1 };
+                (wk.warm.mu[c], wk.warm.mu_before[c]) = (T::ZERO, T::ZERO);
+            }
+        }
+        if !system.count() {
+            return None;
+        }
+    }
+    None
+}
