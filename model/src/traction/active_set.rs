@@ -3,13 +3,13 @@
 //! Along a run the optimum moves little from one sample to the next, and so does the set of
 //! constraints it meets with equality: the wheels at the peak utilisation and the motors at a
 //! limit. With that set fixed, the optimum of the cone program solves the square system of its
-//! optimality conditions in the internal forces z (`x = x_mn + N z`), the peak s, a
-//! multiplier lambda_i per tight wheel and mu_j per motor at its limit (sigma_j = +-1):
+//! optimality conditions in the internal forces z (`x = x_mn + N z`), a multiplier lambda_i per
+//! tight wheel and mu_j per motor at its limit (sigma_j = +-1), with the peak `s = r_1(z)` of the
+//! first tight wheel and `lambda_1 = 1 - sum_(i > 1) lambda_i` (stationarity in s) eliminated:
 //!
 //! ```text
 //! sum_i lambda_i grad r_i + sum_j mu_j sigma_j N_j^T = 0      (stationarity in z)
-//! 1 - sum_i lambda_i                                = 0      (stationarity in s)
-//! r_i(z) - s                                        = 0      (each tight wheel)
+//! r_i(z) - r_1(z)                                   = 0      (each other tight wheel)
 //! sigma_j x_j(z) - limit_j                          = 0      (each motor at a limit)
 //! ```
 //!
@@ -112,17 +112,20 @@ fn utilisation<T: SplitReal>(w: &Wheel<T>, x: &[T; 2]) -> [T; 2] {
     ]
 }
 
-/// The tight set's Newton system, its unknowns `(z, s, lambda, mu)` in this order: the
-/// multipliers wheel by wheel (lambda_i, then mu of the drive, then of the steer).
+/// The tight set's Newton system, its unknowns `(z, lambda, mu)` in this order: the
+/// multipliers wheel by wheel (lambda_i but the first tight wheel's, then mu of the drive,
+/// then of the steer).
 struct System<'a, T> {
     wheels: &'a [Wheel<T>],
     work: &'a mut [WheelWork<T>],
     dense: &'a mut [T],
     lay: Dense,
-    /// s, the peak utilisation.
+    /// s, the peak utilisation: the first tight wheel's at the last assembly.
     s: T,
     /// The number of unknowns.
     p: usize,
+    /// The first tight wheel.
+    first: usize,
 }
 
 /// Why a tight set's result is not the optimum, and the change that may make it one.
@@ -156,18 +159,21 @@ impl<T: SplitReal> System<'_, T> {
         }
     }
 
-    /// Counts the unknowns; `false` where the set is empty or names a wheel off the ground
-    /// or a motor without a limit.
+    /// Counts the unknowns and finds the first tight wheel; `false` where no wheel is tight or
+    /// the set names a wheel off the ground or a motor without a limit.
     fn count(&mut self) -> bool {
-        let mut p = self.lay.k + 1;
-        let mut tight = 0;
-        for (w, wk) in self.wheels.iter().zip(self.work.iter()) {
+        let mut p = self.lay.k;
+        let mut first = None;
+        for (i, (w, wk)) in self.wheels.iter().zip(self.work.iter()).enumerate() {
             if wk.warm.tight {
                 if !w.on_ground {
                     return false;
                 }
-                tight += 1;
-                p += 1;
+                if first.is_none() {
+                    first = Some(i);
+                } else {
+                    p += 1;
+                }
             }
             for c in 0..2 {
                 if wk.warm.bound[c] != 0 {
@@ -179,12 +185,18 @@ impl<T: SplitReal> System<'_, T> {
             }
         }
         self.p = p;
-        tight > 0
+        match first {
+            Some(i) => {
+                self.first = i;
+                true
+            }
+            None => false,
+        }
     }
 
     /// The residual F of the optimality conditions into the augmented column of the system
     /// (negated: the Newton step solves `J d = -F`), with the Jacobian J when `jacobian` is
-    /// set; the residual's size relative to its terms.
+    /// set; the residual's size relative to its terms. Sets s and lambda_1.
     fn assemble(&mut self, jacobian: bool) -> T {
         let (k, p) = (self.lay.k, self.p);
         let (zero, one) = (T::ZERO, T::ONE);
@@ -196,11 +208,31 @@ impl<T: SplitReal> System<'_, T> {
         } else {
             a.chunks_exact_mut(stride).for_each(|row| row[p] = zero);
         }
-        let mut col = k + 1;
-        let mut f_s = one;
+        let rows = |i: usize| basis[2 * i * k..(2 * i + 2) * k].split_at(k);
+        // The first tight wheel: its utilisation is s, its gradient N_1^T g_1.
+        let first = self.first;
+        let (w1, wk1) = (&self.wheels[first], &self.work[first]);
+        let u1 = utilisation(w1, &wk1.x);
+        let r1 = (u1[0] * u1[0] + u1[1] * u1[1]).root();
+        if !(r1 > zero) {
+            return T::INFINITY;
+        }
+        self.s = r1;
+        let g1 = [w1.scale[0] * u1[0] / r1, w1.scale[1] * u1[1] / r1];
+        let reference = (rows(first), g1);
+        let mut lambda_1 = one;
+        for wk in self.work.iter() {
+            if wk.warm.tight {
+                lambda_1 = lambda_1 - wk.warm.lambda;
+            }
+        }
+        // lambda of the first wheel is 1 - the others': the value, not the iterate's.
+        lambda_1 += self.work[first].warm.lambda;
+        self.work[first].warm.lambda = lambda_1;
+        let mut col = k;
         let (mut worst, mut scale) = (zero, one);
         for (i, (w, wk)) in self.wheels.iter().zip(self.work.iter()).enumerate() {
-            let (na, nb) = basis[2 * i * k..(2 * i + 2) * k].split_at(k);
+            let (na, nb) = rows(i);
             if wk.warm.tight {
                 let u = utilisation(w, &wk.x);
                 let r = (u[0] * u[0] + u[1] * u[1]).root();
@@ -208,17 +240,15 @@ impl<T: SplitReal> System<'_, T> {
                     return T::INFINITY;
                 }
                 let lambda = wk.warm.lambda;
-                f_s = f_s - lambda;
-                let f_c = r - self.s;
-                a[col * stride + p] = -f_c;
-                worst = worst.max_of(f_c.magnitude() / (one + self.s));
                 let (s0, s1) = (w.scale[0], w.scale[1]);
                 let g = [s0 * u[0] / r, s1 * u[1] / r];
-                let term = gradient(a, stride, col, (na, nb), g, lambda, jacobian);
-                scale = scale.max_of(term);
+                // -lambda_i N_i^T g_i joins -F_z.
+                for (row, (&ae, &be)) in a.chunks_exact_mut(stride).zip(na.iter().zip(nb)) {
+                    let term = lambda * (ae * g[0] + be * g[1]);
+                    row[p] = row[p] - term;
+                    scale = scale.max_of(term.magnitude());
+                }
                 if jacobian {
-                    a[col * stride + k] = -one;
-                    a[k * stride + col] = -one;
                     // lambda times the Hessian of r: N_i^T S (I / r - u u^T / r^3) S N_i.
                     let r3 = r * r * r;
                     let m00 = lambda * s0 * s0 * (one / r - u[0] * u[0] / r3);
@@ -231,7 +261,15 @@ impl<T: SplitReal> System<'_, T> {
                         }
                     }
                 }
-                col += 1;
+                if i != first {
+                    let f_c = r - r1;
+                    a[col * stride + p] = -f_c;
+                    worst = worst.max_of(f_c.magnitude() / (one + r1));
+                    if jacobian {
+                        constraint(a, stride, col, ((na, nb), g), Some(reference));
+                    }
+                    col += 1;
+                }
             }
             for c in 0..2 {
                 let bound = wk.warm.bound[c];
@@ -243,14 +281,20 @@ impl<T: SplitReal> System<'_, T> {
                 let f_l = sigma * wk.x[c] - limit;
                 a[col * stride + p] = -f_l;
                 worst = worst.max_of(f_l.magnitude() / (one + limit));
-                let g = if c == 0 { [sigma, zero] } else { [zero, sigma] };
-                let term = gradient(a, stride, col, (na, nb), g, wk.warm.mu[c], jacobian);
-                scale = scale.max_of(term);
+                let row = if c == 0 { na } else { nb };
+                let mu = wk.warm.mu[c];
+                for (x, &n) in a.chunks_exact_mut(stride).zip(row) {
+                    let term = mu * sigma * n;
+                    x[p] = x[p] - term;
+                    scale = scale.max_of(term.magnitude());
+                }
+                if jacobian {
+                    let g = if c == 0 { [sigma, zero] } else { [zero, sigma] };
+                    constraint(a, stride, col, ((na, nb), g), None);
+                }
                 col += 1;
             }
         }
-        a[k * stride + p] = -f_s;
-        worst = worst.max_of(f_s.magnitude());
         // Stationarity relative to its largest term (and 1, the objective's).
         for row in a.chunks_exact(stride).take(k) {
             worst = worst.max_of(row[p].magnitude() / scale);
@@ -259,18 +303,16 @@ impl<T: SplitReal> System<'_, T> {
     }
 
     /// Solves the assembled system by Gaussian elimination with partial pivoting, the
-    /// solution into the augmented column; `false` where a pivot vanishes (below 1e-13 of
-    /// the largest entry).
+    /// solution into the augmented column; `false` where a pivot vanishes. A nearly singular
+    /// system (a degenerate tight set) gives a wild step instead, which the residual and the
+    /// check of the result reject: no result is taken that does not meet the optimality
+    /// conditions.
     fn eliminate(&mut self) -> bool {
         let p = self.p;
         let stride = p + 1;
         let at = self.lay.kkt();
         let a = &mut self.dense[at..at + p * stride];
-        let largest = a
-            .chunks_exact(stride)
-            .flat_map(|row| &row[..p])
-            .fold(T::ZERO, |m, e| m.max_of(e.magnitude()));
-        let tiny = T::of(1e-13) * largest;
+        let tiny = T::ZERO;
         for c in 0..p {
             let (mut pivot, mut size) = (c, a[c * stride + c].magnitude());
             for r in c + 1..p {
@@ -311,7 +353,7 @@ impl<T: SplitReal> System<'_, T> {
         true
     }
 
-    /// Takes the Newton step in the augmented column.
+    /// Takes the Newton step in the augmented column (lambda_1 follows at the next assembly).
     fn update(&mut self) {
         let (k, p) = (self.lay.k, self.p);
         let (z, at) = (self.z(), self.lay.kkt());
@@ -320,10 +362,9 @@ impl<T: SplitReal> System<'_, T> {
             let d = step(self.dense, e);
             self.dense[z + e] += d;
         }
-        self.s += step(self.dense, k);
-        let mut col = k + 1;
-        for wk in self.work.iter_mut() {
-            if wk.warm.tight {
+        let mut col = k;
+        for (i, wk) in self.work.iter_mut().enumerate() {
+            if wk.warm.tight && i != self.first {
                 wk.warm.lambda += step(self.dense, col);
                 col += 1;
             }
@@ -341,14 +382,23 @@ impl<T: SplitReal> System<'_, T> {
     fn newton(&mut self) -> Option<usize> {
         for steps in 0..=NEWTON_STEPS {
             self.torques();
-            let residual = self.assemble(steps < NEWTON_STEPS);
+            // A guess from the last sample is never the optimum to the tolerance: its first
+            // assembly forms the Jacobian at once; later ones only where the residual says
+            // that another step is needed.
+            let residual = self.assemble(steps == 0);
             if !residual.finite() {
                 return None;
             }
             if residual <= T::TOLERANCE {
                 return Some(steps);
             }
-            if steps == NEWTON_STEPS || !self.eliminate() {
+            if steps == NEWTON_STEPS {
+                return None;
+            }
+            if steps > 0 {
+                self.assemble(true);
+            }
+            if !self.eliminate() {
                 return None;
             }
             self.update();
@@ -401,36 +451,32 @@ impl<T: SplitReal> System<'_, T> {
     }
 }
 
-/// One constraint's gradient `N_i^T g` in z (`rows` the wheel's two rows of N) and its
-/// multiplier m: `-m N_i^T g` joins the stationarity residual in the augmented column, and
-/// with `jacobian` the gradient fills column and row `col`; the largest `|m N_i^T g|`.
-fn gradient<T: SplitReal>(
+/// A wheel's rows of N and the 2-vector g of a constraint's gradient `N_i^T g` in z.
+type Gradient<'a, T> = ((&'a [T], &'a [T]), [T; 2]);
+
+/// Fills row and column `col` of the Newton matrix with a constraint's gradient in z,
+/// `N_i^T g` less the first tight wheel's `N_1^T g_1` where given.
+fn constraint<T: SplitReal>(
     a: &mut [T],
     stride: usize,
     col: usize,
-    rows: (&[T], &[T]),
-    g: [T; 2],
-    m: T,
-    jacobian: bool,
-) -> T {
-    let (k, p) = (rows.0.len(), stride - 1);
-    let mut largest = T::ZERO;
-    for (e, (&ae, &be)) in rows.0.iter().zip(rows.1).enumerate() {
-        let ge = ae * g[0] + be * g[1];
-        let row = &mut a[e * stride..(e + 1) * stride];
-        row[p] = row[p] - m * ge;
-        largest = largest.max_of((m * ge).magnitude());
-        if jacobian {
-            row[col] = ge;
+    ((na, nb), g): Gradient<'_, T>,
+    less: Option<Gradient<'_, T>>,
+) {
+    let k = na.len();
+    let (head, tail) = a.split_at_mut(col * stride);
+    let row = &mut tail[..k];
+    for (x, (&ae, &be)) in row.iter_mut().zip(na.iter().zip(nb)) {
+        *x = ae * g[0] + be * g[1];
+    }
+    if let Some(((ra, rb), h)) = less {
+        for (x, (&ae, &be)) in row.iter_mut().zip(ra.iter().zip(rb)) {
+            *x = *x - (ae * h[0] + be * h[1]);
         }
     }
-    if jacobian {
-        let (head, tail) = a.split_at_mut(col * stride);
-        for (e, t) in tail[..k].iter_mut().enumerate() {
-            *t = head[e * stride + col];
-        }
+    for (e, x) in row.iter().enumerate() {
+        head[e * stride + col] = *x;
     }
-    largest
 }
 
 /// The optimum from the tight set recorded in `work`, or `None` where there is none or it
@@ -450,14 +496,14 @@ pub(super) fn solve<T: SplitReal>(
         lay,
         s: T::ZERO,
         p: 0,
+        first: 0,
     };
     if !system.count() {
         return None;
     }
     // The guess: the last optimum, moved on as far again as from the one before where that
     // is known (samples evenly spaced in time gain an order of accuracy). Its torques are
-    // projected onto this sample's `B x = tau` (z = N^T (x - x_mn), N orthonormal); s is its
-    // largest tight utilisation.
+    // projected onto this sample's `B x = tau` (z = N^T (x - x_mn), N orthonormal).
     for wk in system.work.iter_mut() {
         let warm = &mut wk.warm;
         let last = (wk.x, warm.lambda, warm.mu);
@@ -479,13 +525,6 @@ pub(super) fn solve<T: SplitReal>(
             }
         }
         system.dense[z + e] = d;
-    }
-    system.torques();
-    for (w, wk) in wheels.iter().zip(system.work.iter()) {
-        if wk.warm.tight {
-            let u = utilisation(w, &wk.x);
-            system.s = system.s.max_of((u[0] * u[0] + u[1] * u[1]).root());
-        }
     }
     let mut iterations = 0;
     for _ in 0..=SET_CHANGES {
