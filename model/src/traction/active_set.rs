@@ -539,8 +539,16 @@ pub(super) fn solve<T: SplitReal>(
                         gap += (wk.warm.lambda * (system.s - r)).magnitude();
                     }
                 }
-                for wk in system.work.iter_mut() {
+                for (w, wk) in wheels.iter().zip(system.work.iter_mut()) {
                     wk.warm.history = true;
+                    // A motor at its limit meets it to the tolerance; exactly, once set there.
+                    for c in 0..2 {
+                        match wk.warm.bound[c] {
+                            1 => wk.x[c] = w.limits[c],
+                            -1 => wk.x[c] = -w.limits[c],
+                            _ => {}
+                        }
+                    }
                 }
                 return Some(SplitSolution {
                     status: SplitStatus::Optimal,

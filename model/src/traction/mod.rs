@@ -1430,6 +1430,75 @@ mod tests {
         );
     }
 
+    /// Sequences of slowly changing two-wheel programs (torques and friction drifting, as
+    /// along a run), each solved from the last one's tight set: every optimum matches the
+    /// line search, and most come from the warm start.
+    #[test]
+    fn warm_solves_along_a_drift_match_a_line_search() {
+        let mut rng = Lcg(30);
+        let (mut warm, mut narrow_warm, mut total) = (0, 0, 0);
+        for _ in 0..100 {
+            let limit = 0.6 + 0.5 * (rng.next() + 1.0);
+            let (mut wheels, null) = program(&mut rng, limit);
+            let drift: [[f64; 2]; 2] = core::array::from_fn(|_| [rng.next(), rng.next()]);
+            let mut work = [WheelWork::default(); 2];
+            let mut dense = [0.0; dense_len(2)];
+            let mut narrow_work = [WheelWork::<f32>::default(); 2];
+            let mut narrow_dense = [0.0f32; dense_len(2)];
+            for _ in 0..50 {
+                for (w, d) in wheels.iter_mut().zip(&drift) {
+                    w.start = [w.start[0] + 0.002 * d[0], w.start[1] + 0.002 * d[1]];
+                    w.scale = [w.scale[0] * (1.0 + 0.001 * d[1]), w.scale[1]];
+                }
+                let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+                for (j, &nj) in null.iter().enumerate() {
+                    let x0 = wheels[j / 2].start[j % 2];
+                    let (a, b) = ((-limit - x0) / nj, (limit - x0) / nj);
+                    lo = lo.max(a.min(b));
+                    hi = hi.min(a.max(b));
+                }
+                let s = solve_split_warm(&wheels, &mut work, &mut dense).unwrap();
+                let narrow = wheels.map(|w| Wheel {
+                    columns: w.columns.map(|c| c.map(|e| e as f32)),
+                    start: w.start.map(|e| e as f32),
+                    limits: w.limits.map(|e| e as f32),
+                    scale: w.scale.map(|e| e as f32),
+                    offset: w.offset.map(|e| e as f32),
+                    on_ground: w.on_ground,
+                });
+                let t = solve_split_warm(&narrow, &mut narrow_work, &mut narrow_dense).unwrap();
+                if lo >= hi - 1e-6 {
+                    continue;
+                }
+                total += 1;
+                warm += usize::from(s.warm);
+                narrow_warm += usize::from(t.warm);
+                // As in the cold f32 test below: 1e-4 of (1 + util).
+                assert!(
+                    (t.util as f64 - s.util).abs() <= 1e-4 * (1.0 + s.util),
+                    "{} {}",
+                    t.util,
+                    s.util
+                );
+                let best = golden(|z| util_at(&wheels, &null, z), lo, hi);
+                assert_eq!(s.status, SplitStatus::Optimal, "{wheels:?}");
+                assert!(
+                    (s.util - best).abs() <= 1e-8 * (1.0 + best),
+                    "{} {best} (warm {})",
+                    s.util,
+                    s.warm
+                );
+                for (j, x) in work.iter().flat_map(|w| w.torques()).enumerate() {
+                    assert!(x.abs() <= limit, "motor {j}: {x} beyond {limit}");
+                }
+            }
+        }
+        assert!(
+            total > 2000 && 2 * warm > total && 2 * narrow_warm > total,
+            "{warm} and {narrow_warm} (f32) of {total}"
+        );
+    }
+
     #[test]
     fn the_f32_solve_is_within_its_tolerance_of_the_f64_one() {
         let mut rng = Lcg(28);
