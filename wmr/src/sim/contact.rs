@@ -295,9 +295,7 @@ impl ContactModel {
             let col = Vector3::new(1.0, o.centre[0], o.centre[1]);
             aat += col * col.transpose();
         }
-        let eig = aat.symmetric_eigenvalues();
-        let spread = eig.min() > COLLINEAR_RATIO * eig.max();
-        if !spread {
+        if !spread(&aat) {
             return None;
         }
         let y = aat.cholesky()?.solve(&rhs);
@@ -306,6 +304,21 @@ impl ContactModel {
         }
         Some(out)
     }
+}
+
+/// Whether the wheel centres are not on one line: the extreme eigenvalues of `A A^T`
+/// (symmetric positive semidefinite) in a ratio above [`COLLINEAR_RATIO`]. Since
+/// `det <= lambda_min lambda_max^2` and `lambda_max <= trace`, `det / trace^3` bounds the
+/// ratio from below: well above the limit (1000 times, beyond any round-off of det) that
+/// settles it without the eigenvalues, which are computed only for nearly collinear
+/// centres.
+fn spread(aat: &Matrix3<f64>) -> bool {
+    let trace = aat.trace();
+    if aat.determinant() > 1e3 * COLLINEAR_RATIO * trace * trace * trace {
+        return true;
+    }
+    let eig = aat.symmetric_eigenvalues();
+    eig.min() > COLLINEAR_RATIO * eig.max()
 }
 
 /// Every unit's contact force for the joint torques x (canonical order: drive, steer, unit by unit).
@@ -320,4 +333,45 @@ pub fn contacts(units: &[UnitContact], x: &[f64]) -> Vec<Contact> {
 /// The largest utilisation over the wheels (docs/model.md §12).
 pub fn peak_utilisation(contacts: &[Contact]) -> f64 {
     contacts.iter().map(|c| c.util).fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The determinant's shortcut decides as the eigenvalues do, on the normal matrices
+    /// `A A^T` of random layouts of four wheel centres, from well spread to on one line
+    /// within 1e-9 (beyond the collinearity ratio), and both sides of the limit occur.
+    #[test]
+    fn the_spread_test_decides_as_the_eigenvalues() {
+        let mut state = 0x5eedu64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (mut spread_out, mut collinear) = (0, 0);
+        for case in 0..4000 {
+            let off_line = 10f64.powf(-9.0 * (case % 20) as f64 / 19.0);
+            let mut m = Matrix3::zeros();
+            for _ in 0..4 {
+                let t = next();
+                let col = Vector3::new(1.0, 2.0 * t + 0.1, t + off_line * next());
+                m += col * col.transpose();
+            }
+            let eig = m.symmetric_eigenvalues();
+            let expected = eig.min() > COLLINEAR_RATIO * eig.max();
+            assert_eq!(spread(&m), expected, "{m}");
+            if expected {
+                spread_out += 1;
+            } else {
+                collinear += 1;
+            }
+        }
+        assert!(
+            spread_out > 1000 && collinear > 100,
+            "{spread_out} {collinear}"
+        );
+    }
 }
