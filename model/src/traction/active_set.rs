@@ -45,11 +45,9 @@ pub(super) struct Warm<T> {
     bound: [i8; 2],
     /// Their multipliers mu.
     mu: [T; 2],
-    /// Whether the optimum before the last one is known: the torques and multipliers there.
-    history: bool,
-    x_before: [T; 2],
-    lambda_before: T,
-    mu_before: [T; 2],
+    /// The optima before the last one, newest first, and how many of them are known.
+    past: [Past<T>; 2],
+    depth: u8,
 }
 
 impl<T: SplitReal> Default for Warm<T> {
@@ -59,11 +57,51 @@ impl<T: SplitReal> Default for Warm<T> {
             lambda: T::ZERO,
             bound: [0; 2],
             mu: [T::ZERO; 2],
-            history: false,
-            x_before: [T::ZERO; 2],
-            lambda_before: T::ZERO,
-            mu_before: [T::ZERO; 2],
+            past: [Past::default(); 2],
+            depth: 0,
         }
+    }
+}
+
+/// One optimum of a wheel's: its torques and multipliers.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Past<T> {
+    x: [T; 2],
+    lambda: T,
+    mu: [T; 2],
+}
+
+impl<T: SplitReal> Default for Past<T> {
+    fn default() -> Self {
+        Past {
+            x: [T::ZERO; 2],
+            lambda: T::ZERO,
+            mu: [T::ZERO; 2],
+        }
+    }
+}
+
+impl<T: SplitReal> Past<T> {
+    /// Every value combined with those of two other optima, `f(self, a, b)`.
+    fn zip(&self, a: &Self, b: &Self, f: impl Fn(T, T, T) -> T) -> Self {
+        Past {
+            x: [f(self.x[0], a.x[0], b.x[0]), f(self.x[1], a.x[1], b.x[1])],
+            lambda: f(self.lambda, a.lambda, b.lambda),
+            mu: [
+                f(self.mu[0], a.mu[0], b.mu[0]),
+                f(self.mu[1], a.mu[1], b.mu[1]),
+            ],
+        }
+    }
+
+    /// The next of evenly spaced optima on the line through the one before and this one.
+    fn line(&self, before: &Self) -> Self {
+        self.zip(before, before, |v, b, _| v + (v - b))
+    }
+
+    /// The next on the parabola through the two before and this one: `3 (v - b) + c`.
+    fn parabola(&self, before: &Self, earlier: &Self) -> Self {
+        self.zip(before, earlier, |v, b, c| T::of(3.0) * (v - b) + c)
     }
 }
 
@@ -501,20 +539,25 @@ pub(super) fn solve<T: SplitReal>(
     if !system.count() {
         return None;
     }
-    // The guess: the last optimum, moved on as far again as from the one before where that
-    // is known (samples evenly spaced in time gain an order of accuracy). Its torques are
-    // projected onto this sample's `B x = tau` (z = N^T (x - x_mn), N orthonormal).
+    // The guess: the last optimum extrapolated through the ones before where they are known
+    // (by a parabola through three, a line through two: samples evenly spaced in time gain an
+    // order of accuracy each), its torques projected onto this sample's `B x = tau`
+    // (z = N^T (x - x_mn), N orthonormal).
     for wk in system.work.iter_mut() {
         let warm = &mut wk.warm;
-        let last = (wk.x, warm.lambda, warm.mu);
-        if warm.history {
-            for c in 0..2 {
-                wk.x[c] = wk.x[c] + (wk.x[c] - warm.x_before[c]);
-                warm.mu[c] = warm.mu[c] + (warm.mu[c] - warm.mu_before[c]);
-            }
-            warm.lambda = warm.lambda + (warm.lambda - warm.lambda_before);
-        }
-        (warm.x_before, warm.lambda_before, warm.mu_before) = last;
+        let now = Past {
+            x: wk.x,
+            lambda: warm.lambda,
+            mu: warm.mu,
+        };
+        let guess = match warm.depth {
+            0 => now,
+            1 => now.line(&warm.past[0]),
+            _ => now.parabola(&warm.past[0], &warm.past[1]),
+        };
+        (wk.x, warm.lambda, warm.mu) = (guess.x, guess.lambda, guess.mu);
+        warm.past = [now, warm.past[0]];
+        warm.depth = warm.depth.min(1) + 1;
     }
     let z = system.z();
     for e in 0..k {
@@ -540,7 +583,6 @@ pub(super) fn solve<T: SplitReal>(
                     }
                 }
                 for (w, wk) in wheels.iter().zip(system.work.iter_mut()) {
-                    wk.warm.history = true;
                     // A motor at its limit meets it to the tolerance; exactly, once set there.
                     for c in 0..2 {
                         match wk.warm.bound[c] {
@@ -563,12 +605,14 @@ pub(super) fn solve<T: SplitReal>(
             Verdict::Join(i, None) => {
                 let warm = &mut system.work[i].warm;
                 warm.tight = true;
-                (warm.lambda, warm.lambda_before) = (T::ZERO, T::ZERO);
+                warm.lambda = T::ZERO;
+                warm.past.iter_mut().for_each(|p| p.lambda = T::ZERO);
             }
             Verdict::Join(i, Some(c)) => {
                 let wk = &mut system.work[i];
                 wk.warm.bound[c] = if wk.x[c] >= T::ZERO { 1 } else { -1 };
-                (wk.warm.mu[c], wk.warm.mu_before[c]) = (T::ZERO, T::ZERO);
+                wk.warm.mu[c] = T::ZERO;
+                wk.warm.past.iter_mut().for_each(|p| p.mu[c] = T::ZERO);
             }
         }
         if !system.count() {
