@@ -252,7 +252,7 @@ impl<T: SplitReal> System<'_, T> {
         let (w1, wk1) = (&self.wheels[first], &self.work[first]);
         let u1 = utilisation(w1, &wk1.x);
         let r1 = (u1[0] * u1[0] + u1[1] * u1[1]).root();
-        if !(r1 > zero) {
+        if r1 <= zero || !r1.finite() {
             return T::INFINITY;
         }
         self.s = r1;
@@ -274,7 +274,7 @@ impl<T: SplitReal> System<'_, T> {
             if wk.warm.tight {
                 let u = utilisation(w, &wk.x);
                 let r = (u[0] * u[0] + u[1] * u[1]).root();
-                if !(r > zero) {
+                if r <= zero || !r.finite() {
                     return T::INFINITY;
                 }
                 let lambda = wk.warm.lambda;
@@ -350,7 +350,6 @@ impl<T: SplitReal> System<'_, T> {
         let stride = p + 1;
         let at = self.lay.kkt();
         let a = &mut self.dense[at..at + p * stride];
-        let tiny = T::ZERO;
         for c in 0..p {
             let (mut pivot, mut size) = (c, a[c * stride + c].magnitude());
             for r in c + 1..p {
@@ -359,7 +358,7 @@ impl<T: SplitReal> System<'_, T> {
                     (pivot, size) = (r, e);
                 }
             }
-            if !(size > tiny) {
+            if size <= T::ZERO || !size.finite() {
                 return false;
             }
             let (head, tail) = a.split_at_mut((c + 1) * stride);
