@@ -6,7 +6,7 @@
 #![no_std]
 
 use wmr_generated::paper;
-use wmr_model::traction::{dense_len, solve_split, solve_split_warm, Wheel, WheelWork};
+use wmr_model::traction::{dense_len, solve_split, Splitter, Wheel, WheelWork};
 
 /// The platform-coordinate step of the paper vehicle (docs/model.md §10): t_a_dot for a
 /// state and a platform generalized force; `None` only where I_P is not positive definite.
@@ -64,33 +64,17 @@ pub fn traction_split_f32(wheels: &[Wheel<f32>; 4]) -> Option<(f32, [[f32; 2]; 4
     Some((s.util, work.map(|w| w.torques())))
 }
 
-/// A controller's traction split, sample after sample: its workspaces live between calls
-/// (the last optimum starts the next program, docs/model.md §12), in f32.
-pub struct TractionSplitter {
-    work: [WheelWork<f32>; 4],
-    dense: [f32; dense_len(4)],
-}
+/// A controller's traction split, sample after sample, in f32: the splitter lives between
+/// calls (the last optimum starts the next program, docs/model.md §12).
+pub type TractionSplitter = Splitter<f32, 4, { dense_len(4) }>;
 
-impl TractionSplitter {
-    /// A splitter with no sample solved yet.
-    pub fn new() -> Self {
-        TractionSplitter {
-            work: [WheelWork::default(); 4],
-            dense: [0.0; dense_len(4)],
-        }
-    }
-
-    /// This sample's largest utilisation and split, from the last sample's optimum.
-    pub fn split(&mut self, wheels: &[Wheel<f32>; 4]) -> Option<(f32, [[f32; 2]; 4])> {
-        let s = solve_split_warm(wheels, &mut self.work, &mut self.dense).ok()?;
-        Some((s.util, self.work.map(|w| w.torques())))
-    }
-}
-
-impl Default for TractionSplitter {
-    fn default() -> Self {
-        Self::new()
-    }
+/// This sample's largest utilisation and split, from the last sample's optimum.
+pub fn traction_split_along(
+    splitter: &mut TractionSplitter,
+    wheels: &[Wheel<f32>; 4],
+) -> Option<(f32, [[f32; 2]; 4])> {
+    let s = splitter.split(wheels).ok()?;
+    Some((s.util, splitter.torques()))
 }
 
 #[panic_handler]

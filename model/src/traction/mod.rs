@@ -1151,6 +1151,53 @@ pub fn solve_split_warm<T: SplitReal>(
     cold(wheels, work, dense, lay)
 }
 
+/// A traction split kept from sample to sample for a vehicle of `N` wheels: the workspaces
+/// of [`solve_split_warm`] in fixed-size arrays (`D` at least [`dense_len`]`(N)`, checked when
+/// compiled), so that a controller holds one without a heap. Each generated vehicle module
+/// names its own as `TractionSplitter` (docs/model.md §12).
+#[derive(Debug, Clone)]
+pub struct Splitter<T, const N: usize, const D: usize> {
+    work: [WheelWork<T>; N],
+    dense: [T; D],
+}
+
+impl<T: SplitReal, const N: usize, const D: usize> Splitter<T, N, D> {
+    const FITS: () = assert!(D >= dense_len(N), "D must be at least dense_len(N)");
+
+    /// A splitter with no sample solved yet: its first program runs the interior-point
+    /// method.
+    pub fn new() -> Self {
+        let () = Self::FITS;
+        Splitter {
+            work: [WheelWork::default(); N],
+            dense: [T::ZERO; D],
+        }
+    }
+
+    /// This sample's program (docs/model.md §12), from the last one's optimum
+    /// ([`solve_split_warm`]); the split is then [`torques`](Self::torques).
+    pub fn split(&mut self, wheels: &[Wheel<T>; N]) -> Result<SplitSolution<T>, SplitError> {
+        solve_split_warm(wheels, &mut self.work, &mut self.dense)
+    }
+
+    /// Each wheel's two torques (drive, steer) of the last split, N m.
+    pub fn torques(&self) -> [[T; 2]; N] {
+        self.work.map(|w| w.torques())
+    }
+
+    /// Forgets the last optimum (after a jump in the samples): the next program runs the
+    /// interior-point method.
+    pub fn reset(&mut self) {
+        self.work = [WheelWork::default(); N];
+    }
+}
+
+impl<T: SplitReal, const N: usize, const D: usize> Default for Splitter<T, N, D> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// Checks a program's data and workspaces and forms the null-space basis N in `dense`.
 fn prepare<T: SplitReal>(
     wheels: &[Wheel<T>],
@@ -1441,8 +1488,7 @@ mod tests {
             let limit = 0.6 + 0.5 * (rng.next() + 1.0);
             let (mut wheels, null) = program(&mut rng, limit);
             let drift: [[f64; 2]; 2] = core::array::from_fn(|_| [rng.next(), rng.next()]);
-            let mut work = [WheelWork::default(); 2];
-            let mut dense = [0.0; dense_len(2)];
+            let mut splitter = Splitter::<f64, 2, { dense_len(2) }>::new();
             let mut narrow_work = [WheelWork::<f32>::default(); 2];
             let mut narrow_dense = [0.0f32; dense_len(2)];
             for _ in 0..50 {
@@ -1457,7 +1503,7 @@ mod tests {
                     lo = lo.max(a.min(b));
                     hi = hi.min(a.max(b));
                 }
-                let s = solve_split_warm(&wheels, &mut work, &mut dense).unwrap();
+                let s = splitter.split(&wheels).unwrap();
                 let narrow = wheels.map(|w| Wheel {
                     columns: w.columns.map(|c| c.map(|e| e as f32)),
                     start: w.start.map(|e| e as f32),
@@ -1488,7 +1534,7 @@ mod tests {
                     s.util,
                     s.warm
                 );
-                for (j, x) in work.iter().flat_map(|w| w.torques()).enumerate() {
+                for (j, x) in splitter.torques().into_iter().flatten().enumerate() {
                     assert!(x.abs() <= limit, "motor {j}: {x} beyond {limit}");
                 }
             }
