@@ -261,3 +261,52 @@ fn the_simulators_right_hand_side_allocates_nothing() {
         assert_eq!(allocations, 0, "{coordinates:?}: {allocations} allocations");
     }
 }
+
+/// The traction split (docs/model.md §12) allocates nothing: a `Splitter` of four wheels over
+/// a drifting sequence of programs (the warm start and its fallback to the interior-point
+/// method both run), and `solve_split` from nothing.
+#[test]
+fn the_traction_split_allocates_nothing() {
+    use wmr_model::traction::{dense_len, solve_split, Splitter, Wheel};
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut wheels: [Wheel<f64>; 4] = std::array::from_fn(|_| Wheel {
+        columns: [[0.0; 3]; 2],
+        start: [0.0; 2],
+        limits: [2.0, 1.0],
+        scale: [1.0, 1.0],
+        offset: [0.0; 2],
+        on_ground: true,
+    });
+    for w in wheels.iter_mut() {
+        w.columns = std::array::from_fn(|_| std::array::from_fn(|_| rng.gen_range(-1.0..1.0)));
+        w.start = [rng.gen_range(-0.5..0.5), rng.gen_range(-0.5..0.5)];
+        w.scale = [rng.gen_range(0.5..1.5), rng.gen_range(0.5..1.5)];
+    }
+    let drift: Vec<[f64; 2]> = (0..4)
+        .map(|_| [rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)])
+        .collect();
+    let mut splitter = Splitter::<f64, 4, { dense_len(4) }>::new();
+    let (mut warm, mut cold) = (0, 0);
+    let allocations = count(|| {
+        for step in 0..400 {
+            for (w, d) in wheels.iter_mut().zip(&drift) {
+                w.start = [w.start[0] + 0.003 * d[0], w.start[1] + 0.003 * d[1]];
+            }
+            if step % 100 == 99 {
+                splitter.reset();
+            }
+            if let Ok(s) = splitter.split(black_box(&wheels)) {
+                if s.warm {
+                    warm += 1;
+                } else {
+                    cold += 1;
+                }
+            }
+        }
+        let mut work = [wmr_model::traction::WheelWork::default(); 4];
+        let mut dense = [0.0; dense_len(4)];
+        black_box(solve_split(&wheels, &mut work, &mut dense)).ok();
+    });
+    assert_eq!(allocations, 0);
+    assert!(warm > 300 && cold >= 4, "{warm} warm, {cold} from nothing");
+}
