@@ -207,7 +207,7 @@ fn central_differences<const N: usize>(
     Some((centre, cols))
 }
 
-/// The generated dynamics step's solve (wmr-model's LDL^T, as in `batch::dynamics_step`).
+/// The generated dynamics step's solve (wmr-model's LDL^T, as in `batch::accelerations`).
 fn solve_ldlt(inertia: &Matrix3<f64>, rhs: &Vector3<f64>) -> Option<Vector3<f64>> {
     wmr_model::ldlt_solve3(inertia, rhs)
 }
@@ -293,7 +293,7 @@ macro_rules! vehicle_benches {
             b.iter(|| {
                 let s = cycle.next();
                 let tau = black_box(s.tau);
-                gen::step(
+                gen::accelerations(
                     black_box(&s.psi),
                     black_box(&s.rates),
                     &[tau[0], tau[1], tau[2]],
@@ -304,8 +304,8 @@ macro_rules! vehicle_benches {
             let mut cycle = Cycle::new(&states);
             b.iter(|| {
                 let s = cycle.next();
-                gen::step_terms(black_box(&s.psi), black_box(&s.rates))
-                    .map(|t| (t.inertia, t.c_rates, t.pa, t.turning))
+                gen::acceleration_terms(black_box(&s.psi), black_box(&s.rates))
+                    .map(|t| (t.platform_inertia, t.c_rates, t.pa, t.turning))
             })
         });
         group.bench_function("generated_via_inertia", |b| {
@@ -343,7 +343,7 @@ macro_rules! vehicle_benches {
             let mut cycle = Cycle::new(&batches);
             b.iter(|| {
                 let (psi, rates, tau) = cycle.next();
-                gen::batch::dynamics_step(black_box(psi), black_box(rates), black_box(tau))
+                gen::batch::accelerations(black_box(psi), black_box(rates), black_box(tau))
             })
         });
         group.finish();
@@ -363,7 +363,7 @@ macro_rules! vehicle_benches {
             let mut cycle = Cycle::new(&states);
             b.iter(|| {
                 let s = cycle.next();
-                gen::platform::step(
+                gen::platform::accelerations(
                     black_box(&s.psi),
                     black_box(&s.rates),
                     black_box(&[s.tau[0], s.tau[1], s.tau[2]]),

@@ -8,7 +8,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use rand::{Rng, SeedableRng};
 use wmr::reference::Reference;
 use wmr::sim::distribute::{b_matrix, internal_part, minimum_norm, null_space, weighted};
-use wmr::sim::dynamics::ForwardStep;
+use wmr::sim::dynamics::ForwardAccelerations;
 use wmr_model::{Evaluation, Model};
 
 /// The models to test: the reference, and the generated one where it is compiled in.
@@ -79,7 +79,7 @@ fn internal_forces_change_no_acceleration() {
             let map = model.layout();
             let joints = model.layout().joints();
             let damping = wmr::sim::damping(&vehicle(name));
-            let mut forward = ForwardStep::new(model.as_ref(), &damping);
+            let mut forward = ForwardAccelerations::new(model.as_ref(), &damping);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
             for (psi, rates, eval) in states(model.as_ref(), 20, 2) {
                 let b = b_matrix(map, &eval.g);

@@ -167,20 +167,20 @@ fn slope_steps_add_the_weight_to_the_generalized_force() {
             let (x, y) = common::random_state(&mut rng, 2);
             (y, [x[0] * 3.0, x[1] * 3.0])
         };
-        let level = paper::step(&psi, &rates, &tau);
-        let flat = paper::step_on_slope(&psi, &rates, &tau, &[0.0, 0.0]);
+        let level = paper::accelerations(&psi, &rates, &tau);
+        let flat = paper::accelerations_on_slope(&psi, &rates, &tau, &[0.0, 0.0]);
         assert_eq!(format!("{level:?}"), format!("{flat:?}"));
-        let p = paper::platform::step(&psi, &rates, &tau).unwrap();
-        let pf = paper::platform::step_on_slope(&psi, &rates, &tau, &[0.0, 0.0]).unwrap();
+        let p = paper::platform::accelerations(&psi, &rates, &tau).unwrap();
+        let pf = paper::platform::accelerations_on_slope(&psi, &rates, &tau, &[0.0, 0.0]).unwrap();
         assert_eq!(p.as_slice(), pf.as_slice());
         let gp = paper::platform::gravity_map(&psi) * nalgebra::Vector2::from(g_body);
         let tau_p = [tau[0] + gp[0], tau[1] + gp[1], tau[2] + gp[2]];
-        let a = paper::platform::step_on_slope(&psi, &rates, &tau, &g_body).unwrap();
-        let b = paper::platform::step(&psi, &rates, &tau_p).unwrap();
+        let a = paper::platform::accelerations_on_slope(&psi, &rates, &tau, &g_body).unwrap();
+        let b = paper::platform::accelerations(&psi, &rates, &tau_p).unwrap();
         assert!((a - b).amax() <= 1e-11 * b.amax().max(1.0), "{a} {b}");
         let (Ok(gamma), Ok(a)) = (
             paper::gravity_map(&psi),
-            paper::step_on_slope(&psi, &rates, &tau, &g_body),
+            paper::accelerations_on_slope(&psi, &rates, &tau, &g_body),
         ) else {
             continue;
         };
@@ -188,7 +188,7 @@ fn slope_steps_add_the_weight_to_the_generalized_force() {
             continue;
         }
         let gj = gamma * nalgebra::Vector2::from(g_body);
-        let b = paper::step(
+        let b = paper::accelerations(
             &psi,
             &rates,
             &[tau[0] + gj[0], tau[1] + gj[1], tau[2] + gj[2]],
@@ -206,7 +206,7 @@ fn slope_steps_add_the_weight_to_the_generalized_force() {
 #[test]
 fn inverse_and_forward_dynamics_on_a_slope_agree() {
     use wmr::sim::coordinates::Coordinates;
-    use wmr::sim::dynamics::{ForwardStep, InverseDynamics};
+    use wmr::sim::dynamics::{ForwardAccelerations, InverseDynamics};
     let v = common::paper();
     let damping = v.damping();
     for backend in [Backend::Generated, Backend::Reference] {
@@ -215,7 +215,8 @@ fn inverse_and_forward_dynamics_on_a_slope_agree() {
         for coordinates in [Coordinates::Joints, Coordinates::Platform] {
             let mut inverse =
                 InverseDynamics::in_coordinates(coordinates, model.as_ref(), &damping);
-            let mut forward = ForwardStep::in_coordinates(coordinates, model.as_ref(), &damping);
+            let mut forward =
+                ForwardAccelerations::in_coordinates(coordinates, model.as_ref(), &damping);
             let mut checked = 0;
             for _ in 0..300 {
                 let (psi, twist) = common::random_state(&mut rng, 4);
@@ -228,7 +229,12 @@ fn inverse_and_forward_dynamics_on_a_slope_agree() {
                     .solve_on_slope(&twist, &twist_dot, &psi, &g_body)
                     .unwrap();
                 let a = forward
-                    .step_on_slope(&psi, &p.rates, &nalgebra::Vector3::from(p.tau), &g_body)
+                    .accelerations_on_slope(
+                        &psi,
+                        &p.rates,
+                        &nalgebra::Vector3::from(p.tau),
+                        &g_body,
+                    )
                     .unwrap();
                 let e = nalgebra::Vector3::from(p.accelerations);
                 assert!(

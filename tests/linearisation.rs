@@ -6,7 +6,7 @@ mod common;
 
 use wmr::reference::Reference;
 use wmr::sim::coordinates::{CoordinateChoice, Coordinates};
-use wmr::sim::dynamics::ForwardStep;
+use wmr::sim::dynamics::ForwardAccelerations;
 use wmr::sim::kinematics::pose_rates;
 use wmr::sim::stability::{growth, numeric_jacobian};
 use wmr::sim::{damping, simulate, Manoeuvre, Options};
@@ -138,7 +138,7 @@ fn the_system_jacobian_matches_central_differences() {
             // the accelerations (33) under tau_k = x . (joint rates of the speeds e_k), which
             // is the generalized force of the motor torques (equal power).
             let mut forward =
-                ForwardStep::in_coordinates(coordinates, model.as_ref(), &damping(&v));
+                ForwardAccelerations::in_coordinates(coordinates, model.as_ref(), &damping(&v));
             let tau: Vec<f64> = (0..3)
                 .map(|k| {
                     let mut e = [0.0; 3];

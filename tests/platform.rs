@@ -144,7 +144,7 @@ macro_rules! step_check {
             let v = wmr::backend::vehicle(stringify!($module)).unwrap();
             let r = Reference::new(&v);
             let damping = wmr::sim::damping(&v);
-            let mut forward = wmr::sim::dynamics::ForwardStep::in_coordinates(
+            let mut forward = wmr::sim::dynamics::ForwardAccelerations::in_coordinates(
                 wmr::sim::coordinates::Coordinates::Platform,
                 &r,
                 &damping,
@@ -155,7 +155,7 @@ macro_rules! step_check {
                 let psi: [f64; $n] = [0.0; $n].map(|_| rng.gen_range(-PI..PI));
                 let t_a: [f64; 3] = [0; 3].map(|_| rng.gen_range(-3.0..3.0));
                 let tau: [f64; 3] = [0; 3].map(|_| rng.gen_range(-10.0..10.0));
-                let a = $module::platform::step(&psi, &t_a, &tau).expect("I_P is SPD");
+                let a = $module::platform::accelerations(&psi, &t_a, &tau).expect("I_P is SPD");
                 forward.evaluate(&psi, &t_a).unwrap();
                 let b = forward.accelerations(&Vector3::from(tau)).unwrap();
                 worst = worst.max((a - b).amax() / b.amax().max(1e-300));
@@ -208,7 +208,7 @@ fn power_balance_and_positive_inertia_at_every_state() {
 
 #[test]
 fn i_p_is_well_conditioned_at_every_state_so_cofactors_solve_it() {
-    // platform::step and the simulator's platform step solve I_P by cofactors, whose error
+    // platform::accelerations and the simulator's platform step solve I_P by cofactors, whose error
     // grows like cond(I_P)^2 eps (wmr-model's solve tests): fine while cond(I_P) is small.
     // Measured over 20,000 random steering states: at most 5.0 (paper), 3.0 (carrier6),
     // 9.5 (tricycle); the platform's mass and inertia dominate every unit's share.

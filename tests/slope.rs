@@ -8,7 +8,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 use wmr::backend::{load, Backend};
 use wmr::sim::coordinates::{CoordinateChoice, Coordinates};
-use wmr::sim::dynamics::ForwardStep;
+use wmr::sim::dynamics::ForwardAccelerations;
 use wmr::sim::ground::GRAVITY;
 use wmr::sim::integrate::{dopri5, Flow, System, Tolerances};
 use wmr::sim::{simulate, Ground, Manoeuvre, Options};
@@ -102,7 +102,7 @@ fn at_rest_on_a_slope_the_minimum_norm_torques_hold_the_vehicle() {
 
 /// A free run (no torque, no damping) on a slope, platform coordinates.
 struct FreeRun<'a> {
-    forward: ForwardStep<'a>,
+    forward: ForwardAccelerations<'a>,
     ground: Ground,
     n: usize,
 }
@@ -121,7 +121,7 @@ impl System for FreeRun<'_> {
         let g_body = self.ground.g_body(beta);
         let a = self
             .forward
-            .step_on_slope(psi, &t_a, &Vector3::zeros(), &g_body)?;
+            .accelerations_on_slope(psi, &t_a, &Vector3::zeros(), &g_body)?;
         let (s, c) = beta.sin_cos();
         dy[0] = t_a[1] * c - t_a[2] * s;
         dy[1] = t_a[1] * s + t_a[2] * c;
@@ -181,7 +181,7 @@ fn a_free_run_on_a_slope_conserves_its_energy() {
         let n = v.n();
         let mut sys = FreeRun {
             // No damping: carrier6's own would dissipate energy.
-            forward: ForwardStep::in_coordinates(
+            forward: ForwardAccelerations::in_coordinates(
                 Coordinates::Platform,
                 model.as_ref(),
                 &vec![0.0; 2 * n],

@@ -139,7 +139,7 @@ macro_rules! exercise {
                         dyn_model.dynamics(psi, rates, &mut terms).is_ok(),
                         dyn_model.path_terms(psi, rates, &mut path).is_ok(),
                         dyn_model.tp(psi, &mut terms).is_ok(),
-                        black_box(gen::platform::step(psi, rates, rates)).is_some(),
+                        black_box(gen::platform::accelerations(psi, rates, rates)).is_some(),
                         dyn_model
                             .platform_evaluate(psi, rates, &mut platform_eval)
                             .is_ok(),

@@ -1,6 +1,6 @@
-//! The batch module of a vehicle: `dynamics` and `step` of four states at once, two pairs of
+//! The batch module of a vehicle: `dynamics` and `accelerations` of four states at once, two pairs of
 //! states with one state per lane of `f64x2` vectors (a vector register without target
-//! flags), from the plans of the scalar `dynamics` (11, 13, 28) and `step_terms` (§16)
+//! flags), from the plans of the scalar `dynamics` (11, 13, 28) and `acceleration_terms` (§16)
 //! emitted through the lane printer (`target::RustLanes`).
 //!
 //! Every operation is lane-wise and in the scalar order, so each lane is bit for bit the
@@ -17,7 +17,7 @@ use quote::quote;
 #[derive(Debug)]
 #[non_exhaustive]
 pub enum BatchError {
-    /// A field the batch step reads is not among the outputs.
+    /// A field the batch accelerations read is not among the outputs.
     MissingOutput(String),
 }
 
@@ -115,12 +115,16 @@ impl Lanes<'_> {
 }
 
 /// `pub mod batch` for a vehicle of `units` units: `dynamics` from the scalar `dynamics`
-/// statements and outputs, `dynamics_step` from those of `step_terms` and `step_from_terms`
+/// statements and outputs, `accelerations` from those of `acceleration_terms` and `accelerations_from_terms`
 /// over lanes.
-pub fn module(units: usize, dynamics: &Lanes, step: &Lanes) -> Result<TokenStream, BatchError> {
+pub fn module(
+    units: usize,
+    dynamics: &Lanes,
+    accelerations: &Lanes,
+) -> Result<TokenStream, BatchError> {
     let nn = Literal::usize_unsuffixed(units);
     let dynamics_lanes = dynamics.function("lanes", units);
-    let step_lanes = step.function("step_lanes", units);
+    let acceleration_lanes = accelerations.function("acceleration_lanes", units);
     // Each lane's result written out (no closure: the results are built in place).
     let bit = |lane: usize| Literal::i32_unsuffixed(1 << lane);
     let terms = (0..2usize).map(|lane| {
@@ -134,16 +138,23 @@ pub fn module(units: usize, dynamics: &Lanes, step: &Lanes) -> Result<TokenStrea
             }
         }
     });
-    let args = ["inertia", "c_rates", "q", "joint_rates", "pa", "turning"]
-        .map(|field| step.index(field))
-        .into_iter()
-        .collect::<Result<Vec<_>, _>>()?;
+    let args = [
+        "platform_inertia",
+        "c_rates",
+        "q",
+        "joint_rates",
+        "pa",
+        "turning",
+    ]
+    .map(|field| accelerations.index(field))
+    .into_iter()
+    .collect::<Result<Vec<_>, _>>()?;
     Ok(quote! {
         /// Four states at once (sampling-based control, Monte Carlo over initial states):
         /// each function gives, state by state, bit for bit what the scalar one gives.
         pub mod batch {
             use super::{DynamicsTerms, Singular, SINGULAR_RATIO_SQ};
-            use ::wmr_model::__private::{f64x2, into_lanes, lane_steps, sin_cos_x2, CmpGt};
+            use ::wmr_model::__private::{f64x2, into_lanes, lane_accelerations, sin_cos_x2, CmpGt};
             use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
 
             /// The states of one batch.
@@ -161,17 +172,17 @@ pub fn module(units: usize, dynamics: &Lanes, step: &Lanes) -> Result<TokenStrea
                 [a, b, c, d]
             }
 
-            /// [`super::step`] of four states (33, docs/model.md §16): `step_terms` two by
+            /// [`super::accelerations`] of four states (33, docs/model.md §16): `acceleration_terms` two by
             /// two, one state per vector lane, then each state's damping and solve; `None`
             /// where J_b is singular or ill-conditioned or a result is not finite.
             #[inline]
-            pub fn dynamics_step(
+            pub fn accelerations(
                 psi: &[[f64; #nn]; LANES],
                 rates: &[[f64; 3]; LANES],
                 tau: &[[f64; 3]; LANES],
             ) -> [Option<SMatrix<f64, 3, 1>>; LANES] {
-                let [a, b] = step_pair(&[psi[0], psi[1]], &[rates[0], rates[1]], &[tau[0], tau[1]]);
-                let [c, d] = step_pair(&[psi[2], psi[3]], &[rates[2], rates[3]], &[tau[2], tau[3]]);
+                let [a, b] = accelerations_pair(&[psi[0], psi[1]], &[rates[0], rates[1]], &[tau[0], tau[1]]);
+                let [c, d] = accelerations_pair(&[psi[2], psi[3]], &[rates[2], rates[3]], &[tau[2], tau[3]]);
                 [a, b, c, d]
             }
 
@@ -185,21 +196,21 @@ pub fn module(units: usize, dynamics: &Lanes, step: &Lanes) -> Result<TokenStrea
                 [#(#terms),*]
             }
 
-            /// [`super::step`] of two states.
+            /// [`super::accelerations`] of two states.
             #[inline(always)]
-            fn step_pair(
+            fn accelerations_pair(
                 psi: &[[f64; #nn]; 2],
                 rates: &[[f64; 3]; 2],
                 tau: &[[f64; 3]; 2],
             ) -> [Option<SMatrix<f64, 3, 1>>; 2] {
-                let t = step_lanes(psi, rates);
-                let (x, regular) = super::step_from_terms(#(&t.#args,)* into_lanes(tau));
-                lane_steps(&x, t.0 & regular.move_mask())
+                let t = acceleration_lanes(psi, rates);
+                let (x, regular) = super::accelerations_from_terms(#(&t.#args,)* into_lanes(tau));
+                lane_accelerations(&x, t.0 & regular.move_mask())
             }
 
             #dynamics_lanes
 
-            #step_lanes
+            #acceleration_lanes
         }
     })
 }

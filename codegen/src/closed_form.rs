@@ -140,12 +140,12 @@ fn joint_methods(nn: &Literal) -> TokenStream {
         }
 
         #[inline]
-        fn step_terms(psi: &[f64; #nn], rates: &[f64; 3], out: &mut ::wmr_model::StepTerms) -> Result<(), ModelError> {
-            let t = super::step_terms(psi, rates)?;
+        fn acceleration_terms(psi: &[f64; #nn], rates: &[f64; 3], out: &mut ::wmr_model::AccelerationTerms) -> Result<(), ModelError> {
+            let t = super::acceleration_terms(psi, rates)?;
             out.joint_rates.copy_from_slice(t.joint_rates.as_slice());
             out.q.copy_from(&t.q);
             out.twist = t.twist;
-            out.inertia = t.inertia;
+            out.platform_inertia = t.platform_inertia;
             out.c_rates = t.c_rates;
             out.pa = t.pa;
             out.turning = t.turning;
@@ -173,7 +173,7 @@ mod tests {
             for f in [
                 "fn evaluate",
                 "fn dynamics (",
-                "fn step_terms",
+                "fn acceleration_terms",
                 "fn gravity (",
             ] {
                 assert_eq!(m.contains(f), joints, "{f}");

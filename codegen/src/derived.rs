@@ -61,7 +61,10 @@ impl Derived {
         let mut out = vec![];
         if let Some((d, guard, terms)) = self.joints() {
             out.extend(joint_functions(d, guard, terms));
-            out.push((crate::step::spec(&terms.derivation), terms.source()));
+            out.push((
+                crate::accelerations::spec(&terms.derivation),
+                terms.source(),
+            ));
         }
         let platform = Source::platform(&self.p);
         out.extend(platform_specs(&self.p).into_iter().map(|s| (s, platform)));

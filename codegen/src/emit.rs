@@ -34,6 +34,8 @@ pub struct Emitter<'a, P: Printer> {
     pub ops: Ops,
     /// Whether an emitted expression reads `psi`.
     pub reads_psi: bool,
+    /// The name of the rates' input array: `rates` (theta_dot_a) or `twist` (t_a).
+    rates: &'static str,
     next: usize,
 }
 
@@ -54,8 +56,15 @@ impl<'a, P: Printer> Emitter<'a, P> {
             negated: vec![false; g.len()],
             ops: Ops::default(),
             reads_psi: false,
+            rates: "rates",
             next: 0,
         }
+    }
+
+    /// The same, reading the rates from the input array `rates` (`rates` or `twist`).
+    pub fn reading(mut self, rates: &'static str) -> Self {
+        self.rates = rates;
+        self
     }
 
     /// The statements of the body: sin_cos of every angle used, then every let and check.
@@ -174,7 +183,7 @@ impl<'a, P: Printer> Emitter<'a, P> {
                         self.reads_psi = true;
                         self.p.input("psi", k - 1)
                     }
-                    (true, _, Some(k)) => self.p.input("rates", k),
+                    (true, _, Some(k)) => self.p.input(self.rates, k),
                     _ => self.p.name(name),
                 }
             }

@@ -1,5 +1,5 @@
 //! One generated function: the plan of its spec, its body, return type and doc, and the
-//! batch module over the scalar `dynamics` and `step_terms`.
+//! batch module over the scalar `dynamics` and `acceleration_terms`.
 
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -96,7 +96,7 @@ where
     };
     let planned = plans.get(spec, src)?;
     let (plan, uses_rates) = (&planned.0, planned.1);
-    let mut em = Emitter::new(src.graph, plan, t);
+    let mut em = Emitter::new(src.graph, plan, t).reading(src.rates_name);
     let statements = em
         .statements(SINGULAR_WHAT)
         .into_tokens(bodies)
@@ -276,11 +276,11 @@ fn batch_outputs<'a>(spec: &'a Spec, values: &'a [TokenStream]) -> Vec<batch::Ou
         .collect()
 }
 
-/// The batch module (four states per call) from the scalar `dynamics` and `step_terms` specs.
+/// The batch module (four states per call) from the scalar `dynamics` and `acceleration_terms` specs.
 pub(crate) fn batch_module(
     d: &Derivation,
     guard: &[Guard; 1],
-    step: (&Spec, Source),
+    terms: (&Spec, Source),
     units: usize,
     plans: &Plans,
     bodies: &mut Bodies,
@@ -290,7 +290,7 @@ pub(crate) fn batch_module(
         .find(|s| s.name == "dynamics")
         .expect("a dynamics spec");
     let lanes = quote! { f64x2 };
-    let step_body = body(step.0, step.1, RustLanes, RUST_F64, &lanes, plans, bodies)?;
+    let terms_body = body(terms.0, terms.1, RustLanes, RUST_F64, &lanes, plans, bodies)?;
     let body = body(
         &spec,
         Source::joints(d, guard),
@@ -302,9 +302,9 @@ pub(crate) fn batch_module(
     )?;
     let error = |function| move |reason| FunctionError { function, reason };
     let values = body.values().map_err(error(spec.name))?;
-    let step_values = step_body.values().map_err(error(step.0.name))?;
+    let terms_values = terms_body.values().map_err(error(terms.0.name))?;
     let outputs = batch_outputs(&spec, &values);
-    let step_outputs = batch_outputs(step.0, &step_values);
+    let terms_outputs = batch_outputs(terms.0, &terms_values);
     let lanes = |statements, outputs| batch::Lanes {
         statements,
         outputs,
@@ -312,7 +312,7 @@ pub(crate) fn batch_module(
     batch::module(
         units,
         &lanes(&body.statements, &outputs),
-        &lanes(&step_body.statements, &step_outputs),
+        &lanes(&terms_body.statements, &terms_outputs),
     )
     .map_err(|e| FunctionError {
         function: "batch",
@@ -364,9 +364,11 @@ pub(crate) fn function_inlined(
     } else {
         " Never fails; the inputs must be finite.".to_string()
     };
+    let rates = quote::format_ident!("{}", src.rates_name);
+    let unused = quote::format_ident!("_{}", src.rates_name);
     let rates_arg = match (spec.rates, body.uses_rates) {
-        (true, true) => quote! { , rates: &[#s; 3] },
-        (true, false) => quote! { , _rates: &[#s; 3] },
+        (true, true) => quote! { , #rates: &[#s; 3] },
+        (true, false) => quote! { , #unused: &[#s; 3] },
         (false, _) => quote! {},
     };
     let statements = &body.statements;

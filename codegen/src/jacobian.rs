@@ -94,16 +94,21 @@ impl JointTerms {
         Source {
             graph: &self.derivation.platform.graph,
             rates: &self.derivation.theta,
+            rates_name: "rates",
             guards: &self.guard,
         }
     }
 }
 
-/// The outputs of the platform forward-dynamics Jacobian terms (docs/model.md §13).
-fn platform_outputs(p: &PlatformDerivation) -> Vec<(&'static str, &'static str, Mat)> {
+/// The outputs of the platform forward-dynamics Jacobian terms (docs/model.md §13), I_P as
+/// the field `inertia` (`inertia` in the platform module, `platform_inertia` in the joint one).
+fn platform_outputs(
+    p: &PlatformDerivation,
+    inertia: &'static str,
+) -> Vec<(&'static str, &'static str, Mat)> {
     let d = &p.derivatives;
     vec![
-        ("inertia", "I_P (28).", p.inertia.clone()),
+        (inertia, "I_P (28).", p.inertia.clone()),
         (
             "force",
             "f = C_P t_a - Q^T D Q t_a (docs/model.md §10).",
@@ -125,7 +130,7 @@ pub(crate) fn platform_spec(p: &PlatformDerivation) -> Spec {
         name: "jacobian_terms",
         doc: "What the Jacobians of the platform forward dynamics need (docs/model.md §13): I_P, f = C_P t_a - Q^T D Q t_a with the vehicle's damping, dI_P/dpsi (upper entries), df/dpsi and df/dt_a, sharing every temporary.",
         rates: true,
-        outputs: platform_outputs(p),
+        outputs: platform_outputs(p, "inertia"),
         ret: Ret::Struct("JacobianTerms", "The closed-form terms of the platform forward-dynamics Jacobians at one state (docs/model.md §13)."),
     }
 }
@@ -135,7 +140,7 @@ pub(crate) fn platform_spec(p: &PlatformDerivation) -> Spec {
 fn joint_spec(j: &JointJacobianDerivation) -> Spec {
     let (p, m) = (&j.platform, &j.map);
     let twist = Mat::column(&p.rates);
-    let mut outputs = platform_outputs(p);
+    let mut outputs = platform_outputs(p, "platform_inertia");
     outputs.extend([
         ("tp", "Tp (13).", j.tp.clone()),
         ("twist", "t_a = Tp theta_dot_a.", twist),
@@ -165,9 +170,13 @@ fn joint_spec(j: &JointJacobianDerivation) -> Spec {
 /// `dynamics_jacobian(psi, rates, tau)` over `jacobian_terms`: in platform coordinates
 /// (`units` = `None`), or in joint coordinates with the units of the independent joints.
 pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
+    let inertia = match units {
+        None => quote! { inertia },
+        Some(_) => quote! { platform_inertia },
+    };
     let inputs = quote! {
         let inputs = ::wmr_model::JacobianInputs {
-            inertia: &t.inertia,
+            inertia: &t.#inertia,
             force: &t.force,
             inertia_d_psi: &t.inertia_d_psi,
             force_d_psi: &t.force_d_psi,
@@ -181,8 +190,8 @@ pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
             /// once (cofactors). `None` only where I_P is not positive definite or a result
             /// overflows, which no valid vehicle reaches with moderate finite inputs.
             #[inline]
-            pub fn dynamics_jacobian(psi: &[f64; UNITS_P], rates: &[f64; 3], tau: &[f64; 3]) -> Option<::wmr_model::ForwardJacobian<UNITS_P>> {
-                let t = jacobian_terms(psi, rates);
+            pub fn dynamics_jacobian(psi: &[f64; UNITS_P], twist: &[f64; 3], tau: &[f64; 3]) -> Option<::wmr_model::ForwardJacobian<UNITS_P>> {
+                let t = jacobian_terms(psi, twist);
                 #inputs
                 ::wmr_model::forward_jacobian(&inputs, tau)
             }

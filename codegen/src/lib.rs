@@ -18,6 +18,7 @@
 // Every public item carries a doc comment; the lint flags any that does not.
 #![warn(missing_docs)]
 
+mod accelerations;
 mod batch;
 mod c;
 mod closed_form;
@@ -35,7 +36,6 @@ mod parallel;
 mod plan;
 mod rust_f32;
 mod spec;
-mod step;
 mod target;
 
 use std::fmt;

@@ -6,6 +6,7 @@ use wmr_derive::mechanics::PlatformDerivation;
 use wmr_derive::vehicle::JointKind;
 use wmr_derive::Vehicle;
 
+use crate::accelerations::{self, platform_accelerations};
 use crate::closed_form;
 use crate::derived::{Derived, Plans};
 use crate::flat::Bodies;
@@ -15,7 +16,6 @@ use crate::function::{
 use crate::jacobian;
 use crate::order::{joint_functions, platform_specs};
 use crate::spec::Source;
-use crate::step::{self, platform_step};
 
 /// The imports and constants at the top of a module.
 fn header(v: &Vehicle, source: &str) -> TokenStream {
@@ -128,9 +128,9 @@ pub fn part(
                 // Always inlined: `step` and the `Model` method read only some of its outputs
                 // and keep the others out of memory.
                 let inline = quote! { #[inline(always)] };
-                let step_spec = step::spec(&terms.derivation);
+                let accelerations_spec = accelerations::spec(&terms.derivation);
                 let (tokens, s) = function_inlined(
-                    &step_spec,
+                    &accelerations_spec,
                     terms.source(),
                     v.n(),
                     RUST_F64,
@@ -140,16 +140,16 @@ pub fn part(
                 )?;
                 items.extend(tokens);
                 stats.push(s);
-                items.extend(step::combine(v));
+                items.extend(accelerations::combine(v));
             }
         }
         Part::Platform => {
             if let (Some((d, guard, terms)), Some(_)) = (derived.joints(), v.independent) {
-                let step_spec = step::spec(&terms.derivation);
+                let accelerations_spec = accelerations::spec(&terms.derivation);
                 items.extend(batch_module(
                     d,
                     guard,
-                    (&step_spec, terms.source()),
+                    (&accelerations_spec, terms.source()),
                     v.n(),
                     plans,
                     bodies,
@@ -185,7 +185,7 @@ fn platform_module(
         s.name = format!("platform::{}", s.name);
         stats.push(s);
     }
-    items.extend(platform_step(v, RUST_F64));
+    items.extend(platform_accelerations(v, RUST_F64));
     items.extend(jacobian::combine(None));
     let tokens = quote! {
         /// Platform coordinates (docs/model.md §10): the generalized speeds are the platform twist

@@ -6,12 +6,12 @@ use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 use wmr_derive::Vehicle;
 
+use crate::accelerations::platform_accelerations;
 use crate::derived::{Derived, Plans};
 use crate::flat::Bodies;
 use crate::function::{function, FunctionError};
 use crate::order::{joint_functions, platform_specs};
 use crate::spec::Source;
-use crate::step::platform_step;
 use crate::target::{Precision, Rust};
 
 const RUST_F32: Rust = Rust(Precision::F32);
@@ -35,7 +35,7 @@ pub fn module(
         let (tokens, _) = function(&spec, Source::platform(p), v.n(), RUST_F32, plans, bodies)?;
         platform.extend(tokens);
     }
-    platform.extend(platform_step(v, RUST_F32));
+    platform.extend(platform_accelerations(v, RUST_F32));
     let ratio_sq = Literal::f32_unsuffixed(
         (wmr_model::SINGULAR_RATIO_F32 * wmr_model::SINGULAR_RATIO_F32) as f32,
     );

@@ -124,6 +124,8 @@ pub(crate) fn specs(d: &Derivation) -> Vec<Spec> {
 pub(crate) struct Source<'a> {
     pub(crate) graph: &'a Graph,
     pub(crate) rates: &'a [Id; 3],
+    /// The name of the rates' input array: `rates` (theta_dot_a) or `twist` (t_a).
+    pub(crate) rates_name: &'static str,
     pub(crate) guards: &'a [Guard],
 }
 
@@ -133,15 +135,17 @@ impl<'a> Source<'a> {
         Source {
             graph: &d.graph,
             rates: &d.rates,
+            rates_name: "rates",
             guards: guard,
         }
     }
 
-    /// Platform coordinates: the rates t_a, no division.
+    /// Platform coordinates: the twist t_a, no division.
     pub(crate) fn platform(p: &'a PlatformDerivation) -> Self {
         Source {
             graph: &p.graph,
             rates: &p.rates,
+            rates_name: "twist",
             guards: &[],
         }
     }

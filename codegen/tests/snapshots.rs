@@ -160,7 +160,7 @@ fn the_f32_variant_is_generated_deterministically_beside_the_f64_module() {
     for f in [
         "pub fn inertia_and_c_rates(",
         "pub fn dynamics(",
-        "pub fn step(",
+        "pub fn accelerations(",
     ] {
         assert!(f32_part.contains(f), "{f}");
     }

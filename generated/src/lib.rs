@@ -6,7 +6,7 @@
 //! `jacobian_terms`, `dynamics_jacobian`), its constants, a
 //! `ClosedForm` type implementing `wmr_model::Model`, the platform-coordinate
 //! functions in `platform`, and every function again in f32 in `f32`
-//! (`paper::f32::dynamics`, `paper::f32::platform::step`, docs/model.md §14).
+//! (`paper::f32::dynamics`, `paper::f32::platform::accelerations`, docs/model.md §14).
 //!
 //! ```
 //! let psi = [0.1, -0.2, 0.3, 0.0]; // steering angles, unit order

@@ -44,10 +44,10 @@ macro_rules! cross_check {
                 _ => {}
             }
             let lanes = gen::batch::dynamics(&psi, &rates);
-            let steps = gen::batch::dynamics_step(&psi, &rates, &tau);
+            let steps = gen::batch::accelerations(&psi, &rates, &tau);
             for l in 0..4 {
-                // The step, regular or refused, is the scalar `step`'s.
-                let step = gen::step(&psi[l], &rates[l], &tau[l]).ok();
+                // The accelerations, regular or refused, are the scalar `accelerations`'.
+                let step = gen::accelerations(&psi[l], &rates[l], &tau[l]).ok();
                 assert_eq!(
                     steps[l].map(|s| s.map(f64::to_bits)),
                     step.map(|s| s.map(f64::to_bits)),

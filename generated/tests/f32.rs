@@ -1,7 +1,7 @@
 //! The f32 modules against the f64 ones at the same (f32-rounded) inputs, on 10,000 seeded
 //! states per vehicle, within the bounds of docs/model.md §14: I, C theta_dot_a and
 //! theta_ddot_a in joint coordinates (bounds growing with cond(J_b)), and I_P, C_P t_a and
-//! the platform step's t_a_dot in platform coordinates (1e-5 everywhere; for C_P t_a and
+//! the platform accelerations t_a_dot in platform coordinates (1e-5 everywhere; for C_P t_a and
 //! t_a_dot, times the cancellation of their terms where those cancel).
 
 use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
@@ -52,9 +52,9 @@ struct Worst {
     /// C_P t_a, and the same divided by the cancellation of its terms.
     platform_c_rates: f64,
     platform_c_rates_over_cancellation: f64,
-    platform_step: f64,
+    platform_accelerations: f64,
     /// The step's error divided by the cancellation of its right side.
-    platform_step_over_cancellation: f64,
+    platform_accelerations_over_cancellation: f64,
     /// States the f32 functions report `Singular` at, and the smallest cond(J_b) there.
     singular: usize,
     singular_min_cond: f64,
@@ -82,8 +82,8 @@ macro_rules! compare {
             // Platform coordinates: defined everywhere, 1e-5 everywhere.
             let p32 = $v::f32::platform::dynamics(&psi, &rates);
             let p64 = $v::platform::dynamics(&psi64, &rates64);
-            let s32 = $v::f32::platform::step(&psi, &rates, &tau).unwrap();
-            let s64 = $v::platform::step(&psi64, &rates64, &tau64).unwrap();
+            let s32 = $v::f32::platform::accelerations(&psi, &rates, &tau).unwrap();
+            let s64 = $v::platform::accelerations(&psi64, &rates64, &tau64).unwrap();
             // I_P and Gamma_P (docs/model.md §19): sums of like-signed mass terms, no
             // cancellation to speak of.
             w.platform = w.platform.max(rel(&p32.inertia, &p64.inertia)).max(rel(
@@ -113,9 +113,10 @@ macro_rules! compare {
             let sum = p64.c_rates + Vector3::from(tau64) - damping;
             let cancellation = (terms.amax() / sum.amax()).max(1.0);
             let e_step = rel(&s32, &s64);
-            w.platform_step = w.platform_step.max(e_step);
-            w.platform_step_over_cancellation =
-                w.platform_step_over_cancellation.max(e_step / cancellation);
+            w.platform_accelerations = w.platform_accelerations.max(e_step);
+            w.platform_accelerations_over_cancellation = w
+                .platform_accelerations_over_cancellation
+                .max(e_step / cancellation);
 
             // Joint coordinates.
             let Ok(d64) = $v::dynamics(&psi64, &rates64) else {
@@ -162,7 +163,7 @@ fn check(w: &Worst) {
         "C_P t_a beyond 1e-5 times the cancellation of its terms: {w:?}"
     );
     assert!(
-        w.platform_step_over_cancellation <= 1e-5,
+        w.platform_accelerations_over_cancellation <= 1e-5,
         "t_a_dot beyond 1e-5 times the cancellation of its right side: {w:?}"
     );
     // SINGULAR_RATIO_F32 (5.4e-4) is a threshold on the pivot against the product of its

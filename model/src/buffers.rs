@@ -218,10 +218,10 @@ impl PlatformTerms {
     }
 }
 
-/// What a forward-dynamics step in joint coordinates needs through the platform terms
+/// What the forward dynamics in joint coordinates needs through the platform terms
 /// (docs/model.md §16).
 #[derive(Debug, Clone, PartialEq)]
-pub struct StepTerms {
+pub struct AccelerationTerms {
     /// t_a = Tp theta_dot_a (13).
     pub twist: Vector3<f64>,
     /// q_dot = Q t_a (2n): every joint rate, canonical order.
@@ -229,7 +229,7 @@ pub struct StepTerms {
     /// Q (2n x 3).
     pub q: DMatrix<f64>,
     /// I_P (28), symmetric positive definite.
-    pub inertia: Matrix3<f64>,
+    pub platform_inertia: Matrix3<f64>,
     /// C_P t_a (28).
     pub c_rates: Vector3<f64>,
     /// P_a: theta_dot_a = P_a t_a (the rows of Q of the independent joints).
@@ -238,14 +238,14 @@ pub struct StepTerms {
     pub turning: Vector3<f64>,
 }
 
-impl StepTerms {
+impl AccelerationTerms {
     /// Zeroed buffers for a vehicle of n wheel units.
     pub fn new(units: usize) -> Self {
-        StepTerms {
+        AccelerationTerms {
             twist: Vector3::zeros(),
             joint_rates: vec![0.0; 2 * units],
             q: DMatrix::zeros(2 * units, 3),
-            inertia: Matrix3::zeros(),
+            platform_inertia: Matrix3::zeros(),
             c_rates: Vector3::zeros(),
             pa: Matrix3::zeros(),
             turning: Vector3::zeros(),
@@ -263,23 +263,23 @@ impl StepTerms {
     }
 
     /// theta_ddot_a (33) from these terms, per-joint damping (canonical order; empty for
-    /// none) and tau: [`damped_force`], then [`joint_step`](crate::joint_step).
-    pub fn step(&self, damping: &[f64], tau: &[f64; 3]) -> Option<Vector3<f64>> {
-        self.step_with_force(damping, tau, &self.c_rates)
+    /// none) and tau: [`damped_force`], then [`joint_accelerations`](crate::joint_accelerations).
+    pub fn accelerations(&self, damping: &[f64], tau: &[f64; 3]) -> Option<Vector3<f64>> {
+        self.accelerations_with_force(damping, tau, &self.c_rates)
     }
 
-    /// [`step`](Self::step) on a slope (docs/model.md §19): gamma_P = Gamma_P g_B joins C_P t_a.
-    pub fn step_on_slope(
+    /// [`accelerations`](Self::accelerations) on a slope (docs/model.md §19): gamma_P = Gamma_P g_B joins C_P t_a.
+    pub fn accelerations_on_slope(
         &self,
         damping: &[f64],
         tau: &[f64; 3],
         gamma: &Vector3<f64>,
     ) -> Option<Vector3<f64>> {
-        self.step_with_force(damping, tau, &(self.c_rates + gamma))
+        self.accelerations_with_force(damping, tau, &(self.c_rates + gamma))
     }
 
-    /// The step with `c` in place of C_P t_a.
-    fn step_with_force(
+    /// The accelerations with `c` in place of C_P t_a.
+    fn accelerations_with_force(
         &self,
         damping: &[f64],
         tau: &[f64; 3],
@@ -288,8 +288,8 @@ impl StepTerms {
         let force = damped_force([c[0], c[1], c[2]], damping, &self.joint_rates, |j, k| {
             self.q[(j, k)]
         });
-        crate::joint_step(
-            &self.inertia,
+        crate::joint_accelerations(
+            &self.platform_inertia,
             &Vector3::from(force),
             &self.pa,
             &self.turning,

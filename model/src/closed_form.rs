@@ -8,8 +8,8 @@ use nalgebra::{DMatrix, Matrix3, Matrix3x2, SMatrix, Vector3};
 
 use crate::__private::check_state;
 use crate::{
-    gravity_force, DynamicsJacobian, DynamicsTerms, Evaluation, ForwardJacobian, Joint, Layout,
-    Model, ModelError, PathTerms, PlatformEvaluation, PlatformTerms, StepTerms,
+    gravity_force, AccelerationTerms, DynamicsJacobian, DynamicsTerms, Evaluation, ForwardJacobian,
+    Joint, Layout, Model, ModelError, PathTerms, PlatformEvaluation, PlatformTerms,
 };
 
 /// The closed-form functions of one generated vehicle of `N` wheel units (docs/model.md §3,
@@ -80,10 +80,10 @@ pub trait Expressions<const N: usize> {
     }
 
     /// t_a, the joint rates, Q, I_P, C_P t_a, P_a and h (docs/model.md §16) into `out`.
-    fn step_terms(
+    fn acceleration_terms(
         _psi: &[f64; N],
         _rates: &[f64; 3],
-        _out: &mut StepTerms,
+        _out: &mut AccelerationTerms,
     ) -> Result<(), ModelError> {
         Err(ModelError::NoIndependentSet)
     }
@@ -296,15 +296,15 @@ impl<F: Expressions<N>, const N: usize> Model for ClosedForm<F, N> {
         Ok(())
     }
 
-    fn step_terms(
+    fn acceleration_terms(
         &self,
         psi: &[f64],
         rates: &[f64; 3],
-        out: &mut StepTerms,
+        out: &mut AccelerationTerms,
     ) -> Result<(), ModelError> {
         let psi = self.angles(psi, rates)?;
-        fits::<N>(out.fits(N), "step-terms buffer (units)", out.n())?;
-        F::step_terms(&psi, rates, out)
+        fits::<N>(out.fits(N), "acceleration-terms buffer (units)", out.n())?;
+        F::acceleration_terms(&psi, rates, out)
     }
 
     fn platform_dynamics_jacobian(

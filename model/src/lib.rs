@@ -34,8 +34,8 @@ mod trig_f32;
 
 #[cfg(feature = "std")]
 pub use buffers::{
-    damped_force, gravity_force, DynamicsJacobian, DynamicsTerms, Evaluation, PathTerms,
-    PlatformEvaluation, PlatformTerms, StepTerms,
+    damped_force, gravity_force, AccelerationTerms, DynamicsJacobian, DynamicsTerms, Evaluation,
+    PathTerms, PlatformEvaluation, PlatformTerms,
 };
 #[cfg(feature = "std")]
 pub use closed_form::{ClosedForm, Expressions};
@@ -48,8 +48,8 @@ pub use joint::{Joint, JointKind};
 pub use layout::{Layout, RateSource};
 pub use nalgebra;
 pub use solve::{
-    cofactor_solve3, cofactor_solve_lanes, joint_step, joint_step_lanes, joint_step_terms,
-    ldlt_solve3, Lane, Real,
+    cofactor_solve3, cofactor_solve_lanes, joint_accelerations, joint_accelerations_lanes,
+    joint_accelerations_terms, ldlt_solve3, Lane, Real,
 };
 pub use trig::{sin_cos, sin_cos_array};
 
@@ -154,26 +154,26 @@ pub trait Model: Sync {
         out: &mut DynamicsJacobian,
     ) -> Result<(), ModelError>;
 
-    /// What a forward-dynamics step in joint coordinates needs through the platform terms
+    /// What the forward dynamics in joint coordinates needs through the platform terms
     /// (docs/model.md §16): t_a = Tp theta_dot_a, every joint rate, Q, I_P, C_P t_a, P_a and
-    /// h = P_a_dot t_a; `joint_step` combines them with tau and the damping.
-    fn step_terms(
+    /// h = P_a_dot t_a; `joint_accelerations` combines them with tau and the damping.
+    fn acceleration_terms(
         &self,
         psi: &[f64],
         rates: &[f64; 3],
-        out: &mut StepTerms,
+        out: &mut AccelerationTerms,
     ) -> Result<(), ModelError>;
 
-    /// One forward-dynamics step in joint coordinates (33) through the platform terms
+    /// The forward dynamics in joint coordinates (33) through the platform terms
     /// (docs/model.md §16) with per-joint damping (canonical order; empty for none):
-    /// theta_ddot_a, the terms left in `out` (`StepTerms::step` of `step_terms`).
-    fn step(
+    /// theta_ddot_a, the terms left in `out` (`AccelerationTerms::accelerations` of `acceleration_terms`).
+    fn accelerations(
         &self,
         psi: &[f64],
         rates: &[f64; 3],
         tau: &[f64; 3],
         damping: &[f64],
-        out: &mut StepTerms,
+        out: &mut AccelerationTerms,
     ) -> Result<nalgebra::Vector3<f64>, ModelError> {
         if !damping.is_empty() && damping.len() != self.layout().joints() {
             return Err(ModelError::Length {
@@ -182,11 +182,12 @@ pub trait Model: Sync {
                 got: damping.len(),
             });
         }
-        self.step_terms(psi, rates, out)?;
-        out.step(damping, tau).ok_or(ModelError::NonFinite {
-            what: "result",
-            index: 0,
-        })
+        self.acceleration_terms(psi, rates, out)?;
+        out.accelerations(damping, tau)
+            .ok_or(ModelError::NonFinite {
+                what: "result",
+                index: 0,
+            })
     }
 
     /// The same in platform coordinates (docs/model.md §10, §13): t_a_dot and its
@@ -206,8 +207,8 @@ pub mod __private {
     #[cfg(feature = "std")]
     use crate::{Layout, ModelError};
 
-    pub use crate::pairs::{into_lanes, lane_steps};
-    pub use crate::solve::regular_step;
+    pub use crate::pairs::{into_lanes, lane_accelerations};
+    pub use crate::solve::regular_accelerations;
     pub use crate::sqrt::sqrt;
     pub use crate::trig::{sin_cos, sin_cos_array, sin_cos_x2};
     pub use crate::trig_f32::sin_cos_f32;

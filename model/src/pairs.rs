@@ -1,5 +1,5 @@
 //! Two states in the lanes of `f64x2` vectors, as the generated batch modules evaluate them
-//! (docs/model.md §16): the states' arrays into lanes, and each regular lane's step out.
+//! (docs/model.md §16): the states' arrays into lanes, and each regular lane's accelerations out.
 
 use nalgebra::Vector3;
 use wide::f64x2;
@@ -10,10 +10,10 @@ pub fn into_lanes<const K: usize>(states: &[[f64; K]; 2]) -> [f64x2; K] {
     core::array::from_fn(|i| f64x2::new([states[0][i], states[1][i]]))
 }
 
-/// The step (33) of each lane of `x` whose bit of `regular` is set (bit l: lane l passed
+/// The accelerations (33) of each lane of `x` whose bit of `regular` is set (bit l: lane l passed
 /// every check), `None` for the others.
 #[inline(always)]
-pub fn lane_steps(x: &[f64x2; 3], regular: i32) -> [Option<Vector3<f64>>; 2] {
+pub fn lane_accelerations(x: &[f64x2; 3], regular: i32) -> [Option<Vector3<f64>>; 2] {
     let [a, b, c] = x.map(|v| v.to_array());
     [
         (regular & 1 != 0).then(|| Vector3::new(a[0], b[0], c[0])),
@@ -29,8 +29,11 @@ mod tests {
     fn lane_l_holds_state_l() {
         let x = into_lanes(&[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
         assert_eq!(x[1].to_array(), [2.0, 5.0]);
-        let steps = lane_steps(&x, 0b10);
-        assert_eq!(steps, [None, Some(Vector3::new(4.0, 5.0, 6.0))]);
-        assert_eq!(lane_steps(&x, 0b11)[0], Some(Vector3::new(1.0, 2.0, 3.0)));
+        let accelerations = lane_accelerations(&x, 0b10);
+        assert_eq!(accelerations, [None, Some(Vector3::new(4.0, 5.0, 6.0))]);
+        assert_eq!(
+            lane_accelerations(&x, 0b11)[0],
+            Some(Vector3::new(1.0, 2.0, 3.0))
+        );
     }
 }

@@ -156,35 +156,41 @@ fn finite3<L: Lane>(x: &[L; 3]) -> L::Mask {
     x[0].finite_lanes() & x[1].finite_lanes() & x[2].finite_lanes()
 }
 
-/// One forward-dynamics step in joint coordinates (33) through the platform terms
+/// The forward dynamics in joint coordinates (33) through the platform terms
 /// (docs/model.md §16): t_a_dot = I_P^-1 (f + P_a^T tau) by [`cofactor_solve3`], then
 /// theta_ddot_a = P_a t_a_dot + h, with f = C_P t_a + delta_P and h = P_a_dot t_a. This is
 /// I^-1 (C theta_dot_a + tau + delta) without forming I = Tp^T I_P Tp, whose condition is up to
 /// cond(Tp)^2 cond(I_P); `None` where I_P is not positive definite or a result is not finite.
 #[inline(always)]
-pub fn joint_step<T: Real>(
-    inertia: &Matrix3<T>,
+pub fn joint_accelerations<T: Real>(
+    platform_inertia: &Matrix3<T>,
     force: &Vector3<T>,
     pa: &Matrix3<T>,
     turning: &Vector3<T>,
     tau: &[T; 3],
 ) -> Option<Vector3<T>> {
-    let (x, ok) = joint_step_terms(inertia, [force[0], force[1], force[2]], pa, turning, *tau);
+    let (x, ok) = joint_accelerations_terms(
+        platform_inertia,
+        [force[0], force[1], force[2]],
+        pa,
+        turning,
+        *tau,
+    );
     ok.then(|| Vector3::from(x))
 }
 
-/// [`joint_step_lanes`] over the matrices of the step terms (docs/model.md §16), for one
-/// state or one state per lane: I_P, P_a and h as `step_terms` gives them.
+/// [`joint_accelerations_lanes`] over the matrices of the acceleration terms (docs/model.md §16), for one
+/// state or one state per lane: I_P, P_a and h as `acceleration_terms` gives them.
 #[inline(always)]
-pub fn joint_step_terms<L: Lane>(
-    inertia: &Matrix3<L>,
+pub fn joint_accelerations_terms<L: Lane>(
+    platform_inertia: &Matrix3<L>,
     force: [L; 3],
     pa: &Matrix3<L>,
     turning: &Vector3<L>,
     tau: [L; 3],
 ) -> ([L; 3], L::Mask) {
-    joint_step_lanes(
-        lower(inertia),
+    joint_accelerations_lanes(
+        lower(platform_inertia),
         force,
         core::array::from_fn(|r| [pa[(r, 0)], pa[(r, 1)], pa[(r, 2)]]),
         [turning[0], turning[1], turning[2]],
@@ -192,10 +198,10 @@ pub fn joint_step_terms<L: Lane>(
     )
 }
 
-/// A joint step of one state as a result (docs/model.md §16): theta_ddot_a, or `NonFinite`
+/// The joint-coordinate accelerations of one state as a result (docs/model.md §16): theta_ddot_a, or `NonFinite`
 /// where it is not regular (I_P not positive definite or a result not finite).
 #[inline(always)]
-pub fn regular_step((x, regular): ([f64; 3], bool)) -> Result<Vector3<f64>, ModelError> {
+pub fn regular_accelerations((x, regular): ([f64; 3], bool)) -> Result<Vector3<f64>, ModelError> {
     if regular {
         Ok(Vector3::from(x))
     } else {
@@ -206,10 +212,10 @@ pub fn regular_step((x, regular): ([f64; 3], bool)) -> Result<Vector3<f64>, Mode
     }
 }
 
-/// [`joint_step`] lane by lane: I_P as its lower triangle, P_a by rows; theta_ddot_a and where
+/// [`joint_accelerations`] lane by lane: I_P as its lower triangle, P_a by rows; theta_ddot_a and where
 /// I_P is SPD and the result finite.
 #[inline(always)]
-pub fn joint_step_lanes<L: Lane>(
+pub fn joint_accelerations_lanes<L: Lane>(
     inertia: [L; 6],
     force: [L; 3],
     pa: [[L; 3]; 3],

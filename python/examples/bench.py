@@ -42,14 +42,14 @@ def main():
         f"python: dynamics of {args.states} states on {os.cpu_count()} cores: {batch * 1e3:.2f} ms "
         f"(best of {args.repeat}; {batch * 1e9 / args.states:.1f} ns per state)"
     )
-    step = best(lambda: v.step(psi, rates), args.repeat)
-    print(f"python: step of {args.states} states: {step * 1e3:.2f} ms ({step * 1e9 / args.states:.1f} ns per state)")
+    step = best(lambda: v.accelerations(psi, rates), args.repeat)
+    print(f"python: accelerations of {args.states} states: {step * 1e3:.2f} ms ({step * 1e9 / args.states:.1f} ns per state)")
 
     one_psi, one_rates = psi[0].copy(), rates[0].copy()
     calls = 20_000
     single = best(lambda: [v.dynamics(one_psi, one_rates) for _ in range(calls)], 5) / calls
-    single_step = best(lambda: [v.step(one_psi, one_rates) for _ in range(calls)], 5) / calls
-    print(f"python: one state per call: dynamics {single * 1e6:.2f} us, step {single_step * 1e6:.2f} us")
+    single_step = best(lambda: [v.accelerations(one_psi, one_rates) for _ in range(calls)], 5) / calls
+    print(f"python: one state per call: dynamics {single * 1e6:.2f} us, accelerations {single_step * 1e6:.2f} us")
 
 
 if __name__ == "__main__":

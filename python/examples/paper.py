@@ -3,7 +3,7 @@
     python python/examples/paper.py [--out DIR]
 
 Loads the bundled `paper` vehicle (its generated closed-form model), evaluates the dynamics
-terms and the forward step at 100,000 random states in one call each, runs the paper's
+terms and the forward dynamics at 100,000 random states in one call each, runs the paper's
 manoeuvre (a circle of 1 m, the heading turning once in 60 s) and, if matplotlib is
 installed, plots the joint rates and motor torques over time (the paper's Figure 4) to
 DIR/figure4_python.png. Without matplotlib it says so and still runs.
@@ -34,9 +34,9 @@ def main():
     tau = rng.uniform(-1.0, 1.0, (100_000, 3))  # N m on the independent joints
     start = time.perf_counter()
     terms = v.dynamics(psi, rates)  # G, Tp, I, C_rates
-    qdd = v.step(psi, rates, tau)  # theta_ddot_a, rad/s^2
+    qdd = v.accelerations(psi, rates, tau)  # theta_ddot_a, rad/s^2
     seconds = time.perf_counter() - start
-    print(f"dynamics and step of 100,000 states: {seconds * 1e3:.1f} ms; I {terms['I'].shape}, qdd {qdd.shape}")
+    print(f"dynamics and accelerations of 100,000 states: {seconds * 1e3:.1f} ms; I {terms['I'].shape}, qdd {qdd.shape}")
     print(f"median |theta_ddot_a| {np.median(np.abs(qdd)):.3g} rad/s^2")
 
     # The paper's manoeuvre, as `wmr simulate paper` runs it.

@@ -10,7 +10,7 @@ use wmr::controller::{Branch, Kinematics, Odometry};
 use wmr::reference::kinematics::condition_number;
 use wmr::reference::COND_LIMIT;
 use wmr::sim::coordinates::Coordinates;
-use wmr::sim::dynamics::ForwardStep;
+use wmr::sim::dynamics::ForwardAccelerations;
 use wmr_model::{
     DynamicsJacobian, DynamicsTerms, Evaluation, Model, ModelError, PlatformEvaluation,
     PlatformTerms,
@@ -437,18 +437,19 @@ impl Vehicle {
         PyTuple::new(py, [arrays[last - 2].clone(), arrays[last - 1].clone()])
     }
 
-    /// step(psi, rates, tau=None, *, coordinates="joints", g_body=None) -> ndarray
+    /// accelerations(psi, rates, tau=None, *, coordinates="joints", g_body=None) -> ndarray
     ///
-    /// The forward step: the generalized accelerations (3, or (N, 3)) under generalized
+    /// The forward dynamics: the generalized accelerations (3, or (N, 3)) under generalized
     /// forces tau, with the vehicle's joint damping (docs/model.md §5 eq. 33, §10, §16).
     /// Joint coordinates: theta_ddot_a (rad/s^2) for rates theta_dot_a (rad/s) and tau (N m)
     /// on the independent joints. Platform coordinates: t_a_dot = [w_dot rad/s^2, v_Cx_dot,
-    /// v_Cy_dot m/s^2] for t_a and the platform force tau_P = [N m, N, N]. tau: (3,) or (N,
+    /// v_Cy_dot m/s^2] for the twist t_a = [w, v_Cx, v_Cy] (WPILib and ROS order the same
+    /// three as v_x, v_y, w) and the platform force tau_P = [N m, N, N]. tau: (3,) or (N,
     /// 3), default 0. g_body: (2,) or (N, 2), in-plane gravity in platform axes on a slope,
-    /// m/s^2 (docs/model.md §19), default level ground. This is the step the simulator
-    /// integrates (``wmr.sim.dynamics.ForwardStep``).
+    /// m/s^2 (docs/model.md §19), default level ground. These are the accelerations the simulator
+    /// integrates (``wmr.sim.dynamics.ForwardAccelerations``).
     #[pyo3(signature = (psi, rates, tau = None, *, coordinates = "joints", g_body = None))]
-    fn step<'py>(
+    fn accelerations<'py>(
         &self,
         py: Python<'py>,
         psi: &Bound<'py, PyAny>,
@@ -474,10 +475,11 @@ impl Vehicle {
             states,
             3,
             batched,
-            || ForwardStep::in_coordinates(c, model, damping),
-            |step, k, out| {
+            || ForwardAccelerations::in_coordinates(c, model, damping),
+            |forward, k, out| {
                 let tau = Vector3::from(tau.row3(k));
-                let a = step.step_on_slope(psi.row(k), &rates.row3(k), &tau, &g.row2(k))?;
+                let a =
+                    forward.accelerations_on_slope(psi.row(k), &rates.row3(k), &tau, &g.row2(k))?;
                 finite(a.iter())?;
                 out.copy_from_slice(a.as_slice());
                 Ok(())

@@ -14,7 +14,7 @@ def run(script, *args):
 
 def test_paper_example(tmp_path):
     out = run("paper.py", "--out", str(tmp_path))
-    assert "dynamics and step of 100,000 states" in out
+    assert "dynamics and accelerations of 100,000 states" in out
     assert "paper manoeuvre: 601 samples, coordinates joints" in out
     # With matplotlib the figure is written, without it the script says so.
     assert (tmp_path / "figure4_python.png").exists() or "matplotlib is not installed" in out

@@ -63,10 +63,10 @@ def test_joint_coordinates_equal_eval_bit_for_bit(wmr_program, name, backend):
         np.testing.assert_array_equal(j[key], column(out, key), err_msg=key)
     np.testing.assert_array_equal(v.gravity(psi), column(out, "Gamma"))
 
-    # `dynamics` (and `inertia_and_c_rates`, the same terms) is the forward step's route,
+    # `dynamics` (and `inertia_and_c_rates`, the same terms) is the forward dynamics' route,
     # I = Tp^T I_P Tp (docs/library.md), where `wmr eval` reports I = T^T M T (28): G, Tp and
     # C theta_dot_a agree bit for bit, I to round-off amplified by the conditioning of Tp.
-    # The forward step (platform terms and a cofactor solve, docs/model.md §16) and the
+    # The forward dynamics (platform terms and a cofactor solve, docs/model.md §16) and the
     # Jacobians' qdd differ likewise. Bound for both: 16 eps cond(Tp)^2 of the largest entry
     # (the route through I loses cond(Tp)^2 eps; measured at most 1.0 eps cond(Tp)^2 here).
     cond = np.linalg.cond(e["Tp"])
@@ -79,7 +79,7 @@ def test_joint_coordinates_equal_eval_bit_for_bit(wmr_program, name, backend):
     i2, c2 = v.inertia_and_c_rates(psi, rates)
     np.testing.assert_array_equal(i2, d["I"])
     np.testing.assert_array_equal(c2, d["C_rates"])
-    step = v.step(psi, rates, tau, g_body=g)
+    step = v.accelerations(psi, rates, tau, g_body=g)
     qdd = column(out, "qdd")
     bound = 16 * EPS * cond**2 * np.maximum(1.0, np.abs(qdd).max(axis=1))
     assert np.all(np.abs(step - qdd).max(axis=1) <= bound)
@@ -105,17 +105,17 @@ def test_platform_coordinates_equal_eval_bit_for_bit(wmr_program, name):
         axes = tuple(range(1, b.ndim))
         return np.abs(a - b).max(axis=axes) / np.abs(b).max(axis=axes)
 
-    # `dynamics` (the step's terms) and the controller's Q are expressions of their own, the
+    # `dynamics` (the forward dynamics' terms) and the controller's Q are expressions of their own, the
     # same quantities as `wmr eval`'s to round-off: bound 8 eps of the largest entry
     # (measured at most 1.5 eps). C_P t_a is the same expression: bit for bit.
     d = v.dynamics(psi, twist, coordinates="platform")
     np.testing.assert_array_equal(d["C_rates"], column(out, "C_rates"))
     for key, got in [("Q", d["Q"]), ("I", d["I"]), ("Q", v.q_matrix(psi))]:
         assert np.all(relative(got, column(out, key)) <= 8 * EPS), key
-    # The platform step solves I_P t_a_dot = f by cofactors, the Jacobians by their own
+    # The platform accelerations solve I_P t_a_dot = f by cofactors, the Jacobians by their own
     # route; I_P is SPD and well conditioned (docs/model.md §10). Bound: 64 eps of the
     # largest component (measured at most 4.7 eps).
-    step = v.step(psi, twist, tau, coordinates="platform", g_body=g)
+    step = v.accelerations(psi, twist, tau, coordinates="platform", g_body=g)
     assert np.all(relative(step, column(out, "qdd")) <= 64 * EPS)
 
 
@@ -145,7 +145,7 @@ def test_vehicles_and_their_names():
     assert len(v.damping) == 8 and len(v.torque_limits) == 8
     assert "paper" in repr(v)
     assert "units" in wmr.Vehicle.__doc__ and "SingularError" in wmr.Vehicle.__doc__
-    for method in ["evaluate", "dynamics", "step", "jacobians", "odometry", "joint_rates"]:
+    for method in ["evaluate", "dynamics", "accelerations", "jacobians", "odometry", "joint_rates"]:
         assert "rad" in getattr(wmr.Vehicle, method).__doc__, method
     assert issubclass(wmr.SingularError, ValueError)
 
@@ -167,8 +167,8 @@ def single_calls():
         ("dynamics", lambda v, p, r: v.dynamics(p, r), (psi, rates)),
         ("dynamics_platform", lambda v, p, r: v.dynamics(p, r, coordinates="platform"), (psi, rates)),
         ("inertia_and_c_rates", lambda v, p, r: v.inertia_and_c_rates(p, r), (psi, rates)),
-        ("step", lambda v, p, r, t, b: v.step(p, r, t, g_body=b), (psi, rates, tau, g)),
-        ("step_platform", lambda v, p, r, t: v.step(p, r, t, coordinates="platform"), (psi, rates, tau)),
+        ("accelerations", lambda v, p, r, t, b: v.accelerations(p, r, t, g_body=b), (psi, rates, tau, g)),
+        ("accelerations_platform", lambda v, p, r, t: v.accelerations(p, r, t, coordinates="platform"), (psi, rates, tau)),
         ("jacobians", lambda v, p, r, t, b: v.jacobians(p, r, t, g_body=b), (psi, rates, tau, g)),
         ("jacobians_platform", lambda v, p, r, t: v.jacobians(p, r, t, coordinates="platform"), (psi, rates, tau)),
         ("gravity", lambda v, p: v.gravity(p), (psi,)),
@@ -213,8 +213,8 @@ def test_a_large_batch_is_the_same_on_every_thread_count():
     v = wmr.Vehicle("paper")
     psi, rates, tau, _ = states(4, 10_000, seed=6)
     psi = np.clip(psi, -1.0, 1.0)
-    whole = v.step(psi, rates, tau)
-    parts = np.concatenate([v.step(psi[k : k + 100], rates[k : k + 100], tau[k : k + 100]) for k in range(0, 10_000, 100)])
+    whole = v.accelerations(psi, rates, tau)
+    parts = np.concatenate([v.accelerations(psi[k : k + 100], rates[k : k + 100], tau[k : k + 100]) for k in range(0, 10_000, 100)])
     np.testing.assert_array_equal(whole, parts)
 
 
@@ -233,7 +233,7 @@ def test_a_large_batch_is_the_same_on_every_thread_count():
 )
 def test_bad_input_is_a_value_error(psi, rates, message):
     v = wmr.Vehicle("paper")
-    for call in [v.evaluate, v.dynamics, v.step, v.jacobians, v.inertia_and_c_rates, v.joint_rates]:
+    for call in [v.evaluate, v.dynamics, v.accelerations, v.jacobians, v.inertia_and_c_rates, v.joint_rates]:
         with pytest.raises(ValueError, match=message):
             call(psi, rates)
 
@@ -241,9 +241,9 @@ def test_bad_input_is_a_value_error(psi, rates, message):
 def test_other_bad_input():
     v = wmr.Vehicle("paper")
     with pytest.raises(ValueError, match="coordinates must be"):
-        v.step(np.zeros(4), np.zeros(3), coordinates="polar")
+        v.accelerations(np.zeros(4), np.zeros(3), coordinates="polar")
     with pytest.raises(ValueError, match=r"tau: expected shape \(3,\)"):
-        v.step(np.zeros(4), np.zeros(3), np.zeros(4))
+        v.accelerations(np.zeros(4), np.zeros(3), np.zeros(4))
     with pytest.raises(ValueError, match="branch must be"):
         v.steady_steering([1.0, 0.0, 0.0], "sideways")
     with pytest.raises(ValueError, match="backend must be"):
@@ -266,8 +266,8 @@ def test_singular_states_raise_singular_error_naming_the_state():
     psi = np.zeros((3, 4))
     psi[2] = np.pi / 2  # every wheel across: J_b singular for the paper's joint set
     with pytest.raises(wmr.SingularError, match="state 2: singular or ill-conditioned"):
-        v.step(psi, np.zeros(3))
+        v.accelerations(psi, np.zeros(3))
     with pytest.raises(ValueError):  # a SingularError is a ValueError
         v.evaluate(psi[2], np.zeros(3))
     # Platform coordinates have no singular state (docs/model.md §10).
-    assert np.all(np.isfinite(v.step(psi, [0.0, 0.0, 0.3], coordinates="platform")))
+    assert np.all(np.isfinite(v.accelerations(psi, [0.0, 0.0, 0.3], coordinates="platform")))

@@ -62,7 +62,7 @@ class Vehicle:
         self, psi: ArrayLike, rates: ArrayLike, *, coordinates: str = "joints"
     ) -> Tuple[Array, Array]:
         """The generalized inertia (3, 3) and C times the rates (3), per state."""
-    def step(
+    def accelerations(
         self,
         psi: ArrayLike,
         rates: ArrayLike,
@@ -71,7 +71,8 @@ class Vehicle:
         coordinates: str = "joints",
         g_body: Optional[ArrayLike] = None,
     ) -> Array:
-        """The generalized accelerations under generalized forces tau, damping included."""
+        """The generalized accelerations under generalized forces tau, damping included; in platform
+        coordinates ``rates`` is the twist t_a = (w, v_x, v_y), not the WPILib or ROS order (v_x, v_y, w)."""
     def jacobians(
         self,
         psi: ArrayLike,

@@ -6,8 +6,8 @@
 //! it returns 0, or `WMR_SINGULAR` where the Rust function returns `Singular`. The .c
 //! includes only its header and `<math.h>` and allocates nothing.
 
+mod accelerations;
 mod printer;
-mod step;
 mod trig;
 
 use std::fmt::Write as _;
@@ -67,12 +67,13 @@ fn comment_string(s: &str) -> String {
     format!("\"{safe}\"")
 }
 
-/// The parameter list: psi, rates if declared, then one output array per matrix.
-fn parameters(spec: &Spec, units: usize, t: C) -> String {
+/// The parameter list: psi, the rates (`rates` or `twist`) if declared, then one output
+/// array per matrix.
+fn parameters(spec: &Spec, rates: &str, units: usize, t: C) -> String {
     let s = t.scalar();
     let mut params = vec![format!("const {s} psi[{units}]")];
     if spec.rates {
-        params.push(format!("const {s} rates[3]"));
+        params.push(format!("const {s} {rates}[3]"));
     }
     for (field, _, m) in &spec.outputs {
         params.push(format!("{s} {field}[{}]", m.rows() * m.cols()));
@@ -84,13 +85,13 @@ fn parameters(spec: &Spec, units: usize, t: C) -> String {
 fn doc(spec: &Spec, platform: bool, stats: &FunctionStats, fallible: bool) -> String {
     let mut d = format!("/* {}\n", spec.doc);
     let rates = if platform {
-        "the platform twist t_a = [w, v_Cx, v_Cy]"
+        "twist: the platform twist t_a = [w, v_Cx, v_Cy] (WPILib and ROS order: v_x, v_y, w)"
     } else {
-        "theta_dot_a, in the vehicle file's order"
+        "rates: theta_dot_a, in the vehicle file's order"
     };
     d += " * psi: the steering angles, unit order";
     if spec.rates {
-        let _ = write!(d, "; rates: {rates}");
+        let _ = write!(d, "; {rates}");
     }
     d += ".\n";
     for (field, what, m) in &spec.outputs {
@@ -128,7 +129,7 @@ fn function(
 ) -> Result<(Function, FunctionStats), FunctionError> {
     let planned = plans.get(spec, src)?;
     let (plan, uses_rates) = (&planned.0, planned.1);
-    let mut em = Emitter::new(src.graph, plan, t);
+    let mut em = Emitter::new(src.graph, plan, t).reading(src.rates_name);
     let mut body = em.statements(SINGULAR_WHAT);
     for (field, _, m) in &spec.outputs {
         for i in 0..m.rows() {
@@ -143,7 +144,7 @@ fn function(
         unused += "    (void)psi;\n";
     }
     if spec.rates && !uses_rates {
-        unused += "    (void)rates;\n";
+        let _ = writeln!(unused, "    (void){};", src.rates_name);
     }
     let stats = FunctionStats {
         name: spec.name.to_string(),
@@ -152,7 +153,7 @@ fn function(
     let signature = format!(
         "int {}({})",
         c_name(vehicle, platform, spec, t),
-        parameters(spec, units, t)
+        parameters(spec, src.rates_name, units, t)
     );
     let declaration = format!(
         "{}{signature};\n",
@@ -179,10 +180,13 @@ fn functions(
     let p = &derived.p;
     for t in [C(Precision::F64), C(Precision::F32)] {
         if let Some((d, guard, terms)) = derived.joints() {
-            let step_terms = (crate::step::spec(&terms.derivation), terms.source());
+            let acceleration_terms = (
+                crate::accelerations::spec(&terms.derivation),
+                terms.source(),
+            );
             for (spec, src) in joint_functions(d, guard, terms)
                 .into_iter()
-                .chain([step_terms])
+                .chain([acceleration_terms])
             {
                 let (f, s) = function(&v.name, &spec, src, v.n(), false, t, plans)?;
                 out.push(f);
@@ -190,7 +194,7 @@ fn functions(
                     stats.push(s);
                 }
             }
-            let (declaration, definition) = step::joint_step(v, t);
+            let (declaration, definition) = accelerations::joint_accelerations(v, t);
             out.push(Function {
                 declaration,
                 definition,
@@ -205,7 +209,7 @@ fn functions(
                 stats.push(s);
             }
         }
-        let (declaration, definition) = step::step(v, t);
+        let (declaration, definition) = accelerations::platform_accelerations(v, t);
         out.push(Function {
             declaration,
             definition,
@@ -315,7 +319,7 @@ mod tests {
         let spec = s.iter().find(|s| s.name == "inertia_and_c_rates").unwrap();
         let t = C(Precision::F64);
         assert_eq!(
-            format!("int {}({})", c_name("paper", false, spec, t), parameters(spec, 4, t)),
+            format!("int {}({})", c_name("paper", false, spec, t), parameters(spec, "rates", 4, t)),
             "int wmr_paper_inertia_and_c_rates(const double psi[4], const double rates[3], double inertia[9], double c_rates[3])"
         );
         let f = C(Precision::F32);

@@ -5,7 +5,7 @@
 /// The C return code of a singular or ill-conditioned state (`WMR_SINGULAR`).
 pub const WMR_SINGULAR: i32 = 1;
 
-/// The C return code of a platform step whose I_P is not positive definite (`WMR_NOT_SPD`).
+/// The C return code of platform accelerations whose I_P is not positive definite (`WMR_NOT_SPD`).
 pub const WMR_NOT_SPD: i32 = 2;
 
 /// Declares the C functions of one argument list: each variant `name: scalar;` takes the
@@ -56,12 +56,12 @@ c_functions! {
         wmr_paper_platform_dynamics_f32: f32;
     }
     (psi, twist, tau => t_a_dot) {
-        /// `wmr_paper_platform_step`: t_a_dot (3) of one platform-coordinate step.
-        wmr_paper_platform_step: f64;
-        /// `wmr_paper_platform_step_f32`: the float variant.
-        wmr_paper_platform_step_f32: f32;
-        /// `wmr_carrier6_platform_step`: as the paper's, with carrier6's joint damping.
-        wmr_carrier6_platform_step: f64;
+        /// `wmr_paper_platform_accelerations`: t_a_dot (3), the platform-coordinate forward dynamics.
+        wmr_paper_platform_accelerations: f64;
+        /// `wmr_paper_platform_accelerations_f32`: the float variant.
+        wmr_paper_platform_accelerations_f32: f32;
+        /// `wmr_carrier6_platform_accelerations`: as the paper's, with carrier6's joint damping.
+        wmr_carrier6_platform_accelerations: f64;
     }
     (psi => gravity, gravity_d_psi) {
         /// `wmr_paper_gravity_jacobian`: Gamma (3x2) and dGamma/dpsi (6x4) (docs/model.md §19).
@@ -70,9 +70,9 @@ c_functions! {
         wmr_paper_platform_gravity_jacobian: f64;
     }
     (psi, rates, tau => theta_ddot_a) {
-        /// `wmr_paper_step`: theta_ddot_a (3) of one joint-coordinate step (docs/model.md §16).
-        wmr_paper_step: f64;
-        /// `wmr_carrier6_step`: as the paper's, with carrier6's joint damping.
-        wmr_carrier6_step: f64;
+        /// `wmr_paper_accelerations`: theta_ddot_a (3), the joint-coordinate forward dynamics (docs/model.md §16).
+        wmr_paper_accelerations: f64;
+        /// `wmr_carrier6_accelerations`: as the paper's, with carrier6's joint damping.
+        wmr_carrier6_accelerations: f64;
     }
 }

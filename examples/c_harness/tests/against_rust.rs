@@ -78,9 +78,9 @@ macro_rules! evaluate_all {
     }};
 }
 
-/// The relative difference of the C platform step (`c::$f`) against the Rust one at one
+/// The relative difference of the C platform accelerations (`c::$f`) against the Rust one at one
 /// state and torques; both must accept it (I_P is positive definite at every finite state).
-macro_rules! step {
+macro_rules! accelerations {
     ($f:ident => $($rust:ident)::+($psi:ident, $rates:ident, $tau:ident)) => {{
         c_call!(code = $f($psi, $rates, $tau => t_a_dot));
         assert_eq!(code, 0, "I_P is positive definite at every finite state");
@@ -113,13 +113,13 @@ fn double_functions_match_the_rust_module() {
             q, t, t_dot, inertia, c, c_rates));
         assert_eq!(code, 0, "platform functions never fail");
         let tau: [f64; 3] = std::array::from_fn(|_| rng.gen_range(-10.0..10.0));
-        let r = step!(wmr_paper_platform_step => paper::platform::step(psi, rates, tau));
+        let r = accelerations!(wmr_paper_platform_accelerations => paper::platform::accelerations(psi, rates, tau));
         worst = worst.max(r);
-        c_call!(code = wmr_paper_step(psi, rates, tau => theta_ddot_a));
+        c_call!(code = wmr_paper_accelerations(psi, rates, tau => theta_ddot_a));
         assert_eq!(code, 0, "a regular state");
         worst = worst.max(rel(
             &theta_ddot_a,
-            &paper::step(&psi, &rates, &tau).unwrap(),
+            &paper::accelerations(&psi, &rates, &tau).unwrap(),
         ));
         let p = paper::platform::evaluate_all(&psi, &rates);
         worst = worst.max(worst!(p; q, t, t_dot, inertia, c, c_rates));
@@ -145,16 +145,16 @@ fn six_units_match_too() {
     for _ in 0..STATES {
         let (psi, rates) = state::<6>(&mut rng);
         let tau: [f64; 3] = std::array::from_fn(|_| rng.gen_range(-10.0..10.0));
-        // carrier6's joints are damped: the step's damping term is compared too.
-        let r = step!(wmr_carrier6_platform_step => carrier6::platform::step(psi, rates, tau));
+        // carrier6's joints are damped: the damping term of the accelerations is compared too.
+        let r = accelerations!(wmr_carrier6_platform_accelerations => carrier6::platform::accelerations(psi, rates, tau));
         worst = worst.max(r);
         if let Some(r) =
             evaluate_all!(wmr_carrier6_evaluate_all => carrier6::evaluate_all(psi, rates))
         {
             worst = worst.max(r);
-            c_call!(code = wmr_carrier6_step(psi, rates, tau => theta_ddot_a));
+            c_call!(code = wmr_carrier6_accelerations(psi, rates, tau => theta_ddot_a));
             assert_eq!(code, 0, "a regular state");
-            let rust = carrier6::step(&psi, &rates, &tau).unwrap();
+            let rust = carrier6::accelerations(&psi, &rates, &tau).unwrap();
             worst = worst.max(rel(&theta_ddot_a, &rust));
         }
     }
@@ -171,7 +171,7 @@ fn float_functions_match_the_rust_f32_module() {
         let (psi, rates) = state::<4>(&mut rng);
         let (psi, rates) = (psi.map(|x| x as f32), rates.map(|x| x as f32));
         let tau: [f32; 3] = std::array::from_fn(|_| rng.gen_range(-10.0..10.0));
-        let r = step!(wmr_paper_platform_step_f32 => paper::f32::platform::step(psi, rates, tau));
+        let r = accelerations!(wmr_paper_platform_accelerations_f32 => paper::f32::platform::accelerations(psi, rates, tau));
         worst = worst.max(r);
         c_call!(code = wmr_paper_platform_dynamics_f32(psi, rates => q, inertia, c_rates));
         assert_eq!(code, 0);

@@ -8,10 +8,10 @@
 use wmr_generated::paper;
 use wmr_model::traction::{dense_len, solve_split, Wheel, WheelWork};
 
-/// The platform-coordinate step of the paper vehicle (docs/model.md §10): t_a_dot for a
+/// The platform-coordinate forward dynamics of the paper vehicle (docs/model.md §10): t_a_dot for a
 /// state and a platform generalized force; `None` only where I_P is not positive definite.
-pub fn platform_step(psi: &[f64; 4], t_a: &[f64; 3], tau: &[f64; 3]) -> Option<[f64; 3]> {
-    let a = paper::platform::step(psi, t_a, tau)?;
+pub fn platform_accelerations(psi: &[f64; 4], twist: &[f64; 3], tau: &[f64; 3]) -> Option<[f64; 3]> {
+    let a = paper::platform::accelerations(psi, twist, tau)?;
     Some([a[0], a[1], a[2]])
 }
 
@@ -24,25 +24,25 @@ pub fn joint_inertia_and_c_rates(psi: &[f64; 4], rates: &[f64; 3]) -> Option<[f6
     Some(out)
 }
 
-/// The forward step in joint coordinates through the platform terms (33, docs/model.md §16);
+/// The forward dynamics in joint coordinates through the platform terms (33, docs/model.md §16);
 /// `None` where J_b is singular.
-pub fn joint_step(psi: &[f64; 4], rates: &[f64; 3], tau: &[f64; 3]) -> Option<[f64; 3]> {
-    let a = paper::step(psi, rates, tau).ok()?;
+pub fn joint_accelerations(psi: &[f64; 4], rates: &[f64; 3], tau: &[f64; 3]) -> Option<[f64; 3]> {
+    let a = paper::accelerations(psi, rates, tau).ok()?;
     Some([a[0], a[1], a[2]])
 }
 
 /// The same for four states in one call (`batch`, one state per vector lane).
-pub fn joint_steps(
+pub fn joint_accelerations_batch(
     psi: &[[f64; 4]; 4],
     rates: &[[f64; 3]; 4],
     tau: &[[f64; 3]; 4],
 ) -> [Option<[f64; 3]>; 4] {
-    paper::batch::dynamics_step(psi, rates, tau).map(|a| a.map(|a| [a[0], a[1], a[2]]))
+    paper::batch::accelerations(psi, rates, tau).map(|a| a.map(|a| [a[0], a[1], a[2]]))
 }
 
-/// The same step in f32 (docs/model.md §14), as a single-precision controller calls it.
-pub fn platform_step_f32(psi: &[f32; 4], t_a: &[f32; 3], tau: &[f32; 3]) -> Option<[f32; 3]> {
-    let a = paper::f32::platform::step(psi, t_a, tau)?;
+/// The same accelerations in f32 (docs/model.md §14), as a single-precision controller calls it.
+pub fn platform_accelerations_f32(psi: &[f32; 4], twist: &[f32; 3], tau: &[f32; 3]) -> Option<[f32; 3]> {
+    let a = paper::f32::platform::accelerations(psi, twist, tau)?;
     Some([a[0], a[1], a[2]])
 }
 

@@ -25,8 +25,8 @@ use nalgebra::DMatrix;
 use wmr_derive::Vehicle;
 use wmr_model::__private::check_state;
 use wmr_model::{
-    DynamicsJacobian, DynamicsTerms, Evaluation, Layout, Model, ModelError, PathTerms,
-    PlatformEvaluation, PlatformTerms, StepTerms,
+    AccelerationTerms, DynamicsJacobian, DynamicsTerms, Evaluation, Layout, Model, ModelError,
+    PathTerms, PlatformEvaluation, PlatformTerms,
 };
 
 pub use rates::Split;
@@ -250,11 +250,11 @@ impl Model for Reference {
     /// P_a t_a = theta_dot_a by LU, the platform state at t_a and h = P_a_dot t_a from its
     /// Q_dot (dual numbers), after the conditioning check of every joint-coordinate result: an
     /// independent route to every term.
-    fn step_terms(
+    fn acceleration_terms(
         &self,
         psi: &[f64],
         rates: &[f64; 3],
-        out: &mut StepTerms,
+        out: &mut AccelerationTerms,
     ) -> Result<(), ModelError> {
         check_state(&self.layout, psi, rates)?;
         let independent = self
@@ -263,7 +263,7 @@ impl Model for Reference {
             .ok_or(ModelError::NoIndependentSet)?;
         if !out.fits(self.layout.n()) {
             return Err(ModelError::Length {
-                what: "step-terms buffer (units)",
+                what: "acceleration-terms buffer (units)",
                 expected: self.layout.n(),
                 got: out.n(),
             });
@@ -284,7 +284,7 @@ impl Model for Reference {
         out.twist = twist;
         out.joint_rates.copy_from_slice(joint_rates.as_slice());
         out.q.copy_from(&p.q);
-        out.inertia = p.inertia;
+        out.platform_inertia = p.inertia;
         out.c_rates = p.c_rates;
         out.pa = pa;
         out.turning = nalgebra::Matrix3::from_fn(|r, k| p.q_dot[(rows[r], k)]) * twist;

@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, Vector3};
 use wmr_model::{
-    cofactor_solve3, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms, StepTerms,
+    cofactor_solve3, AccelerationTerms, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms,
 };
 
 use super::coordinates::Coordinates;
@@ -171,18 +171,18 @@ impl<'a> InverseDynamics<'a> {
 /// Forward dynamics at a state (33): theta_ddot_a = I^-1 (C theta_dot_a + tau + delta), or in
 /// platform coordinates t_a_dot = I_P^-1 (C_P t_a + tau_P + delta_P) (docs/model.md §10). Both
 /// go through the platform terms: in joint coordinates t_a = Tp theta_dot_a, the platform
-/// step with tau_P = P_a^T tau, and theta_ddot_a = P_a t_a_dot + P_a_dot t_a, so I is never
-/// formed (`wmr_model::joint_step`, docs/model.md §16).
-pub struct ForwardStep<'a> {
+/// accelerations with tau_P = P_a^T tau, and theta_ddot_a = P_a t_a_dot + P_a_dot t_a, so I is never
+/// formed (`wmr_model::joint_accelerations`, docs/model.md §16).
+pub struct ForwardAccelerations<'a> {
     model: &'a dyn Model,
     coordinates: Coordinates,
     damping: Damping,
-    step: StepTerms,
+    terms: AccelerationTerms,
     platform: PlatformTerms,
     joint_rates: Vec<f64>,
 }
 
-impl<'a> ForwardStep<'a> {
+impl<'a> ForwardAccelerations<'a> {
     /// Forward dynamics in joint coordinates with per-joint viscous damping (canonical order).
     pub fn new(model: &'a dyn Model, damping: &[f64]) -> Self {
         Self::in_coordinates(Coordinates::Joints, model, damping)
@@ -191,11 +191,11 @@ impl<'a> ForwardStep<'a> {
     /// Forward dynamics in the given coordinates.
     pub fn in_coordinates(coordinates: Coordinates, model: &'a dyn Model, damping: &[f64]) -> Self {
         let layout = model.layout();
-        ForwardStep {
+        ForwardAccelerations {
             model,
             coordinates,
             damping: Damping::new(layout, damping),
-            step: StepTerms::new(layout.n()),
+            terms: AccelerationTerms::new(layout.n()),
             platform: PlatformTerms::new(layout.n()),
             joint_rates: vec![0.0; layout.joints()],
         }
@@ -206,8 +206,9 @@ impl<'a> ForwardStep<'a> {
     pub fn evaluate(&mut self, psi: &[f64], speeds: &[f64; 3]) -> Result<(), SimError> {
         match self.coordinates {
             Coordinates::Joints => {
-                self.model.step_terms(psi, speeds, &mut self.step)?;
-                self.joint_rates.copy_from_slice(&self.step.joint_rates);
+                self.model
+                    .acceleration_terms(psi, speeds, &mut self.terms)?;
+                self.joint_rates.copy_from_slice(&self.terms.joint_rates);
             }
             Coordinates::Platform => {
                 self.model
@@ -233,12 +234,12 @@ impl<'a> ForwardStep<'a> {
         let tau3 = [tau[0], tau[1], tau[2]];
         match (self.coordinates, weight) {
             (Coordinates::Joints, None) => self
-                .step
-                .step(self.damping.coefficients(), &tau3)
+                .terms
+                .accelerations(self.damping.coefficients(), &tau3)
                 .ok_or(not_spd),
             (Coordinates::Joints, Some(gamma)) => self
-                .step
-                .step_on_slope(self.damping.coefficients(), &tau3, &gamma)
+                .terms
+                .accelerations_on_slope(self.damping.coefficients(), &tau3, &gamma)
                 .ok_or(not_spd),
             (Coordinates::Platform, weight) => {
                 let p = &self.platform;
@@ -253,19 +254,19 @@ impl<'a> ForwardStep<'a> {
     }
 
     /// [`evaluate`](Self::evaluate) and [`accelerations`](Self::accelerations) in one: in joint
-    /// coordinates one `Model::step` call, which keeps the terms it solves with out of memory.
-    pub fn step(
+    /// coordinates one `Model::accelerations` call, which keeps the terms it solves with out of memory.
+    pub fn accelerations_at(
         &mut self,
         psi: &[f64],
         speeds: &[f64; 3],
         tau: &Vector3<f64>,
     ) -> Result<Vector3<f64>, SimError> {
-        self.step_on_slope(psi, speeds, tau, &[0.0; 2])
+        self.accelerations_on_slope(psi, speeds, tau, &[0.0; 2])
     }
 
-    /// [`step`](Self::step) on a slope whose in-plane gravity in platform axes is `g_body`
+    /// [`accelerations_at`](Self::accelerations_at) on a slope whose in-plane gravity in platform axes is `g_body`
     /// (docs/model.md §19): gamma_P = Gamma_P g_B joins C_P t_a.
-    pub fn step_on_slope(
+    pub fn accelerations_on_slope(
         &mut self,
         psi: &[f64],
         speeds: &[f64; 3],
@@ -282,8 +283,8 @@ impl<'a> ForwardStep<'a> {
                 let damping = self.damping.coefficients();
                 let a = self
                     .model
-                    .step(psi, speeds, &tau, damping, &mut self.step)?;
-                self.joint_rates.copy_from_slice(&self.step.joint_rates);
+                    .accelerations(psi, speeds, &tau, damping, &mut self.terms)?;
+                self.joint_rates.copy_from_slice(&self.terms.joint_rates);
                 Ok(a)
             }
             Coordinates::Platform => {
@@ -298,7 +299,7 @@ impl<'a> ForwardStep<'a> {
     /// computed as `P_a^-T Q^T x` since E = Q Tp and Tp = P_a^-1 (docs/model.md §6, §10).
     pub fn motor_force(&self, torques: &[f64]) -> Result<Vector3<f64>, SimError> {
         let q = match self.coordinates {
-            Coordinates::Joints => &self.step.q,
+            Coordinates::Joints => &self.terms.q,
             Coordinates::Platform => &self.platform.q,
         };
         let mut tau_p = Vector3::zeros();
@@ -308,15 +309,15 @@ impl<'a> ForwardStep<'a> {
             }
         }
         match self.coordinates {
-            Coordinates::Joints => Ok(solve_tp(&self.step.pa.transpose(), &tau_p)?),
+            Coordinates::Joints => Ok(solve_tp(&self.terms.pa.transpose(), &tau_p)?),
             Coordinates::Platform => Ok(tau_p),
         }
     }
 
-    /// [`step_on_slope`](Self::step_on_slope) driven by the 2n motor torques x (canonical
+    /// [`accelerations_on_slope`](Self::accelerations_on_slope) driven by the 2n motor torques x (canonical
     /// order) rather than by generalized forces: the force is [`motor_force`](Self::motor_force)
     /// at this state.
-    pub fn step_motors_on_slope(
+    pub fn motor_accelerations_on_slope(
         &mut self,
         psi: &[f64],
         speeds: &[f64; 3],
@@ -333,7 +334,7 @@ impl<'a> ForwardStep<'a> {
     pub fn twist(&self, speeds: &[f64; 3]) -> [f64; 3] {
         match self.coordinates {
             Coordinates::Joints => {
-                let t = &self.step.twist;
+                let t = &self.terms.twist;
                 [t[0], t[1], t[2]]
             }
             Coordinates::Platform => *speeds,
@@ -386,7 +387,7 @@ pub struct ForwardDynamics<'a> {
     drive: Drive,
     distribution: Distribution,
     tracked: TrackedPath<'a>,
-    forward: ForwardStep<'a>,
+    forward: ForwardAccelerations<'a>,
     run: StateLayout,
     path: StateLayout,
 }
@@ -416,7 +417,7 @@ impl<'a> ForwardDynamics<'a> {
             drive,
             distribution: Distribution::MinimumNorm,
             tracked: TrackedPath::new(coordinates, model, damping),
-            forward: ForwardStep::in_coordinates(coordinates, model, damping),
+            forward: ForwardAccelerations::in_coordinates(coordinates, model, damping),
             run: StateLayout::forward(n),
             path: StateLayout::path(n),
         }
@@ -512,14 +513,14 @@ impl System for ForwardDynamics<'_> {
         let g_run = ground.g_body(self.run.pose(fd)[2]);
         let acc = if self.drive == Drive::OpenLoopMotors {
             let torques = self.tracked.torques(&self.distribution)?;
-            self.forward.step_motors_on_slope(
+            self.forward.motor_accelerations_on_slope(
                 self.run.psi(fd),
                 &rates,
                 torques.as_slice(),
                 &g_run,
             )?
         } else {
-            self.forward.step_on_slope(
+            self.forward.accelerations_on_slope(
                 self.run.psi(fd),
                 &rates,
                 &Vector3::from(point.tau),

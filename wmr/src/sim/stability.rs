@@ -16,7 +16,7 @@ use wmr_model::{JointKind, Model};
 
 use super::coordinates::Coordinates;
 use super::distribute::Distribution;
-use super::dynamics::{ForwardStep, InverseDynamics, PathPoint};
+use super::dynamics::{ForwardAccelerations, InverseDynamics, PathPoint};
 use super::linear::{reduced_jacobian, reduced_jacobian_motors};
 use super::manoeuvre::Manoeuvre;
 use super::SimError;
@@ -157,7 +157,7 @@ fn differences(
     psi: &[f64],
 ) -> Result<DMatrix<f64>, SimError> {
     let n = psi.len();
-    let mut forward = ForwardStep::in_coordinates(coordinates, model, damping);
+    let mut forward = ForwardAccelerations::in_coordinates(coordinates, model, damping);
     let steer: Vec<usize> = (0..2 * n)
         .filter(|c| wmr_model::Joint::from_canonical(*c).kind == JointKind::Steer)
         .collect();

@@ -1,5 +1,5 @@
 //! The forward step in joint coordinates through the platform terms (docs/model.md §16):
-//! `Model::step_terms` agrees across backends, and `joint_step` gives the accelerations of
+//! `Model::acceleration_terms` agrees across backends, and `joint_accelerations` gives the accelerations of
 //! (33), I^-1 (C theta_dot_a + tau + delta), without forming I, more accurately than the
 //! route through I does.
 
@@ -8,17 +8,19 @@ mod common;
 use common::{cond3, rel_diff, Lcg};
 use nalgebra::Vector3;
 use wmr::reference::Reference;
-use wmr_model::{joint_step, ldlt_solve3, DynamicsTerms, Model, ModelError, StepTerms};
+use wmr_model::{
+    joint_accelerations, ldlt_solve3, AccelerationTerms, DynamicsTerms, Model, ModelError,
+};
 
-/// theta_ddot_a by the platform route: delta_P = -Q^T D q_dot joins C_P t_a, then `joint_step`.
-fn platform_route(s: &StepTerms, damping: &[f64], tau: &[f64; 3]) -> Vector3<f64> {
+/// theta_ddot_a by the platform route: delta_P = -Q^T D q_dot joins C_P t_a, then `joint_accelerations`.
+fn platform_route(s: &AccelerationTerms, damping: &[f64], tau: &[f64; 3]) -> Vector3<f64> {
     let mut force = s.c_rates;
     for (c, (d, v)) in damping.iter().zip(&s.joint_rates).enumerate() {
         for k in 0..3 {
             force[k] -= s.q[(c, k)] * (d * v);
         }
     }
-    joint_step(&s.inertia, &force, &s.pa, &s.turning, tau).expect("I_P is SPD")
+    joint_accelerations(&s.platform_inertia, &force, &s.pa, &s.turning, tau).expect("I_P is SPD")
 }
 
 /// theta_ddot_a through I: LDL^T of I against C theta_dot_a + tau + delta, delta = -E^T D E
@@ -42,9 +44,9 @@ type Step = fn(&[f64], &[f64; 3], &[f64; 3]) -> Result<Vector3<f64>, ModelError>
 
 fn module_step(name: &str) -> Step {
     match name {
-        "paper" => |p, r, t| wmr_generated::paper::step(p.try_into().unwrap(), r, t),
-        "carrier6" => |p, r, t| wmr_generated::carrier6::step(p.try_into().unwrap(), r, t),
-        _ => |p, r, t| wmr_generated::tricycle::step(p.try_into().unwrap(), r, t),
+        "paper" => |p, r, t| wmr_generated::paper::accelerations(p.try_into().unwrap(), r, t),
+        "carrier6" => |p, r, t| wmr_generated::carrier6::accelerations(p.try_into().unwrap(), r, t),
+        _ => |p, r, t| wmr_generated::tricycle::accelerations(p.try_into().unwrap(), r, t),
     }
 }
 
@@ -64,7 +66,7 @@ fn the_platform_route_agrees_across_backends_and_is_the_accurate_one() {
         let generated = wmr_generated::model(name).unwrap();
         let reference = Reference::new(&v);
         let n = v.n();
-        let (mut gs, mut rs) = (StepTerms::new(n), StepTerms::new(n));
+        let (mut gs, mut rs) = (AccelerationTerms::new(n), AccelerationTerms::new(n));
         let (mut gd, mut rd) = (DynamicsTerms::new(n), DynamicsTerms::new(n));
         let module = module_step(name);
         let mut rng = Lcg(0x51_7cc1_b727_220a ^ n as u64);
@@ -76,8 +78,8 @@ fn the_platform_route_agrees_across_backends_and_is_the_accurate_one() {
             let rates = [5.0 * rng.next(), 5.0 * rng.next(), 5.0 * rng.next()];
             let tau = [10.0 * rng.next(), 10.0 * rng.next(), 10.0 * rng.next()];
             let (g, r) = (
-                generated.step_terms(&psi, &rates, &mut gs),
-                reference.step_terms(&psi, &rates, &mut rs),
+                generated.acceleration_terms(&psi, &rates, &mut gs),
+                reference.acceleration_terms(&psi, &rates, &mut rs),
             );
             let (gi, ri) = (
                 inertia_route(generated.as_ref(), (&psi, &rates, &tau), &damping, &mut gd),
@@ -95,7 +97,10 @@ fn the_platform_route_agrees_across_backends_and_is_the_accurate_one() {
                 (gs.twist.as_slice(), rs.twist.as_slice()),
                 (&gs.joint_rates[..], &rs.joint_rates[..]),
                 (gs.q.as_slice(), rs.q.as_slice()),
-                (gs.inertia.as_slice(), rs.inertia.as_slice()),
+                (
+                    gs.platform_inertia.as_slice(),
+                    rs.platform_inertia.as_slice(),
+                ),
                 (gs.c_rates.as_slice(), rs.c_rates.as_slice()),
                 (gs.pa.as_slice(), rs.pa.as_slice()),
                 (gs.turning.as_slice(), rs.turning.as_slice()),

@@ -1,4 +1,4 @@
-//! The C of `platform::step` and of the joint-coordinate `step` (docs/model.md §16): the
+//! The C of `platform::accelerations` and of the joint-coordinate `accelerations` (docs/model.md §16): the
 //! platform terms, the joint damping and the cofactor solve of `wmr_model::cofactor_solve3`,
 //! in the same order of operations as the Rust.
 
@@ -9,30 +9,31 @@ use wmr_derive::Vehicle;
 use super::printer::C;
 use crate::target::{Precision, Printer};
 
-/// The declaration (with its comment) and the definition of `wmr_<v>_platform_step[_f32]`.
-pub fn step(v: &Vehicle, t: C) -> (String, String) {
+/// The declaration (with its comment) and the definition of `wmr_<v>_platform_accelerations[_f32]`.
+pub fn platform_accelerations(v: &Vehicle, t: C) -> (String, String) {
     let (s, joints, suffix) = (t.scalar(), 2 * v.n(), suffix(t));
     let name = &v.name;
-    let signature = signature(v, t, "platform_step", "t_a_dot");
+    let signature = signature(v, t, "platform_accelerations", "twist", "t_a_dot");
     let declaration = format!(
-        "/* One forward-dynamics step in platform coordinates (docs/model.md §10):\n \
+        "/* The forward dynamics in platform coordinates (docs/model.md §10):\n \
          * t_a_dot = I_P^-1 (C_P t_a + tau - Q^T D Q t_a), with the vehicle's joint damping D and\n \
          * I_P solved by cofactors (no square root).\n \
-         * psi: the steering angles, unit order; rates: the platform twist t_a = [w, v_Cx, v_Cy];\n \
-         * tau: the platform generalized force; t_a_dot: 3 entries.\n \
+         * psi: the steering angles, unit order; twist: the platform twist t_a = [w, v_Cx, v_Cy]\n \
+         * (WPILib and ROS order: v_x, v_y, w); tau: the platform generalized force;\n \
+         * t_a_dot: 3 entries.\n \
          * Returns WMR_NOT_SPD, writing nothing, where I_P is not positive definite (no valid\n \
          * vehicle reaches it with finite inputs); 0 otherwise.\n */\n{signature};\n"
     );
     let mut d = format!("{signature}\n{{\n");
     let _ = write!(
         d,
-        "    {s} q[{}], a[9], f[3];\n    (void)wmr_{name}_platform_dynamics{suffix}(psi, rates, q, a, f);\n",
+        "    {s} q[{}], a[9], f[3];\n    (void)wmr_{name}_platform_dynamics{suffix}(psi, twist, q, a, f);\n",
         3 * joints
     );
     d += "    for (int k = 0; k < 3; k++) {\n        f[k] += tau[k];\n    }\n";
     d += &damping(v, t, |c| {
         format!(
-            "q[{0}] * rates[0] + q[{1}] * rates[1] + q[{2}] * rates[2]",
+            "q[{0}] * twist[0] + q[{1}] * twist[1] + q[{2}] * twist[2]",
             3 * c,
             3 * c + 1,
             3 * c + 2
@@ -86,14 +87,14 @@ fn cofactor_solve(t: C, store: &str) -> String {
     )
 }
 
-/// The declaration (with its comment) and the definition of `wmr_<v>_step[_f32]`: the joint
-/// forward step of `joint_step` (f + P_a^T tau, the cofactor solve, P_a t_a_dot + h).
-pub fn joint_step(v: &Vehicle, t: C) -> (String, String) {
+/// The declaration (with its comment) and the definition of `wmr_<v>_accelerations[_f32]`: the joint
+/// forward step of `joint_accelerations` (f + P_a^T tau, the cofactor solve, P_a t_a_dot + h).
+pub fn joint_accelerations(v: &Vehicle, t: C) -> (String, String) {
     let (s, joints, suffix) = (t.scalar(), 2 * v.n(), suffix(t));
     let name = &v.name;
-    let signature = signature(v, t, "step", "theta_ddot_a");
+    let signature = signature(v, t, "accelerations", "rates", "theta_ddot_a");
     let declaration = format!(
-        "/* One forward-dynamics step in joint coordinates (33) through the platform terms\n \
+        "/* The forward dynamics in joint coordinates (33) through the platform terms\n \
          * (docs/model.md §16): t_a_dot = I_P^-1 (C_P t_a - Q^T D Q t_a + P_a^T tau) by cofactors,\n \
          * theta_ddot_a = P_a t_a_dot + P_a_dot t_a, with the vehicle's joint damping D.\n \
          * psi: the steering angles, unit order; rates: theta_dot_a; tau: the generalized forces\n \
@@ -105,7 +106,7 @@ pub fn joint_step(v: &Vehicle, t: C) -> (String, String) {
     let _ = write!(
         d,
         "    {s} twist[3], q_dot[{joints}], q[{}], a[9], f[3], pa[9], h[3];\n    \
-         const int code = wmr_{name}_step_terms{suffix}(psi, rates, twist, q_dot, q, a, f, pa, h);\n    \
+         const int code = wmr_{name}_acceleration_terms{suffix}(psi, rates, twist, q_dot, q, a, f, pa, h);\n    \
          if (code != 0) {{\n        return code;\n    }}\n",
         3 * joints
     );
@@ -127,10 +128,10 @@ fn suffix(t: C) -> &'static str {
     }
 }
 
-/// `int wmr_<v>_<function>[_f32](psi, rates, tau, <out>[3])` of a step.
-fn signature(v: &Vehicle, t: C, function: &str, out: &str) -> String {
+/// `int wmr_<v>_<function>[_f32](psi, <rates>[3], tau, <out>[3])` of the forward dynamics.
+fn signature(v: &Vehicle, t: C, function: &str, rates: &str, out: &str) -> String {
     let (s, n, name, suffix) = (t.scalar(), v.n(), &v.name, suffix(t));
     format!(
-        "int wmr_{name}_{function}{suffix}(const {s} psi[{n}], const {s} rates[3], const {s} tau[3], {s} {out}[3])"
+        "int wmr_{name}_{function}{suffix}(const {s} psi[{n}], const {s} {rates}[3], const {s} tau[3], {s} {out}[3])"
     )
 }
