@@ -8,7 +8,7 @@ use wmr_derive::mechanics::JointJacobianDerivation;
 use wmr_derive::Vehicle;
 
 use crate::spec::{Ret, Spec};
-use crate::target::{Precision, Printer, Rust};
+use crate::target::{Printer, Rust};
 
 /// `acceleration_terms`: t_a = Tp theta_dot_a, every joint rate, Q, I_P and C_P t_a at t_a, P_a and
 /// h = P_a_dot t_a, from the graph of the joint-coordinate Jacobian terms.
@@ -31,53 +31,11 @@ pub(crate) fn spec(j: &JointJacobianDerivation) -> Spec {
     }
 }
 
-/// `accelerations_from_terms` (the vehicle's damping -Q^T D q_dot, only its non-zero joints, unrolled,
-/// and `wmr_model::joint_accelerations_terms`, for one state or one state per lane) and
-/// `accelerations(psi, rates, tau)` over `acceleration_terms`.
-pub(crate) fn combine(v: &Vehicle) -> TokenStream {
-    let t = Rust(Precision::F64);
-    let joints = Literal::usize_unsuffixed(2 * v.n());
-    let damping: Vec<TokenStream> = v
-        .damped_joints()
-        .into_iter()
-        .map(|(c, d)| {
-            let (c, d) = (Literal::usize_unsuffixed(c), t.literal(d));
-            quote! {
-                let torque = #d * joint_rates[#c];
-                for (k, f) in force.iter_mut().enumerate() {
-                    *f = *f - q[(#c, k)] * torque;
-                }
-            }
-        })
-        .collect();
-    let (q, joint_rates, mutable) = if damping.is_empty() {
-        (quote! { _q }, quote! { _joint_rates }, quote! {})
-    } else {
-        (quote! { q }, quote! { joint_rates }, quote! { mut })
-    };
+/// `accelerations(psi, rates, tau)` and `accelerations_on_slope` over `acceleration_terms`:
+/// the damping of `platform::DAMPED_JOINTS` by `wmr_model::joint_damping_force`, then
+/// `wmr_model::joint_accelerations_terms`.
+pub(crate) fn combine() -> TokenStream {
     quote! {
-        /// theta_ddot_a from the terms of one state, or of one state per lane (33, docs/model.md
-        /// §16): the vehicle's damping -Q^T D q_dot joins C_P t_a, then
-        /// `wmr_model::joint_accelerations_terms`; the result and where it is regular.
-        #[inline(always)]
-        #[allow(clippy::too_many_arguments)]
-        fn accelerations_from_terms<L: ::wmr_model::Lane>(
-            platform_inertia: &SMatrix<L, 3, 3>,
-            c_rates: &SMatrix<L, 3, 1>,
-            #q: &SMatrix<L, #joints, 3>,
-            #joint_rates: &SMatrix<L, #joints, 1>,
-            pa: &SMatrix<L, 3, 3>,
-            turning: &SMatrix<L, 3, 1>,
-            tau: [L; 3],
-        ) -> ([L; 3], L::Mask)
-        where
-            f64: core::ops::Mul<L, Output = L>,
-        {
-            let #mutable force = [c_rates[0], c_rates[1], c_rates[2]];
-            #(#damping)*
-            ::wmr_model::joint_accelerations_terms(platform_inertia, force, pa, turning, tau)
-        }
-
         /// The forward dynamics in joint coordinates (33) through the platform terms
         /// (docs/model.md §16): t_a_dot = I_P^-1 (C_P t_a - Q^T D Q t_a + P_a^T tau) by
         /// cofactors, theta_ddot_a = P_a t_a_dot + h, with the vehicle's damping; I is never
@@ -86,41 +44,42 @@ pub(crate) fn combine(v: &Vehicle) -> TokenStream {
         #[inline]
         pub fn accelerations(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3]) -> Result<SMatrix<f64, 3, 1>, ModelError> {
             let t = acceleration_terms(psi, rates)?;
-            ::wmr_model::__private::regular_accelerations(accelerations_from_terms(&t.platform_inertia, &t.c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau))
+            let force = ::wmr_model::joint_damping_force(&t.c_rates, &t.q, &t.joint_rates, &platform::DAMPED_JOINTS);
+            ::wmr_model::__private::regular_accelerations(::wmr_model::joint_accelerations_terms(&t.platform_inertia, force, &t.pa, &t.turning, *tau))
         }
 
-        /// The forward dynamics on a slope (33, docs/model.md §19): as `accelerations`, with the
-        /// platform force of the in-plane weight gamma_P = Gamma_P g_B joined to C_P t_a;
+        /// The forward dynamics on a slope (33, docs/model.md §19): as `accelerations`, with
+        /// the platform force of the in-plane weight gamma_P = Gamma_P g_B joined to C_P t_a;
         /// `g_body` is gravity's in-plane part in platform axes, m/s^2 ([0, 0] on level ground).
         #[inline]
         pub fn accelerations_on_slope(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3], g_body: &[f64; 2]) -> Result<SMatrix<f64, 3, 1>, ModelError> {
             let t = acceleration_terms(psi, rates)?;
             let c_rates = t.c_rates + platform::gravity_map(psi) * SMatrix::<f64, 2, 1>::from(*g_body);
-            ::wmr_model::__private::regular_accelerations(accelerations_from_terms(&t.platform_inertia, &c_rates, &t.q, &t.joint_rates, &t.pa, &t.turning, *tau))
+            let force = ::wmr_model::joint_damping_force(&c_rates, &t.q, &t.joint_rates, &platform::DAMPED_JOINTS);
+            ::wmr_model::__private::regular_accelerations(::wmr_model::joint_accelerations_terms(&t.platform_inertia, force, &t.pa, &t.turning, *tau))
         }
     }
 }
 
-/// The forward dynamics in platform coordinates, `accelerations`: `dynamics`, the dissipation
-/// -Q^T D Q t_a with the vehicle's damping, and the cofactor solve of wmr-model.
+/// The forward dynamics in platform coordinates, `accelerations`: `DAMPING`, the damped joints
+/// as data (`DAMPED_JOINTS`), and `wmr_model::platform_accelerations` over `dynamics`.
 pub(crate) fn platform_accelerations(v: &Vehicle, t: Rust) -> TokenStream {
     let joints = Literal::usize_unsuffixed(2 * v.n());
     let damping: Vec<TokenStream> = v.damping().into_iter().map(|x| t.literal(x)).collect();
-    // Only the joints with damping: the others add exactly nothing.
-    let dissipation = v.damped_joints().into_iter().map(|(c, d)| {
+    let damped = v.damped_joints();
+    let count = Literal::usize_unsuffixed(damped.len());
+    let damped = damped.into_iter().map(|(c, d)| {
         let (c, d) = (Literal::usize_unsuffixed(c), t.literal(d));
-        quote! {
-            let q_dot = d.q[(#c, 0)] * twist[0] + d.q[(#c, 1)] * twist[1] + d.q[(#c, 2)] * twist[2];
-            let torque = #d * q_dot;
-            for k in 0..3 {
-                f[k] -= d.q[(#c, k)] * torque;
-            }
-        }
+        quote! { (#c, #d) }
     });
     let s = t.scalar();
     quote! {
         /// The viscous damping of every joint, canonical order (docs/model.md §5), N m s.
         pub const DAMPING: [#s; #joints] = [#(#damping),*];
+
+        /// The joints of non-zero damping (docs/model.md §5): (canonical index, N m s); the
+        /// others add exactly nothing to the forward dynamics.
+        pub const DAMPED_JOINTS: [(usize, #s); #count] = [#(#damped),*];
 
         /// The forward dynamics in platform coordinates (docs/model.md §10):
         /// t_a_dot = I_P^-1 (C_P t_a + tau_P - Q^T D Q t_a), I_P solved by cofactors
@@ -129,12 +88,7 @@ pub(crate) fn platform_accelerations(v: &Vehicle, t: Rust) -> TokenStream {
         #[inline]
         pub fn accelerations(psi: &[#s; UNITS_P], twist: &[#s; 3], tau: &[#s; 3]) -> Option<SMatrix<#s, 3, 1>> {
             let d = dynamics(psi, twist);
-            let mut f = d.c_rates;
-            for k in 0..3 {
-                f[k] += tau[k];
-            }
-            #(#dissipation)*
-            ::wmr_model::cofactor_solve3(&d.inertia, &f)
+            ::wmr_model::platform_accelerations(&d.inertia, &d.c_rates, &d.q, twist, tau, &DAMPED_JOINTS)
         }
 
         /// The forward dynamics on a slope (docs/model.md §19): as `accelerations`, with the

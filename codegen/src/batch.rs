@@ -115,8 +115,8 @@ impl Lanes<'_> {
 }
 
 /// `pub mod batch` for a vehicle of `units` units: `dynamics` from the scalar `dynamics`
-/// statements and outputs, `accelerations` from those of `acceleration_terms` and `accelerations_from_terms`
-/// over lanes.
+/// statements and outputs, `accelerations` from those of `acceleration_terms` over lanes, then
+/// `wmr_model::joint_damping_force` and `wmr_model::joint_accelerations_terms` lane-wise.
 pub fn module(
     units: usize,
     dynamics: &Lanes,
@@ -138,23 +138,17 @@ pub fn module(
             }
         }
     });
-    let args = [
-        "platform_inertia",
-        "c_rates",
-        "q",
-        "joint_rates",
-        "pa",
-        "turning",
-    ]
-    .map(|field| accelerations.index(field))
-    .into_iter()
-    .collect::<Result<Vec<_>, _>>()?;
+    let field = |name| accelerations.index(name);
+    let (platform_inertia, c_rates, q) =
+        (field("platform_inertia")?, field("c_rates")?, field("q")?);
+    let (joint_rates, pa, turning) = (field("joint_rates")?, field("pa")?, field("turning")?);
     Ok(quote! {
         /// Four states at once (sampling-based control, Monte Carlo over initial states):
         /// each function gives, state by state, bit for bit what the scalar one gives.
         pub mod batch {
             use super::{DynamicsTerms, Singular, SINGULAR_RATIO_SQ};
             use ::wmr_model::__private::{f64x2, into_lanes, lane_accelerations, sin_cos_x2, CmpGt};
+            use ::wmr_model::{joint_accelerations_terms, joint_damping_force};
             use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
 
             /// The states of one batch.
@@ -204,7 +198,8 @@ pub fn module(
                 tau: &[[f64; 3]; 2],
             ) -> [Option<SMatrix<f64, 3, 1>>; 2] {
                 let t = acceleration_lanes(psi, rates);
-                let (x, regular) = super::accelerations_from_terms(#(&t.#args,)* into_lanes(tau));
+                let force = joint_damping_force(&t.#c_rates, &t.#q, &t.#joint_rates, &super::platform::DAMPED_JOINTS);
+                let (x, regular) = joint_accelerations_terms(&t.#platform_inertia, force, &t.#pa, &t.#turning, into_lanes(tau));
                 lane_accelerations(&x, t.0 & regular.move_mask())
             }
 

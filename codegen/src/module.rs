@@ -140,7 +140,7 @@ pub fn part(
                 )?;
                 items.extend(tokens);
                 stats.push(s);
-                items.extend(accelerations::combine(v));
+                items.extend(accelerations::combine());
             }
         }
         Part::Platform => {

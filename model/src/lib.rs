@@ -20,6 +20,7 @@
 mod buffers;
 #[cfg(feature = "std")]
 mod closed_form;
+mod damping;
 mod error;
 mod jacobian;
 mod joint;
@@ -39,6 +40,7 @@ pub use buffers::{
 };
 #[cfg(feature = "std")]
 pub use closed_form::{ClosedForm, Expressions};
+pub use damping::{joint_damping_force, platform_accelerations};
 pub use error::{ModelError, Singular, SINGULAR_RATIO, SINGULAR_RATIO_F32};
 pub use jacobian::{
     forward_jacobian, joint_jacobian, ForwardJacobian, JacobianInputs, JointMapInputs,
