@@ -149,10 +149,11 @@ fn gravity_maps_of_both_backends_match_the_mass_centres() {
     }
 }
 
-/// The slope steps: with g_B = [0, 0] bit for bit today's steps; otherwise the weight's
-/// generalized force joins tau, so the joint step equals `step` at tau + Gamma g_B and the
-/// platform step `step` at tau_P + Gamma_P g_B, up to the round-off of where the sum is
-/// formed: 1e-11 relative to the acceleration in platform coordinates (the same 3x3 solve);
+/// The accelerations on a slope: with g_B = [0, 0] bit for bit those on level ground; otherwise
+/// the weight's generalized force joins tau, so the joint `accelerations_on_slope` equals
+/// `accelerations` at tau + Gamma g_B and the platform one `platform::accelerations` at
+/// tau_P + Gamma_P g_B, up to the round-off of where the sum is formed: 1e-11 relative to the
+/// acceleration in platform coordinates (the same 3x3 solve);
 /// in joint coordinates the weight passes through Tp^T and back through P_a^T, exact only to
 /// round-off times cond(P_a) (states below cond(J_b) = 1e3), hence 1e-9.
 #[test]

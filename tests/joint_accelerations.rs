@@ -39,10 +39,10 @@ fn inertia_route(
     Ok(ldlt_solve3(&d.inertia, &(d.c_rates + Vector3::from(*tau) + delta)).expect("I is SPD"))
 }
 
-/// The generated module's `step` (its damping compiled in) at one state.
-type Step = fn(&[f64], &[f64; 3], &[f64; 3]) -> Result<Vector3<f64>, ModelError>;
+/// The generated module's `accelerations` (its damping compiled in) at one state.
+type Accelerations = fn(&[f64], &[f64; 3], &[f64; 3]) -> Result<Vector3<f64>, ModelError>;
 
-fn module_step(name: &str) -> Step {
+fn module_accelerations(name: &str) -> Accelerations {
     match name {
         "paper" => |p, r, t| wmr_generated::paper::accelerations(p.try_into().unwrap(), r, t),
         "carrier6" => |p, r, t| wmr_generated::carrier6::accelerations(p.try_into().unwrap(), r, t),
@@ -68,7 +68,7 @@ fn the_platform_route_agrees_across_backends_and_is_the_accurate_one() {
         let n = v.n();
         let (mut gs, mut rs) = (AccelerationTerms::new(n), AccelerationTerms::new(n));
         let (mut gd, mut rd) = (DynamicsTerms::new(n), DynamicsTerms::new(n));
-        let module = module_step(name);
+        let module = module_accelerations(name);
         let mut rng = Lcg(0x51_7cc1_b727_220a ^ n as u64);
         let (mut terms, mut step, mut through_i, mut gap) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         let (mut own, mut worst_cond) = (0.0f64, 0.0f64);

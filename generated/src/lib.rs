@@ -11,9 +11,9 @@
 //! ```
 //! let psi = [0.1, -0.2, 0.3, 0.0]; // steering angles, unit order
 //! let rates = [1.0, 2.0, 0.5]; // theta_dot_a, in the vehicle file's order
-//! let step = wmr_generated::paper::dynamics(&psi, &rates).unwrap();
-//! assert_eq!(step.g.shape(), (6, 3));
-//! assert!(step.inertia.iter().all(|x| x.is_finite()));
+//! let terms = wmr_generated::paper::dynamics(&psi, &rates).unwrap();
+//! assert_eq!(terms.g.shape(), (6, 3));
+//! assert!(terms.inertia.iter().all(|x| x.is_finite()));
 //! ```
 
 #![cfg_attr(not(feature = "std"), no_std)]
