@@ -149,10 +149,11 @@ fn gravity_maps_of_both_backends_match_the_mass_centres() {
     }
 }
 
-/// The slope steps: with g_B = [0, 0] bit for bit today's steps; otherwise the weight's
-/// generalized force joins tau, so the joint step equals `step` at tau + Gamma g_B and the
-/// platform step `step` at tau_P + Gamma_P g_B, up to the round-off of where the sum is
-/// formed: 1e-11 relative to the acceleration in platform coordinates (the same 3x3 solve);
+/// The accelerations on a slope: with g_B = [0, 0] bit for bit those on level ground; otherwise
+/// the weight's generalized force joins tau, so the joint `accelerations_on_slope` equals
+/// `accelerations` at tau + Gamma g_B and the platform one `platform::accelerations` at
+/// tau_P + Gamma_P g_B, up to the round-off of where the sum is formed: 1e-11 relative to the
+/// acceleration in platform coordinates (the same 3x3 solve);
 /// in joint coordinates the weight passes through Tp^T and back through P_a^T, exact only to
 /// round-off times cond(P_a) (states below cond(J_b) = 1e3), hence 1e-9.
 #[test]
@@ -167,20 +168,20 @@ fn slope_steps_add_the_weight_to_the_generalized_force() {
             let (x, y) = common::random_state(&mut rng, 2);
             (y, [x[0] * 3.0, x[1] * 3.0])
         };
-        let level = paper::step(&psi, &rates, &tau);
-        let flat = paper::step_on_slope(&psi, &rates, &tau, &[0.0, 0.0]);
+        let level = paper::accelerations(&psi, &rates, &tau);
+        let flat = paper::accelerations_on_slope(&psi, &rates, &tau, &[0.0, 0.0]);
         assert_eq!(format!("{level:?}"), format!("{flat:?}"));
-        let p = paper::platform::step(&psi, &rates, &tau).unwrap();
-        let pf = paper::platform::step_on_slope(&psi, &rates, &tau, &[0.0, 0.0]).unwrap();
+        let p = paper::platform::accelerations(&psi, &rates, &tau).unwrap();
+        let pf = paper::platform::accelerations_on_slope(&psi, &rates, &tau, &[0.0, 0.0]).unwrap();
         assert_eq!(p.as_slice(), pf.as_slice());
         let gp = paper::platform::gravity_map(&psi) * nalgebra::Vector2::from(g_body);
         let tau_p = [tau[0] + gp[0], tau[1] + gp[1], tau[2] + gp[2]];
-        let a = paper::platform::step_on_slope(&psi, &rates, &tau, &g_body).unwrap();
-        let b = paper::platform::step(&psi, &rates, &tau_p).unwrap();
+        let a = paper::platform::accelerations_on_slope(&psi, &rates, &tau, &g_body).unwrap();
+        let b = paper::platform::accelerations(&psi, &rates, &tau_p).unwrap();
         assert!((a - b).amax() <= 1e-11 * b.amax().max(1.0), "{a} {b}");
         let (Ok(gamma), Ok(a)) = (
             paper::gravity_map(&psi),
-            paper::step_on_slope(&psi, &rates, &tau, &g_body),
+            paper::accelerations_on_slope(&psi, &rates, &tau, &g_body),
         ) else {
             continue;
         };
@@ -188,7 +189,7 @@ fn slope_steps_add_the_weight_to_the_generalized_force() {
             continue;
         }
         let gj = gamma * nalgebra::Vector2::from(g_body);
-        let b = paper::step(
+        let b = paper::accelerations(
             &psi,
             &rates,
             &[tau[0] + gj[0], tau[1] + gj[1], tau[2] + gj[2]],
@@ -206,7 +207,7 @@ fn slope_steps_add_the_weight_to_the_generalized_force() {
 #[test]
 fn inverse_and_forward_dynamics_on_a_slope_agree() {
     use wmr::sim::coordinates::Coordinates;
-    use wmr::sim::dynamics::{ForwardStep, InverseDynamics};
+    use wmr::sim::dynamics::{ForwardAccelerations, InverseDynamics};
     let v = common::paper();
     let damping = v.damping();
     for backend in [Backend::Generated, Backend::Reference] {
@@ -215,7 +216,8 @@ fn inverse_and_forward_dynamics_on_a_slope_agree() {
         for coordinates in [Coordinates::Joints, Coordinates::Platform] {
             let mut inverse =
                 InverseDynamics::in_coordinates(coordinates, model.as_ref(), &damping);
-            let mut forward = ForwardStep::in_coordinates(coordinates, model.as_ref(), &damping);
+            let mut forward =
+                ForwardAccelerations::in_coordinates(coordinates, model.as_ref(), &damping);
             let mut checked = 0;
             for _ in 0..300 {
                 let (psi, twist) = common::random_state(&mut rng, 4);
@@ -228,7 +230,12 @@ fn inverse_and_forward_dynamics_on_a_slope_agree() {
                     .solve_on_slope(&twist, &twist_dot, &psi, &g_body)
                     .unwrap();
                 let a = forward
-                    .step_on_slope(&psi, &p.rates, &nalgebra::Vector3::from(p.tau), &g_body)
+                    .accelerations_on_slope(
+                        &psi,
+                        &p.rates,
+                        &nalgebra::Vector3::from(p.tau),
+                        &g_body,
+                    )
                     .unwrap();
                 let e = nalgebra::Vector3::from(p.accelerations);
                 assert!(

@@ -6,14 +6,14 @@
 //! `jacobian_terms`, `dynamics_jacobian`), its constants, a
 //! `ClosedForm` type implementing `wmr_model::Model`, the platform-coordinate
 //! functions in `platform`, and every function again in f32 in `f32`
-//! (`paper::f32::dynamics`, `paper::f32::platform::step`, docs/model.md §14).
+//! (`paper::f32::dynamics`, `paper::f32::platform::accelerations`, docs/model.md §14).
 //!
 //! ```
 //! let psi = [0.1, -0.2, 0.3, 0.0]; // steering angles, unit order
 //! let rates = [1.0, 2.0, 0.5]; // theta_dot_a, in the vehicle file's order
-//! let step = wmr_generated::paper::dynamics(&psi, &rates).unwrap();
-//! assert_eq!(step.g.shape(), (6, 3));
-//! assert!(step.inertia.iter().all(|x| x.is_finite()));
+//! let terms = wmr_generated::paper::dynamics(&psi, &rates).unwrap();
+//! assert_eq!(terms.g.shape(), (6, 3));
+//! assert!(terms.inertia.iter().all(|x| x.is_finite()));
 //! ```
 
 #![cfg_attr(not(feature = "std"), no_std)]
