@@ -81,6 +81,10 @@ pub(crate) fn platform_accelerations(v: &Vehicle, t: Rust) -> TokenStream {
         /// others add exactly nothing to the forward dynamics.
         pub const DAMPED_JOINTS: [(usize, #s); #count] = [#(#damped),*];
 
+        /// The traction split of this vehicle's wheels kept from sample to sample
+        /// (docs/model.md §12): `wmr_model::traction::Splitter` at its size, without a heap.
+        pub type TractionSplitter = ::wmr_model::traction::Splitter<#s, UNITS_P, { ::wmr_model::traction::dense_len(UNITS_P) }>;
+
         /// The forward dynamics in platform coordinates (docs/model.md §10):
         /// t_a_dot = I_P^-1 (C_P t_a + tau_P - Q^T D Q t_a), I_P solved by cofactors
         /// (no square root). `None` only where I_P is not positive definite, which no valid

@@ -6,11 +6,15 @@
 #![no_std]
 
 use wmr_generated::paper;
-use wmr_model::traction::{dense_len, solve_split, Splitter, Wheel, WheelWork};
+use wmr_model::traction::{dense_len, solve_split, Wheel, WheelWork};
 
 /// The platform-coordinate forward dynamics of the paper vehicle (docs/model.md §10): t_a_dot for a
 /// state and a platform generalized force; `None` only where I_P is not positive definite.
-pub fn platform_accelerations(psi: &[f64; 4], twist: &[f64; 3], tau: &[f64; 3]) -> Option<[f64; 3]> {
+pub fn platform_accelerations(
+    psi: &[f64; 4],
+    twist: &[f64; 3],
+    tau: &[f64; 3],
+) -> Option<[f64; 3]> {
     let a = paper::platform::accelerations(psi, twist, tau)?;
     Some([a[0], a[1], a[2]])
 }
@@ -41,7 +45,11 @@ pub fn joint_accelerations_batch(
 }
 
 /// The same accelerations in f32 (docs/model.md §14), as a single-precision controller calls it.
-pub fn platform_accelerations_f32(psi: &[f32; 4], twist: &[f32; 3], tau: &[f32; 3]) -> Option<[f32; 3]> {
+pub fn platform_accelerations_f32(
+    psi: &[f32; 4],
+    twist: &[f32; 3],
+    tau: &[f32; 3],
+) -> Option<[f32; 3]> {
     let a = paper::f32::platform::accelerations(psi, twist, tau)?;
     Some([a[0], a[1], a[2]])
 }
@@ -64,9 +72,9 @@ pub fn traction_split_f32(wheels: &[Wheel<f32>; 4]) -> Option<(f32, [[f32; 2]; 4
     Some((s.util, work.map(|w| w.torques())))
 }
 
-/// A controller's traction split, sample after sample, in f32: the splitter lives between
-/// calls (the last optimum starts the next program, docs/model.md §12).
-pub type TractionSplitter = Splitter<f32, 4, { dense_len(4) }>;
+/// A controller's traction split, sample after sample, in f32: the generated module's
+/// splitter, kept between calls (the last optimum starts the next program, docs/model.md §12).
+pub use paper::f32::platform::TractionSplitter;
 
 /// This sample's largest utilisation and split, from the last sample's optimum.
 pub fn traction_split_along(
