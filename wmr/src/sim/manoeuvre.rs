@@ -356,18 +356,13 @@ impl Manoeuvre {
 
     /// Parses and checks manoeuvre text; `file` names it in errors, `stem` is its name.
     pub fn from_toml(text: &str, file: &Path, stem: &str) -> Result<Manoeuvre, ManoeuvreError> {
-        let fail = |field: &str, span: Option<Range<usize>>, message: String| ManoeuvreError {
-            file: file.to_path_buf(),
-            field: field.to_string(),
-            line: span.map(|s| wmr_derive::line_of(text, s.start)),
-            message,
-        };
+        let fail = Fail { file, text };
         let raw: RawManoeuvre = toml::from_str(text).map_err(|e| {
             let field = e
                 .span()
                 .map(|s| wmr_derive::field_at(text, s.start))
                 .unwrap_or_default();
-            fail(&field, e.span(), wmr_derive::toml_message(&e))
+            fail.at(&field, e.span(), wmr_derive::toml_message(&e))
         })?;
         let given = match (raw.twist, raw.sample) {
             (Some(_), Some(samples)) => {
@@ -375,7 +370,7 @@ impl Manoeuvre {
                     .get_ref()
                     .first()
                     .map_or(samples.span(), Spanned::span);
-                return Err(fail(
+                return Err(fail.at(
                     "sample",
                     Some(span),
                     "the twist is given both as [twist] polynomials and as [[sample]] \
@@ -384,7 +379,7 @@ impl Manoeuvre {
                 ));
             }
             (None, None) => {
-                return Err(fail(
+                return Err(fail.at(
                     "twist",
                     None,
                     "missing: give the twist as [twist] polynomials or as [[sample]] tables".into(),
@@ -394,95 +389,8 @@ impl Manoeuvre {
             (None, Some(samples)) => Given::Samples(samples),
         };
         let (duration, twist, twist_span) = match given {
-            Given::Polynomials(twist) => {
-                let Some(duration) = raw.duration else {
-                    return Err(fail(
-                        "duration",
-                        None,
-                        "missing: the manoeuvre's length in s (a [twist] of polynomials \
-                         needs it)"
-                            .into(),
-                    ));
-                };
-                let duration_span = Some(duration.span());
-                let duration = duration.into_inner();
-                check_duration(duration).map_err(|m| fail("duration", duration_span, m))?;
-                let twist_span = twist.span();
-                let raw_twist = twist.into_inner();
-                let mut twist = Vec::with_capacity(3);
-                for (name, unit, c) in [
-                    ("twist.w", "rad/s", raw_twist.w),
-                    ("twist.v_x", "m/s", raw_twist.v_x),
-                    ("twist.v_y", "m/s", raw_twist.v_y),
-                ] {
-                    let span = c.as_ref().map(|c| c.span());
-                    let c = c.map(Spanned::into_inner).unwrap_or_default();
-                    check_component(&c, unit, duration).map_err(|m| fail(name, span, m))?;
-                    twist.push(Polynomial::new(c));
-                }
-                let twist: [Polynomial; 3] = twist.try_into().expect("three twist components");
-                (duration, Twist::Polynomials(twist), twist_span)
-            }
-            Given::Samples(samples) => {
-                let samples_span = samples.span();
-                let raw_samples = samples.into_inner();
-                let mut spans = Vec::with_capacity(raw_samples.len());
-                let mut list = Vec::with_capacity(raw_samples.len());
-                for (k, raw_sample) in raw_samples.into_iter().enumerate() {
-                    let table_span = raw_sample.span();
-                    let values = raw_sample.into_inner().values();
-                    let mut numbers = [0.0; 7];
-                    let mut key_spans: [Option<Range<usize>>; 7] = Default::default();
-                    for (i, (key, v)) in super::sampled::KEYS.iter().zip(values).enumerate() {
-                        let Some(v) = v else {
-                            return Err(fail(
-                                &format!("sample[{k}].{key}"),
-                                Some(table_span),
-                                format!("missing: every [[sample]] gives {}", KEY_LIST),
-                            ));
-                        };
-                        key_spans[i] = Some(v.span());
-                        numbers[i] = v.into_inner();
-                    }
-                    let [t, w, vx, vy, wd, vxd, vyd] = numbers;
-                    list.push(Sample::new(t, [w, vx, vy], [wd, vxd, vyd]));
-                    spans.push((table_span, key_spans));
-                }
-                let samples = Samples::new(list).map_err(|e| {
-                    // A sample's key where it is given, else its table; the first table
-                    // (or the key `sample`) for the samples as a whole.
-                    let span = match e.sample {
-                        None => spans.first().map_or(samples_span.clone(), |s| s.0.clone()),
-                        Some(k) => {
-                            let (table, keys) = &spans[k];
-                            super::sampled::KEYS
-                                .iter()
-                                .position(|key| *key == e.key)
-                                .and_then(|i| keys[i].clone())
-                                .unwrap_or_else(|| table.clone())
-                        }
-                    };
-                    fail(&e.field(), Some(span), e.message.clone())
-                })?;
-                let last = samples.duration();
-                if let Some(duration) = raw.duration {
-                    let span = Some(duration.span());
-                    let duration = duration.into_inner();
-                    if duration != last {
-                        return Err(fail(
-                            "duration",
-                            span,
-                            format!(
-                                "{duration} s, but the last sample is at t = {last} s: with \
-                                 [[sample]] tables the duration is the last sample's t; leave \
-                                 it out or make the two equal"
-                            ),
-                        ));
-                    }
-                }
-                let span = spans[0].0.clone();
-                (last, Twist::Samples(samples), span)
-            }
+            Given::Polynomials(twist) => polynomial_twist(&fail, raw.duration, twist)?,
+            Given::Samples(samples) => sampled_twist(&fail, raw.duration, samples)?,
         };
         let initial = raw.initial.unwrap_or_default();
         let pose = match initial.pose {
@@ -490,7 +398,7 @@ impl Manoeuvre {
             Some(p) => {
                 let span = p.span();
                 let p = p.into_inner();
-                check_pose(&p).map_err(|m| fail("initial.pose", Some(span), m))?;
+                check_pose(&p).map_err(|m| fail.at("initial.pose", Some(span), m))?;
                 p
             }
         };
@@ -498,7 +406,7 @@ impl Manoeuvre {
             None => InitialSteering::Steady,
             Some(s) => {
                 let span = Some(s.span());
-                steering(s.into_inner()).map_err(|m| fail("initial.steering", span, m))?
+                steering(s.into_inner()).map_err(|m| fail.at("initial.steering", span, m))?
             }
         };
         if twist.is_zero() && steering == InitialSteering::Steady {
@@ -506,26 +414,11 @@ impl Manoeuvre {
                 Twist::Polynomials(_) => "twist",
                 Twist::Samples(_) => "sample",
             };
-            return Err(fail(field, Some(twist_span), ZERO_TWIST.into()));
+            return Err(fail.at(field, Some(twist_span), ZERO_TWIST.into()));
         }
         let ground = match raw.ground {
             None => Ground::LEVEL,
-            Some(g) => {
-                let value = |v: Option<Spanned<f64>>| {
-                    v.map_or((0.0, None), |v| (*v.get_ref(), Some(v.span())))
-                };
-                let ((slope, slope_span), (downhill, downhill_span)) =
-                    (value(g.slope), value(g.downhill));
-                Ground::from_degrees(slope, downhill).map_err(|e| {
-                    let (field, span) = match e {
-                        super::ground::GroundError::NonFinite {
-                            what: "downhill", ..
-                        } => ("ground.downhill", downhill_span),
-                        _ => ("ground.slope", slope_span),
-                    };
-                    fail(field, span, e.to_string())
-                })?
-            }
+            Some(g) => ground(&fail, g)?,
         };
         Ok(Manoeuvre {
             name: stem.to_string(),
@@ -537,6 +430,140 @@ impl Manoeuvre {
             ground,
         })
     }
+}
+
+/// Makes the errors of one manoeuvre file: the file, and its text for line numbers.
+struct Fail<'a> {
+    file: &'a Path,
+    text: &'a str,
+}
+
+impl Fail<'_> {
+    /// The error of `field`, at `span` of the text where known.
+    fn at(&self, field: &str, span: Option<Range<usize>>, message: String) -> ManoeuvreError {
+        ManoeuvreError {
+            file: self.file.to_path_buf(),
+            field: field.to_string(),
+            line: span.map(|s| wmr_derive::line_of(self.text, s.start)),
+            message,
+        }
+    }
+}
+
+/// A twist given as `[twist]` polynomials (docs/model.md §8): the duration it needs, the
+/// twist, and the table's span.
+fn polynomial_twist(
+    fail: &Fail,
+    duration: Option<Spanned<f64>>,
+    twist: Spanned<RawTwist>,
+) -> Result<(f64, Twist, Range<usize>), ManoeuvreError> {
+    let Some(duration) = duration else {
+        return Err(fail.at(
+            "duration",
+            None,
+            "missing: the manoeuvre's length in s (a [twist] of polynomials needs it)".into(),
+        ));
+    };
+    let duration_span = Some(duration.span());
+    let duration = duration.into_inner();
+    check_duration(duration).map_err(|m| fail.at("duration", duration_span, m))?;
+    let twist_span = twist.span();
+    let raw_twist = twist.into_inner();
+    let mut twist = Vec::with_capacity(3);
+    for (name, unit, c) in [
+        ("twist.w", "rad/s", raw_twist.w),
+        ("twist.v_x", "m/s", raw_twist.v_x),
+        ("twist.v_y", "m/s", raw_twist.v_y),
+    ] {
+        let span = c.as_ref().map(|c| c.span());
+        let c = c.map(Spanned::into_inner).unwrap_or_default();
+        check_component(&c, unit, duration).map_err(|m| fail.at(name, span, m))?;
+        twist.push(Polynomial::new(c));
+    }
+    let twist: [Polynomial; 3] = twist.try_into().expect("three twist components");
+    Ok((duration, Twist::Polynomials(twist), twist_span))
+}
+
+/// A twist given as `[[sample]]` tables (docs/model.md §21): the duration (the last sample's
+/// t, which a given duration must equal), the twist, and the first table's span.
+fn sampled_twist(
+    fail: &Fail,
+    duration: Option<Spanned<f64>>,
+    samples: Spanned<Vec<Spanned<RawSample>>>,
+) -> Result<(f64, Twist, Range<usize>), ManoeuvreError> {
+    let samples_span = samples.span();
+    let raw_samples = samples.into_inner();
+    let mut spans = Vec::with_capacity(raw_samples.len());
+    let mut list = Vec::with_capacity(raw_samples.len());
+    for (k, raw_sample) in raw_samples.into_iter().enumerate() {
+        let table_span = raw_sample.span();
+        let values = raw_sample.into_inner().values();
+        let mut numbers = [0.0; 7];
+        let mut key_spans: [Option<Range<usize>>; 7] = Default::default();
+        for (i, (key, v)) in super::sampled::KEYS.iter().zip(values).enumerate() {
+            let Some(v) = v else {
+                return Err(fail.at(
+                    &format!("sample[{k}].{key}"),
+                    Some(table_span),
+                    format!("missing: every [[sample]] gives {}", KEY_LIST),
+                ));
+            };
+            key_spans[i] = Some(v.span());
+            numbers[i] = v.into_inner();
+        }
+        let [t, w, vx, vy, wd, vxd, vyd] = numbers;
+        list.push(Sample::new(t, [w, vx, vy], [wd, vxd, vyd]));
+        spans.push((table_span, key_spans));
+    }
+    let samples = Samples::new(list).map_err(|e| {
+        // A sample's key where it is given, else its table; the first table (or the key
+        // `sample`) for the samples as a whole.
+        let span = match e.sample {
+            None => spans.first().map_or(samples_span.clone(), |s| s.0.clone()),
+            Some(k) => {
+                let (table, keys) = &spans[k];
+                super::sampled::KEYS
+                    .iter()
+                    .position(|key| *key == e.key)
+                    .and_then(|i| keys[i].clone())
+                    .unwrap_or_else(|| table.clone())
+            }
+        };
+        fail.at(&e.field(), Some(span), e.message.clone())
+    })?;
+    let last = samples.duration();
+    if let Some(duration) = duration {
+        let span = Some(duration.span());
+        let duration = duration.into_inner();
+        if duration != last {
+            return Err(fail.at(
+                "duration",
+                span,
+                format!(
+                    "{duration} s, but the last sample is at t = {last} s: with [[sample]] \
+                     tables the duration is the last sample's t; leave it out or make the two \
+                     equal"
+                ),
+            ));
+        }
+    }
+    let span = spans[0].0.clone();
+    Ok((last, Twist::Samples(samples), span))
+}
+
+/// The `[ground]` table (docs/model.md §19): a slope and its downhill heading, degrees.
+fn ground(fail: &Fail, g: RawGround) -> Result<Ground, ManoeuvreError> {
+    let value = |v: Option<Spanned<f64>>| v.map_or((0.0, None), |v| (*v.get_ref(), Some(v.span())));
+    let ((slope, slope_span), (downhill, downhill_span)) = (value(g.slope), value(g.downhill));
+    Ground::from_degrees(slope, downhill).map_err(|e| {
+        let (field, span) = match e {
+            super::ground::GroundError::NonFinite {
+                what: "downhill", ..
+            } => ("ground.downhill", downhill_span),
+            _ => ("ground.slope", slope_span),
+        };
+        fail.at(field, span, e.to_string())
+    })
 }
 
 /// What a manoeuvre that never moves lacks.
