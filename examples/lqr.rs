@@ -40,6 +40,29 @@ fn rk4(model: &dyn Model, y: &DVector<f64>, x: &DVector<f64>, h: f64) -> Option<
     Some(y + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0))
 }
 
+/// The time-varying LQR gains K_k of the discrete models (A_d, B_d): the Riccati recursion
+/// backwards from P_N = Q.
+fn riccati(
+    models: &[(DMatrix<f64>, DMatrix<f64>)],
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<Vec<DMatrix<f64>>, Box<dyn std::error::Error>> {
+    let mut p = q.clone();
+    let mut gains = Vec::with_capacity(models.len());
+    for (a, b) in models.iter().rev() {
+        let bt_p = b.transpose() * &p;
+        let k_gain = (r + &bt_p * b)
+            .cholesky()
+            .ok_or("R + B^T P B is positive definite")?
+            .solve(&(&bt_p * a));
+        p = q + a.transpose() * &p * (a - b * &k_gain);
+        p = (&p + p.transpose()) * 0.5;
+        gains.push(k_gain);
+    }
+    gains.reverse();
+    Ok(gains)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let vehicle = wmr::backend::vehicle("paper")?;
     let model = wmr_generated::model("paper").ok_or("the paper vehicle is bundled")?;
@@ -99,20 +122,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let r = DMatrix::<f64>::identity(inputs, inputs) * 0.1;
 
-    // Riccati recursion backwards from P_N = Q.
-    let mut p = q.clone();
-    let mut gains = vec![DMatrix::zeros(inputs, dim); models.len()];
-    for k in (0..models.len()).rev() {
-        let (a, b) = &models[k];
-        let bt_p = b.transpose() * &p;
-        let k_gain = (&r + &bt_p * b)
-            .cholesky()
-            .ok_or("R + B^T P B is positive definite")?
-            .solve(&(&bt_p * a));
-        p = &q + a.transpose() * &p * (a - b * &k_gain);
-        p = (&p + p.transpose()) * 0.5;
-        gains[k] = k_gain;
-    }
+    let gains = riccati(&models, &q, &r)?;
 
     // Closed and open loop from a disturbed start: 5 cm, -5 cm, 0.05 rad, speeds +10 %.
     let mut start = reference[0].0.clone();

@@ -125,6 +125,81 @@ fn weight(
     })
 }
 
+/// One state's joint-coordinate evaluation (docs/model.md §9) in `eval`'s order, with
+/// cond(J_b); a `Singular` failure beyond `COND_LIMIT` as `wmr eval` reports it.
+fn write_joint(
+    model: &dyn Model,
+    psi: &[f64],
+    rates: &[f64; 3],
+    e: &mut Evaluation,
+    w: &mut Writer,
+) -> Result<(), Failure> {
+    model.evaluate(psi, rates, e)?;
+    let cond = condition_number(&e.j_b);
+    if cond.is_nan() || cond > COND_LIMIT {
+        return Err(Failure::singular(format!(
+            "singular or ill-conditioned state: {}",
+            ModelError::IllConditioned {
+                cond,
+                limit: COND_LIMIT
+            }
+        )));
+    }
+    finite(
+        e.j_a
+            .iter()
+            .chain(e.j_b.iter())
+            .chain(e.g.iter())
+            .chain(e.h.iter())
+            .chain(e.tp.iter())
+            .chain(e.tp_dot.iter())
+            .chain(e.t.iter())
+            .chain(e.t_dot.iter())
+            .chain(e.inertia.iter())
+            .chain(e.c.iter())
+            .chain(e.c_rates.iter()),
+    )?;
+    w.matrix(&e.j_a);
+    w.matrix(&e.j_b);
+    w.matrix(&e.g);
+    w.matrix(&e.h);
+    w.matrix(&e.tp);
+    w.matrix(&e.tp_dot);
+    w.matrix(&e.t);
+    w.matrix(&e.t_dot);
+    w.matrix(&e.inertia);
+    w.matrix(&e.c);
+    w.numbers(e.c_rates.iter());
+    w.number(cond);
+    Ok(())
+}
+
+/// One state's platform-coordinate evaluation (docs/model.md §10) in `eval`'s order.
+fn write_platform(
+    model: &dyn Model,
+    psi: &[f64],
+    twist: &[f64; 3],
+    e: &mut PlatformEvaluation,
+    w: &mut Writer,
+) -> Result<(), Failure> {
+    model.platform_evaluate(psi, twist, e)?;
+    finite(
+        e.q.iter()
+            .chain(e.t.iter())
+            .chain(e.t_dot.iter())
+            .chain(e.inertia.iter())
+            .chain(e.c.iter())
+            .chain(e.c_rates.iter()),
+    )?;
+    w.matrix(&e.q);
+    w.matrix(&e.t);
+    w.matrix(&e.t_dot);
+    w.matrix(&e.inertia);
+    w.matrix(&e.c);
+    w.numbers(e.c_rates.iter());
+    Ok(())
+}
+
 /// Whether every number is finite; else the overflow error of `wmr eval`.
 fn finite<'a>(xs: impl IntoIterator<Item = &'a f64>) -> Result<(), Failure> {
     if xs.into_iter().all(|x| x.is_finite()) {
@@ -322,64 +397,8 @@ impl Vehicle {
                 let (psi, rates) = (psi.row(k), rates.row3(k));
                 let mut w = Writer::new(out);
                 match c {
-                    Coordinates::Joints => {
-                        let e = joint;
-                        model.evaluate(psi, &rates, e)?;
-                        let cond = condition_number(&e.j_b);
-                        if cond.is_nan() || cond > COND_LIMIT {
-                            return Err(Failure::singular(format!(
-                                "singular or ill-conditioned state: {}",
-                                ModelError::IllConditioned {
-                                    cond,
-                                    limit: COND_LIMIT
-                                }
-                            )));
-                        }
-                        finite(
-                            e.j_a
-                                .iter()
-                                .chain(e.j_b.iter())
-                                .chain(e.g.iter())
-                                .chain(e.h.iter())
-                                .chain(e.tp.iter())
-                                .chain(e.tp_dot.iter())
-                                .chain(e.t.iter())
-                                .chain(e.t_dot.iter())
-                                .chain(e.inertia.iter())
-                                .chain(e.c.iter())
-                                .chain(e.c_rates.iter()),
-                        )?;
-                        w.matrix(&e.j_a);
-                        w.matrix(&e.j_b);
-                        w.matrix(&e.g);
-                        w.matrix(&e.h);
-                        w.matrix(&e.tp);
-                        w.matrix(&e.tp_dot);
-                        w.matrix(&e.t);
-                        w.matrix(&e.t_dot);
-                        w.matrix(&e.inertia);
-                        w.matrix(&e.c);
-                        w.numbers(e.c_rates.iter());
-                        w.number(cond);
-                    }
-                    Coordinates::Platform => {
-                        let e = platform;
-                        model.platform_evaluate(psi, &rates, e)?;
-                        finite(
-                            e.q.iter()
-                                .chain(e.t.iter())
-                                .chain(e.t_dot.iter())
-                                .chain(e.inertia.iter())
-                                .chain(e.c.iter())
-                                .chain(e.c_rates.iter()),
-                        )?;
-                        w.matrix(&e.q);
-                        w.matrix(&e.t);
-                        w.matrix(&e.t_dot);
-                        w.matrix(&e.inertia);
-                        w.matrix(&e.c);
-                        w.numbers(e.c_rates.iter());
-                    }
+                    Coordinates::Joints => write_joint(model, psi, &rates, joint, &mut w)?,
+                    Coordinates::Platform => write_platform(model, psi, &rates, platform, &mut w)?,
                 }
                 if let Some(g) = &g {
                     let map = match c {

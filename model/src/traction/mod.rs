@@ -567,6 +567,49 @@ fn null_space<T: SplitReal>(wheels: &[Wheel<T>], dense: &mut [T], lay: Dense) ->
     true
 }
 
+/// Index of entry (a, b) of a symmetric 3 x 3 matrix stored as (00, 01, 02, 11, 12, 22).
+const SYM3: [[usize; 3]; 3] = [[0, 1, 2], [1, 3, 4], [2, 4, 5]];
+
+/// The Nesterov-Todd scaling of a wheel's cone at its s and z: w-bar, eta, lambda = W z and
+/// W^-2 into the workspace.
+fn nesterov_todd<T: SplitReal>(wk: &mut WheelWork<T>) {
+    let (zero, one, two) = (T::ZERO, T::ONE, T::of(2.0));
+    let (s, z) = (&wk.s[..3], &wk.z[..3]);
+    let (sn, zn) = (cone_det(s).root(), cone_det(z).root());
+    let sb = [s[0] / sn, s[1] / sn, s[2] / sn];
+    let zb = [z[0] / zn, z[1] / zn, z[2] / zn];
+    let gamma = ((one + dot3(&sb, &zb)) / two).root();
+    let g2 = two * gamma;
+    let w = [
+        (sb[0] + zb[0]) / g2,
+        (sb[1] - zb[1]) / g2,
+        (sb[2] - zb[2]) / g2,
+    ];
+    // w^T J w = 1 in exact arithmetic; renormalised so that W-bar's inverse is
+    // J W-bar J to round-off.
+    let wn = cone_det(&w).root();
+    let w = [w[0] / wn, w[1] / wn, w[2] / wn];
+    let eta = (sn / zn).root();
+    let l = w_bar(&w, z, false);
+    wk.lambda[..3].copy_from_slice(&[eta * l[0], eta * l[1], eta * l[2]]);
+    wk.w = w;
+    wk.eta = eta;
+    // W^-2 = eta^-2 (2 q q^T - J), q = J w.
+    let e2 = one / (eta * eta);
+    let q = [w[0], -w[1], -w[2]];
+    let m = |a: usize, b: usize| {
+        let j = if a != b {
+            zero
+        } else if a == 0 {
+            one
+        } else {
+            -one
+        };
+        e2 * (two * q[a] * q[b] - j)
+    };
+    wk.m = [m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2)];
+}
+
 /// One program's interior-point method over the wheels' workspaces and the dense one.
 struct Ipm<'a, T> {
     wheels: &'a [Wheel<T>],
@@ -707,7 +750,7 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
     /// `H = [N^T D N, N^T u; u^T N, hvv]` with its Cholesky factor (after a small static
     /// regularisation). `false` where H is not positive definite.
     fn factor(&mut self) -> bool {
-        let (zero, one, two) = (T::ZERO, T::ONE, T::of(2.0));
+        let (zero, one) = (T::ZERO, T::ONE);
         let kappa = self.phase.kappa();
         let (k, v) = (self.lay.k, self.lay.v());
         let (h0, l0) = (self.lay.h(), self.lay.l());
@@ -721,40 +764,8 @@ impl<'a, T: SplitReal> Ipm<'a, T> {
             let mut d = [zero; 3];
             let mut u = [zero; 2];
             if wk.active[0] {
-                let (s, z) = (&wk.s[..3], &wk.z[..3]);
-                let (sn, zn) = (cone_det(s).root(), cone_det(z).root());
-                let sb = [s[0] / sn, s[1] / sn, s[2] / sn];
-                let zb = [z[0] / zn, z[1] / zn, z[2] / zn];
-                let gamma = ((one + dot3(&sb, &zb)) / two).root();
-                let g2 = two * gamma;
-                let w = [
-                    (sb[0] + zb[0]) / g2,
-                    (sb[1] - zb[1]) / g2,
-                    (sb[2] - zb[2]) / g2,
-                ];
-                // w^T J w = 1 in exact arithmetic; renormalised so that W-bar's inverse is
-                // J W-bar J to round-off.
-                let wn = cone_det(&w).root();
-                let w = [w[0] / wn, w[1] / wn, w[2] / wn];
-                let eta = (sn / zn).root();
-                let l = w_bar(&w, z, false);
-                wk.lambda[..3].copy_from_slice(&[eta * l[0], eta * l[1], eta * l[2]]);
-                wk.w = w;
-                wk.eta = eta;
-                // W^-2 = eta^-2 (2 q q^T - J), q = J w.
-                let e2 = one / (eta * eta);
-                let q = [w[0], -w[1], -w[2]];
-                let m = |a: usize, b: usize| {
-                    let j = if a != b {
-                        zero
-                    } else if a == 0 {
-                        one
-                    } else {
-                        -one
-                    };
-                    e2 * (two * q[a] * q[b] - j)
-                };
-                wk.m = [m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2)];
+                nesterov_todd(wk);
+                let m = |a: usize, b: usize| wk.m[SYM3[a][b]];
                 let sc = wheel.scale;
                 hvv += m(0, 0);
                 u[0] += sc[0] * m(0, 1);

@@ -416,21 +416,7 @@ pub fn plan_with(
             )?;
             (f.torques, f.normals, f.util, f.util_minimum_norm)
         } else {
-            let torques: Vec<f64> = p.torques.iter().map(|e| e.at(a, bk, z)).collect();
-            let normals: Vec<f64> = p.normals.iter().map(|e| e.at(a, bk, z)).collect();
-            let mut util = vec![];
-            for (i, f) in p.forces.iter().enumerate() {
-                let force = f[0].at(a, bk, z).hypot(f[1].at(a, bk, z));
-                util.push(utilisation(force, p.mu[i], normals[i]));
-                if force >= (1.0 - BINDING) * p.mu[i] * normals[i] && normals[i] > 0.0 {
-                    binding.push(Binding::Friction(i));
-                }
-            }
-            for (j, limit) in vehicle.torque_limits().iter().enumerate() {
-                if limit.is_some_and(|l| torques[j].abs() >= (1.0 - BINDING) * l) {
-                    binding.push(Binding::Motor(j));
-                }
-            }
+            let (torques, normals, util) = full_model_loads(p, vehicle, (a, bk, z), &mut binding);
             (torques, normals, util, vec![])
         };
         let joint_rates: Vec<f64> = p.joint_rates.iter().map(|r| r * sdot).collect();
@@ -473,6 +459,32 @@ pub fn plan_with(
         points: out,
         constraints,
     })
+}
+
+/// A grid point's torques, normal loads and utilisations in the full model at the solution
+/// (a, b, z) (docs/model.md §20), with the friction and motor constraints that bind there.
+fn full_model_loads(
+    p: &Point,
+    vehicle: &Vehicle,
+    (a, bk, z): (f64, f64, &[f64]),
+    binding: &mut Vec<Binding>,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let torques: Vec<f64> = p.torques.iter().map(|e| e.at(a, bk, z)).collect();
+    let normals: Vec<f64> = p.normals.iter().map(|e| e.at(a, bk, z)).collect();
+    let mut util = vec![];
+    for (i, f) in p.forces.iter().enumerate() {
+        let force = f[0].at(a, bk, z).hypot(f[1].at(a, bk, z));
+        util.push(utilisation(force, p.mu[i], normals[i]));
+        if force >= (1.0 - BINDING) * p.mu[i] * normals[i] && normals[i] > 0.0 {
+            binding.push(Binding::Friction(i));
+        }
+    }
+    for (j, limit) in vehicle.torque_limits().iter().enumerate() {
+        if limit.is_some_and(|l| torques[j].abs() >= (1.0 - BINDING) * l) {
+            binding.push(Binding::Motor(j));
+        }
+    }
+    (torques, normals, util)
 }
 
 impl Plan {

@@ -581,10 +581,7 @@ fn check_trail(opts: &Options, vehicle: &Vehicle, manoeuvre: &Manoeuvre) -> Resu
 
 /// The inverse-kinematics path (15, 17, 18) at the sample times: the states reached,
 /// the integrator's statistics, and why it stopped early if it did.
-fn inverse_path(
-    setup: &Setup,
-    progress: &mut dyn FnMut(&str, f64),
-) -> (Vec<Vec<f64>>, Stats, Option<Stop>) {
+fn inverse_path(setup: &Setup, progress: &mut dyn FnMut(&str, f64)) -> InversePath {
     let state = StateLayout::path(setup.psi0.len());
     let mut ik = InverseKinematics::in_coordinates(setup.coordinates, setup.model, setup.manoeuvre);
     let mut y0 = vec![0.0; state.len()];
@@ -896,6 +893,53 @@ fn passes(
     })
 }
 
+/// An inverse-kinematics path: the states at the sample times, the integrator's counts, and
+/// where it stopped short.
+type InversePath = (Vec<Vec<f64>>, Stats, Option<Stop>);
+
+/// The inverse-kinematics path in the coordinates `opts.coordinates` chooses (docs/model.md
+/// §16), which it sets in `setup`.
+fn reference_path(
+    setup: &mut Setup,
+    vehicle: &Vehicle,
+    progress: &mut dyn FnMut(&str, f64),
+) -> Result<InversePath, SetupError> {
+    let (model, manoeuvre) = (setup.model, setup.manoeuvre);
+    Ok(match setup.opts.coordinates {
+        CoordinateChoice::Platform => inverse_path(setup, progress),
+        CoordinateChoice::Joints if model.layout().independent().is_none() => {
+            return Err(SetupError::NoIndependentSet {
+                vehicle: vehicle.name.clone(),
+            })
+        }
+        CoordinateChoice::Joints => {
+            setup.coordinates = Coordinates::Joints;
+            inverse_path(setup, progress)
+        }
+        // On a slope the heading enters the dynamics through g_B (docs/model.md §19): the
+        // joint-coordinate computed torque corrects the independent joints only, leaves the
+        // heading free and lets it drift away (the paper run on 1 deg leaves J_b's regular
+        // region after 33 s), while the platform-coordinate loop corrects the pose itself.
+        CoordinateChoice::Auto
+            if model.layout().independent().is_none() || !manoeuvre.ground.is_level() =>
+        {
+            inverse_path(setup, progress)
+        }
+        CoordinateChoice::Auto => {
+            // The path in platform coordinates exists wherever the manoeuvre does; the
+            // joint coordinates are kept where J_b stays well conditioned along all of it.
+            let platform = inverse_path(setup, progress);
+            let regular = platform.2.is_none() && joints_regular(model, &platform.0);
+            if regular {
+                setup.coordinates = Coordinates::Joints;
+                inverse_path(setup, progress)
+            } else {
+                platform
+            }
+        }
+    })
+}
+
 /// Runs a manoeuvre on a model: IK, ID and split at every sample, then forward dynamics
 /// closed loop and open loop, then the linearised growth rate; `progress(phase, fraction)`
 /// is told how far each phase is.
@@ -938,39 +982,7 @@ pub fn simulate(
     };
     let contact_model = super::loads::model_for(vehicle, &opts.distribution)?;
     let start = Instant::now();
-    let (states, ik_stats, ik_stop) = match opts.coordinates {
-        CoordinateChoice::Platform => inverse_path(&setup, progress),
-        CoordinateChoice::Joints if model.layout().independent().is_none() => {
-            return Err(SetupError::NoIndependentSet {
-                vehicle: vehicle.name.clone(),
-            })
-        }
-        CoordinateChoice::Joints => {
-            setup.coordinates = Coordinates::Joints;
-            inverse_path(&setup, progress)
-        }
-        // On a slope the heading enters the dynamics through g_B (docs/model.md §19): the
-        // joint-coordinate computed torque corrects the independent joints only, leaves the
-        // heading free and lets it drift away (the paper run on 1 deg leaves J_b's regular
-        // region after 33 s), while the platform-coordinate loop corrects the pose itself.
-        CoordinateChoice::Auto
-            if model.layout().independent().is_none() || !manoeuvre.ground.is_level() =>
-        {
-            inverse_path(&setup, progress)
-        }
-        CoordinateChoice::Auto => {
-            // The path in platform coordinates exists wherever the manoeuvre does; the
-            // joint coordinates are kept where J_b stays well conditioned along all of it.
-            let platform = inverse_path(&setup, progress);
-            let regular = platform.2.is_none() && joints_regular(model, &platform.0);
-            if regular {
-                setup.coordinates = Coordinates::Joints;
-                inverse_path(&setup, progress)
-            } else {
-                platform
-            }
-        }
-    };
+    let (states, ik_stats, ik_stop) = reference_path(&mut setup, vehicle, progress)?;
     let (mut samples, sample_stop) = path_samples(&setup, &states);
     let contact = contact_model.map(|m| {
         super::loads::analyse(
