@@ -22,7 +22,9 @@
 //! worst violation joins) and Newton's method runs again, a few times at most before the
 //! interior-point method takes over.
 
-use super::{peak, Dense, Order, SplitReal, SplitSolution, SplitStatus, Wheel, WheelWork};
+use super::program::{peak, Dense, SplitSolution, SplitStatus, Wheel, WheelWork, SOL};
+use super::real::{Order, SplitReal};
+use super::warm::{Past, Warm};
 
 /// Newton steps of one tight set at most.
 const NEWTON_STEPS: usize = 8;
@@ -33,77 +35,6 @@ const SET_CHANGES: usize = 3;
 /// A constraint counts as tight at a recorded optimum within this fraction of the peak (a
 /// wheel) or of `1 + limit` (a motor).
 const TIGHT: f64 = 1e-6;
-
-/// One wheel's constraints that are tight at the last optimum, with their multipliers.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Warm<T> {
-    /// Whether the wheel's utilisation is the peak.
-    tight: bool,
-    /// Its multiplier lambda_i.
-    lambda: T,
-    /// Each motor's limit that is met: +1 the upper, -1 the lower, 0 none.
-    bound: [i8; 2],
-    /// Their multipliers mu.
-    mu: [T; 2],
-    /// The optima before the last one, newest first, and how many of them are known.
-    past: [Past<T>; 2],
-    depth: u8,
-}
-
-impl<T: SplitReal> Default for Warm<T> {
-    fn default() -> Self {
-        Warm {
-            tight: false,
-            lambda: T::ZERO,
-            bound: [0; 2],
-            mu: [T::ZERO; 2],
-            past: [Past::default(); 2],
-            depth: 0,
-        }
-    }
-}
-
-/// One optimum of a wheel's: its torques and multipliers.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Past<T> {
-    x: [T; 2],
-    lambda: T,
-    mu: [T; 2],
-}
-
-impl<T: SplitReal> Default for Past<T> {
-    fn default() -> Self {
-        Past {
-            x: [T::ZERO; 2],
-            lambda: T::ZERO,
-            mu: [T::ZERO; 2],
-        }
-    }
-}
-
-impl<T: SplitReal> Past<T> {
-    /// Every value combined with those of two other optima, `f(self, a, b)`.
-    fn zip(&self, a: &Self, b: &Self, f: impl Fn(T, T, T) -> T) -> Self {
-        Past {
-            x: [f(self.x[0], a.x[0], b.x[0]), f(self.x[1], a.x[1], b.x[1])],
-            lambda: f(self.lambda, a.lambda, b.lambda),
-            mu: [
-                f(self.mu[0], a.mu[0], b.mu[0]),
-                f(self.mu[1], a.mu[1], b.mu[1]),
-            ],
-        }
-    }
-
-    /// The next of evenly spaced optima on the line through the one before and this one.
-    fn line(&self, before: &Self) -> Self {
-        self.zip(before, before, |v, b, _| v + (v - b))
-    }
-
-    /// The next on the parabola through the two before and this one: `3 (v - b) + c`.
-    fn parabola(&self, before: &Self, earlier: &Self) -> Self {
-        self.zip(before, earlier, |v, b, c| T::of(3.0) * (v - b) + c)
-    }
-}
 
 /// Records the tight constraints of the interior-point method's result and their multipliers
 /// (the duals of the cones' first components and of the limit rows), or none where `optimal`
@@ -179,7 +110,7 @@ enum Verdict {
 impl<T: SplitReal> System<'_, T> {
     /// z, at the start of the vectors.
     fn z(&self) -> usize {
-        self.lay.vector(super::SOL)
+        self.lay.vector(SOL)
     }
 
     /// x_j = start_j + N_j z of every motor into each wheel's `x`.
