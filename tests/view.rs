@@ -442,3 +442,40 @@ fn figures_name_coinciding_curves_and_fit_their_axes() {
     assert!(traction.iter().any(|t| t == "drive 4 (peak 4.56 mN m)"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// With the traction split beside the minimum-norm one, each utilisation panel's title names
+/// its own split's peak (the scale is shared): the traction split's is the lower, as the
+/// split minimises it.
+#[test]
+fn each_utilisation_panel_names_its_own_peak() {
+    let vehicle = backend::vehicle("paper").unwrap();
+    let model = backend::load("paper", Backend::Generated).unwrap();
+    let opts = Options {
+        distribution: wmr::sim::distribute::Distribution::Traction,
+        ..Options::default()
+    };
+    let sim = simulate(
+        model.as_ref(),
+        &vehicle,
+        &Manoeuvre::paper(),
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let dir = scratch("view-traction-peaks");
+    wmr_cli::view::plot::write_plots(&sim, &dir).unwrap();
+    let svg = std::fs::read_to_string(dir.join("traction.svg")).unwrap();
+    let peak = |split: &str| -> f64 {
+        let prefix = format!("{split} split: peak ");
+        let title = text_boxes(&svg)
+            .into_iter()
+            .map(|(t, _)| t)
+            .find(|t| t.contains(&prefix) && t.ends_with(", slip at 1"))
+            .unwrap_or_else(|| panic!("no {split} title"));
+        let at = title.find(&prefix).unwrap() + prefix.len();
+        title[at..].trim_end_matches(", slip at 1").parse().unwrap()
+    };
+    let (minimum_norm, traction) = (peak("minimum-norm"), peak("traction"));
+    assert!(traction < minimum_norm, "{traction} {minimum_norm}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -153,10 +153,17 @@ pub fn figure(sim: &Simulation) -> Option<(String, Vec<Panel>)> {
         if lo <= hi {
             p.y_include = Some((lo.min(0.0), hi));
         }
+        // Each panel's title names its own split's peak; the scale is the shared one.
+        let own = p
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|q| q.1))
+            .filter(|u| u.is_finite())
+            .fold(f64::NEG_INFINITY, f64::max);
         if hi >= 0.5 {
             p.reference = Some((1.0, "util = 1 (slip)".into()));
-        } else if hi.is_finite() {
-            p.title += &format!(": peak {hi:.3}, slip at 1");
+        } else if own.is_finite() {
+            p.title += &format!(": peak {own:.3}, slip at 1");
         }
     }
     for kind in [0, 1] {
