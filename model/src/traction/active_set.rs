@@ -380,13 +380,13 @@ impl<T: SplitReal> System<'_, T> {
         let mut leave = (T::ZERO, None);
         let mut join = (T::ZERO, None);
         for (i, (w, wk)) in self.wheels.iter().zip(self.work.iter()).enumerate() {
-            let u = utilisation(w, &wk.x);
-            let r = (u[0] * u[0] + u[1] * u[1]).root();
             if wk.warm.tight {
                 if wk.warm.lambda < leave.0 {
                     leave = (wk.warm.lambda, Some((i, None)));
                 }
             } else if w.on_ground {
+                let u = utilisation(w, &wk.x);
+                let r = (u[0] * u[0] + u[1] * u[1]).root();
                 let over = (r - self.s) / (T::ONE + self.s);
                 if over > join.0 {
                     join = (over, Some((i, None)));

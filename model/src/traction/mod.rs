@@ -197,6 +197,30 @@ mod tests {
         (wheels, null)
     }
 
+    /// The interval of z in which every motor is within `limit`.
+    fn within_limits(wheels: &[Wheel<f64>; 2], null: &[f64; 4], limit: f64) -> (f64, f64) {
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (j, &nj) in null.iter().enumerate() {
+            let x0 = wheels[j / 2].start[j % 2];
+            let (a, b) = ((-limit - x0) / nj, (limit - x0) / nj);
+            lo = lo.max(a.min(b));
+            hi = hi.min(a.max(b));
+        }
+        (lo, hi)
+    }
+
+    /// A program's data rounded to f32.
+    fn narrow(w: Wheel<f64>) -> Wheel<f32> {
+        Wheel {
+            columns: w.columns.map(|c| c.map(|e| e as f32)),
+            start: w.start.map(|e| e as f32),
+            limits: w.limits.map(|e| e as f32),
+            scale: w.scale.map(|e| e as f32),
+            offset: w.offset.map(|e| e as f32),
+            on_ground: w.on_ground,
+        }
+    }
+
     /// x at z, motor j.
     fn x_at(wheels: &[Wheel<f64>; 2], null: &[f64; 4], z: f64, j: usize) -> f64 {
         wheels[j / 2].start[j % 2] + null[j] * z
@@ -240,13 +264,7 @@ mod tests {
                 continue;
             }
             // The interval of z within the limits.
-            let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-            for (j, &nj) in null.iter().enumerate() {
-                let x0 = wheels[j / 2].start[j % 2];
-                let (a, b) = ((-limit - x0) / nj, (limit - x0) / nj);
-                lo = lo.max(a.min(b));
-                hi = hi.min(a.max(b));
-            }
+            let (lo, hi) = within_limits(&wheels, &null, limit);
             let mut work = [WheelWork::default(); 2];
             let mut dense = [0.0; dense_len(2)];
             let s = solve_split(&wheels, &mut work, &mut dense).unwrap();
@@ -309,22 +327,9 @@ mod tests {
                     w.start = [w.start[0] + 0.002 * d[0], w.start[1] + 0.002 * d[1]];
                     w.scale = [w.scale[0] * (1.0 + 0.001 * d[1]), w.scale[1]];
                 }
-                let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-                for (j, &nj) in null.iter().enumerate() {
-                    let x0 = wheels[j / 2].start[j % 2];
-                    let (a, b) = ((-limit - x0) / nj, (limit - x0) / nj);
-                    lo = lo.max(a.min(b));
-                    hi = hi.min(a.max(b));
-                }
+                let (lo, hi) = within_limits(&wheels, &null, limit);
                 let s = splitter.split(&wheels).unwrap();
-                let narrow = wheels.map(|w| Wheel {
-                    columns: w.columns.map(|c| c.map(|e| e as f32)),
-                    start: w.start.map(|e| e as f32),
-                    limits: w.limits.map(|e| e as f32),
-                    scale: w.scale.map(|e| e as f32),
-                    offset: w.offset.map(|e| e as f32),
-                    on_ground: w.on_ground,
-                });
+                let narrow = wheels.map(narrow);
                 let t = solve_split_warm(&narrow, &mut narrow_work, &mut narrow_dense).unwrap();
                 if lo >= hi - 1e-6 {
                     continue;
@@ -369,14 +374,7 @@ mod tests {
             let Ok(s) = solve_split(&wheels, &mut work, &mut dense) else {
                 continue;
             };
-            let narrow = wheels.map(|w| Wheel {
-                columns: w.columns.map(|c| c.map(|e| e as f32)),
-                start: w.start.map(|e| e as f32),
-                limits: w.limits.map(|e| e as f32),
-                scale: w.scale.map(|e| e as f32),
-                offset: w.offset.map(|e| e as f32),
-                on_ground: w.on_ground,
-            });
+            let narrow = wheels.map(narrow);
             let mut work = [WheelWork::<f32>::default(); 2];
             let mut dense = [0.0f32; dense_len(2)];
             let t = solve_split(&narrow, &mut work, &mut dense).unwrap();
