@@ -11,7 +11,7 @@
 use std::fmt;
 
 use proc_macro2::{Literal, TokenStream};
-use quote::quote;
+use quote::{format_ident, quote};
 
 /// Why the batch module cannot be formed from the scalar functions' outputs: a generator bug.
 #[derive(Debug)]
@@ -52,67 +52,71 @@ pub struct Lanes<'a> {
 }
 
 impl Lanes<'_> {
-    /// `fn #name`: the outputs of two states, one per lane, and the regular lanes (bit l of
-    /// the mask: lane l passed every check).
-    fn function(&self, name: &str, units: usize) -> TokenStream {
+    /// `struct #strukt` holding the outputs named `fields` over lanes, and `fn #name` giving
+    /// it for two states with the regular lanes (bit l of the mask: lane l passed every check).
+    fn function(
+        &self,
+        (name, strukt): (&str, &str),
+        fields: &[&str],
+        units: usize,
+    ) -> Result<TokenStream, BatchError> {
         let body = self.statements;
-        let name = quote::format_ident!("{}", name);
+        let (name, strukt) = (format_ident!("{}", name), format_ident!("{}", strukt));
         let nn = Literal::usize_unsuffixed(units);
-        let names = self.names();
-        let dims = |o: &Output| {
-            (
-                Literal::usize_unsuffixed(o.rows),
-                Literal::usize_unsuffixed(o.cols),
-            )
-        };
-        let lets = self.outputs.iter().zip(&names).map(|(o, name)| {
-            let ((r, c), value) = (dims(o), o.value);
-            quote! { let #name: SMatrix<f64x2, #r, #c> = #value; }
-        });
-        let types = self.outputs.iter().map(|o| {
-            let (r, c) = dims(o);
-            quote! { SMatrix<f64x2, #r, #c> }
-        });
-        quote! {
+        let outputs = fields
+            .iter()
+            .map(|&f| {
+                self.outputs
+                    .iter()
+                    .find(|o| o.field == f)
+                    .ok_or_else(|| BatchError::MissingOutput(f.to_string()))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let names: Vec<_> = outputs
+            .iter()
+            .map(|o| format_ident!("{}", o.field))
+            .collect();
+        let types: Vec<_> = outputs
+            .iter()
+            .map(|o| {
+                let (r, c) = (
+                    Literal::usize_unsuffixed(o.rows),
+                    Literal::usize_unsuffixed(o.cols),
+                );
+                quote! { SMatrix<f64x2, #r, #c> }
+            })
+            .collect();
+        let values = outputs.iter().map(|o| o.value);
+        let doc = format!(" The outputs of `{name}`, one state per lane.");
+        Ok(quote! {
+            #[doc = #doc]
+            struct #strukt { #( #names: #types, )* }
+
             #[inline(always)]
-            #[allow(clippy::type_complexity)]
-            fn #name(psi: &[[f64; #nn]; 2], rates: &[[f64; 3]; 2]) -> (i32, #(#types),*) {
+            fn #name(psi: &[[f64; #nn]; 2], rates: &[[f64; 3]; 2]) -> (i32, #strukt) {
                 let (psi, rates) = (into_lanes(psi), into_lanes(rates));
                 // Both lanes regular until a check fails (all bits set: the mask's "true").
                 let mut regular = f64x2::splat(f64::from_bits(u64::MAX));
                 #body
-                #(#lets)*
-                (regular.move_mask(), #(#names),*)
+                #( let #names: #types = #values; )*
+                (regular.move_mask(), #strukt { #(#names),* })
             }
-        }
-    }
-
-    fn names(&self) -> Vec<syn::Ident> {
-        self.outputs
-            .iter()
-            .map(|o| quote::format_ident!("{}", o.field))
-            .collect()
-    }
-
-    /// The position of an output in the tuple of [`Self::function`].
-    fn index(&self, field: &str) -> Result<syn::Index, BatchError> {
-        let k = self
-            .outputs
-            .iter()
-            .position(|o| o.field == field)
-            .ok_or_else(|| BatchError::MissingOutput(field.to_string()))?;
-        Ok(syn::Index::from(k + 1))
-    }
-
-    /// `#strukt { field: lane l of output k, .. }` from the tuple `t` of [`Self::function`].
-    fn lane(&self, strukt: &str, lane: usize) -> TokenStream {
-        let strukt = quote::format_ident!("{}", strukt);
-        let l = Literal::usize_unsuffixed(lane);
-        let names = self.names();
-        let fields: Vec<syn::Index> = (1..=self.outputs.len()).map(syn::Index::from).collect();
-        quote! { #strukt { #( #names: t.#fields.map(|x| x.to_array()[#l]), )* } }
+        })
     }
 }
+
+/// The fields of the scalar `DynamicsTerms`, each an output of `dynamics`.
+const DYNAMICS: [&str; 4] = ["g", "tp", "inertia", "c_rates"];
+
+/// The outputs of `acceleration_terms` the batch accelerations read.
+const ACCELERATIONS: [&str; 6] = [
+    "joint_rates",
+    "q",
+    "platform_inertia",
+    "c_rates",
+    "pa",
+    "turning",
+];
 
 /// `pub mod batch` for a vehicle of `units` units: `dynamics` from the scalar `dynamics`
 /// statements and outputs, `accelerations` from those of `acceleration_terms` over lanes, then
@@ -123,31 +127,19 @@ pub fn module(
     accelerations: &Lanes,
 ) -> Result<TokenStream, BatchError> {
     let nn = Literal::usize_unsuffixed(units);
-    let dynamics_lanes = dynamics.function("lanes", units);
-    let acceleration_lanes = accelerations.function("acceleration_lanes", units);
-    // Each lane's result written out (no closure: the results are built in place).
-    let bit = |lane: usize| Literal::i32_unsuffixed(1 << lane);
-    let terms = (0..2usize).map(|lane| {
-        let (l, bit) = (Literal::usize_unsuffixed(lane), bit(lane));
-        let value = dynamics.lane("DynamicsTerms", lane);
-        quote! {
-            if t.0 & #bit == 0 {
-                super::dynamics(&psi[#l], &rates[#l])
-            } else {
-                Ok(#value)
-            }
-        }
-    });
-    let field = |name| accelerations.index(name);
-    let (platform_inertia, c_rates, q) =
-        (field("platform_inertia")?, field("c_rates")?, field("q")?);
-    let (joint_rates, pa, turning) = (field("joint_rates")?, field("pa")?, field("turning")?);
+    let dynamics_lanes = dynamics.function(("lanes", "DynamicsLanes"), &DYNAMICS, units)?;
+    let acceleration_lanes = accelerations.function(
+        ("acceleration_lanes", "AccelerationLanes"),
+        &ACCELERATIONS,
+        units,
+    )?;
+    let fields = DYNAMICS.map(|f| format_ident!("{}", f));
     Ok(quote! {
         /// Four states at once (sampling-based control, Monte Carlo over initial states):
         /// each function gives, state by state, bit for bit what the scalar one gives.
         pub mod batch {
             use super::{DynamicsTerms, Singular, SINGULAR_RATIO_SQ};
-            use ::wmr_model::__private::{f64x2, into_lanes, lane_accelerations, sin_cos_x2, CmpGt};
+            use ::wmr_model::__private::{f64x2, into_lanes, lane, lane_accelerations, lanes_or_scalar, sin_cos_x2, CmpGt};
             use ::wmr_model::{joint_accelerations_terms, joint_damping_force};
             use ::wmr_model::nalgebra::{ArrayStorage, SMatrix};
 
@@ -186,8 +178,12 @@ pub fn module(
                 psi: &[[f64; #nn]; 2],
                 rates: &[[f64; 3]; 2],
             ) -> [Result<DynamicsTerms, Singular>; 2] {
-                let t = lanes(psi, rates);
-                [#(#terms),*]
+                let (regular, t) = lanes(psi, rates);
+                lanes_or_scalar(
+                    regular,
+                    |l| DynamicsTerms { #( #fields: lane(&t.#fields, l), )* },
+                    |l| super::dynamics(&psi[l], &rates[l]),
+                )
             }
 
             /// [`super::accelerations`] of two states.
@@ -197,10 +193,10 @@ pub fn module(
                 rates: &[[f64; 3]; 2],
                 tau: &[[f64; 3]; 2],
             ) -> [Option<SMatrix<f64, 3, 1>>; 2] {
-                let t = acceleration_lanes(psi, rates);
-                let force = joint_damping_force(&t.#c_rates, &t.#q, &t.#joint_rates, &super::platform::DAMPED_JOINTS);
-                let (x, regular) = joint_accelerations_terms(&t.#platform_inertia, force, &t.#pa, &t.#turning, into_lanes(tau));
-                lane_accelerations(&x, t.0 & regular.move_mask())
+                let (regular, t) = acceleration_lanes(psi, rates);
+                let force = joint_damping_force(&t.c_rates, &t.q, &t.joint_rates, &super::platform::DAMPED_JOINTS);
+                let (x, solved) = joint_accelerations_terms(&t.platform_inertia, force, &t.pa, &t.turning, into_lanes(tau));
+                lane_accelerations(&x, regular & solved.move_mask())
             }
 
             #dynamics_lanes

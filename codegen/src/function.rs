@@ -184,7 +184,7 @@ impl Body {
         let value = match &spec.ret {
             Ret::One => matrices.into_iter().next()?,
             Ret::Tuple => Tail::Tuple(matrices),
-            Ret::Struct(sname, _) => Tail::Struct(
+            Ret::Struct(sname, _) | Ret::Model(sname, _, _) => Tail::Struct(
                 sname.to_string(),
                 spec.outputs
                     .iter()
@@ -206,6 +206,7 @@ impl Body {
 fn return_type(
     spec: &Spec,
     body: &Body,
+    (scalar, units): (&TokenStream, usize),
     bodies: &mut Bodies,
 ) -> Result<(TokenStream, TokenStream, TokenStream), String> {
     let tail = body.tail(spec).filter(|_| bodies.is_fast());
@@ -242,6 +243,20 @@ fn return_type(
                 #[doc = #sdoc]
                 #[derive(Debug, Clone, Copy, PartialEq)]
                 pub struct #sname { #( #[doc = #docs] pub #fields: #types, )* }
+            };
+            (
+                item,
+                quote! { #sname },
+                quote! { #sname { #( #fields: #values, )* } },
+            )
+        }
+        Ret::Model(sname, model, sdoc) => {
+            let (sname, model) = (format_ident!("{}", sname), format_ident!("{}", model));
+            let fields = spec.outputs.iter().map(|(f, _, _)| format_ident!("{}", f));
+            let (sdoc, nn) = (format!(" {sdoc}"), Literal::usize_unsuffixed(units));
+            let item = quote! {
+                #[doc = #sdoc]
+                pub type #sname = ::wmr_model::#model<#scalar, #nn>;
             };
             (
                 item,
@@ -345,7 +360,7 @@ pub(crate) fn function_inlined(
     let s = t.scalar();
     let body = body(spec, src, t, t, &s, plans, bodies)?;
     let (item, ret_ty, ret_val) =
-        return_type(spec, &body, bodies).map_err(|reason| FunctionError {
+        return_type(spec, &body, (&s, units), bodies).map_err(|reason| FunctionError {
             function: spec.name,
             reason,
         })?;
@@ -444,7 +459,8 @@ mod tests {
         )
         .unwrap();
         assert!(body.fallible && body.uses_rates);
-        let (item, ty, val) = return_type(spec, &body, &mut Bodies::new(false)).unwrap();
+        let (item, ty, val) =
+            return_type(spec, &body, (&quote! { f64 }, 3), &mut Bodies::new(false)).unwrap();
         assert!(item.to_string().contains("pub struct PathTerms"));
         assert_eq!(ty.to_string(), "Result < PathTerms , Singular >");
         assert!(val.to_string().starts_with("Ok (PathTerms {"));

@@ -131,7 +131,7 @@ pub(crate) fn platform_spec(p: &PlatformDerivation) -> Spec {
         doc: "What the Jacobians of the platform forward dynamics need (docs/model.md §13): I_P, f = C_P t_a - Q^T D Q t_a with the vehicle's damping, dI_P/dpsi (upper entries), df/dpsi and df/dt_a, sharing every temporary.",
         rates: true,
         outputs: platform_outputs(p, "inertia"),
-        ret: Ret::Struct("JacobianTerms", "The closed-form terms of the platform forward-dynamics Jacobians at one state (docs/model.md §13)."),
+        ret: Ret::Model("JacobianTerms", "PlatformJacobianTerms", "The closed-form terms of the platform forward-dynamics Jacobians at one state (docs/model.md §13), as wmr-model holds them."),
     }
 }
 
@@ -163,26 +163,14 @@ fn joint_spec(j: &JointJacobianDerivation) -> Spec {
         doc: "What the Jacobians of the joint-coordinate forward dynamics need (docs/model.md §13): Tp (13), t_a = Tp theta_dot_a, the platform terms at t_a (I_P, f, dI_P/dpsi, df/dpsi, df/dt_a) and P_a, dP_a/dpsi, h = P_a_dot t_a, dh/dt_a, dh/dpsi, sharing every temporary.",
         rates: true,
         outputs,
-        ret: Ret::Struct("JacobianTerms", "The closed-form terms of the joint-coordinate forward-dynamics Jacobians at one state (docs/model.md §13)."),
+        ret: Ret::Model("JacobianTerms", "JointJacobianTerms", "The closed-form terms of the joint-coordinate forward-dynamics Jacobians at one state (docs/model.md §13), as wmr-model holds them."),
     }
 }
 
-/// `dynamics_jacobian(psi, rates, tau)` over `jacobian_terms`: in platform coordinates
-/// (`units` = `None`), or in joint coordinates with the units of the independent joints.
+/// `dynamics_jacobian(psi, rates, tau)`: `wmr_model::forward_jacobian` over `jacobian_terms`
+/// in platform coordinates (`units` = `None`), or `wmr_model::joint_jacobian` in joint
+/// coordinates with the units of the independent joints.
 pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
-    let inertia = match units {
-        None => quote! { inertia },
-        Some(_) => quote! { platform_inertia },
-    };
-    let inputs = quote! {
-        let inputs = ::wmr_model::JacobianInputs {
-            inertia: &t.#inertia,
-            force: &t.force,
-            inertia_d_psi: &t.inertia_d_psi,
-            force_d_psi: &t.force_d_psi,
-            force_d_rates: &t.force_d_rates,
-        };
-    };
     match units {
         None => quote! {
             /// t_a_dot = I_P^-1 (C_P t_a + tau_P - Q^T D Q t_a) and its Jacobians with respect to
@@ -191,9 +179,7 @@ pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
             /// overflows, which no valid vehicle reaches with moderate finite inputs.
             #[inline]
             pub fn dynamics_jacobian(psi: &[f64; UNITS_P], twist: &[f64; 3], tau: &[f64; 3]) -> Option<::wmr_model::ForwardJacobian<UNITS_P>> {
-                let t = jacobian_terms(psi, twist);
-                #inputs
-                ::wmr_model::forward_jacobian(&inputs, tau)
+                ::wmr_model::forward_jacobian(&jacobian_terms(psi, twist), tau)
             }
         },
         Some(units) => {
@@ -206,23 +192,10 @@ pub(crate) fn combine(units: Option<[usize; 3]>) -> TokenStream {
                 #[inline]
                 pub fn dynamics_jacobian(psi: &[f64; UNITS], rates: &[f64; 3], tau: &[f64; 3]) -> Result<::wmr_model::ForwardJacobian<UNITS>, ModelError> {
                     // Borrowed in place: moving the terms out of the `Result` would copy them.
-                    let t = jacobian_terms(psi, rates);
-                    let t = match &t {
-                        Ok(t) => t,
-                        Err(e) => return Err(ModelError::from(*e)),
-                    };
-                    #inputs
-                    let map = ::wmr_model::JointMapInputs {
-                        tp: &t.tp,
-                        twist: &t.twist,
-                        pa: &t.pa,
-                        pa_d: &t.pa_d,
-                        units: [#(#units),*],
-                        turning: &t.turning,
-                        turning_d_rates: &t.turning_d_rates,
-                        turning_d_psi: &t.turning_d_psi,
-                    };
-                    ::wmr_model::joint_jacobian(&inputs, &map, tau).ok_or(ModelError::NonFinite { what: "result", index: 0 })
+                    match &jacobian_terms(psi, rates) {
+                        Ok(t) => ::wmr_model::joint_jacobian(t, [#(#units),*], tau).ok_or(ModelError::NonFinite { what: "result", index: 0 }),
+                        Err(e) => Err(ModelError::from(*e)),
+                    }
                 }
             }
         }

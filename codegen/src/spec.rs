@@ -16,11 +16,14 @@ pub struct FunctionError {
     pub reason: String,
 }
 
-/// What a function returns: one matrix, a tuple, or a struct of named matrices.
+/// What a function returns: one matrix, a tuple, a struct of named matrices declared in the
+/// module (name, doc), or one of wmr-model's, const-generic over the unit count, that the
+/// module names through an alias (alias, wmr-model type, doc).
 pub(crate) enum Ret {
     One,
     Tuple,
     Struct(&'static str, &'static str),
+    Model(&'static str, &'static str, &'static str),
 }
 
 /// One generated function: name, doc, whether it takes rates, its output matrices

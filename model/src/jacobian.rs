@@ -18,29 +18,30 @@ pub struct ForwardJacobian<const N: usize> {
     pub dqdd_dtau: Matrix3<f64>,
 }
 
-/// The closed-form terms the Jacobians are built from (docs/model.md §13).
-#[derive(Debug, Clone, Copy)]
-pub struct JacobianInputs<'a, const N: usize> {
-    /// I (28).
-    pub inertia: &'a Matrix3<f64>,
-    /// f = C rates + delta (28, 32).
-    pub force: &'a Vector3<f64>,
-    /// Column k: dI/dpsi_k as its upper entries 00, 01, 02, 11, 12, 22.
-    pub inertia_d_psi: &'a SMatrix<f64, 6, N>,
+/// The closed-form terms of the platform forward-dynamics Jacobians at one state
+/// (docs/model.md §13), n steering angles, scalar T: what `platform::jacobian_terms` returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlatformJacobianTerms<T, const N: usize> {
+    /// I_P (28).
+    pub inertia: Matrix3<T>,
+    /// f = C_P t_a - Q^T D Q t_a (docs/model.md §10).
+    pub force: Vector3<T>,
+    /// Column k: dI_P/dpsi_k as its upper entries 00, 01, 02, 11, 12, 22.
+    pub inertia_d_psi: SMatrix<T, 6, N>,
     /// df/dpsi.
-    pub force_d_psi: &'a SMatrix<f64, 3, N>,
-    /// df/drates.
-    pub force_d_rates: &'a Matrix3<f64>,
+    pub force_d_psi: SMatrix<T, 3, N>,
+    /// df/dt_a.
+    pub force_d_rates: Matrix3<T>,
 }
 
 /// qdd and its Jacobians from the closed-form terms and tau (docs/model.md §13); `None`
 /// where I is not positive definite or a result is not finite.
 #[inline]
 pub fn forward_jacobian<const N: usize>(
-    terms: &JacobianInputs<'_, N>,
+    terms: &PlatformJacobianTerms<f64, N>,
     tau: &[f64; 3],
 ) -> Option<ForwardJacobian<N>> {
-    let inv = spd_inverse(terms.inertia)?;
+    let inv = spd_inverse(&terms.inertia)?;
     let f = &terms.force.data.0[0];
     let qdd = sym_mul(&inv, &[f[0] + tau[0], f[1] + tau[1], f[2] + tau[2]]);
     let mut dqdd_dpsi = [[0.0; 3]; N];
@@ -57,30 +58,39 @@ pub fn forward_jacobian<const N: usize>(
     finished(qdd, dqdd_dpsi, dqdd_drates, sym_full(&inv))
 }
 
-/// P_a and its derivatives at one state (docs/model.md §13): the chain rule from platform
-/// to joint coordinates, theta_dot_a = P_a t_a.
-#[derive(Debug, Clone, Copy)]
-pub struct JointMapInputs<'a, const N: usize> {
+/// The closed-form terms of the joint-coordinate forward-dynamics Jacobians at one state
+/// (docs/model.md §13): the platform terms at t_a = Tp theta_dot_a and P_a with its
+/// derivatives (theta_dot_a = P_a t_a), what a joint module's `jacobian_terms` returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointJacobianTerms<T, const N: usize> {
+    /// I_P (28).
+    pub platform_inertia: Matrix3<T>,
+    /// f = C_P t_a - Q^T D Q t_a (docs/model.md §10).
+    pub force: Vector3<T>,
+    /// Column k: dI_P/dpsi_k as its upper entries 00, 01, 02, 11, 12, 22.
+    pub inertia_d_psi: SMatrix<T, 6, N>,
+    /// df/dpsi.
+    pub force_d_psi: SMatrix<T, 3, N>,
+    /// df/dt_a.
+    pub force_d_rates: Matrix3<T>,
     /// Tp = P_a^-1 (13).
-    pub tp: &'a Matrix3<f64>,
+    pub tp: Matrix3<T>,
     /// t_a = Tp theta_dot_a.
-    pub twist: &'a Vector3<f64>,
-    /// P_a.
-    pub pa: &'a Matrix3<f64>,
-    /// Row r: d(P_a row r)/dpsi_u, u = `units[r]`.
-    pub pa_d: &'a Matrix3<f64>,
-    /// The unit of each independent joint.
-    pub units: [usize; 3],
+    pub twist: Vector3<T>,
+    /// P_a: theta_dot_a = P_a t_a.
+    pub pa: Matrix3<T>,
+    /// Row r: d(P_a row r)/dpsi of the unit of independent joint r.
+    pub pa_d: Matrix3<T>,
     /// h = P_a_dot t_a.
-    pub turning: &'a Vector3<f64>,
+    pub turning: Vector3<T>,
     /// dh/dt_a.
-    pub turning_d_rates: &'a Matrix3<f64>,
+    pub turning_d_rates: Matrix3<T>,
     /// dh/dpsi at fixed t_a.
-    pub turning_d_psi: &'a SMatrix<f64, 3, N>,
+    pub turning_d_psi: SMatrix<T, 3, N>,
 }
 
 /// The joint-coordinate forward dynamics and its Jacobians from the platform terms
-/// (docs/model.md §13), `terms` taken at (psi, t_a = Tp theta_dot_a). With
+/// (docs/model.md §13), `units` the unit of each independent joint. With
 /// t_a_dot = I_P^-1 (f + P_a^T tau), theta_ddot_a = P_a t_a_dot + h, and the rows
 /// M = P_a I_P^-1 (I_P^-1 by cofactors, I_P being a well-conditioned SPD 3x3):
 ///
@@ -91,16 +101,20 @@ pub struct JointMapInputs<'a, const N: usize> {
 ///
 /// Only row r of dP_a/dpsi_k is non-zero, for the independent joints r of unit k; and
 /// A Tp e_r is column r of d/dtheta_dot_a. One product by M per unit: the (dP_a/dpsi_k)^T tau
-/// terms join the unit's right-hand side before it.
+/// terms join the unit's right-hand side before it. `None` where I_P is not positive
+/// definite, a result is not finite or a unit is not below n.
 #[inline]
 pub fn joint_jacobian<const N: usize>(
-    terms: &JacobianInputs<'_, N>,
-    map: &JointMapInputs<'_, N>,
+    terms: &JointJacobianTerms<f64, N>,
+    units: [usize; 3],
     tau: &[f64; 3],
 ) -> Option<ForwardJacobian<N>> {
-    let inv = spd_inverse(terms.inertia)?;
+    if units.iter().any(|&k| k >= N) {
+        return None;
+    }
+    let inv = spd_inverse(&terms.platform_inertia)?;
     // Column-major storage: p[c][r] = P_a[(r, c)].
-    let p = &map.pa.data.0;
+    let p = &terms.pa.data.0;
     let f = &terms.force.data.0[0];
     let u = add3(f, &[dot3(&p[0], tau), dot3(&p[1], tau), dot3(&p[2], tau)]);
     let t_dot = sym_mul(&inv, &u);
@@ -118,15 +132,15 @@ pub fn joint_jacobian<const N: usize>(
             dqdd_dtau[i][j] = v;
         }
     }
-    let h = &map.turning.data.0[0];
+    let h = &terms.turning.data.0[0];
     let qdd = add3(&mat_mul(p, &t_dot), h);
-    let (fr, hr) = (&terms.force_d_rates.data.0, &map.turning_d_rates.data.0);
+    let (fr, hr) = (&terms.force_d_rates.data.0, &terms.turning_d_rates.data.0);
     let a = [
         add3(&mat_mul(&m, &fr[0]), &hr[0]),
         add3(&mat_mul(&m, &fr[1]), &hr[1]),
         add3(&mat_mul(&m, &fr[2]), &hr[2]),
     ];
-    let tp = &map.tp.data.0;
+    let tp = &terms.tp.data.0;
     let dqdd_drates = [
         mat_mul(&a, &tp[0]),
         mat_mul(&a, &tp[1]),
@@ -137,22 +151,22 @@ pub fn joint_jacobian<const N: usize>(
     for ((g, d), fk) in rhs.iter_mut().zip(d_i).zip(d_f) {
         *g = sub3(fk, &sym_mul(d, &t_dot));
     }
-    let pd = &map.pa_d.data.0;
+    let pd = &terms.pa_d.data.0;
     let pd_row = |r: usize| [pd[0][r], pd[1][r], pd[2][r]];
-    for (r, &k) in map.units.iter().enumerate() {
+    for (r, &k) in units.iter().enumerate() {
         let row = pd_row(r);
         let g = &mut rhs[k];
         for c in 0..3 {
             g[c] += row[c] * tau[r];
         }
     }
-    let hp = &map.turning_d_psi.data.0;
+    let hp = &terms.turning_d_psi.data.0;
     let mut dqdd_dpsi = [[0.0; 3]; N];
     for ((col, g), hk) in dqdd_dpsi.iter_mut().zip(&rhs).zip(hp) {
         *col = add3(&mat_mul(&m, g), hk);
     }
-    let t_a = &map.twist.data.0[0];
-    for (r, &k) in map.units.iter().enumerate() {
+    let t_a = &terms.twist.data.0[0];
+    for (r, &k) in units.iter().enumerate() {
         let row = pd_row(r);
         let along = dot3(&row, t_a);
         let col = &mut dqdd_dpsi[k];
@@ -279,13 +293,12 @@ mod tests {
         let force = Vector3::new(0.5, -1.0, 2.0);
         let f_psi = SMatrix::<f64, 3, 2>::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0);
         let f_rates = Matrix3::new(1.0, 0.0, 2.0, 0.0, 3.0, 0.0, 1.0, 1.0, 1.0);
-        let zero = SMatrix::<f64, 6, 2>::zeros();
-        let terms = JacobianInputs {
-            inertia: &inertia,
-            force: &force,
-            inertia_d_psi: &zero,
-            force_d_psi: &f_psi,
-            force_d_rates: &f_rates,
+        let terms = PlatformJacobianTerms {
+            inertia,
+            force,
+            inertia_d_psi: SMatrix::<f64, 6, 2>::zeros(),
+            force_d_psi: f_psi,
+            force_d_rates: f_rates,
         };
         let j = forward_jacobian(&terms, &[1.0, 0.0, -1.0]).unwrap();
         let inv = inertia.try_inverse().unwrap();

@@ -43,7 +43,7 @@ pub use closed_form::{ClosedForm, Expressions};
 pub use damping::{joint_damping_force, platform_accelerations};
 pub use error::{ModelError, Singular, SINGULAR_RATIO, SINGULAR_RATIO_F32};
 pub use jacobian::{
-    forward_jacobian, joint_jacobian, ForwardJacobian, JacobianInputs, JointMapInputs,
+    forward_jacobian, joint_jacobian, ForwardJacobian, JointJacobianTerms, PlatformJacobianTerms,
 };
 pub use joint::{Joint, JointKind};
 #[cfg(feature = "std")]
@@ -209,7 +209,7 @@ pub mod __private {
     #[cfg(feature = "std")]
     use crate::{Layout, ModelError};
 
-    pub use crate::pairs::{into_lanes, lane_accelerations};
+    pub use crate::pairs::{into_lanes, lane, lane_accelerations, lanes_or_scalar};
     pub use crate::solve::regular_accelerations;
     pub use crate::sqrt::sqrt;
     pub use crate::trig::{sin_cos, sin_cos_array, sin_cos_x2};

@@ -1,13 +1,41 @@
 //! Two states in the lanes of `f64x2` vectors, as the generated batch modules evaluate them
-//! (docs/model.md §16): the states' arrays into lanes, and each regular lane's accelerations out.
+//! (docs/model.md §16): the states' arrays into lanes, each lane's matrices out, and each
+//! regular lane's result with the scalar function answering for the others.
 
-use nalgebra::Vector3;
+use nalgebra::{SMatrix, Vector3};
 use wide::f64x2;
 
 /// Two states' arrays as one array of lanes: lane l of element i is element i of state l.
 #[inline(always)]
 pub fn into_lanes<const K: usize>(states: &[[f64; K]; 2]) -> [f64x2; K] {
     core::array::from_fn(|i| f64x2::new([states[0][i], states[1][i]]))
+}
+
+/// Lane l of a matrix of lanes: state l's matrix.
+#[inline(always)]
+pub fn lane<const R: usize, const C: usize>(
+    m: &SMatrix<f64x2, R, C>,
+    l: usize,
+) -> SMatrix<f64, R, C> {
+    m.map(|x| x.to_array()[l])
+}
+
+/// Two states' results: `lane(l)` where bit l of `regular` is set (lane l passed every check),
+/// else `scalar(l)`, the scalar function, which reports the error.
+#[inline(always)]
+pub fn lanes_or_scalar<T, E>(
+    regular: i32,
+    lane: impl Fn(usize) -> T,
+    scalar: impl Fn(usize) -> Result<T, E>,
+) -> [Result<T, E>; 2] {
+    let result = |l: usize| {
+        if regular & (1 << l) != 0 {
+            Ok(lane(l))
+        } else {
+            scalar(l)
+        }
+    };
+    [result(0), result(1)]
 }
 
 /// The accelerations (33) of each lane of `x` whose bit of `regular` is set (bit l: lane l passed
@@ -35,5 +63,15 @@ mod tests {
             lane_accelerations(&x, 0b11)[0],
             Some(Vector3::new(1.0, 2.0, 3.0))
         );
+    }
+
+    #[test]
+    fn an_irregular_lane_is_answered_by_the_scalar_function() {
+        let m = SMatrix::<f64x2, 2, 1>::new(f64x2::new([1.0, 2.0]), f64x2::new([3.0, 4.0]));
+        assert_eq!(lane(&m, 1), SMatrix::<f64, 2, 1>::new(2.0, 4.0));
+        let results = lanes_or_scalar(0b01, |l| lane(&m, l), Err::<_, usize>);
+        assert_eq!(results, [Ok(SMatrix::<f64, 2, 1>::new(1.0, 3.0)), Err(1)]);
+        let both = lanes_or_scalar(0b11, |l| l, |_| Err::<usize, ()>(()));
+        assert_eq!(both, [Ok(0), Ok(1)]);
     }
 }
