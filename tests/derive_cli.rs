@@ -102,7 +102,9 @@ fn emit_c_writes_header_and_source_of_several_vehicles_into_one_folder() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    let paper = wmr_codegen::emit_c_file(root().join("vehicles/paper.toml")).unwrap();
+    let paper = wmr_codegen::Config::new()
+        .emit_c_file(root().join("vehicles/paper.toml"))
+        .unwrap();
     assert_eq!(
         std::fs::read_to_string(dir.join("paper.h")).unwrap(),
         paper.header

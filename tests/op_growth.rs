@@ -89,7 +89,9 @@ fn module(n: usize) -> Module {
     let file = PathBuf::from(format!("{name}.toml"));
     let vehicle = Vehicle::from_toml(&text, &file, &name).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(vehicle.n(), n);
-    wmr_codegen::emit_vehicle(&vehicle, &text).unwrap_or_else(|e| panic!("{e}"))
+    wmr_codegen::Config::new()
+        .emit(&vehicle, &text)
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Least-squares fit `ops(n) = a + b n + c n^2` over `SIZES`, and the share of the quadratic

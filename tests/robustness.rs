@@ -252,7 +252,8 @@ fn mutated_files_through_the_library() {
                 });
                 if let Some((v, text)) = parsed {
                     let e = guarded(k, || {
-                        wmr_codegen::emit_vehicle(&v, &text)
+                        wmr_codegen::Config::new()
+                            .emit(&v, &text)
                             .map(|_| true)
                             .map_err(|e| e.to_string())
                     });

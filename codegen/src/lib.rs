@@ -1,6 +1,6 @@
 //! wmr-codegen: turns the expression graphs of `wmr-derive` into flat,
 //! allocation-free Rust (f64, and with `Config::f32` an f32 variant) or C99
-//! (`emit_c`, `Config::c`), and offers the build-script API.
+//! (`Config::emit_c`, `Config::c`), and offers the build-script API.
 //!
 //! A crate that generates its vehicles at build time needs `wmr-model` as a
 //! dependency (the generated code names only `::wmr_model::...` paths) and
@@ -170,36 +170,6 @@ impl From<VehicleError> for Error {
     }
 }
 
-/// Derives and emits one parsed vehicle; `toml` is the file's text, kept in the module
-/// (`Config::new().emit(vehicle, toml)`); the `@generated` line names the vehicle.
-pub fn emit_vehicle(vehicle: &Vehicle, toml: &str) -> Result<Module, Error> {
-    emit_vehicle_with(vehicle, toml, None)
-}
-
-/// As [`emit_vehicle`], the `@generated` line naming the vehicle file `file` (its folder's
-/// name and its own) that `toml` was read from.
-pub fn emit_vehicle_from(vehicle: &Vehicle, toml: &str, file: &Path) -> Result<Module, Error> {
-    emit(vehicle, toml, &Options::default(), &origin::of_file(file))
-}
-
-/// As [`emit_vehicle`], with the `wmr_model::Model` implementation behind
-/// `#[cfg(feature = "<std_feature>")]` when a feature is named.
-pub fn emit_vehicle_with(
-    vehicle: &Vehicle,
-    toml: &str,
-    std_feature: Option<&str>,
-) -> Result<Module, Error> {
-    emit(
-        vehicle,
-        toml,
-        &Options {
-            std_feature: std_feature.map(str::to_string),
-            f32: false,
-        },
-        &origin::of_vehicle(&vehicle.name),
-    )
-}
-
 /// What a generated Rust module contains beyond the f64 functions.
 #[derive(Debug, Clone, Default)]
 struct Options {
@@ -319,11 +289,10 @@ fn emit_error(vehicle: &Vehicle, e: function::FunctionError) -> Error {
     }
 }
 
-/// Reads, derives and emits one vehicle file (`Config::new().emit_file(path)`).
+/// Reads, derives and emits one vehicle file with the default options: the shorthand of
+/// `Config::new().emit_file(path)`.
 pub fn emit_file(path: impl AsRef<Path>) -> Result<Module, Error> {
-    let path = path.as_ref();
-    let (vehicle, text) = read_vehicle(path)?;
-    emit(&vehicle, &text, &Options::default(), &origin::of_file(path))
+    Config::new().emit_file(path)
 }
 
 /// Reads (at most `wmr_derive::vehicle::MAX_FILE_BYTES`) and parses a vehicle file (its
@@ -332,29 +301,11 @@ pub fn read_vehicle(path: &Path) -> Result<(Vehicle, String), Error> {
     Ok(Vehicle::read(path)?)
 }
 
-/// Derives one parsed vehicle and emits it as C99 (`<name>.h`, `<name>.c`), double and
-/// float; the `@generated` lines name the vehicle.
-pub fn emit_c(vehicle: &Vehicle) -> Result<CModule, Error> {
-    c_module(vehicle, &origin::of_vehicle(&vehicle.name))
-}
-
-/// As [`emit_c`], the `@generated` lines naming the vehicle file `file` (its folder's name
-/// and its own).
-pub fn emit_c_from(vehicle: &Vehicle, file: &Path) -> Result<CModule, Error> {
-    c_module(vehicle, &origin::of_file(file))
-}
-
 /// Derives and emits one vehicle as C99, the `@generated` lines naming `origin`.
 fn c_module(vehicle: &Vehicle, origin: &str) -> Result<CModule, Error> {
     check_name(vehicle)?;
     let derived = Derived::new(vehicle);
     c::module(vehicle, &derived, &Plans::new(&derived), origin).map_err(|e| emit_error(vehicle, e))
-}
-
-/// Reads, derives and emits one vehicle file as C99.
-pub fn emit_c_file(path: impl AsRef<Path>) -> Result<CModule, Error> {
-    let path = path.as_ref();
-    emit_c_from(&read_vehicle(path)?.0, path)
 }
 
 /// Writes a C module's `<name>.h` and `<name>.c` into a folder (unchanged files are left
@@ -433,17 +384,34 @@ impl Config {
         )
     }
 
+    /// As [`Config::emit`], the `@generated` line naming the vehicle file `file` (its
+    /// folder's name and its own) that `toml` was read from.
+    pub fn emit_from(&self, vehicle: &Vehicle, toml: &str, file: &Path) -> Result<Module, Error> {
+        emit(vehicle, toml, &self.options, &origin::of_file(file))
+    }
+
     /// Reads, derives and emits one vehicle file with this configuration's options.
     pub fn emit_file(&self, path: impl AsRef<Path>) -> Result<Module, Error> {
         let path = path.as_ref();
         let (vehicle, text) = read_vehicle(path)?;
-        emit(&vehicle, &text, &self.options, &origin::of_file(path))
+        self.emit_from(&vehicle, &text, path)
     }
 
     /// Derives one parsed vehicle and emits it as C99 (`<name>.h`, `<name>.c`), double
-    /// and float.
+    /// and float; the `@generated` lines name the vehicle.
     pub fn emit_c(&self, vehicle: &Vehicle) -> Result<CModule, Error> {
-        emit_c(vehicle)
+        c_module(vehicle, &origin::of_vehicle(&vehicle.name))
+    }
+
+    /// As [`Config::emit_c`], the `@generated` lines naming the vehicle file `file`.
+    pub fn emit_c_from(&self, vehicle: &Vehicle, file: &Path) -> Result<CModule, Error> {
+        c_module(vehicle, &origin::of_file(file))
+    }
+
+    /// Reads, derives and emits one vehicle file as C99.
+    pub fn emit_c_file(&self, path: impl AsRef<Path>) -> Result<CModule, Error> {
+        let path = path.as_ref();
+        self.emit_c_from(&read_vehicle(path)?.0, path)
     }
 
     /// A configuration with no vehicles; prints `cargo:rerun-if-changed` lines by default.

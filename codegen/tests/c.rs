@@ -10,7 +10,9 @@ use std::process::Command;
 
 #[test]
 fn emitted_c_of_the_paper_vehicle() {
-    let m = wmr_codegen::emit_c_file(vehicle("paper")).unwrap();
+    let m = wmr_codegen::Config::new()
+        .emit_c_file(vehicle("paper"))
+        .unwrap();
     println!(
         "paper.h: {} bytes, {} lines; paper.c: {} bytes, {} lines",
         m.header.len(),
@@ -24,8 +26,8 @@ fn emitted_c_of_the_paper_vehicle() {
 #[test]
 fn c_emission_is_deterministic_and_counts_the_rust_operations() {
     for f in vehicle_files() {
-        let a = wmr_codegen::emit_c_file(&f).unwrap();
-        let b = wmr_codegen::emit_c_file(&f).unwrap();
+        let a = wmr_codegen::Config::new().emit_c_file(&f).unwrap();
+        let b = wmr_codegen::Config::new().emit_c_file(&f).unwrap();
         assert_eq!(a, b, "{}: two runs differ", f.display());
         let rust = wmr_codegen::emit_file(&f).unwrap();
         assert_eq!(a.functions, rust.functions, "{}", f.display());
@@ -56,7 +58,7 @@ fn every_vehicle_compiles_warning_free_as_c99_and_links_into_one_program() {
     let mut main = String::new();
     let mut calls = String::new();
     for f in vehicle_files() {
-        let m = wmr_codegen::emit_c_file(&f).unwrap();
+        let m = wmr_codegen::Config::new().emit_c_file(&f).unwrap();
         let [h, c] = wmr_codegen::write_c(&m, &dir).unwrap();
         assert!(h.ends_with(format!("{}.h", m.name)) && c.exists());
         // The .c includes only its own header and <math.h>.

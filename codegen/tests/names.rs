@@ -137,9 +137,9 @@ fn a_keyword_stem_is_refused_by_generate_naming_the_file_and_the_way_out() {
     let mut v = Vehicle::from_file(vehicle("paper")).unwrap();
     for bad in ["type", "../escape", "Paper"] {
         v.name = bad.into();
-        let e = wmr_codegen::emit_c(&v).unwrap_err();
+        let e = wmr_codegen::Config::new().emit_c(&v).unwrap_err();
         assert!(matches!(&e, Error::Name { name, .. } if name == bad), "{e}");
-        let e = wmr_codegen::emit_vehicle(&v, "").unwrap_err();
+        let e = wmr_codegen::Config::new().emit(&v, "").unwrap_err();
         assert!(matches!(&e, Error::Name { name, .. } if name == bad), "{e}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
@@ -252,7 +252,7 @@ fn hostile_strings_of_a_vehicle_file_stay_inside_literals_and_escaped_comments()
     let names: Vec<&str> = v.units.iter().map(|u| u.name.as_str()).collect();
     assert_eq!(names, units);
 
-    let m = wmr_codegen::emit_vehicle(&v, &text).unwrap();
+    let m = wmr_codegen::Config::new().emit(&v, &text).unwrap();
     let file = syn::parse_file(&m.source).expect("the emitted Rust parses");
     assert_eq!(const_strings(&file, "SOURCE"), [text.clone()]);
     assert_eq!(const_strings(&file, "UNIT_NAMES"), units);
@@ -268,7 +268,7 @@ fn hostile_strings_of_a_vehicle_file_stay_inside_literals_and_escaped_comments()
         );
     }
 
-    let c = wmr_codegen::emit_c(&v).unwrap();
+    let c = wmr_codegen::Config::new().emit_c(&v).unwrap();
     check_c_lexically("double.h", &c.header, "WILD");
     check_c_lexically("double.c", &c.source, "WILD");
     assert!(!c.header.contains("HOSTILE") && !c.source.contains("WILD"));

@@ -103,11 +103,7 @@ fn with_progress<T>(what: &str, work: impl FnOnce() -> T) -> T {
 /// Derives and emits a vehicle: a bundled one by name, or a vehicle file (`wmr::backend::resolve`).
 pub fn derive(spec: &str) -> anyhow::Result<Module> {
     let (vehicle, text) = vehicle(spec)?;
-    Ok(wmr_codegen::emit_vehicle_from(
-        &vehicle,
-        &text,
-        &vehicle_file(spec),
-    )?)
+    Ok(wmr_codegen::Config::new().emit_from(&vehicle, &text, &vehicle_file(spec))?)
 }
 
 /// The vehicle file a spec names, for the generated files' `@generated` line: a bundled
@@ -130,7 +126,9 @@ fn vehicle(spec: &str) -> anyhow::Result<(Vehicle, String)> {
 fn emit_c(spec: &str, dir: &Path) -> anyhow::Result<()> {
     let (vehicle, _) = vehicle(spec)?;
     let file = vehicle_file(spec);
-    let module = with_progress(spec, || wmr_codegen::emit_c_from(&vehicle, &file))?;
+    let module = with_progress(spec, || {
+        wmr_codegen::Config::new().emit_c_from(&vehicle, &file)
+    })?;
     std::fs::create_dir_all(dir)
         .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", dir.display()))?;
     let paths = wmr_codegen::write_c(&module, dir).map_err(|e| match e {
