@@ -198,7 +198,8 @@ pub fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<bool, FileError> {
     write_atomic(path, bytes).map(|()| true)
 }
 
-/// Why [`write_by_path`] failed.
+/// Why [`write_by_path`] failed: the renderer's error or the file's, and nothing else (so
+/// a caller matches both without a catch-all).
 #[derive(Debug)]
 pub enum ByPathError<E> {
     /// The renderer failed (the temporary is removed).

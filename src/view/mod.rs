@@ -18,6 +18,7 @@ use std::path::PathBuf;
 
 /// Why a picture or page could not be written.
 #[derive(Debug)]
+#[non_exhaustive]
 pub enum ViewError {
     /// The file could not be written.
     Io {

@@ -56,6 +56,7 @@ pub fn ensure_font() -> Result<(), PlotError> {
 
 /// Why a figure could not be written.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum PlotError {
     /// The font file `WMR_FONT` names cannot be read.
     FontFile {
