@@ -491,13 +491,14 @@ fn carrier6(c: &mut Criterion) {
 /// dynamics (Q, I_P, C_P t_a), tau_P, the minimum-norm split, the contact maps and normal
 /// loads, and the cone program.
 fn traction(c: &mut Criterion) {
-    use wmr::sim::contact::ContactModel;
-    use wmr::sim::distribute::minimum_norm;
-    use wmr::sim::traction::Traction;
+    use wmr::loads::contact::ContactModel;
+    use wmr::loads::distribute::minimum_norm;
+    use wmr::loads::traction::Traction;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let vehicle = Vehicle::from_file(root.join("vehicles/paper.toml")).expect("paper.toml");
-    let manoeuvre = wmr::sim::Manoeuvre::from_file(root.join("manoeuvres/accelerating_turn.toml"))
-        .expect("accelerating_turn.toml");
+    let manoeuvre =
+        wmr::manoeuvre::Manoeuvre::from_file(root.join("manoeuvres/accelerating_turn.toml"))
+            .expect("accelerating_turn.toml");
     let model = wmr_generated::model("paper").expect("the generated paper model");
     let opts = wmr::sim::Options {
         dt: 0.01,
@@ -561,7 +562,7 @@ fn traction(c: &mut Criterion) {
     // The same cone programs in Clarabel, the general conic solver the split used before
     // (kept as the tests' reference), its solver object kept between samples.
     let mut reference =
-        wmr::sim::traction_clarabel::ClarabelTraction::new(&vehicle.torque_limits());
+        wmr::loads::traction_clarabel::ClarabelTraction::new(&vehicle.torque_limits());
     group.bench_function("cone_program_clarabel", |b| {
         let mut cycle = Cycle::new(&prepared);
         b.iter(|| {

@@ -5,11 +5,12 @@ use std::path::Path;
 use std::time::Duration;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use wmr::manoeuvre::Manoeuvre;
 use wmr::reference::Reference;
 use wmr::sim::dynamics::{Drive, ForwardDynamics};
 use wmr::sim::integrate::{dopri5, Flow};
 use wmr::sim::run::sample_times;
-use wmr::sim::{Manoeuvre, Options};
+use wmr::sim::Options;
 use wmr_derive::Vehicle;
 use wmr_model::Model;
 

@@ -10,9 +10,10 @@
 //! `cargo run --release --example lqr`
 
 use nalgebra::{DMatrix, DVector};
+use wmr::manoeuvre::Manoeuvre;
 use wmr::sim::coordinates::Coordinates;
 use wmr::sim::linear::system_jacobian;
-use wmr::sim::{simulate, Manoeuvre, Options};
+use wmr::sim::{simulate, Options};
 use wmr_model::Model;
 
 /// Sample interval of the reference and of the gains, s.

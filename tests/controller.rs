@@ -233,7 +233,7 @@ fn steady_steering_holds_every_steering_joint_still() {
 fn steady_steering_is_the_papers_initial_steering_and_names_an_unreachable_unit() {
     let v = paper();
     let k = Kinematics::new(&v);
-    let m = wmr::sim::Manoeuvre::paper();
+    let m = wmr::manoeuvre::Manoeuvre::paper();
     let expected = m.initial_steering(&v).unwrap();
     let mut psi = vec![0.0; 4];
     // Twist direction of the paper manoeuvre: [1, R, 0] beta_dot.

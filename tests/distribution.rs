@@ -6,8 +6,8 @@ mod common;
 use common::vehicle;
 use nalgebra::{DMatrix, DVector, Vector3};
 use rand::{Rng, SeedableRng};
+use wmr::loads::distribute::{b_matrix, internal_part, minimum_norm, null_space, weighted};
 use wmr::reference::Reference;
-use wmr::sim::distribute::{b_matrix, internal_part, minimum_norm, null_space, weighted};
 use wmr::sim::dynamics::ForwardAccelerations;
 use wmr_model::{Evaluation, Model};
 

@@ -8,9 +8,10 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 
 use common::{paper_text, scratch, temp_file, wmr_command, wmr_piped};
+use wmr::manoeuvre::Manoeuvre;
 use wmr::reference::Reference;
 use wmr::sim::integrate::Integrator;
-use wmr::sim::{simulate, Manoeuvre, Options, SetupError};
+use wmr::sim::{simulate, Options, SetupError};
 use wmr_derive::Vehicle;
 
 /// The paper vehicle with the first line starting with `key` replaced by `line`.
@@ -193,7 +194,7 @@ fn row_17_non_finite_figures_are_strings_not_null() {
         ..Options::default()
     };
     let sim = simulate(&model, &v, &m, &opts, &mut |_, _| {}).unwrap();
-    let summary = wmr::sim::output::summary(&sim, "reference");
+    let summary = wmr::output::summary(&sim, "reference");
     assert_eq!(
         summary.growth_rate.as_ref().unwrap().max_real_part,
         f64::NEG_INFINITY

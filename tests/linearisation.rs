@@ -4,12 +4,13 @@
 
 mod common;
 
+use wmr::manoeuvre::Manoeuvre;
 use wmr::reference::Reference;
 use wmr::sim::coordinates::{CoordinateChoice, Coordinates};
 use wmr::sim::dynamics::ForwardAccelerations;
 use wmr::sim::kinematics::pose_rates;
 use wmr::sim::stability::{growth, numeric_jacobian};
-use wmr::sim::{damping, simulate, Manoeuvre, Options};
+use wmr::sim::{damping, simulate, Options};
 use wmr_model::Model;
 
 #[test]

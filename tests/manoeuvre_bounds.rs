@@ -9,11 +9,12 @@ mod common;
 use std::path::Path;
 
 use common::paper_text;
+use wmr::manoeuvre::Manoeuvre;
+use wmr::manoeuvre::{InitialSteering, Polynomial, Twist, MAX_COEFFICIENTS};
 use wmr::reference::Reference;
 use wmr::sim::error::{StepCause, Stop};
 use wmr::sim::integrate::Integrator;
-use wmr::sim::manoeuvre::{InitialSteering, Polynomial, Twist, MAX_COEFFICIENTS};
-use wmr::sim::{simulate, Manoeuvre, Options, SetupError};
+use wmr::sim::{simulate, Options, SetupError};
 use wmr_derive::Vehicle;
 
 fn parse(text: &str) -> Result<Manoeuvre, wmr_derive::FileError> {
@@ -256,7 +257,7 @@ fn tightening() -> Manoeuvre {
         ]),
         pose: [0.0; 3],
         steering: InitialSteering::Steady,
-        ground: wmr::sim::Ground::LEVEL,
+        ground: wmr::manoeuvre::Ground::LEVEL,
     }
 }
 

@@ -9,8 +9,8 @@ use std::path::PathBuf;
 
 use common::vehicle;
 use wmr::controller::{Kinematics, Odometry};
+use wmr::manoeuvre::Manoeuvre;
 use wmr::sim::integrate::{dopri5, Flow, System, Tolerances};
-use wmr::sim::Manoeuvre;
 use wmr_derive::Vehicle;
 
 /// Samples per second.

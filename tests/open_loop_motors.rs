@@ -8,12 +8,13 @@ mod common;
 use std::path::Path;
 
 use wmr::backend::{load, Backend};
+use wmr::loads::distribute::Distribution;
+use wmr::manoeuvre::Manoeuvre;
+use wmr::output::{self, OPEN_LOOP_THRESHOLD};
 use wmr::sim::coordinates::{CoordinateChoice, Coordinates};
-use wmr::sim::distribute::Distribution;
-use wmr::sim::output::{self, OPEN_LOOP_THRESHOLD};
 use wmr::sim::run::{ForwardRun, OpenLoops};
 use wmr::sim::stability::{growth, linearise_motors, numeric_jacobian_motors};
-use wmr::sim::{damping, simulate, Manoeuvre, Options, Simulation};
+use wmr::sim::{damping, simulate, Options, Simulation};
 
 /// The largest |forward - inverse| of a run's angles up to time `t`, rad.
 fn worst_until(sim: &Simulation, run: &ForwardRun, t: f64) -> f64 {

@@ -8,9 +8,10 @@ use std::io::Write;
 use std::process::Stdio;
 
 use common::{vehicle, wmr_command};
+use wmr::manoeuvre::Manoeuvre;
+use wmr::output::{csv, summary};
 use wmr::sim::coordinates::CoordinateChoice;
-use wmr::sim::output::{csv, summary};
-use wmr::sim::{simulate, Manoeuvre, Options, Simulation};
+use wmr::sim::{simulate, Options, Simulation};
 
 /// The simulation with its wall times (which no two runs share) set to zero.
 fn without_times(mut sim: Simulation) -> Simulation {

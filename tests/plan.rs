@@ -8,12 +8,12 @@ use std::path::Path;
 
 use nalgebra::{DMatrix, Vector3};
 use wmr::backend::{load, Backend};
+use wmr::loads::contact::{contacts, peak_utilisation, ContactModel};
+use wmr::loads::traction::{Outcome, Traction};
+use wmr::manoeuvre::Manoeuvre;
 use wmr::plan::{plan, Plan, PlanError};
-use wmr::sim::contact::{contacts, peak_utilisation, ContactModel};
 use wmr::sim::coordinates::Coordinates;
 use wmr::sim::dynamics::InverseDynamics;
-use wmr::sim::manoeuvre::Manoeuvre;
-use wmr::sim::traction::{Outcome, Traction};
 use wmr_derive::Vehicle;
 
 /// The bundled manoeuvres the paper vehicle plans in these tests.
@@ -66,7 +66,7 @@ fn recheck(v: &Vehicle, m: &Manoeuvre, p: &Plan, speedup: f64) -> (f64, f64, boo
             }
         } else {
             // The internal forces free: the traction split is the best any split can do.
-            let x_mn = wmr::sim::distribute::minimum_norm(&b, &Vector3::from(tau.tau)).unwrap();
+            let x_mn = wmr::loads::distribute::minimum_norm(&b, &Vector3::from(tau.tau)).unwrap();
             let q = b.transpose();
             let s = traction.split(&units, &q, x_mn.as_slice());
             let util = peak_utilisation(&contacts(&units, &s.x));
@@ -123,14 +123,14 @@ fn the_plan_does_not_depend_on_the_original_speed() {
     let mut slow = m.clone();
     slow.duration = 2.0 * m.duration;
     let original = m.twist.polynomials().expect("a polynomial manoeuvre");
-    slow.twist = wmr::sim::manoeuvre::Twist::Polynomials(original.clone().map(|p| {
+    slow.twist = wmr::manoeuvre::Twist::Polynomials(original.clone().map(|p| {
         let halved = p
             .coefficients
             .iter()
             .enumerate()
             .map(|(k, c)| 0.5 * c * 0.5f64.powi(k as i32))
             .collect();
-        wmr::sim::manoeuvre::Polynomial::new(halved)
+        wmr::manoeuvre::Polynomial::new(halved)
     }));
     let (a, b) = (plan_of(&v, &m, 200), plan_of(&v, &slow, 200));
     println!(
@@ -262,7 +262,7 @@ fn the_planned_run_keeps_its_limits_up_to_the_discretisation() {
         let read = Manoeuvre::from_toml(&text, Path::new("planned.toml"), "planned").unwrap();
         let opts = wmr::sim::Options {
             dt: 0.02,
-            distribution: wmr::sim::distribute::Distribution::Traction,
+            distribution: wmr::loads::distribute::Distribution::Traction,
             coordinates: wmr::sim::coordinates::CoordinateChoice::Platform,
             ..wmr::sim::Options::default()
         };
@@ -271,7 +271,7 @@ fn the_planned_run_keeps_its_limits_up_to_the_discretisation() {
         let unsolved: Vec<f64> = contact
             .findings
             .iter()
-            .filter(|f| matches!(f.finding, wmr::sim::loads::Finding::NotSolved))
+            .filter(|f| matches!(f.finding, wmr::loads::path::Finding::NotSolved))
             .map(|f| f.t)
             .collect();
         let limits = v.torque_limits();

@@ -8,12 +8,13 @@ use std::path::Path;
 
 use common::{manoeuvre, root, vehicle};
 use nalgebra::Vector3;
+use wmr::loads::distribute::minimum_norm;
+use wmr::manoeuvre::Manoeuvre;
+use wmr::output;
 use wmr::reference::Reference;
 use wmr::sim::coordinates::{CoordinateChoice, Coordinates};
-use wmr::sim::distribute::minimum_norm;
 use wmr::sim::dynamics::InverseDynamics;
-use wmr::sim::output;
-use wmr::sim::{simulate, Manoeuvre, Options, Simulation};
+use wmr::sim::{simulate, Options, Simulation};
 use wmr_derive::Vehicle;
 use wmr_model::Model;
 
@@ -191,7 +192,7 @@ fn a_vehicle_without_an_independent_set_simulates_in_platform_coordinates() {
 fn the_internal_forces_in_platform_coordinates_change_no_motion() {
     // docs/model.md §10: the internal forces are the null space of Q^T, dimension 2n - 3;
     // adding any of them to the minimum-norm split leaves tau_P unchanged.
-    use wmr::sim::distribute::null_space_of;
+    use wmr::loads::distribute::null_space_of;
     for name in ["paper", "tricycle", "carrier6"] {
         let v = vehicle(name);
         let model = Reference::new(&v);

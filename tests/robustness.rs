@@ -20,8 +20,8 @@ use common::{is_temporary, scratch, snapshot, wmr_command, Tmpfs};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use wmr::manoeuvre::Manoeuvre;
 use wmr::reference::Reference;
-use wmr::sim::Manoeuvre;
 use wmr_derive::Vehicle;
 use wmr_model::Model;
 

@@ -9,9 +9,10 @@ mod common;
 use std::path::Path;
 
 use common::{manoeuvre, temp_file, vehicle, wmr_command};
+use wmr::manoeuvre::{Ground, Manoeuvre};
+use wmr::manoeuvre::{InitialSteering, Sample, Samples, Twist};
 use wmr::reference::Reference;
-use wmr::sim::manoeuvre::{InitialSteering, Sample, Samples, Twist};
-use wmr::sim::{simulate, Ground, Manoeuvre, Options};
+use wmr::sim::{simulate, Options};
 
 fn parse(text: &str) -> Result<Manoeuvre, wmr_derive::FileError> {
     Manoeuvre::from_toml(text, Path::new("s.toml"), "s")
@@ -310,7 +311,7 @@ fn line_of(sample: usize, key: &str) -> usize {
     // Each table is a header, 7 keys and a blank line; the description is line 1.
     2 + 9 * sample
         + 1
-        + wmr::sim::sampled::KEYS
+        + wmr::manoeuvre::sampled::KEYS
             .iter()
             .position(|k| *k == key)
             .unwrap()

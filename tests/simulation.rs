@@ -10,13 +10,13 @@ use std::sync::OnceLock;
 
 use common::{manoeuvre, root, temp_file, vehicle, wmr_command};
 use nalgebra::Vector3;
+use wmr::loads::distribute::{b_matrix, minimum_norm};
+use wmr::manoeuvre::{steady_steering, Manoeuvre};
+use wmr::output::{self, csv_header};
 use wmr::reference::Reference;
-use wmr::sim::distribute::{b_matrix, minimum_norm};
 use wmr::sim::dynamics::InverseDynamics;
 use wmr::sim::integrate::{dopri5, Flow, System, Tolerances};
 use wmr::sim::kinematics::InverseKinematics;
-use wmr::sim::manoeuvre::{steady_steering, Manoeuvre};
-use wmr::sim::output::{self, csv_header};
 use wmr::sim::run::Phase;
 use wmr::sim::{simulate, InitialSteeringError, Options, SimError, Simulation, Stop};
 use wmr_model::Model;
@@ -108,7 +108,7 @@ fn steering_not_matching_the_initial_twist_still_returns_to_the_path() {
     // follow from Tp^-1 t_a, the dependent ones from G, and the angles from their rates.
     let mut man = manoeuvre("lane_change");
     man.duration = 3.0;
-    man.steering = wmr::sim::manoeuvre::InitialSteering::Given(vec![0.1, -0.1, 0.05, 0.0]);
+    man.steering = wmr::manoeuvre::InitialSteering::Given(vec![0.1, -0.1, 0.05, 0.0]);
     let opts = Options {
         stability_interval: 0.0,
         ..Options::default()
@@ -368,10 +368,10 @@ fn figure_eight_40() -> Manoeuvre {
     let tt: f64 = 40.0;
     let c = 384.0 * std::f64::consts::PI / tt.powi(6);
     man.duration = 10.0;
-    let wmr::sim::manoeuvre::Twist::Polynomials(twist) = &mut man.twist else {
+    let wmr::manoeuvre::Twist::Polynomials(twist) = &mut man.twist else {
         panic!("figure_eight.toml gives polynomials");
     };
-    twist[0] = wmr::sim::manoeuvre::Polynomial::new(vec![
+    twist[0] = wmr::manoeuvre::Polynomial::new(vec![
         0.0,
         0.0,
         c * tt.powi(3),
@@ -569,10 +569,10 @@ fn the_command_writes_its_files() {
     let mut lines = csv.lines();
     // The paper vehicle has the traction keys: the contact columns follow (docs/model.md §12).
     let mut header = csv_header(4);
-    header.extend(wmr::sim::contact_output::header(4));
+    header.extend(wmr::output::contact::header(4));
     // Then the motors' open-loop differences (docs/model.md §8), last.
     header.extend(
-        wmr::sim::output::angle_names(4)
+        wmr::output::angle_names(4)
             .iter()
             .map(|s| format!("olm_err_{s}")),
     );

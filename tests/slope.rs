@@ -7,11 +7,12 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 use wmr::backend::{load, Backend};
+use wmr::manoeuvre::ground::GRAVITY;
+use wmr::manoeuvre::{Ground, Manoeuvre};
 use wmr::sim::coordinates::{CoordinateChoice, Coordinates};
 use wmr::sim::dynamics::ForwardAccelerations;
-use wmr::sim::ground::GRAVITY;
 use wmr::sim::integrate::{dopri5, Flow, System, Tolerances};
-use wmr::sim::{simulate, Ground, Manoeuvre, Options};
+use wmr::sim::{simulate, Options};
 use wmr_derive::Vehicle;
 
 fn manoeuvre(text: &str) -> Manoeuvre {
@@ -228,8 +229,8 @@ fn level_ground_ignores_the_downhill_direction() {
     let a = simulate(model.as_ref(), &v, &plain, &opts, &mut |_, _| {}).unwrap();
     let b = simulate(model.as_ref(), &v, &turned, &opts, &mut |_, _| {}).unwrap();
     assert_eq!(
-        wmr::sim::output::csv(&a),
-        wmr::sim::output::csv(&b),
+        wmr::output::csv(&a),
+        wmr::output::csv(&b),
         "level ground with a downhill direction changed the run"
     );
 }

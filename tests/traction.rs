@@ -9,14 +9,16 @@ use std::path::{Path, PathBuf};
 use common::{manoeuvre, paper_text, root, scratch, vehicle, wmr_command};
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SVector, Vector3};
 use rand::Rng;
+use wmr::loads::contact::{contacts, peak_utilisation, ContactModel, ContactSetupError, GRAVITY};
+use wmr::loads::distribute::{b_matrix, minimum_norm, null_space_of, Distribution};
+use wmr::loads::path::Finding;
+use wmr::loads::traction::Traction;
+use wmr::manoeuvre::Manoeuvre;
+use wmr::output;
 use wmr::reference::inertia::body_inertias;
 use wmr::reference::Reference;
-use wmr::sim::contact::{contacts, peak_utilisation, ContactModel, ContactSetupError, GRAVITY};
 use wmr::sim::coordinates::Coordinates;
-use wmr::sim::distribute::{b_matrix, minimum_norm, null_space_of, Distribution};
-use wmr::sim::loads::Finding;
-use wmr::sim::traction::Traction;
-use wmr::sim::{output, simulate, Manoeuvre, Options, SetupError, Simulation};
+use wmr::sim::{simulate, Options, SetupError, Simulation};
 use wmr_derive::Vehicle;
 
 fn paper_with(from: &str, to: &str) -> Vehicle {
@@ -199,17 +201,20 @@ fn newton_euler(
 
 #[test]
 fn contact_forces_balance_the_momentum_rates_of_all_bodies() {
-    contact_forces_balance_on(wmr::sim::Ground::LEVEL, 12);
+    contact_forces_balance_on(wmr::manoeuvre::Ground::LEVEL, 12);
 }
 
 /// On a slope (docs/model.md §19) the in-plane weight joins the d'Alembert forces: the contact
 /// forces balance `m_b (acc_b - g_B)` and the normal loads carry `m g cos alpha`.
 #[test]
 fn contact_forces_balance_the_weight_and_momentum_rates_on_a_slope() {
-    contact_forces_balance_on(wmr::sim::Ground::from_degrees(17.0, 120.0).unwrap(), 14);
+    contact_forces_balance_on(
+        wmr::manoeuvre::Ground::from_degrees(17.0, 120.0).unwrap(),
+        14,
+    );
 }
 
-fn contact_forces_balance_on(ground: wmr::sim::Ground, seed: u64) {
+fn contact_forces_balance_on(ground: wmr::manoeuvre::Ground, seed: u64) {
     for v in common::vehicles() {
         let reference = Reference::new(&v);
         let model = ContactModel::new(&v).unwrap();
@@ -516,7 +521,7 @@ fn the_accelerating_turn_slips_with_the_minimum_norm_split_and_not_with_traction
     let v = vehicle("paper");
     let sim = run(&v, &manoeuvre("accelerating_turn"), Distribution::Traction);
     let contact = sim.contact.as_ref().unwrap();
-    let peak = |c: &[Vec<wmr::sim::contact::Contact>]| {
+    let peak = |c: &[Vec<wmr::loads::contact::Contact>]| {
         c.iter().map(|c| peak_utilisation(c)).fold(0.0, f64::max)
     };
     let (mn, ours) = (
@@ -529,7 +534,7 @@ fn the_accelerating_turn_slips_with_the_minimum_norm_split_and_not_with_traction
 
 /// The largest utilisation of x = x_mn + N z, infinite where a limit is exceeded.
 fn objective(
-    units: &[wmr::sim::contact::UnitContact],
+    units: &[wmr::loads::contact::UnitContact],
     x_mn: &DVector<f64>,
     null: &DMatrix<f64>,
     limits: &[f64],
@@ -547,7 +552,7 @@ fn objective(
 /// whose utilisation is the maximum (within 1e-6). Returns the distance of the hull from 0
 /// relative to the largest gradient, found over every subset of the active wheels.
 fn stationarity(
-    units: &[wmr::sim::contact::UnitContact],
+    units: &[wmr::loads::contact::UnitContact],
     null: &DMatrix<f64>,
     x: &[f64],
     peak: f64,

@@ -8,11 +8,11 @@ mod common;
 use common::{rng, vehicles};
 use nalgebra::Vector3;
 use rand::Rng;
+use wmr::loads::contact::{contacts, peak_utilisation, ContactModel};
+use wmr::loads::distribute::minimum_norm;
+use wmr::loads::traction::{Outcome, Traction};
+use wmr::loads::traction_clarabel::ClarabelTraction;
 use wmr::reference::Reference;
-use wmr::sim::contact::{contacts, peak_utilisation, ContactModel};
-use wmr::sim::distribute::minimum_norm;
-use wmr::sim::traction::{Outcome, Traction};
-use wmr::sim::traction_clarabel::ClarabelTraction;
 
 /// Samples per vehicle.
 const SAMPLES: usize = 10_000;
@@ -198,7 +198,8 @@ fn the_allocation_free_split_agrees_with_clarabel() {
 /// 1e-8 where optimal) and against a solve from nothing (within 1e-9).
 #[test]
 fn along_runs_the_warm_start_agrees_with_clarabel() {
-    use wmr::sim::{simulate, Manoeuvre, Options};
+    use wmr::manoeuvre::Manoeuvre;
+    use wmr::sim::{simulate, Options};
     for v in vehicles() {
         let Ok(contact) = ContactModel::new(&v) else {
             continue;

@@ -8,8 +8,8 @@ use std::sync::OnceLock;
 
 use common::{scratch, wmr};
 use wmr::backend::{self, Backend};
-use wmr::sim::manoeuvre::Manoeuvre;
-use wmr::sim::output;
+use wmr::manoeuvre::Manoeuvre;
+use wmr::output;
 use wmr::sim::{simulate, Options, Simulation};
 use wmr_cli::view::paint::colour;
 use wmr_cli::view::scene::Shape;
@@ -451,7 +451,7 @@ fn each_utilisation_panel_names_its_own_peak() {
     let vehicle = backend::vehicle("paper").unwrap();
     let model = backend::load("paper", Backend::Generated).unwrap();
     let opts = Options {
-        distribution: wmr::sim::distribute::Distribution::Traction,
+        distribution: wmr::loads::distribute::Distribution::Traction,
         ..Options::default()
     };
     let sim = simulate(

@@ -233,10 +233,10 @@ fn the_controller_functions_allocate_nothing_per_call() {
 
 #[test]
 fn the_simulators_right_hand_side_allocates_nothing() {
+    use wmr::manoeuvre::Manoeuvre;
     use wmr::sim::coordinates::Coordinates;
     use wmr::sim::dynamics::{Drive, ForwardDynamics};
     use wmr::sim::integrate::System;
-    use wmr::sim::Manoeuvre;
     let vehicle = wmr::backend::vehicle("paper").unwrap();
     let model = wmr_generated::paper::ClosedForm::new();
     let manoeuvre = Manoeuvre::paper();

@@ -4,12 +4,14 @@
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use wmr::loads::contact::{contacts, ContactModel};
+use wmr::loads::distribute::Distribution;
+use wmr::manoeuvre::{Ground, Manoeuvre};
+use wmr::output;
 use wmr::plan::{output as plan_output, plan_with, PlanModel};
-use wmr::sim::contact::{contacts, ContactModel};
 use wmr::sim::coordinates::CoordinateChoice;
-use wmr::sim::distribute::Distribution;
 use wmr::sim::run::OpenLoops;
-use wmr::sim::{output, Ground, Manoeuvre, Options};
+use wmr::sim::Options;
 
 use crate::batch::{self, count, rows, Failure, Field};
 use crate::vehicle::Vehicle;
@@ -284,7 +286,7 @@ pub fn traction<'py>(
     )?;
     let arrays = batch::split(py, &fields, flat, states, batched)?;
     let d = PyDict::new(py);
-    let names = wmr::sim::contact_output::header(n);
+    let names = wmr::output::contact::header(n);
     for (q, a) in arrays.iter().enumerate() {
         for i in 0..n {
             let column = if batched {

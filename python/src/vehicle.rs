@@ -299,7 +299,7 @@ impl Vehicle {
     #[getter]
     fn motor_names(&self) -> Vec<String> {
         (0..2 * self.n())
-            .map(wmr::sim::contact_output::motor_name)
+            .map(wmr::output::contact::motor_name)
             .collect()
     }
 

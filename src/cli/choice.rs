@@ -78,15 +78,17 @@ mirror! {
 pub fn ground(
     slope: Option<f64>,
     downhill: Option<f64>,
-    file: &wmr::sim::Ground,
-) -> anyhow::Result<wmr::sim::Ground> {
+    file: &wmr::manoeuvre::Ground,
+) -> anyhow::Result<wmr::manoeuvre::Ground> {
     if slope.is_none() && downhill.is_none() {
         return Ok(*file);
     }
     let slope = slope.unwrap_or(file.slope_degrees());
     let downhill = downhill.unwrap_or(file.downhill_degrees());
-    wmr::sim::Ground::from_degrees(slope, downhill).map_err(|e| match e {
-        wmr::sim::ground::GroundError::NonFinite { what, .. } => anyhow::anyhow!("--{what}: {e}"),
+    wmr::manoeuvre::Ground::from_degrees(slope, downhill).map_err(|e| match e {
+        wmr::manoeuvre::ground::GroundError::NonFinite { what, .. } => {
+            anyhow::anyhow!("--{what}: {e}")
+        }
         _ => anyhow::anyhow!("--slope: {e}"),
     })
 }

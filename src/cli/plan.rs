@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use wmr::backend;
+use wmr::manoeuvre::Manoeuvre;
 use wmr::plan::{output, plan_with, PlanModel, DEFAULT_INTERVALS};
-use wmr::sim::Manoeuvre;
 
 /// Arguments of `wmr plan`.
 #[derive(Debug, clap::Args)]
@@ -99,7 +99,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(format!("{}-{}-plan", vehicle.name, manoeuvre.name))
     });
-    let staging = wmr::sim::output::Staging::new(&out, args.force)?;
+    let staging = wmr::output::Staging::new(&out, args.force)?;
     let dir = staging.dir().to_path_buf();
     let which = match args.model {
         ModelChoice::Full => PlanModel::Full,

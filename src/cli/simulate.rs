@@ -6,9 +6,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use wmr::backend::{self, Backend};
+use wmr::loads::distribute::Distribution;
+use wmr::manoeuvre::Manoeuvre;
+use wmr::output;
 use wmr::reference::Reference;
-use wmr::sim::distribute::Distribution;
-use wmr::sim::{output, simulate, Manoeuvre, Options};
+use wmr::sim::{simulate, Options};
 use wmr_cli::view::{self, plot};
 
 use super::choice;
@@ -319,7 +321,7 @@ fn write_outputs(
 /// The run's figures on standard error: the traction analysis and one summary line.
 fn report(sim: &wmr::sim::Simulation, summary: &output::Summary, start: Instant) {
     if let Some(t) = &summary.traction {
-        for line in wmr::sim::contact_output::report_lines(t) {
+        for line in wmr::output::contact::report_lines(t) {
             eprintln!("warning: {line}");
         }
     }

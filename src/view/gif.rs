@@ -179,7 +179,7 @@ pub fn paint_frame(
     frames: &[Frame],
     reference: &[Point],
     traced: &[Point],
-    ground: &wmr::sim::Ground,
+    ground: &wmr::manoeuvre::Ground,
     k: usize,
 ) -> Result<(), DrawFailure> {
     let area = BitMapBackend::with_buffer(buffer, view.size).into_drawing_area();

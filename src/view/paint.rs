@@ -361,7 +361,7 @@ pub fn clock<DB: DrawingBackend>(
 /// (phi from the X axis, on screen y up), with the slope in degrees; nothing on level ground.
 pub fn downhill<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    ground: &wmr::sim::Ground,
+    ground: &wmr::manoeuvre::Ground,
 ) -> DrawResult {
     if ground.is_level() {
         return Ok(());

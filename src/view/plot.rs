@@ -11,10 +11,10 @@ use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
+use wmr::loads::distribute::Distribution;
+use wmr::output::{angle_names, OPEN_LOOP_THRESHOLD};
 use wmr::sim::coordinates::Coordinates;
-use wmr::sim::distribute::Distribution;
 use wmr::sim::error::Stop;
-use wmr::sim::output::{angle_names, OPEN_LOOP_THRESHOLD};
 use wmr::sim::run::{ForwardRun, Simulation};
 
 pub use super::panel::{Panel, Series};

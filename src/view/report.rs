@@ -12,7 +12,7 @@ use super::drawing;
 use super::gif::{frames, viewport};
 use super::scene::{grid_step, load_colour, Shape};
 use super::ViewError;
-use wmr::sim::output::Summary;
+use wmr::output::Summary;
 use wmr::sim::run::Simulation;
 use wmr_derive::Vehicle;
 
@@ -392,7 +392,7 @@ fn animated_view(page: &Page) -> String {
 
 /// The slope's mark in the view's top-left corner, unflipped (docs/model.md §19): an arrow
 /// pointing downhill and the slope in degrees; nothing on level ground.
-fn downhill_mark(ground: &wmr::sim::Ground, b: super::scene::Bounds, stroke: f64) -> String {
+fn downhill_mark(ground: &wmr::manoeuvre::Ground, b: super::scene::Bounds, stroke: f64) -> String {
     if ground.is_level() {
         return String::new();
     }
@@ -514,7 +514,7 @@ pub struct Figures {
 }
 
 /// One sentence on a forward run against the threshold 1e-6 rad.
-fn run_sentence(what: &str, o: &wmr::sim::output::RunSummary) -> String {
+fn run_sentence(what: &str, o: &wmr::output::RunSummary) -> String {
     let worst = o.max_abs_difference_all;
     match o.first_above {
         Some(t) => format!(
@@ -553,7 +553,7 @@ fn findings(summary: &Summary) -> String {
     let warnings = summary
         .traction
         .as_ref()
-        .map(wmr::sim::contact_output::report_lines)
+        .map(wmr::output::contact::report_lines)
         .unwrap_or_default();
     for w in &warnings {
         let _ = writeln!(out, "<p class=\"warn\">&#9888; {}</p>", escape(w));

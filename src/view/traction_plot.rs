@@ -4,8 +4,8 @@
 
 use super::panel::{Panel, Series};
 use super::torque_unit::{in_torque_unit, torque_text};
-use wmr::sim::contact::Contact;
-use wmr::sim::contact_output::distribution_name;
+use wmr::loads::contact::Contact;
+use wmr::output::contact::distribution_name;
 use wmr::sim::run::Simulation;
 
 /// A panel over the manoeuvre's duration, with a reference line where given.

@@ -14,8 +14,8 @@ use std::process::{Command, Output, Stdio};
 use nalgebra::{DMatrix, Matrix3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use wmr::manoeuvre::Manoeuvre;
 use wmr::reference::Reference;
-use wmr::sim::manoeuvre::Manoeuvre;
 use wmr_derive::Vehicle;
 
 /// Random states per vehicle in the property tests.
@@ -345,9 +345,9 @@ impl Drop for Tmpfs {
 
 /// The paper vehicle standing still for `duration` s with its wheels turned, on a 10 deg slope
 /// descending towards +y (docs/model.md §19).
-pub fn at_rest_on_a_slope(duration: f64) -> wmr::sim::Manoeuvre {
+pub fn at_rest_on_a_slope(duration: f64) -> wmr::manoeuvre::Manoeuvre {
     let text = format!(
         "description = \"standing on a slope\"\nduration = {duration:?}\n[twist]\n[initial]\nsteering = [0.3, -0.2, 0.1, 0.5]\n[ground]\nslope = 10.0\ndownhill = 90.0\n"
     );
-    wmr::sim::Manoeuvre::from_toml(&text, Path::new("rest.toml"), "rest").unwrap()
+    wmr::manoeuvre::Manoeuvre::from_toml(&text, Path::new("rest.toml"), "rest").unwrap()
 }

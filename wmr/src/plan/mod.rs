@@ -18,9 +18,9 @@ use nalgebra::{DMatrix, Vector3};
 use wmr_derive::Vehicle;
 use wmr_model::{Model, PlatformTerms};
 
-use crate::sim::contact::{utilisation, ContactModel};
-use crate::sim::distribute::null_space_of;
-use crate::sim::Manoeuvre;
+use crate::loads::contact::{utilisation, ContactModel};
+use crate::loads::distribute::null_space_of;
+use crate::manoeuvre::Manoeuvre;
 use path::{path_grid, PathGrid};
 use socp::{Affine, PointConstraints};
 
@@ -45,8 +45,8 @@ impl fmt::Display for Binding {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Binding::Friction(i) => write!(f, "friction_{}", i + 1),
-            Binding::Motor(j) => write!(f, "motor_{}", crate::sim::contact_output::motor_name(j)),
-            Binding::Rate(j) => write!(f, "rate_{}", crate::sim::contact_output::motor_name(j)),
+            Binding::Motor(j) => write!(f, "motor_{}", crate::output::contact::motor_name(j)),
+            Binding::Rate(j) => write!(f, "rate_{}", crate::output::contact::motor_name(j)),
         }
     }
 }
@@ -237,7 +237,7 @@ fn point(
         .platform_dynamics(psi, &th, terms)
         .map_err(model_error)?;
     let ground = &manoeuvre.ground;
-    let gamma = match crate::sim::ground::platform_weight(model, psi, &ground.g_body(beta))
+    let gamma = match crate::manoeuvre::ground::platform_weight(model, psi, &ground.g_body(beta))
         .map_err(model_error)?
     {
         Some(g) => g,
@@ -509,7 +509,7 @@ impl Plan {
                     let th = p.twist.map(|x| x / p.sdot.max(f64::MIN_POSITIVE));
                     [0, 1, 2].map(|c| p.twist_dot[c] + 0.5 * th[c] * (before.sddot - p.sddot))
                 };
-                crate::sim::manoeuvre::Sample::new(p.t, p.twist, rate)
+                crate::manoeuvre::Sample::new(p.t, p.twist, rate)
             })
             .collect();
         let first = self.points.first().ok_or(PlanError::EmptyPath)?;
@@ -522,7 +522,7 @@ impl Plan {
             &description,
             samples,
             original.pose,
-            crate::sim::manoeuvre::InitialSteering::Given(first.psi.clone()),
+            crate::manoeuvre::InitialSteering::Given(first.psi.clone()),
         )
         .map_err(|e| PlanError::Path(format!("the planned run is no manoeuvre: {e}")))?;
         m.ground = original.ground;

@@ -5,8 +5,8 @@ use std::fmt::Write as _;
 use serde::Serialize;
 
 use super::{Binding, Plan};
-use crate::sim::contact_output::motor_name;
-use crate::sim::Ground;
+use crate::manoeuvre::Ground;
+use crate::output::contact::motor_name;
 
 /// `plan.csv`'s header for a vehicle of n units.
 pub fn csv_header(n: usize) -> Vec<String> {

@@ -6,9 +6,9 @@
 use wmr_model::{Model, PlatformTerms};
 
 use super::error::PlanError;
+use crate::manoeuvre::sampled::hermite;
+use crate::manoeuvre::Manoeuvre;
 use crate::sim::integrate::{dopri5, Flow, System, Tolerances};
-use crate::sim::sampled::hermite;
-use crate::sim::Manoeuvre;
 
 /// Integrated states per grid interval: the Hermite interpolation between them is then
 /// accurate to far below the planner's tolerances.

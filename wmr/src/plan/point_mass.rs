@@ -11,12 +11,12 @@ use wmr_model::Model;
 use super::error::PlanError;
 use super::path::PathGrid;
 use super::socp::{Affine, PointConstraints};
-use crate::sim::contact::{contacts, ContactModel};
+use crate::loads::contact::{contacts, ContactModel};
+use crate::loads::distribute::minimum_norm;
+use crate::loads::traction::Traction;
+use crate::manoeuvre::Manoeuvre;
 use crate::sim::coordinates::Coordinates;
-use crate::sim::distribute::minimum_norm;
 use crate::sim::dynamics::InverseDynamics;
-use crate::sim::traction::Traction;
-use crate::sim::Manoeuvre;
 
 /// The point-mass constraints of grid point k; the unknowns z are the wheel forces
 /// (F_1x, F_1y, ..., F_nx, F_ny) in B.

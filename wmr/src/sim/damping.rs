@@ -4,9 +4,9 @@
 use nalgebra::{DMatrix, Vector3};
 use wmr_model::{damped_force, Layout, Model, PlatformTerms};
 
-use super::ground::platform_weight;
-use super::twist::platform_joint_rates;
 use super::SimError;
+use crate::manoeuvre::ground::platform_weight;
+use crate::sim::twist::platform_joint_rates;
 
 /// The viscous damping of every joint (canonical order, docs/model.md §5), and whether any
 /// is non-zero: an undamped vehicle skips the dissipation terms, which are then exactly zero.

@@ -5,16 +5,16 @@ use wmr_model::{
     cofactor_solve3, AccelerationTerms, DynamicsTerms, Layout, Model, PathTerms, PlatformTerms,
 };
 
-use super::coordinates::Coordinates;
-use super::damping::{platform_force, Damping};
-use super::distribute::Distribution;
-use super::ground::platform_weight;
-use super::integrate::System;
-use super::manoeuvre::Manoeuvre;
-use super::state::StateLayout;
-use super::tracked::{TrackedPath, TrackedPoint};
-use super::twist::{platform_joint_rates, pose_rates_at, solve_tp};
 use super::SimError;
+use crate::loads::distribute::Distribution;
+use crate::manoeuvre::ground::platform_weight;
+use crate::manoeuvre::Manoeuvre;
+use crate::sim::coordinates::Coordinates;
+use crate::sim::damping::{platform_force, Damping};
+use crate::sim::integrate::System;
+use crate::sim::state::StateLayout;
+use crate::sim::tracked::{TrackedPath, TrackedPoint};
+use crate::sim::twist::{platform_joint_rates, pose_rates_at, solve_tp};
 
 /// One point of the inverse-kinematics path: speeds (15), their rates (16) and the
 /// generalized forces (32); in platform coordinates t_a, t_a_dot and tau_P.

@@ -4,7 +4,7 @@ use std::fmt;
 
 use wmr_model::{ModelError, Singular};
 
-use super::integrate::Halt;
+use crate::sim::integrate::Halt;
 
 /// Why a state of the simulation cannot be evaluated.
 #[derive(Debug, Clone, PartialEq)]
@@ -203,11 +203,11 @@ pub enum SetupError {
         vehicle: String,
     },
     /// Traction analysis was asked for on a vehicle that cannot have it (docs/model.md §12).
-    Contact(super::contact::ContactSetupError),
+    Contact(crate::loads::contact::ContactSetupError),
 }
 
-impl From<super::contact::ContactSetupError> for SetupError {
-    fn from(e: super::contact::ContactSetupError) -> Self {
+impl From<crate::loads::contact::ContactSetupError> for SetupError {
+    fn from(e: crate::loads::contact::ContactSetupError) -> Self {
         SetupError::Contact(e)
     }
 }
@@ -259,14 +259,14 @@ impl fmt::Display for SetupError {
                     "the gains kp = {kp:e}, kd = {kd:e} give the closed loop a mode of {rate:.3e} 1/s, \
                      on which RK4 with step {h:e} s is unstable (it needs h < {:.3e} s): \
                      lower the gains or the step",
-                    super::integrate::RK4_STABLE / rate
+                    crate::sim::integrate::RK4_STABLE / rate
                 ),
                 None => write!(
                     f,
                     "the gains kp = {kp:e}, kd = {kd:e} give the closed loop a mode of {rate:.3e} 1/s: \
                      stable steps are below {:.3e} s, {steps:.3e} of them over the manoeuvre, more \
                      than the {limit} allowed: lower the gains",
-                    super::integrate::DOPRI5_STABLE / rate
+                    crate::sim::integrate::DOPRI5_STABLE / rate
                 ),
             },
             SetupError::StiffTrail {
@@ -282,7 +282,7 @@ impl fmt::Display for SetupError {
                     "unit {unit}'s castor trail of {trail:e} m makes its steering relax at up to \
                      {rate:.3e} 1/s (wheel speed / trail) on this manoeuvre, on which RK4 with step \
                      {h:e} s is unstable (it needs h < {:.3e} s): use a shorter step or a longer trail",
-                    super::integrate::RK4_STABLE / rate
+                    crate::sim::integrate::RK4_STABLE / rate
                 ),
                 None => write!(
                     f,

@@ -4,14 +4,14 @@
 use nalgebra::Vector3;
 use wmr_model::{DynamicsTerms, Model, PlatformTerms};
 
-use super::coordinates::Coordinates;
-use super::integrate::System;
-use super::manoeuvre::Manoeuvre;
-use super::state::StateLayout;
-use super::twist::platform_joint_rates;
 use super::SimError;
+use crate::manoeuvre::Manoeuvre;
+use crate::sim::coordinates::Coordinates;
+use crate::sim::integrate::System;
+use crate::sim::state::StateLayout;
+use crate::sim::twist::platform_joint_rates;
 
-pub use super::twist::{pose_rates, pose_rates_at, solve_tp};
+pub use crate::sim::twist::{pose_rates, pose_rates_at, solve_tp};
 
 /// The inverse-kinematics ODE (15, 17, 18) in `[X, Y, beta, theta_1..theta_n, psi_1..psi_n]`:
 /// in joint coordinates theta_dot_a = Tp^-1 t_a and the other joint rates from G; in

@@ -17,9 +17,9 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use wmr_model::{DynamicsJacobian, DynamicsTerms, Model, PlatformTerms};
 
-use super::coordinates::Coordinates;
-use super::state::StateLayout;
 use super::SimError;
+use crate::sim::coordinates::Coordinates;
+use crate::sim::state::StateLayout;
 
 /// `d_i / r_i` of a unit from Q's rows (docs/model.md §10): the velocity columns of the drive
 /// row are u_i / r_i, those of the Omega row (steer row plus w) e_i / d_i, so

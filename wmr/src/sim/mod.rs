@@ -1,37 +1,24 @@
-//! The simulator: manoeuvres, inverse kinematics (15-18) and dynamics (32), load
-//! distribution (35-38), forward dynamics (33) open and closed loop, linearised
-//! stability, and the CSV, JSON and plot outputs. Everything runs over
-//! `&dyn wmr_model::Model`, so either backend drives it.
+//! The simulator: inverse kinematics (15-18) and dynamics (32), forward dynamics (33) open
+//! and closed loop, their integrators and linearised stability, and one run of a manoeuvre
+//! through all of them. Everything runs over `&dyn wmr_model::Model`, so either backend
+//! drives it; the manoeuvre files are `crate::manoeuvre`'s, the load analysis
+//! `crate::loads`' and the files a run writes `crate::output`'s.
 
-mod bounds;
-pub mod contact;
-pub mod contact_output;
 pub mod coordinates;
 mod damping;
-pub mod distribute;
 pub mod dynamics;
 pub mod error;
-pub mod ground;
 pub mod integrate;
 pub mod kinematics;
 pub mod linear;
-pub mod loads;
-pub mod manoeuvre;
-pub mod output;
-pub mod polynomial;
 pub mod run;
-mod sample;
-pub mod sampled;
+pub(crate) mod sample;
 pub mod stability;
 pub mod state;
 pub mod tracked;
-pub mod traction;
-pub mod traction_clarabel;
 mod twist;
 
 pub use error::{DistributionError, InitialSteeringError, SetupError, SimError, Stop};
-pub use ground::Ground;
-pub use manoeuvre::Manoeuvre;
 pub use run::{simulate, Options, Simulation};
 
 /// The per-joint viscous damping of a vehicle in canonical order (docs/model.md §5): drive, steer, unit by unit.

@@ -8,18 +8,20 @@ use nalgebra::Vector3;
 use wmr_derive::Vehicle;
 use wmr_model::Model;
 
-use super::coordinates::{CoordinateChoice, Coordinates, AUTO_COND_LIMIT};
-use super::distribute::Distribution;
-use super::dynamics::{Drive, ForwardDynamics, InverseDynamics};
-use super::error::{SetupError, SimError, StepCause, Stop, STEP_COND_LIMIT};
-use super::integrate::{dopri5, integrate, Flow, Halt, Integrator, Stats, Tolerances, RK4_STABLE};
-use super::kinematics::InverseKinematics;
-use super::manoeuvre::{Manoeuvre, Twist};
-use super::stability::{linearise, linearise_motors, Linearisation};
-use super::state::StateLayout;
+use crate::loads::distribute::Distribution;
+use crate::manoeuvre::{Manoeuvre, Twist};
+use crate::sim::coordinates::{CoordinateChoice, Coordinates, AUTO_COND_LIMIT};
+use crate::sim::dynamics::{Drive, ForwardDynamics, InverseDynamics};
+use crate::sim::error::{SetupError, SimError, StepCause, Stop, STEP_COND_LIMIT};
+use crate::sim::integrate::{
+    dopri5, integrate, Flow, Halt, Integrator, Stats, Tolerances, RK4_STABLE,
+};
+use crate::sim::kinematics::InverseKinematics;
+use crate::sim::stability::{linearise, linearise_motors, Linearisation};
+use crate::sim::state::StateLayout;
 
-pub use super::integrate::DOPRI5_STABLE;
-pub use super::sample::Sample;
+pub use crate::sim::integrate::DOPRI5_STABLE;
+pub use crate::sim::sample::Sample;
 
 /// Which open loops a simulation runs (docs/model.md §8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -207,7 +209,7 @@ pub struct Simulation {
     pub stability_seconds: f64,
     /// Contact forces, normal loads and utilisation (docs/model.md §12), where the vehicle
     /// file has the keys they need.
-    pub contact: Option<super::loads::ContactRun>,
+    pub contact: Option<crate::loads::path::ContactRun>,
 }
 
 impl Simulation {
@@ -980,12 +982,12 @@ pub fn simulate(
             .map(|u| u.axis[0].hypot(u.axis[1]))
             .fold(0.0, f64::max),
     };
-    let contact_model = super::loads::model_for(vehicle, &opts.distribution)?;
+    let contact_model = crate::loads::path::model_for(vehicle, &opts.distribution)?;
     let start = Instant::now();
     let (states, ik_stats, ik_stop) = reference_path(&mut setup, vehicle, progress)?;
     let (mut samples, sample_stop) = path_samples(&setup, &states);
     let contact = contact_model.map(|m| {
-        super::loads::analyse(
+        crate::loads::path::analyse(
             model,
             &m,
             vehicle,

@@ -1,6 +1,6 @@
 //! One sample of the inverse-kinematics path, with its inverse dynamics and split.
 
-use super::dynamics::PathPoint;
+use crate::sim::dynamics::PathPoint;
 
 /// One sample of the inverse-kinematics path (15-18), its inverse dynamics (32) and split (38).
 #[derive(Debug, Clone, PartialEq)]

@@ -14,12 +14,12 @@
 use nalgebra::{Complex, DMatrix, Vector3};
 use wmr_model::{JointKind, Model};
 
-use super::coordinates::Coordinates;
-use super::distribute::Distribution;
-use super::dynamics::{ForwardAccelerations, InverseDynamics, PathPoint};
-use super::linear::{reduced_jacobian, reduced_jacobian_motors};
-use super::manoeuvre::Manoeuvre;
 use super::SimError;
+use crate::loads::distribute::Distribution;
+use crate::manoeuvre::Manoeuvre;
+use crate::sim::coordinates::Coordinates;
+use crate::sim::dynamics::{ForwardAccelerations, InverseDynamics, PathPoint};
+use crate::sim::linear::{reduced_jacobian, reduced_jacobian_motors};
 
 /// The most QR sweeps of the eigenvalue computation (nalgebra's Schur decomposition).
 const SCHUR_ITERATIONS: usize = 10_000;

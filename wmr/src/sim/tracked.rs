@@ -2,16 +2,16 @@
 //! (docs/model.md §10): Q t_a gives every joint rate without inverting Tp, tau_P follows
 //! without Tp_dot, and in joint coordinates tau = Tp^T tau_P is one 3x3 solve with P_a^T
 //! (P_a = Tp^-1 holds the rows of Q of the independent joints). The same forces as
-//! [`InverseDynamics`](super::dynamics::InverseDynamics), at a third of its operations.
+//! [`InverseDynamics`](crate::sim::dynamics::InverseDynamics), at a third of its operations.
 
 use nalgebra::{DVector, Matrix3, Vector3};
 use wmr_model::{Model, ModelError, PlatformTerms};
 
-use super::coordinates::Coordinates;
-use super::damping::{platform_force, Damping};
-use super::distribute::Distribution;
-use super::twist::solve_tp;
 use super::SimError;
+use crate::loads::distribute::Distribution;
+use crate::sim::coordinates::Coordinates;
+use crate::sim::damping::{platform_force, Damping};
+use crate::sim::twist::solve_tp;
 
 /// The speeds and the generalized forces of one path point.
 #[derive(Debug, Clone, Copy, PartialEq)]

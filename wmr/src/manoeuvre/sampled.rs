@@ -9,7 +9,7 @@
 
 use std::fmt;
 
-use super::bounds::{LARGEST, LARGEST_ACCELERATION, LARGEST_RATE};
+use crate::manoeuvre::bounds::{LARGEST, LARGEST_ACCELERATION, LARGEST_RATE};
 
 /// The keys of a `[[sample]]` table, in the order of [`Sample::values`].
 pub const KEYS: [&str; 7] = ["t", "w", "v_x", "v_y", "w_dot", "v_x_dot", "v_y_dot"];

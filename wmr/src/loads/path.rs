@@ -7,11 +7,11 @@ use std::time::Instant;
 use wmr_derive::Vehicle;
 use wmr_model::{Model, PlatformTerms};
 
-use super::contact::{contacts, Contact, ContactModel, ContactSetupError};
-use super::distribute::Distribution;
-use super::manoeuvre::Manoeuvre;
-use super::sample::Sample;
-use super::traction::{Outcome, Traction, TractionSplit};
+use crate::loads::contact::{contacts, Contact, ContactModel, ContactSetupError};
+use crate::loads::distribute::Distribution;
+use crate::loads::traction::{Outcome, Traction, TractionSplit};
+use crate::manoeuvre::Manoeuvre;
+use crate::sim::sample::Sample;
 
 /// What a sample showed (docs/model.md §12).
 #[derive(Debug, Clone, Copy, PartialEq)]

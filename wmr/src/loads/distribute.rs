@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use wmr_model::{Layout, RateSource};
 
-use super::error::DistributionError;
+use crate::sim::error::DistributionError;
 
 /// How the generalized forces are split over the 2n motors (docs/model.md §6).
 #[derive(Debug, Clone, PartialEq)]
@@ -15,7 +15,7 @@ pub enum Distribution {
     Weighted(Vec<f64>),
     /// The split that minimises the largest friction utilisation within the motor limits
     /// (docs/model.md §12); [`split`](Self::split) gives its starting point, the minimum-norm
-    /// split, and the contact pass along the path (`sim::loads`) replaces it.
+    /// split, and the contact pass along the path (`loads::path`) replaces it.
     Traction,
 }
 

@@ -10,9 +10,9 @@ use clarabel::solver::{
 };
 use nalgebra::DMatrix;
 
-use super::contact::{contacts, peak_utilisation, UnitContact};
-use super::distribute::null_space_of;
-use super::traction::{infeasible_outcome, Outcome, TractionSplit};
+use crate::loads::contact::{contacts, peak_utilisation, UnitContact};
+use crate::loads::distribute::null_space_of;
+use crate::loads::traction::{infeasible_outcome, Outcome, TractionSplit};
 
 /// Tolerances of the cone solver (gap and feasibility, absolute and relative): 1e-10.
 const TOLERANCE: f64 = 1e-10;
@@ -240,7 +240,7 @@ impl ClarabelTraction {
     }
 
     /// The traction split of one sample (docs/model.md §12): `units` from
-    /// [`ContactModel::units`](super::contact::ContactModel::units), `q` the joint-rate map Q
+    /// [`ContactModel::units`](crate::loads::contact::ContactModel::units), `q` the joint-rate map Q
     /// of docs/model.md §10 (B = Q^T) from the model, `x_mn` the minimum-norm split.
     pub fn split(
         &mut self,

@@ -8,7 +8,7 @@
 use nalgebra::DMatrix;
 use wmr_model::traction::{dense_len, solve_split_warm, SplitStatus, Wheel, WheelWork};
 
-use super::contact::UnitContact;
+use crate::loads::contact::UnitContact;
 
 /// What the traction split found at one sample (docs/model.md §12).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,7 +78,7 @@ impl Traction {
     }
 
     /// The traction split of one sample (docs/model.md §12): `units` from
-    /// [`ContactModel::units`](super::contact::ContactModel::units), `q` the joint-rate map Q
+    /// [`ContactModel::units`](crate::loads::contact::ContactModel::units), `q` the joint-rate map Q
     /// of docs/model.md §10 (B = Q^T) from the model, `x_mn` the minimum-norm split.
     pub fn split(
         &mut self,

@@ -1,4 +1,7 @@
-//! The simulation's files: `timeseries.csv` (one row per sample) and `summary.json`.
+//! The files of a simulation: `timeseries.csv` (one row per sample) and `summary.json`, with
+//! the contact figures among them (`contact`).
+
+pub mod contact;
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -6,11 +9,11 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::coordinates::Coordinates;
-use super::error::Stop;
-use super::integrate::Stats;
-use super::run::{ForwardRun, Simulation};
-use super::stability::Linearisation;
+use crate::sim::coordinates::Coordinates;
+use crate::sim::error::Stop;
+use crate::sim::integrate::Stats;
+use crate::sim::run::{ForwardRun, Simulation};
+use crate::sim::stability::Linearisation;
 
 /// Figures of the summary as JSON: a finite number as a number, an infinite or undefined
 /// one as the string `"inf"`, `"-inf"` or `"nan"` (JSON has no such numbers, and `null`
@@ -122,7 +125,7 @@ pub fn csv(sim: &Simulation) -> String {
     let n = sim.units;
     let mut header = csv_header_in(n, sim.coordinates);
     if sim.contact.is_some() {
-        header.extend(super::contact_output::header(n));
+        header.extend(crate::output::contact::header(n));
     }
     if sim.open_motors.is_some() {
         header.extend(angle_names(n).iter().map(|s| format!("olm_err_{s}")));
@@ -157,7 +160,7 @@ pub fn csv(sim: &Simulation) -> String {
         row.extend(cell(closed.get(k)));
         row.extend(cell(open.get(k)));
         if let Some(c) = &sim.contact {
-            row.extend(super::contact_output::cells(&c.contacts[k]));
+            row.extend(crate::output::contact::cells(&c.contacts[k]));
         }
         if sim.open_motors.is_some() {
             row.extend(cell(motors.get(k)));
@@ -334,7 +337,7 @@ pub struct Summary {
     #[serde(serialize_with = "figures::number")]
     pub dt_s: f64,
     /// The forward-dynamics integrator.
-    pub integrator: super::integrate::Integrator,
+    pub integrator: crate::sim::integrate::Integrator,
     /// Its tolerances (Dormand-Prince) or step (RK4).
     #[serde(serialize_with = "figures::number")]
     pub rtol: f64,
@@ -375,7 +378,7 @@ pub struct Summary {
     pub run_time_s: BTreeMap<String, f64>,
     /// Contact figures (docs/model.md §12), where the vehicle file has their keys.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub traction: Option<super::contact_output::TractionSummary>,
+    pub traction: Option<crate::output::contact::TractionSummary>,
 }
 
 /// The growth rates of one open loop's linearisations.
@@ -491,7 +494,7 @@ pub fn summary(sim: &Simulation, backend: &str) -> Summary {
         traction: sim
             .contact
             .as_ref()
-            .map(|c| super::contact_output::summary(sim, c)),
+            .map(|c| crate::output::contact::summary(sim, c)),
     }
 }
 

@@ -44,6 +44,13 @@
 //! v_y_dot = 0.0
 //! ```
 
+mod bounds;
+pub mod ground;
+pub mod polynomial;
+pub mod sampled;
+
+pub use ground::Ground;
+
 use std::f64::consts::PI;
 use std::ops::Range;
 use std::path::Path;
@@ -52,12 +59,10 @@ use serde::Deserialize;
 use toml::Spanned;
 use wmr_derive::{FileError, Vehicle};
 
-use super::error::InitialSteeringError;
-use super::ground::Ground;
-use super::polynomial;
+use crate::sim::error::InitialSteeringError;
 
-pub use super::bounds::{LARGEST, LARGEST_ACCELERATION, LARGEST_RATE, MAX_COEFFICIENTS};
-pub use super::sampled::{Sample, SampleError, Samples};
+pub use bounds::{LARGEST, LARGEST_ACCELERATION, LARGEST_RATE, MAX_COEFFICIENTS};
+pub use sampled::{Sample, SampleError, Samples};
 
 /// A polynomial `sum_k c_k t^k`.
 #[derive(Debug, Clone, PartialEq)]
@@ -293,7 +298,7 @@ impl Manoeuvre {
             Twist::Samples(samples) => {
                 for s in samples.samples() {
                     out.push_str("\n[[sample]]\n");
-                    for (key, v) in super::sampled::KEYS.iter().zip(s.values()) {
+                    for (key, v) in sampled::KEYS.iter().zip(s.values()) {
                         out.push_str(&format!("{key} = {}\n", num(v)));
                     }
                 }
@@ -500,7 +505,7 @@ fn sampled_twist(
         let values = raw_sample.into_inner().values();
         let mut numbers = [0.0; 7];
         let mut key_spans: [Option<Range<usize>>; 7] = Default::default();
-        for (i, (key, v)) in super::sampled::KEYS.iter().zip(values).enumerate() {
+        for (i, (key, v)) in sampled::KEYS.iter().zip(values).enumerate() {
             let Some(v) = v else {
                 return Err(fail.at(
                     &format!("sample[{k}].{key}"),
@@ -522,7 +527,7 @@ fn sampled_twist(
             None => spans.first().map_or(samples_span.clone(), |s| s.0.clone()),
             Some(k) => {
                 let (table, keys) = &spans[k];
-                super::sampled::KEYS
+                sampled::KEYS
                     .iter()
                     .position(|key| *key == e.key)
                     .and_then(|i| keys[i].clone())
@@ -557,7 +562,7 @@ fn ground(fail: &Fail, g: RawGround) -> Result<Ground, ManoeuvreError> {
     let ((slope, slope_span), (downhill, downhill_span)) = (value(g.slope), value(g.downhill));
     Ground::from_degrees(slope, downhill).map_err(|e| {
         let (field, span) = match e {
-            super::ground::GroundError::NonFinite {
+            ground::GroundError::NonFinite {
                 what: "downhill", ..
             } => ("ground.downhill", downhill_span),
             _ => ("ground.slope", slope_span),

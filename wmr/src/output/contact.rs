@@ -5,10 +5,10 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::contact::Contact;
-use super::distribute::Distribution;
-use super::loads::{ContactRun, Finding, Noted};
-use super::run::Simulation;
+use crate::loads::contact::Contact;
+use crate::loads::distribute::Distribution;
+use crate::loads::path::{ContactRun, Finding, Noted};
+use crate::sim::run::Simulation;
 
 /// A finite number as a number, an infinite one as the string `"inf"` (JSON has none).
 fn figure<S: serde::Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {

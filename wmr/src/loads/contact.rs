@@ -9,8 +9,8 @@ use std::fmt;
 use nalgebra::{Matrix3, Vector3};
 use wmr_derive::Vehicle;
 
-use super::ground::Ground;
-pub use super::ground::GRAVITY;
+use crate::manoeuvre::ground::Ground;
+pub use crate::manoeuvre::ground::GRAVITY;
 
 /// Smallest ratio of the extreme eigenvalues of `A A^T` (A: the 3 x n map of the normal
 /// loads to the vertical force and the two horizontal moments) for which the wheel centres
