@@ -11,6 +11,7 @@ use std::sync::OnceLock;
 use common::{manoeuvre, root, temp_file, vehicle, wmr_command};
 use nalgebra::Vector3;
 use wmr::loads::distribute::{b_matrix, minimum_norm};
+use wmr::manoeuvre::InitialSteeringError;
 use wmr::manoeuvre::{steady_steering, Manoeuvre};
 use wmr::output::{self, csv_header};
 use wmr::reference::Reference;
@@ -18,7 +19,7 @@ use wmr::sim::dynamics::InverseDynamics;
 use wmr::sim::integrate::{dopri5, Flow, System, Tolerances};
 use wmr::sim::kinematics::InverseKinematics;
 use wmr::sim::run::Phase;
-use wmr::sim::{simulate, InitialSteeringError, Options, SimError, Simulation, Stop};
+use wmr::sim::{simulate, Options, SimError, Simulation, Stop};
 use wmr_model::Model;
 
 /// The models of a vehicle to test: the generated one where it is compiled in, and the reference.

@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use wmr_model::{Layout, RateSource};
 
-use crate::sim::error::DistributionError;
+use crate::loads::DistributionError;
 
 /// How the generalized forces are split over the 2n motors (docs/model.md §6).
 #[derive(Debug, Clone, PartialEq)]

@@ -4,6 +4,9 @@
 
 pub mod contact;
 pub mod distribute;
+pub mod error;
 pub mod path;
 pub mod traction;
 pub mod traction_clarabel;
+
+pub use error::DistributionError;

@@ -45,10 +45,12 @@
 //! ```
 
 mod bounds;
+pub mod error;
 pub mod ground;
 pub mod polynomial;
 pub mod sampled;
 
+pub use error::InitialSteeringError;
 pub use ground::Ground;
 
 use std::f64::consts::PI;
@@ -58,8 +60,6 @@ use std::path::Path;
 use serde::Deserialize;
 use toml::Spanned;
 use wmr_derive::{FileError, Vehicle};
-
-use crate::sim::error::InitialSteeringError;
 
 pub use bounds::{LARGEST, LARGEST_ACCELERATION, LARGEST_RATE, MAX_COEFFICIENTS};
 pub use sampled::{Sample, SampleError, Samples};

@@ -4,6 +4,8 @@ use std::fmt;
 
 use wmr_model::{ModelError, Singular};
 
+use crate::loads::DistributionError;
+use crate::manoeuvre::InitialSteeringError;
 use crate::sim::integrate::Halt;
 
 /// Why a state of the simulation cannot be evaluated.
@@ -72,57 +74,6 @@ impl std::error::Error for SimError {
         }
     }
 }
-
-/// Why a load distribution (38) cannot be formed.
-#[derive(Debug, Clone, PartialEq)]
-#[non_exhaustive]
-pub enum DistributionError {
-    /// An actuator weight is negative or not finite.
-    BadWeight {
-        /// The actuator, canonical joint order.
-        actuator: usize,
-        /// Its weight.
-        weight: f64,
-    },
-    /// The weights and actuators do not match.
-    WeightCount {
-        /// Weights given.
-        got: usize,
-        /// Actuators of the vehicle (2n).
-        expected: usize,
-    },
-    /// B W B^T is singular: the weighted actuators cannot produce every tau.
-    Unreachable,
-    /// B does not have the three rows of tau (docs/model.md §10).
-    Rows {
-        /// Rows of the B given.
-        got: usize,
-    },
-}
-
-impl fmt::Display for DistributionError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            DistributionError::BadWeight { actuator, weight } => write!(
-                f,
-                "the weight of actuator {actuator} must be finite and not negative, got {weight}"
-            ),
-            DistributionError::WeightCount { got, expected } => write!(
-                f,
-                "{got} actuator weights given, the vehicle has {expected} actuators"
-            ),
-            DistributionError::Unreachable => write!(
-                f,
-                "B W B^T is singular: the weighted actuators cannot produce every tau"
-            ),
-            DistributionError::Rows { got } => {
-                write!(f, "B must have the 3 rows of tau, got {got}")
-            }
-        }
-    }
-}
-
-impl std::error::Error for DistributionError {}
 
 /// Why a simulation could not start.
 #[derive(Debug, Clone, PartialEq)]
@@ -310,102 +261,6 @@ impl std::error::Error for SetupError {
         }
     }
 }
-
-/// Why the initial steering angles of a manoeuvre cannot be found (docs/model.md §8).
-#[derive(Debug, Clone, PartialEq)]
-#[non_exhaustive]
-pub enum InitialSteeringError {
-    /// Given angles whose number differs from the vehicle's units.
-    Count {
-        /// The manoeuvre.
-        manoeuvre: String,
-        /// Angles given.
-        got: usize,
-        /// Units of the vehicle.
-        units: usize,
-    },
-    /// Steady steering asked for a twist that is zero.
-    ZeroTwist {
-        /// The manoeuvre, empty when unnamed.
-        manoeuvre: String,
-    },
-    /// The turning centre lies within a unit's castor trail.
-    CentreInsideTrail {
-        /// The manoeuvre, empty when unnamed.
-        manoeuvre: String,
-        /// The turning centre in B, m.
-        centre: [f64; 2],
-        /// The unit, 1-based.
-        unit: usize,
-    },
-}
-
-impl InitialSteeringError {
-    /// The same error, naming a manoeuvre.
-    pub fn in_manoeuvre(self, name: &str) -> Self {
-        let name = name.to_string();
-        match self {
-            InitialSteeringError::Count { got, units, .. } => InitialSteeringError::Count {
-                manoeuvre: name,
-                got,
-                units,
-            },
-            InitialSteeringError::ZeroTwist { .. } => {
-                InitialSteeringError::ZeroTwist { manoeuvre: name }
-            }
-            InitialSteeringError::CentreInsideTrail { centre, unit, .. } => {
-                InitialSteeringError::CentreInsideTrail {
-                    manoeuvre: name,
-                    centre,
-                    unit,
-                }
-            }
-        }
-    }
-}
-
-impl fmt::Display for InitialSteeringError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let prefix = |f: &mut fmt::Formatter<'_>, m: &str| {
-            if m.is_empty() {
-                Ok(())
-            } else {
-                write!(f, "manoeuvre `{m}`: ")
-            }
-        };
-        match self {
-            InitialSteeringError::Count {
-                manoeuvre,
-                got,
-                units,
-            } => {
-                prefix(f, manoeuvre)?;
-                write!(
-                    f,
-                    "{got} initial steering angles given; the vehicle has {units} wheel units"
-                )
-            }
-            InitialSteeringError::ZeroTwist { manoeuvre } => {
-                prefix(f, manoeuvre)?;
-                write!(f, "steady initial steering needs a twist that is not zero")
-            }
-            InitialSteeringError::CentreInsideTrail {
-                manoeuvre,
-                centre,
-                unit,
-            } => {
-                prefix(f, manoeuvre)?;
-                write!(
-                    f,
-                    "the turning centre ({:.4}, {:.4}) m lies within the castor trail of unit {unit}: no steady steering angle",
-                    centre[0], centre[1]
-                )
-            }
-        }
-    }
-}
-
-impl std::error::Error for InitialSteeringError {}
 
 /// Why a run (inverse kinematics, a forward run or the linearisations) ended before its end.
 #[derive(Debug, Clone, PartialEq)]

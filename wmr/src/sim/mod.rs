@@ -18,7 +18,7 @@ pub mod state;
 pub mod tracked;
 mod twist;
 
-pub use error::{DistributionError, InitialSteeringError, SetupError, SimError, Stop};
+pub use error::{SetupError, SimError, Stop};
 pub use run::{simulate, Options, Simulation};
 
 /// The per-joint viscous damping of a vehicle in canonical order (docs/model.md §5): drive, steer, unit by unit.
