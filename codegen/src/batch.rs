@@ -205,3 +205,44 @@ pub fn module(
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Outputs named `fields`, each a 1 x 1 matrix of the value `x`.
+    fn outputs<'a>(fields: &[&'a str], x: &'a TokenStream) -> Vec<Output<'a>> {
+        fields
+            .iter()
+            .map(|&field| Output {
+                field,
+                rows: 1,
+                cols: 1,
+                value: x,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_lane_structs_hold_the_read_outputs_and_a_missing_one_is_an_error() {
+        let (x, statements) = (quote! { x }, quote! {});
+        let dynamics = outputs(&DYNAMICS, &x);
+        let mut read = ACCELERATIONS.to_vec();
+        read.push("twist");
+        let accelerations = outputs(&read, &x);
+        let lanes = |outputs| Lanes {
+            statements: &statements,
+            outputs,
+        };
+        let m = module(2, &lanes(&dynamics), &lanes(&accelerations))
+            .unwrap()
+            .to_string();
+        assert!(m.contains("struct DynamicsLanes { g : SMatrix < f64x2 , 1 , 1 > ,"));
+        assert!(m.contains("struct AccelerationLanes { joint_rates :"));
+        // Only what the accelerations read is carried out of the lanes.
+        assert!(!m.contains("twist"));
+        let without_q = outputs(&["joint_rates", "platform_inertia"], &x);
+        let e = module(2, &lanes(&dynamics), &lanes(&without_q)).unwrap_err();
+        assert_eq!(e.to_string(), "no output q");
+    }
+}

@@ -307,4 +307,29 @@ mod tests {
         assert!((j.dqdd_drates - inv * f_rates).amax() < 1e-14);
         assert!((j.dqdd_dtau - inv).amax() < 1e-14);
     }
+
+    #[test]
+    fn a_unit_beyond_n_is_refused_not_a_panic() {
+        let identity = Matrix3::identity();
+        let terms = JointJacobianTerms::<f64, 2> {
+            platform_inertia: identity,
+            force: Vector3::new(0.5, -1.0, 2.0),
+            inertia_d_psi: SMatrix::zeros(),
+            force_d_psi: SMatrix::zeros(),
+            force_d_rates: Matrix3::zeros(),
+            tp: identity,
+            twist: Vector3::new(0.1, 0.2, 0.0),
+            pa: identity,
+            pa_d: Matrix3::zeros(),
+            turning: Vector3::zeros(),
+            turning_d_rates: Matrix3::zeros(),
+            turning_d_psi: SMatrix::zeros(),
+        };
+        let tau = [1.0, 0.0, -1.0];
+        // I_P = P_a = Tp = 1 and no derivatives: qdd = f + tau, d/dtau = 1.
+        let j = joint_jacobian(&terms, [0, 1, 1], &tau).unwrap();
+        assert_eq!(j.qdd, Vector3::new(1.5, -1.0, 1.0));
+        assert_eq!(j.dqdd_dtau, identity);
+        assert!(joint_jacobian(&terms, [0, 1, 2], &tau).is_none());
+    }
 }
