@@ -9,7 +9,7 @@
 //! building, parsing and formatting their tokens. the crate's test `the_fast_path_is_prettyplease_byte_for_byte` checks
 //! the result against the whole file through prettyplease for every bundled vehicle.
 
-use std::fmt::Write as _;
+use std::fmt::{self, Write as _};
 
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -22,6 +22,37 @@ use crate::target::{Op, Printer, Rust};
 const LETS: &str = "__wmr_lets";
 /// The macro name of a tail's marker, which stands alone on a line as `__wmr_tail!(k)`.
 const TAIL: &str = "__wmr_tail";
+
+/// Why flat text or a formatted module could not be put together: a bug of the generator.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum EmitFault {
+    /// Flat text that does not lex as Rust tokens, with the lexer's message.
+    Lex {
+        /// The text.
+        text: String,
+        /// The lexer's message.
+        error: String,
+    },
+    /// A line of the formatted module that is not one of the markers, or is there twice.
+    Marker(String),
+    /// A marker (run of `let`s or tail, and its number) that is missing from the module.
+    Missing(&'static str, usize),
+}
+
+impl fmt::Display for EmitFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            EmitFault::Lex { text, error } => write!(f, "{text}: {error}"),
+            EmitFault::Marker(line) => {
+                write!(
+                    f,
+                    "marker {line:?} is not one of the markers, or is there twice"
+                )
+            }
+            EmitFault::Missing(kind, k) => write!(f, "marker {k} of {kind} is missing"),
+        }
+    }
+}
 
 /// One `let` of a run: its name and the flat text of its value.
 pub struct Let {
@@ -91,7 +122,7 @@ impl Bodies {
     /// The formatted module with every marker replaced by its run of `let`s or its tail, at
     /// the marker's indentation; an error names a marker that is missing or left over (a
     /// generator bug).
-    pub fn splice(&self, formatted: &str) -> Result<String, String> {
+    pub fn splice(&self, formatted: &str) -> Result<String, EmitFault> {
         if self.runs.is_empty() && self.tails.is_empty() {
             return Ok(formatted.to_string());
         }
@@ -111,11 +142,7 @@ impl Bodies {
             };
             match placed[kind].get_mut(k) {
                 Some(p @ false) => *p = true,
-                _ => {
-                    return Err(format!(
-                        "marker {body:?} is not one of the markers, or is there twice"
-                    ))
-                }
+                _ => return Err(EmitFault::Marker(body.to_string())),
             }
             let indent = line.len() - body.len();
             if kind == 0 {
@@ -128,7 +155,7 @@ impl Bodies {
         }
         for (kind, placed) in placed.iter().enumerate() {
             if let Some(k) = placed.iter().position(|p| !p) {
-                return Err(format!("marker {k} of {} is missing", [LETS, TAIL][kind]));
+                return Err(EmitFault::Missing([LETS, TAIL][kind], k));
             }
         }
         Ok(out)
@@ -148,31 +175,33 @@ fn marker(line: &str) -> Option<(usize, usize)> {
 }
 
 /// Expression text for an output value or a check: the tokens of flat text.
-pub fn tokens(text: &str) -> Result<TokenStream, String> {
-    text.parse::<TokenStream>()
-        .map_err(|e| format!("{text}: {e}"))
+pub fn tokens(text: &str) -> Result<TokenStream, EmitFault> {
+    text.parse::<TokenStream>().map_err(|e| EmitFault::Lex {
+        text: text.to_string(),
+        error: e.to_string(),
+    })
 }
 
 /// What a printer's expressions and statements become in a module's tokens.
 pub trait IntoTokens {
     /// The tokens, a run of `let`s registered with `bodies` as its marker.
-    fn into_tokens(self, bodies: &mut Bodies) -> Result<TokenStream, String>;
+    fn into_tokens(self, bodies: &mut Bodies) -> Result<TokenStream, EmitFault>;
 }
 
 impl IntoTokens for TokenStream {
-    fn into_tokens(self, _: &mut Bodies) -> Result<TokenStream, String> {
+    fn into_tokens(self, _: &mut Bodies) -> Result<TokenStream, EmitFault> {
         Ok(self)
     }
 }
 
 impl IntoTokens for String {
-    fn into_tokens(self, _: &mut Bodies) -> Result<TokenStream, String> {
+    fn into_tokens(self, _: &mut Bodies) -> Result<TokenStream, EmitFault> {
         tokens(&self)
     }
 }
 
 impl IntoTokens for Vec<Piece> {
-    fn into_tokens(self, bodies: &mut Bodies) -> Result<TokenStream, String> {
+    fn into_tokens(self, bodies: &mut Bodies) -> Result<TokenStream, EmitFault> {
         Ok(bodies.statements(self))
     }
 }

@@ -9,7 +9,7 @@ use wmr_derive::mechanics::Derivation;
 use crate::batch;
 use crate::derived::Plans;
 use crate::emit::Emitter;
-use crate::flat::{Bodies, Flat, IntoTokens};
+use crate::flat::{Bodies, EmitFault, Flat, IntoTokens};
 use crate::layout::Tail;
 use crate::ops::Ops;
 use crate::plan::Guard;
@@ -90,9 +90,9 @@ where
     P::Code: Entry,
     P::Stmts: IntoTokens,
 {
-    let error = |reason: String| FunctionError {
+    let error = |reason: EmitFault| FunctionError {
         function: spec.name,
-        reason,
+        reason: reason.to_string(),
     };
     let planned = plans.get(spec, src)?;
     let (plan, uses_rates) = (&planned.0, planned.1);
@@ -147,7 +147,7 @@ impl Entry for String {
 
 impl Body {
     /// Each output's value: `SMatrix::from_array_storage(ArrayStorage([[..], ..]))`.
-    fn values(&self) -> Result<Vec<TokenStream>, String> {
+    fn values(&self) -> Result<Vec<TokenStream>, EmitFault> {
         let value = |cols: Vec<TokenStream>| {
             quote! { SMatrix::from_array_storage(ArrayStorage([#(#cols),*])) }
         };
@@ -208,7 +208,7 @@ fn return_type(
     body: &Body,
     (scalar, units): (&TokenStream, usize),
     bodies: &mut Bodies,
-) -> Result<(TokenStream, TokenStream, TokenStream), String> {
+) -> Result<(TokenStream, TokenStream, TokenStream), EmitFault> {
     let tail = body.tail(spec).filter(|_| bodies.is_fast());
     let values = match tail {
         Some(_) => vec![],
@@ -315,7 +315,12 @@ pub(crate) fn batch_module(
         plans,
         bodies,
     )?;
-    let error = |function| move |reason| FunctionError { function, reason };
+    let error = |function| {
+        move |fault: EmitFault| FunctionError {
+            function,
+            reason: fault.to_string(),
+        }
+    };
     let values = body.values().map_err(error(spec.name))?;
     let terms_values = terms_body.values().map_err(error(terms.0.name))?;
     let outputs = batch_outputs(&spec, &values);
@@ -362,7 +367,7 @@ pub(crate) fn function_inlined(
     let (item, ret_ty, ret_val) =
         return_type(spec, &body, (&s, units), bodies).map_err(|reason| FunctionError {
             function: spec.name,
-            reason,
+            reason: reason.to_string(),
         })?;
     let name = format_ident!("{}", spec.name);
     let nn = Literal::usize_unsuffixed(units);

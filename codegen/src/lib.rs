@@ -273,10 +273,10 @@ fn format(
     })?;
     bodies
         .splice(&prettyplease::unparse(&file))
-        .map_err(|reason| Error::Emit {
+        .map_err(|fault| Error::Emit {
             vehicle: vehicle.name.clone(),
             function: None,
-            reason,
+            reason: fault.to_string(),
         })
 }
 
