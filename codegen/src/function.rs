@@ -226,37 +226,31 @@ fn return_type(
             quote! { (#(#types),*) },
             quote! { (#(#values),*) },
         ),
-        Ret::Struct(sname, sdoc) => {
+        Ret::Struct(sname, sdoc) | Ret::Model(sname, _, sdoc) => {
             let sname = format_ident!("{}", sname);
             let fields: Vec<_> = spec
                 .outputs
                 .iter()
                 .map(|(f, _, _)| format_ident!("{}", f))
                 .collect();
-            let docs: Vec<String> = spec
-                .outputs
-                .iter()
-                .map(|(_, doc, _)| format!(" {doc}"))
-                .collect();
             let sdoc = format!(" {sdoc}");
-            let item = quote! {
-                #[doc = #sdoc]
-                #[derive(Debug, Clone, Copy, PartialEq)]
-                pub struct #sname { #( #[doc = #docs] pub #fields: #types, )* }
-            };
-            (
-                item,
-                quote! { #sname },
-                quote! { #sname { #( #fields: #values, )* } },
-            )
-        }
-        Ret::Model(sname, model, sdoc) => {
-            let (sname, model) = (format_ident!("{}", sname), format_ident!("{}", model));
-            let fields = spec.outputs.iter().map(|(f, _, _)| format_ident!("{}", f));
-            let (sdoc, nn) = (format!(" {sdoc}"), Literal::usize_unsuffixed(units));
-            let item = quote! {
-                #[doc = #sdoc]
-                pub type #sname = ::wmr_model::#model<#scalar, #nn>;
+            let item = match &spec.ret {
+                Ret::Model(_, model, _) => {
+                    let (model, nn) =
+                        (format_ident!("{}", model), Literal::usize_unsuffixed(units));
+                    quote! {
+                        #[doc = #sdoc]
+                        pub type #sname = ::wmr_model::#model<#scalar, #nn>;
+                    }
+                }
+                _ => {
+                    let docs = spec.outputs.iter().map(|(_, doc, _)| format!(" {doc}"));
+                    quote! {
+                        #[doc = #sdoc]
+                        #[derive(Debug, Clone, Copy, PartialEq)]
+                        pub struct #sname { #( #[doc = #docs] pub #fields: #types, )* }
+                    }
+                }
             };
             (
                 item,
